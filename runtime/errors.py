@@ -1,0 +1,100 @@
+"""One exception tree for every user error, each with a place in a source.
+
+Every tool (CLI, REPL, language server) reports a `MopError` the same way:
+`file:line:col: error: message`, then the offending line and a caret. Binary
+inputs have no lines, so their errors name a byte offset instead."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+
+@dataclass(frozen=True, slots=True)
+class Span:
+    """A place in a text source: 1-based line and column; the end is exclusive."""
+
+    file: str
+    line: int
+    col: int
+    end_line: int | None = None
+    end_col: int | None = None
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.col}"
+
+
+class MopError(Exception):
+    """A user error: bad input of any kind, never a bug in MOP itself.
+
+    `text` is the source the span points into, when it did not come from a file
+    on disk (the teletype, an editor buffer); otherwise the file is read when the
+    error is formatted."""
+
+    def __init__(self, message: str, span: Span | None = None, *, text: str | None = None):
+        super().__init__(message)
+        self.message = message
+        self.span = span
+        self.text = text
+
+    def __str__(self) -> str:
+        return f"{self.span}: error: {self.message}" if self.span else f"error: {self.message}"
+
+    def format(self) -> str:
+        """The full report: the location line, then the source line and a caret."""
+        head = str(self)
+        if self.span is None:
+            return head
+        line = _source_line(self.span, self.text)
+        if line is None:
+            return head
+        caret_at = max(self.span.col - 1, 0)
+        width = 1
+        if self.span.end_line == self.span.line and self.span.end_col:
+            width = max(self.span.end_col - self.span.col, 1)
+        # Tabs keep their width under the caret so it lines up in a terminal.
+        pad = "".join("\t" if ch == "\t" else " " for ch in line[:caret_at])
+        return f"{head}\n    {line}\n    {pad}{'^' * width}"
+
+
+class MopErrors(MopError):
+    """Several errors found in one pass (a body file, a program): all are reported."""
+
+    def __init__(self, errors: list[MopError]):
+        if not errors:
+            raise ValueError("MopErrors needs at least one error")
+        super().__init__(errors[0].message, errors[0].span, text=errors[0].text)
+        self.errors = list(errors)
+
+    def __str__(self) -> str:
+        return "\n".join(str(e) for e in self.errors)
+
+    def format(self) -> str:
+        return "\n".join(e.format() for e in self.errors)
+
+
+class BytecodeError(MopError):
+    """A `.mob` file that fails validation; binary, so it names a byte offset."""
+
+    def __init__(self, message: str, offset: int, file: str = "<bytecode>"):
+        super().__init__(message)
+        self.offset = offset
+        self.file = file
+
+    def __str__(self) -> str:
+        return f"{self.file}: error: at byte {self.offset}: {self.message}"
+
+    def format(self) -> str:
+        return str(self)
+
+
+def _source_line(span: Span, text: str | None) -> str | None:
+    if text is None:
+        try:
+            text = Path(span.file).read_text(encoding="utf-8", errors="replace")
+        except OSError:
+            return None
+    lines = text.splitlines()
+    if 1 <= span.line <= len(lines):
+        return lines[span.line - 1].rstrip("\r\n")
+    return None

@@ -1,0 +1,183 @@
+"""The MOTION instruction set: the one table that the text parser, the bytecode
+reader and writer, the disassembler, the VM and (later) the compiler, REPL and
+editor grammars all derive from.
+
+Each opcode has a mnemonic (its word in `.motion` text), a string of operand
+kinds, and an optional check of its operand values that both the assembler and
+the bytecode loader apply, so a program is validated once, before it runs.
+
+Operand kinds, and the bytecode stream each lives in:
+
+    kind  meaning                               stream
+    O     object name (an index in the names)   words  (u32)
+    S     named position of an axis             words  (u32)
+    P     file path, relative to the reader     words  (u32)
+    I     pixel count, 1..MAX_PIXELS            words  (u32)
+    A     axis number, 1..255                   bytes  (u8)
+    M     shading mode (SMOOTH, FLAT, WIRE)     bytes  (u8)
+    F     number (finite float64)               numbers (f64)
+
+Several opcodes may share a mnemonic when they differ only in how many operands
+were given (CAMERA with or without a field of view and an up vector), like Lua's
+LOADK/LOADKX: the text form chooses by count, the disassembler prints the word.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+from .errors import Span
+
+MAX_PIXELS = 16384  # widest or tallest picture RESOLUTION accepts
+SHADING_MODES = ("SMOOTH", "FLAT", "WIRE")
+
+KIND_WORDS = {"O": "object", "S": "position", "P": "path", "I": "pixels",
+              "A": "axis", "M": "mode", "F": "number"}
+KIND_NAMES = {
+    "O": "an object name",
+    "S": "a named position",
+    "P": "a file path",
+    "I": "a whole number of pixels",
+    "A": "an axis number",
+    "M": "a shading mode (SMOOTH, FLAT or WIRE)",
+    "F": "a number",
+}
+STREAM_OF_KIND = {"O": "words", "S": "words", "P": "words", "I": "words",
+                  "A": "bytes", "M": "bytes", "F": "numbers"}
+NAME_KINDS = frozenset("OSP")
+
+
+def _unit_interval(*values: float) -> str | None:
+    if any(not 0.0 <= v <= 1.0 for v in values):
+        return "colour components must lie between 0 and 1"
+    return None
+
+
+def _check_camera(args: tuple) -> str | None:
+    eye, center = args[0:3], args[3:6]
+    if eye == center:
+        return "the eye and the centre of interest must differ"
+    if len(args) >= 7 and not 0.0 < args[6] < 180.0:
+        return "the field of view must lie strictly between 0 and 180 degrees"
+    if len(args) == 10:
+        up = args[7:10]
+        if up == (0.0, 0.0, 0.0):
+            return "the up vector must not be zero"
+        view = [c - e for e, c in zip(eye, center)]
+        cross = (view[1] * up[2] - view[2] * up[1], view[2] * up[0] - view[0] * up[2],
+                 view[0] * up[1] - view[1] * up[0])
+        if math.hypot(*cross) <= 1e-12 * math.hypot(*view) * math.hypot(*up):
+            return "the up vector must not be parallel to the line of sight"
+    return None
+
+
+def _check_clip(args: tuple) -> str | None:
+    near, far = args
+    if not 0.0 < near < far:
+        return "CLIP needs 0 < near < far"
+    return None
+
+
+def _check_light(args: tuple) -> str | None:
+    if args == (0.0, 0.0, 0.0):
+        return "the light direction must not be zero"
+    return None
+
+
+def _check_non_negative(args: tuple) -> str | None:
+    if args[0] < 0.0:
+        return "the value must not be negative"
+    return None
+
+
+@dataclass(frozen=True, slots=True)
+class OpInfo:
+    code: int
+    mnemonic: str
+    operands: str
+    doc: str
+    check: Callable[[tuple], str | None] | None = None
+
+    @property
+    def signature(self) -> str:
+        return " ".join([self.mnemonic, *(KIND_WORDS[k] for k in self.operands)])
+
+
+# code  mnemonic     operands      doc: operands — semantics
+OPCODES: tuple[OpInfo, ...] = (
+    OpInfo(0x01, "LOAD", "P", "path — add the body in the file to the scene"),
+    OpInfo(0x02, "READ", "P", "path — execute the instructions of another MOTION file in place"),
+    OpInfo(0x10, "ROTATE", "OAF", "object axis degrees — add degrees to the object's angle about the axis"),
+    OpInfo(0x11, "MOVE", "OFFF", "object dx dy dz — add to the object's translation, in its father's frame"),
+    OpInfo(0x12, "POSITION", "OAS", "object axis name — set the angle about the axis to the named position"),
+    OpInfo(0x20, "DISPLAY", "", "— take the picture: the current state becomes the next frame"),
+    OpInfo(0x30, "ANGLE", "OA", "object axis — answer the angle about the axis now"),
+    OpInfo(0x31, "TOGO", "OAS", "object axis name — answer how far the axis must turn to reach the named position"),
+    OpInfo(0x32, "WHERE", "O", "object — answer the translation, every angle and where the first point is"),
+    OpInfo(0x40, "RESOLUTION", "II", "width height — the picture size in pixels"),
+    OpInfo(0x41, "BACKGROUND", "FFF", "r g b — the colour behind every object", lambda a: _unit_interval(*a)),
+    OpInfo(0x42, "INTENSITY", "F", "i — the strength of the light", _check_non_negative),
+    OpInfo(0x43, "AMBIENT", "F", "a — light that reaches every surface", _check_non_negative),
+    OpInfo(0x44, "LIGHT", "FFF", "x y z — the direction toward the light", _check_light),
+    OpInfo(0x50, "CAMERA", "FFFFFF", "ex ey ez cx cy cz — eye and centre of interest", _check_camera),
+    OpInfo(0x51, "CAMERA", "FFFFFFF", "ex ey ez cx cy cz fov — and the vertical field of view in degrees", _check_camera),
+    OpInfo(0x52, "CAMERA", "FFFFFFFFFF", "ex ey ez cx cy cz fov ux uy uz — and the up vector", _check_camera),
+    OpInfo(0x53, "CLIP", "FF", "near far — the distances of the clipping planes", _check_clip),
+    OpInfo(0x54, "SHADING", "M", "mode — SMOOTH (Gouraud), FLAT or WIRE"),
+    OpInfo(0x55, "COLOR", "OFFF", "object r g b — the object's colour", lambda a: _unit_interval(*a[1:])),
+)
+
+BY_CODE: dict[int, OpInfo] = {op.code: op for op in OPCODES}
+BY_MNEMONIC: dict[str, tuple[OpInfo, ...]] = {}
+for _op in OPCODES:
+    BY_MNEMONIC[_op.mnemonic] = BY_MNEMONIC.get(_op.mnemonic, ()) + (_op,)
+MNEMONICS: tuple[str, ...] = tuple(BY_MNEMONIC)
+
+# The opcode of each single-opcode mnemonic, for code that names one directly.
+LOAD, READ, ROTATE, MOVE, POSITION, DISPLAY, ANGLE, TOGO, WHERE = (
+    BY_MNEMONIC[m][0] for m in ("LOAD", "READ", "ROTATE", "MOVE", "POSITION", "DISPLAY", "ANGLE", "TOGO", "WHERE"))
+QUERIES = frozenset({ANGLE.code, TOGO.code, WHERE.code})
+
+
+@dataclass(frozen=True, slots=True)
+class SourceLoc:
+    """One source-map entry: a statement (in MOP or MOTION text) behind an instruction."""
+
+    file: str
+    line: int
+    col: int
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.col}"
+
+
+@dataclass(frozen=True, slots=True)
+class Instruction:
+    """One MOTION instruction. `args` follow `op.operands`: str for O/S/P, int for
+    I/A/M, float for F. `origin` is the source map (what made the instruction);
+    `span` is where the instruction itself was written, when it came from text.
+    Neither takes part in equality: two instructions are the same instruction."""
+
+    op: OpInfo
+    args: tuple
+    origin: tuple[SourceLoc, ...] = field(default=(), compare=False)
+    span: Span | None = field(default=None, compare=False)
+
+
+def check_operands(op: OpInfo, args: tuple) -> str | None:
+    """The value checks shared by the assembler and the bytecode loader; returns
+    a message for the first problem, or None."""
+    for kind, value in zip(op.operands, args):
+        if kind == "F" and not math.isfinite(value):
+            return "numbers must be finite"
+        if kind == "A" and not 1 <= value <= 255:
+            return "axis numbers run from 1 to 255"
+        if kind == "I" and not 1 <= value <= MAX_PIXELS:
+            return f"a picture is from 1 to {MAX_PIXELS} pixels wide and tall"
+        if kind == "M" and not 0 <= value < len(SHADING_MODES):
+            return "the shading mode must be SMOOTH, FLAT or WIRE"
+        if kind in NAME_KINDS and (not value or any(c in value for c in '"\n\r\0')):
+            return "names must be non-empty and hold no quote, newline or NUL"
+    return op.check(args) if op.check else None

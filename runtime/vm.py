@@ -1,0 +1,264 @@
+"""The MOTION virtual machine: executes MOTION instructions — from `.motion`
+text, `.mob` bytecode or the teletype one line at a time — against a scene, and
+hands every DISPLAY to a frame sink. Query answers go to the teletype.
+
+The VM keeps the picture settings (camera, light, resolution, shading) beside
+the scene's state; a frame is a snapshot of both, posed lazily so that a sink
+that skips a frame costs nothing."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, replace
+from functools import cached_property
+from pathlib import Path
+from typing import Callable, Iterable, Protocol
+
+import numpy as np
+
+from . import opcodes as oc
+from .camera import Camera, CameraSpec, resolve_camera
+from .errors import MopError, Span
+from .opcodes import Instruction
+from .scene import Scene
+from .pose import Pose
+
+
+@dataclass(frozen=True, slots=True)
+class Settings:
+    """The picture settings: the MOTION instructions that are not object changes."""
+
+    width: int = 640
+    height: int = 480
+    background: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    intensity: float = 0.8
+    ambient: float = 0.2
+    light: tuple[float, float, float] | None = None  # None: from the eye
+    shading: str = "SMOOTH"
+    camera: CameraSpec | None = None  # None: frame the scene at the first frame
+    clip: tuple[float, float] | None = None  # None: from the scene's size
+
+
+@dataclass
+class Frame:
+    """One DISPLAY: its number (from 1), settings, camera, and the scene.
+
+    A frame describes the scene as it is while the sink's `frame` method runs:
+    the VM goes on changing the scene afterwards, so a sink that needs the
+    pose or the state takes it then."""
+
+    number: int
+    settings: Settings
+    camera: Camera
+    scene: Scene
+    colors: dict[str, tuple[float, float, float]]
+
+    @cached_property
+    def pose(self) -> Pose:
+        return self.scene.pose()
+
+    def to_json(self) -> dict:
+        """The frame as DESIGN §8's state dump describes it."""
+        points = self.pose.points
+        objects = {}
+        for obj in self.scene.objects:
+            own = points[obj.first:obj.first + obj.count].tolist()
+            objects[obj.name] = {
+                "move": list(self.scene.translation(obj.name)),
+                "angles": {str(k): v for k, v in self.scene.angles(obj.name).items()},
+                "points": {str(n): p for n, p in zip(obj.point_numbers, own)},
+            }
+        return {"frame": self.number, "camera": self.camera.to_json(), "objects": objects}
+
+
+class FrameSink(Protocol):
+    """Where frames go: a picture writer, a state dump, the terminal."""
+
+    def frame(self, frame: Frame) -> None: ...
+
+
+Teletype = Callable[[str], None]
+
+
+def format_number(x: float) -> str:
+    """A number as the teletype prints it: ten significant digits, so that the
+    last bits of rounding (89.99999999999999) do not show."""
+    text = format(x, ".10g")
+    return "0" if text == "-0" else text
+
+
+class VM:
+    """Executes MOTION. Instructions from text carry a span; from bytecode an
+    index and perhaps a source map; errors point at whichever is known."""
+
+    def __init__(self, scene: Scene | None = None, sink: FrameSink | None = None,
+                 teletype: Teletype = print, overrides: dict | None = None):
+        self.scene = scene if scene is not None else Scene()
+        self.sink = sink
+        self.teletype = teletype
+        self.settings = Settings()
+        # Command-line choices (--size) that win over the program's settings.
+        self.overrides = dict(overrides or {})
+        self.colors: dict[str, tuple[float, float, float]] = {}
+        self.frame_number = 0
+        self._first_bounds: tuple[np.ndarray, np.ndarray] | None = None
+        self._reading: list[Path] = []
+        self._dispatch = {
+            oc.BY_MNEMONIC[m][0].code: getattr(self, f"_op_{m.lower()}")
+            for m in oc.MNEMONICS if m != "CAMERA"
+        }
+        for op in oc.BY_MNEMONIC["CAMERA"]:
+            self._dispatch[op.code] = self._op_camera
+
+    # -- running ----------------------------------------------------------
+
+    def run_file(self, path: str | os.PathLike) -> None:
+        """Execute a `.motion` or `.mob` file; relative paths in it are taken
+        relative to the file's folder."""
+        path = Path(path)
+        resolved = path.resolve()
+        if resolved in self._reading:
+            chain = " → ".join(p.name for p in [*self._reading, resolved])
+            raise MopError(f"READ cycle: {chain}")
+        self._reading.append(resolved)
+        try:
+            self.execute(load_instructions(path), path)
+        finally:
+            self._reading.pop()
+
+    def execute(self, instructions: Iterable[Instruction], source: str | os.PathLike = "<teletype>") -> None:
+        """Execute instructions in order. `source` is the file they came from:
+        LOAD and READ paths are relative to its folder."""
+        base = Path(source).parent if str(source) != "<teletype>" else Path.cwd()
+        for index, ins in enumerate(instructions):
+            try:
+                self._dispatch[ins.op.code](ins, base)
+            except MopError as err:
+                if err.span is None:
+                    raise _locate(err, ins, index, source) from None
+                raise
+
+    def step(self, ins: Instruction, source: str | os.PathLike = "<teletype>") -> None:
+        """Execute one instruction (the teletype's line)."""
+        self.execute([ins], source)
+
+    # -- object changes ---------------------------------------------------
+
+    def _op_load(self, ins: Instruction, base: Path) -> None:
+        self.scene.load_body(base / ins.args[0])
+
+    def _op_read(self, ins: Instruction, base: Path) -> None:
+        target = base / ins.args[0]
+        try:
+            self.run_file(target)
+        except MopError as err:
+            if err.span is None and err.message.startswith("READ cycle"):
+                raise MopError(err.message, ins.span) from None
+            raise
+
+    def _op_rotate(self, ins: Instruction, base: Path) -> None:
+        self.scene.rotate(*ins.args)
+
+    def _op_move(self, ins: Instruction, base: Path) -> None:
+        self.scene.move(*ins.args)
+
+    def _op_position(self, ins: Instruction, base: Path) -> None:
+        self.scene.position(*ins.args)
+
+    def _op_display(self, ins: Instruction, base: Path) -> None:
+        self.frame_number += 1
+        if self._first_bounds is None:
+            self._first_bounds = self.scene.bounds() if self.scene.objects else (np.zeros(3), np.zeros(3))
+        if self.sink is None:
+            return
+        s = replace(self.settings, **self.overrides) if self.overrides else self.settings
+        camera = resolve_camera(s.camera, s.clip, s.width, s.height, *self._first_bounds)
+        self.sink.frame(Frame(self.frame_number, s, camera, self.scene, dict(self.colors)))
+
+    # -- queries ----------------------------------------------------------
+
+    def _op_angle(self, ins: Instruction, base: Path) -> None:
+        name, axis = ins.args
+        self.teletype(f"ANGLE {name} {axis} = {format_number(self.scene.angle(name, axis))}")
+
+    def _op_togo(self, ins: Instruction, base: Path) -> None:
+        name, axis, position = ins.args
+        value = self.scene.togo(name, axis, position)
+        self.teletype(f"TOGO {name} {axis} {position} = {format_number(value)}")
+
+    def _op_where(self, ins: Instruction, base: Path) -> None:
+        name = ins.args[0]
+        obj = self.scene.get(name)
+        move = " ".join(format_number(v) for v in self.scene.translation(name))
+        angles = " ".join(f"{k}:{format_number(v)}" for k, v in self.scene.angles(name).items())
+        parts = [f"WHERE {name} = MOVE {move}", f"ANGLES {angles or '-'}"]
+        if obj.count:
+            first = self.scene.pose().points[obj.first]
+            parts.append(f"POINT {obj.point_numbers[0]} AT " + " ".join(format_number(v) for v in first))
+        self.teletype("; ".join(parts))
+
+    # -- settings ---------------------------------------------------------
+
+    def _set(self, **changes) -> None:
+        self.settings = replace(self.settings, **changes)
+
+    def _op_resolution(self, ins: Instruction, base: Path) -> None:
+        self._set(width=ins.args[0], height=ins.args[1])
+
+    def _op_background(self, ins: Instruction, base: Path) -> None:
+        self._set(background=tuple(ins.args))
+
+    def _op_intensity(self, ins: Instruction, base: Path) -> None:
+        self._set(intensity=ins.args[0])
+
+    def _op_ambient(self, ins: Instruction, base: Path) -> None:
+        self._set(ambient=ins.args[0])
+
+    def _op_light(self, ins: Instruction, base: Path) -> None:
+        self._set(light=tuple(ins.args))
+
+    def _op_camera(self, ins: Instruction, base: Path) -> None:
+        a = ins.args
+        spec = CameraSpec(eye=tuple(a[0:3]), center=tuple(a[3:6]))
+        if len(a) >= 7:
+            spec = replace(spec, fov=a[6])
+        if len(a) == 10:
+            spec = replace(spec, up=tuple(a[7:10]))
+        self._set(camera=spec)
+
+    def _op_clip(self, ins: Instruction, base: Path) -> None:
+        self._set(clip=tuple(ins.args))
+
+    def _op_shading(self, ins: Instruction, base: Path) -> None:
+        self._set(shading=oc.SHADING_MODES[ins.args[0]])
+
+    def _op_color(self, ins: Instruction, base: Path) -> None:
+        name, *rgb = ins.args
+        self.scene.get(name)
+        self.colors[name] = tuple(rgb)
+
+
+def load_instructions(path: Path) -> list[Instruction] | Iterable[Instruction]:
+    """The instructions of a `.mob` (by its magic) or `.motion` file."""
+    from .bytecode import MAGIC, read_mob_file
+    from .motion import read_motion_file
+
+    try:
+        with open(path, "rb") as f:
+            head = f.read(len(MAGIC))
+    except OSError as err:
+        raise MopError(f"cannot read '{path}': {err.strerror or err}") from None
+    if head == MAGIC:
+        return read_mob_file(path)
+    return read_motion_file(path)
+
+
+def _locate(err: MopError, ins: Instruction, index: int, source) -> MopError:
+    """Give a runtime error the place of the instruction that caused it: its
+    text, else the statement the source map names, else its index."""
+    if ins.span is not None:
+        return MopError(err.message, ins.span, text=err.text)
+    if ins.origin:
+        o = ins.origin[0]
+        return MopError(err.message, Span(o.file, o.line, o.col))
+    return MopError(f"{source}: instruction {index + 1} ({ins.op.mnemonic}): {err.message}")

@@ -1,0 +1,23 @@
+"""Shared fixtures: where the examples are, and a helper that runs `mopc`."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLES = ROOT / "examples"
+
+
+@pytest.fixture
+def flaps_body() -> Path:
+    return EXAMPLES / "flaps.body"
+
+
+def run_mopc(*args: str, cwd: Path | None = None, stdin: str | None = None) -> subprocess.CompletedProcess:
+    """`mopc` as a user runs it: a separate process, its exit status and output."""
+    return subprocess.run([sys.executable, "-m", "mop", *map(str, args)], cwd=cwd, input=stdin,
+                          capture_output=True, text=True, timeout=120)

@@ -33,7 +33,20 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"mopc {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    run = sub.add_parser("run", help="run a MOTION program (.motion or .mob)")
+    comp = sub.add_parser("compile", help="compile a MOP program into MOTION bytecode or text")
+    comp.add_argument("input", type=Path)
+    comp.add_argument("-o", "--output", type=Path,
+                      help="where to write (default: the input's name with .mob or .motion; '-' for stdout)")
+    comp.add_argument("--emit", choices=("bytecode", "motion"), default="bytecode")
+    comp.add_argument("-g", "--source-map", action="store_true",
+                      help="record which MOP statements made each instruction")
+    comp.set_defaults(handler=cmd_compile)
+
+    chk = sub.add_parser("check", help="report every problem in a MOP program; exit 1 if there are any")
+    chk.add_argument("input", type=Path)
+    chk.set_defaults(handler=cmd_check)
+
+    run = sub.add_parser("run", help="run a program (.mop, .motion or .mob)")
     run.add_argument("input", type=Path)
     run.add_argument("-o", "--output", type=Path, help="pictures or a movie (OUT.mp4, OUT.gif, DIR/)")
     run.add_argument("--frames", type=_frames, default=(None, None), metavar="A:B", help="only frames A to B")
@@ -56,19 +69,60 @@ def cmd_run(args) -> int:
     from .runtime.sinks import FrameRange, StateDump
     from .runtime.vm import VM
 
-    if args.input.suffix == ".mop":
-        raise MopError(f"'{args.input}': the MOP compiler is not part of this version yet; "
-                       "run MOTION text (.motion) or bytecode (.mob)")
     if args.output is not None:
         raise MopError("pictures and movies (-o) are not available yet: the renderer comes in a later "
                        "version; use --dump-state FILE.jsonl to see every frame's state")
     first, last = args.frames
     overrides = {"width": args.size[0], "height": args.size[1]} if args.size else {}
+    def execute(vm: VM) -> None:
+        if args.input.suffix == ".mop":
+            from .compile import compile_file
+
+            vm.execute(compile_file(args.input).instructions(origins=True), args.input)
+        else:
+            vm.run_file(args.input)
+
     if args.dump_state is None:
-        VM(overrides=overrides).run_file(args.input)
+        execute(VM(overrides=overrides))
         return 0
     with StateDump(args.dump_state) as dump:
-        VM(sink=FrameRange(dump, first, last), overrides=overrides).run_file(args.input)
+        execute(VM(sink=FrameRange(dump, first, last), overrides=overrides))
+    return 0
+
+
+def cmd_compile(args) -> int:
+    from .compile import compile_file
+    from .runtime.atomic import atomic_output
+    from .runtime.bytecode import encode
+    from .runtime.dis import disassemble
+
+    out = args.output or args.input.with_suffix(".mob" if args.emit == "bytecode" else ".motion")
+    to_stdout = str(out) == "-"
+    # Bodies are named relative to where the output will be read from.
+    folder = Path.cwd() if to_stdout else (out.parent if str(out.parent) else Path("."))
+    compiled = compile_file(args.input, relative_to=folder.resolve())
+    instructions = compiled.instructions(origins=args.source_map)
+    if args.emit == "bytecode":
+        data = encode(instructions)
+        if to_stdout:
+            sys.stdout.buffer.write(data)
+            return 0
+        with atomic_output(out) as f:
+            f.write(data)
+    else:
+        text = disassemble(instructions)
+        if to_stdout:
+            sys.stdout.write(text)
+            return 0
+        with atomic_output(out, "w") as f:
+            f.write(text)
+    return 0
+
+
+def cmd_check(args) -> int:
+    from .compile import compile_file
+
+    compile_file(args.input)
     return 0
 
 

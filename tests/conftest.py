@@ -21,3 +21,13 @@ def run_mopc(*args: str, cwd: Path | None = None, stdin: str | None = None) -> s
     """`mopc` as a user runs it: a separate process, its exit status and output."""
     return subprocess.run([sys.executable, "-m", "mop", *map(str, args)], cwd=cwd, input=stdin,
                           capture_output=True, text=True, timeout=120)
+
+
+def pytest_addoption(parser):
+    parser.addoption("--update-golden", action="store_true", default=False,
+                     help="rewrite the expected files of tests/golden/ from what the compiler makes now")
+
+
+@pytest.fixture
+def update_golden(request) -> bool:
+    return request.config.getoption("--update-golden")

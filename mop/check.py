@@ -1,0 +1,477 @@
+"""The checker: what every name in a MOP program refers to, and every problem
+that can be seen before the frame loop runs, reported all at once.
+
+It collects the definitions (labels, rates, globals, the bodies the program
+LOADs), sorts statements into the paper's two lists — known statements, and
+routines (the unknown list: statements and groups that use a variable no global
+binds, or that some statement calls) — and checks each statement against the
+instruction it names. The scheduler (`schedule.py`) then runs what is known and
+reports what only shows when values are bound. The language server reuses both."""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import ast
+from .expr import CONSTANTS, Poisoned, evaluate, poisoned, uses_query, variables
+from .rates import BUILTIN, Rate, RateError, formula_rate, table_rate
+from .runtime import opcodes as oc
+from .runtime.errors import MopError, MopErrors
+from .runtime.scene import Scene
+
+# The MOTION instructions a MOP statement may name, with the kind of each
+# argument, derived from the opcode table: names are strings, the rest numbers.
+_MOTION_WORDS = ("ROTATE", "MOVE", "POSITION", "CAMERA", "RESOLUTION", "BACKGROUND", "INTENSITY",
+                 "AMBIENT", "LIGHT", "CLIP", "SHADING", "COLOR", "LOAD")
+_KIND = {k: ("string" if k in "OSPM" else "number") for k in oc.KIND_NAMES}
+
+
+@dataclass(frozen=True)
+class Signature:
+    word: str
+    shapes: tuple[tuple[str, ...], ...]  # the kinds of the arguments, one tuple per accepted count
+    doc: str  # "operands — what it does", as in the opcode table
+    setup_only: bool = False  # no frame period, at top level only
+
+    @property
+    def counts(self) -> str:
+        n = [str(len(s)) for s in self.shapes]
+        return n[0] if len(n) == 1 else ", ".join(n[:-1]) + " or " + n[-1]
+
+    @property
+    def operands(self) -> str:
+        return self.doc.split("—")[0].strip()
+
+
+INSTRUCTIONS: dict[str, Signature] = {
+    w: Signature(w, tuple(tuple(_KIND[k] for k in op.operands) for op in oc.BY_MNEMONIC[w]),
+                 oc.BY_MNEMONIC[w][-1].doc, setup_only=(w == "LOAD"))
+    for w in _MOTION_WORDS
+}
+INSTRUCTIONS["TABLE"] = Signature("TABLE", (), "v1, v2, … — a rate: samples at equal times, linear between")
+INSTRUCTIONS["RATE"] = Signature("RATE", (("number",),), "formula in T — a rate given by a formula, T from 0 to 1")
+INSTRUCTIONS["FRAMES"] = Signature("FRAMES", (("number",),), "n — the film has n frames", setup_only=True)
+# The words that MOP itself provides (the frame loop) or that belong to the teletype.
+NOT_IN_MOP = {
+    "DISPLAY": "the frame loop ends every frame with DISPLAY by itself",
+    "READ": "MOP programs are one file; LOAD the bodies they move",
+    "ANGLE": "in MOP, ask in an expression: ANGLE(\"OBJ\", axis)",
+    "TOGO": "in MOP, ask in an expression: TOGO(\"OBJ\", axis, \"NAME\")",
+    "WHERE": "WHERE is a teletype query; ANGLE() and TOGO() work in expressions",
+}
+RESERVED = frozenset(INSTRUCTIONS) | {"BEGIN", "END"} | frozenset(NOT_IN_MOP)
+# Bound by a call with a frame period, never by a global.
+FRAME_NAMES = ("FIRST", "LAST")
+
+
+@dataclass
+class Routine:
+    """An entry of the unknown list (or a known statement or group, which a
+    call may not name): its item, and the parameters a call binds."""
+
+    name: str
+    item: ast.Statement | ast.Group
+    params: tuple[str, ...]
+    declared: bool
+    free: tuple[str, ...]  # every unbound variable it uses, in order of appearance
+    called: bool = False
+
+    @property
+    def is_routine(self) -> bool:
+        return self.called or bool(self.free)
+
+
+@dataclass
+class Definitions:
+    file: str
+    text: str
+    labels: dict[str, Routine] = field(default_factory=dict)
+    rates: dict[str, Rate] = field(default_factory=lambda: dict(BUILTIN))
+    rate_items: dict[str, ast.Statement] = field(default_factory=dict)
+    globals: dict[str, object] = field(default_factory=dict)
+    global_items: dict[str, ast.Assign] = field(default_factory=dict)
+    loads: list[tuple[Path, ast.Statement]] = field(default_factory=list)
+    frames: int | None = None
+    scene: Scene = field(default_factory=Scene)
+    known: list[ast.Statement | ast.Group] = field(default_factory=list)
+    setup: list[ast.Statement] = field(default_factory=list)  # LOAD, FRAMES, TABLE, RATE: done here
+    bodies_ok: bool = True  # False: a body failed to load, so object names cannot be judged
+
+
+def type_message(word: str, want: str, got) -> str:
+    if want == "number":
+        return f"{word} expects a number here, not the string \"{got}\""
+    return f"{word} expects a string here (a name in quotes), not {got:g}"
+
+
+def suggest(name: str, choices) -> str:
+    close = difflib.get_close_matches(name, list(choices), n=1, cutoff=0.6)
+    return f"; did you mean '{close[0]}'?" if close else ""
+
+
+def walk(items):
+    """Every statement and group, members included, in source order."""
+    for item in items:
+        yield item
+        if isinstance(item, ast.Group):
+            yield from walk(item.members)
+
+
+def statements_of(item):
+    """The statements of an item: itself, or its members (nested)."""
+    if isinstance(item, ast.Statement):
+        yield item
+    elif isinstance(item, ast.Group):
+        for m in item.members:
+            yield from statements_of(m)
+
+
+def _free_variables(item, bound: set[str]) -> list[ast.Var]:
+    """Variables an item uses that `bound` (globals, constants) does not bind,
+    in order of first appearance, FIRST and LAST included."""
+    seen: dict[str, ast.Var] = {}
+
+    def visit(expr):
+        for v in variables(expr):
+            if v.name not in bound and v.name not in seen:
+                seen[v.name] = v
+
+    def visit_item(it):
+        if isinstance(it, ast.Assign):
+            return
+        if it.period is not None:
+            visit(it.period.start)
+            visit(it.period.end)
+        if isinstance(it, ast.Statement):
+            for a in it.args:
+                visit(a)
+        else:
+            for m in it.members:
+                visit_item(m)
+
+    visit_item(item)
+    return list(seen.values())
+
+
+def check(program: ast.Program, base: Path | None = None) -> tuple[Definitions, list[MopError]]:
+    """Collect the definitions of `program` and every problem visible before
+    the frame loop. `base` is the folder LOAD paths are relative to."""
+    text = program.text
+    d = Definitions(program.file, text)
+    errors: list[MopError] = []
+
+    def error(message: str, span) -> None:
+        errors.append(MopError(message, span, text=text))
+
+    base = base if base is not None else Path(program.file).parent
+
+    # -- definitions: labels, globals, set-up statements
+    for item in walk(program.items):
+        if isinstance(item, ast.Assign):
+            name = item.name.text
+            if name in d.global_items:
+                error(f"'{name}' is already bound at line {d.global_items[name].span.line}", item.name.span)
+            elif name in CONSTANTS or name in FRAME_NAMES or name == "T":
+                error(f"'{name}' is a name MOP gives a value to; choose another", item.name.span)
+            else:
+                d.global_items[name] = item
+            continue
+        label = item.label
+        if label is not None:
+            name = label.name.text
+            if name.upper() in RESERVED:
+                error(f"'{name}' is a reserved word and cannot be a label", label.name.span)
+            elif name in d.labels or name in d.rate_items:
+                first = (d.labels.get(name) or d.rate_items.get(name))
+                first_line = first.item.span.line if isinstance(first, Routine) else first.span.line
+                error(f"the label '{name}' is already used at line {first_line}", label.name.span)
+            elif name in d.rates:
+                error(f"'{name}' is a built-in rate and cannot be a label", label.name.span)
+            elif isinstance(item, ast.Statement) and item.instruction.text.upper() in ("TABLE", "RATE"):
+                d.rate_items[name] = item
+            else:
+                d.labels[name] = Routine(name, item, (), label.params is not None, ())
+
+    # -- globals: evaluated in dependency order; a cycle is an error
+    _evaluate_globals(d, errors)
+    bound = set(d.globals) | set(CONSTANTS)
+
+    # -- rates
+    for name, st in d.rate_items.items():
+        _define_rate(d, name, st, errors)
+
+    # -- parameters and free variables of every labelled item
+    for r in d.labels.values():
+        free = _free_variables(r.item, bound)
+        r.free = tuple(v.name for v in free)
+        if r.item.label.params is not None:
+            params = [p.text for p in r.item.label.params]
+            for i, p in enumerate(r.item.label.params):
+                if p.text in params[:i]:
+                    error(f"the parameter '{p.text}' is declared twice", p.span)
+                elif p.text in FRAME_NAMES:
+                    error(f"'{p.text}' is bound by the caller's frame period; it cannot be a parameter", p.span)
+            r.params = tuple(params)
+            for v in free:
+                if v.name not in params and v.name not in FRAME_NAMES:
+                    error(f"'{v.name}' has no value: it is not a parameter of {r.name} nor a global"
+                          + suggest(v.name, [*params, *d.globals]), v.span)
+        else:
+            r.params = tuple(n for n in r.free if n not in FRAME_NAMES)
+
+    # -- bodies, which the object names are checked against
+    for item in program.items:
+        if isinstance(item, ast.Statement) and item.instruction.text.upper() == "LOAD":
+            _load(d, item, base, errors)
+    before = len(errors)
+    load_bodies(d, errors)
+    d.bodies_ok = len(errors) == before
+    for item in walk(program.items):
+        if isinstance(item, ast.Group):
+            for m in walk(item.members):
+                if isinstance(m, ast.Statement) and m.instruction.text.upper() in ("LOAD", "FRAMES"):
+                    error(f"{m.instruction.text.upper()} belongs at the top level of the program, not in a group",
+                          m.instruction.span)
+
+    # -- each statement against what it names
+    for item in walk(program.items):
+        if isinstance(item, ast.Statement):
+            _check_statement(d, item, errors)
+        if not isinstance(item, ast.Assign) and item.period is not None:
+            _check_period(d, item.period, errors)
+
+    # -- the two lists
+    for item in program.items:
+        if isinstance(item, ast.Assign):
+            continue
+        word = item.instruction.text.upper() if isinstance(item, ast.Statement) else None
+        if word in ("LOAD", "FRAMES", "TABLE", "RATE"):
+            d.setup.append(item)
+            continue
+        if item.label is not None and item.label.name.text in d.labels:
+            if d.labels[item.label.name.text].is_routine:
+                continue
+        elif _free_variables(item, bound):
+            # Unlabelled and unbound: no call can ever give it values.
+            for v in _free_variables(item, bound):
+                error(f"'{v.name}' has no value" + suggest(v.name, d.globals)
+                      + ("" if v.name not in FRAME_NAMES else
+                         ": FIRST and LAST are bound only when a routine is called with a frame period"), v.span)
+            continue
+        d.known.append(item)
+    return d, errors
+
+
+def _evaluate_globals(d: Definitions, errors: list[MopError]) -> None:
+    state: dict[str, str] = {}  # name → "busy" | "done"
+
+    def value(name: str, chain: list[str]):
+        if state.get(name) == "done":
+            return d.globals.get(name)
+        item = d.global_items[name]
+        if state.get(name) == "busy":
+            cycle = " → ".join([*chain[chain.index(name):], name])
+            raise MopError(f"the globals depend on each other in a cycle: {cycle}", item.name.span, text=d.text)
+        state[name] = "busy"
+        try:
+            env = {}
+            for v in variables(item.value):
+                if v.name in d.global_items:
+                    env[v.name] = value(v.name, [*chain, name])
+            if uses_query(item.value):
+                raise MopError("a global cannot ask ANGLE or TOGO: use them in the statement that needs them",
+                               item.value.span, text=d.text)
+            d.globals[name] = evaluate(item.value, env, text=d.text)
+        except Poisoned:
+            raise
+        finally:
+            state[name] = "done"
+        return d.globals.get(name)
+
+    for name in d.global_items:
+        try:
+            value(name, [])
+        except Poisoned:
+            pass
+        except MopError as err:
+            if not any(e.span == err.span and e.message == err.message for e in errors):
+                errors.append(err)
+    for name in d.global_items:
+        if name not in d.globals:
+            d.globals[name] = poisoned
+
+
+def _define_rate(d: Definitions, name: str, st: ast.Statement, errors: list[MopError]) -> None:
+    word = st.instruction.text.upper()
+    if st.period is not None:
+        errors.append(MopError(f"a {word} defines a rate and takes no frame period", st.period.span, text=d.text))
+    try:
+        if word == "TABLE":
+            if not st.args:
+                raise MopError("a TABLE needs at least one value", st.instruction.span, text=d.text)
+            values = []
+            for a in st.args:
+                v = evaluate(a, d.globals, text=d.text)
+                if isinstance(v, str):
+                    raise MopError("TABLE values are numbers, not strings", a.span, text=d.text)
+                values.append(v)
+            d.rates[name] = table_rate(name, values)
+        else:
+            if len(st.args) != 1:
+                raise MopError("RATE takes one formula in T", st.instruction.span, text=d.text)
+            formula = st.args[0]
+            for v in variables(formula):
+                if v.name != "T" and v.name not in d.globals and v.name not in CONSTANTS:
+                    raise MopError(f"'{v.name}' has no value: a RATE formula may use T, globals and PI"
+                                   + suggest(v.name, ["T", *d.globals]), v.span, text=d.text)
+            if uses_query(formula):
+                raise MopError("a RATE formula cannot ask ANGLE or TOGO", formula.span, text=d.text)
+            env = dict(d.globals)
+
+            def r(t, formula=formula, env=env):
+                value = evaluate(formula, {**env, "T": t}, vector=True, text=d.text)
+                if isinstance(value, str):
+                    raise MopError("a RATE formula is a number, not a string", formula.span, text=d.text)
+                return value
+
+            d.rates[name] = formula_rate(name, r)
+    except RateError as err:
+        errors.append(MopError(f"invalid rate '{name}': {err}", st.span, text=d.text))
+    except MopError as err:
+        errors.append(err)
+
+
+def _load(d: Definitions, st: ast.Statement, base: Path, errors: list[MopError]) -> None:
+    if st.period is not None:
+        errors.append(MopError("LOAD takes no frame period: bodies are loaded before frame 1",
+                               st.period.span, text=d.text))
+        return
+    if len(st.args) != 1 or not isinstance(st.args[0], ast.String):
+        errors.append(MopError('LOAD takes the path of a body file in quotes: LOAD "hand.body"',
+                               st.instruction.span, text=d.text))
+        return
+    path = base / st.args[0].value
+    d.loads.append((path, st))
+
+
+def load_bodies(d: Definitions, errors: list[MopError]) -> None:
+    """Load the bodies in the order of their paths, so that the order of the
+    LOAD statements never matters."""
+    for path, st in sorted(d.loads, key=lambda ps: str(ps[0])):
+        try:
+            d.scene.load_body(path)
+        except MopError as err:
+            for e in (err.errors if isinstance(err, MopErrors) else [err]):
+                # A body that cannot be read is the LOAD statement's problem, named as written.
+                errors.append(e if e.span else MopError(e.message.replace(str(path), st.args[0].value),
+                                                        st.args[0].span, text=d.text))
+
+
+def _check_period(d: Definitions, period: ast.Period, errors: list[MopError]) -> None:
+    if period.rate is not None and period.rate.text not in d.rates:
+        errors.append(MopError(f"undefined rate '{period.rate.text}'"
+                               + suggest(period.rate.text, [*d.rates]), period.rate.span, text=d.text))
+    for e in (period.start, period.end):
+        if isinstance(e, ast.String):
+            errors.append(MopError("a frame number is a number, not a string", e.span, text=d.text))
+        elif uses_query(e):
+            errors.append(MopError("a frame period cannot ask ANGLE or TOGO: frames are fixed before the "
+                                   "film runs", e.span, text=d.text))
+
+
+def _check_statement(d: Definitions, st: ast.Statement, errors: list[MopError]) -> None:
+    word = st.instruction.text
+    upper = word.upper()
+
+    def error(message: str, span) -> None:
+        errors.append(MopError(message, span, text=d.text))
+
+    if upper in NOT_IN_MOP:
+        error(f"{upper} is not a MOP statement: {NOT_IN_MOP[upper]}", st.instruction.span)
+        return
+    if upper in ("TABLE", "RATE"):
+        if st.label is None:
+            error(f"a {upper} needs a label to name the rate: B: {upper} …", st.instruction.span)
+        return
+    if upper == "FRAMES":
+        if st.period is not None:
+            error("FRAMES takes no frame period", st.period.span)
+        if len(st.args) != 1:
+            error("FRAMES takes one number: FRAMES 1440", st.instruction.span)
+            return
+        try:
+            n = evaluate(st.args[0], d.globals, text=d.text)
+        except MopError as err:
+            errors.append(err)
+            return
+        if isinstance(n, str) or n != int(n) or n < 1:
+            error("FRAMES is a whole number of frames, at least 1", st.args[0].span)
+        elif d.frames is not None:
+            error("FRAMES is given twice", st.instruction.span)
+        else:
+            d.frames = int(n)
+        return
+    if upper in INSTRUCTIONS:
+        sig = INSTRUCTIONS[upper]
+        if upper == "LOAD":
+            return
+        counts = [len(s) for s in sig.shapes]
+        if len(st.args) not in counts:
+            error(f"{upper} takes {sig.counts} arguments ({sig.operands}), not {len(st.args)}", st.instruction.span)
+            return
+        shape = sig.shapes[counts.index(len(st.args))]
+        for arg, kind in zip(st.args, shape):
+            # Literals only: the scheduler judges every value, with these same words.
+            if kind == "number" and isinstance(arg, ast.String):
+                error(type_message(upper, "number", arg.value), arg.span)
+            elif kind == "string" and isinstance(arg, ast.Number):
+                error(type_message(upper, "string", arg.value), arg.span)
+        _check_names(d, st, upper, errors)
+        return
+    # A call.
+    routine = d.labels.get(word)
+    if routine is None:
+        if word in d.rate_items or word in d.rates:
+            error(f"'{word}' is a rate, not a routine: use it as the rate of a frame period", st.instruction.span)
+        elif word in d.global_items:
+            error(f"'{word}' is a variable, not a routine", st.instruction.span)
+        else:
+            error(f"undefined instruction or label '{word}'"
+                  + suggest(word, [*d.labels, *INSTRUCTIONS]), st.instruction.span)
+        return
+    routine.called = True
+    if len(st.args) != len(routine.params):
+        params = ", ".join(routine.params) or "none"
+        error(f"{word} takes {len(routine.params)} argument{'s' if len(routine.params) != 1 else ''} "
+              f"({params}), not {len(st.args)}", st.instruction.span)
+
+
+def _check_names(d: Definitions, st: ast.Statement, word: str, errors: list[MopError]) -> None:
+    """Object, axis and named-position literals against the loaded bodies."""
+    # With no bodies (or bodies that failed to load), the names cannot be judged.
+    if not d.scene.objects or word not in ("ROTATE", "MOVE", "POSITION", "COLOR"):
+        return
+    obj = st.args[0]
+    if not isinstance(obj, ast.String):
+        return
+    names = [o.name for o in d.scene.objects]
+    if obj.value not in names:
+        errors.append(MopError(f"unknown object '{obj.value}'" + suggest(obj.value, names), obj.span, text=d.text))
+        return
+    if word in ("ROTATE", "POSITION"):
+        axis_arg = st.args[1]
+        if not isinstance(axis_arg, ast.Number):
+            return
+        axes = d.scene.get(obj.value).axes
+        k = axis_arg.value
+        if k != int(k) or not 1 <= k <= len(axes):
+            have = f"axes 1 to {len(axes)}" if len(axes) > 1 else ("axis 1" if axes else "no axes")
+            errors.append(MopError(f"'{obj.value}' has {have}; there is no axis {k:g}", axis_arg.span, text=d.text))
+            return
+        if word == "POSITION" and isinstance(st.args[2], ast.String):
+            try:
+                d.scene._named(obj.value, int(k), st.args[2].value)
+            except MopError as err:
+                errors.append(MopError(err.message, st.args[2].span, text=d.text))

@@ -1,0 +1,74 @@
+"""The MOP compiler's front door: text in, MOTION out, every diagnostic found
+on the way — parse, check, schedule — collected and reported together."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import ast
+from .check import Definitions, check
+from .parse import parse
+from .runtime.errors import MopError, MopErrors
+from .runtime.opcodes import Instruction
+from .schedule import Schedule, schedule
+
+
+@dataclass
+class Compiled:
+    program: ast.Program
+    definitions: Definitions | None
+    schedule: Schedule | None
+    errors: list[MopError]
+
+    def instructions(self, origins: bool = False) -> list[Instruction]:
+        """The MOTION program; with `origins`, each instruction names the MOP
+        statements that made it (the bytecode's source map)."""
+        if self.errors:
+            raise MopErrors(self.errors)
+        return self.schedule.instructions(origins)
+
+
+def analyse(text: str, file: str, base: Path | None = None, relative_to: Path | None = None) -> Compiled:
+    """Everything the compiler knows of a program, and all its diagnostics;
+    never raises for bad input (the language server uses this). `file` names
+    the program in messages; LOAD paths are relative to `base` (by default the
+    file's folder); the MOTION it makes names bodies relative to `relative_to`
+    (by default `base`: where the output will be read from)."""
+    base = base if base is not None else Path(file).parent
+    program, errors = parse(text, file)
+    definitions, check_errors = check(program, base)
+    errors.extend(check_errors)
+    # Without its bodies the film cannot be run: the loader's errors say why.
+    result = schedule(definitions, errors, relative_to if relative_to is not None else base) \
+        if definitions.bodies_ok else None
+    # The checker and the scheduler may each find the same problem: report it once.
+    unique = {(e.span, e.message): e for e in errors}
+    errors = sorted(unique.values(),
+                    key=lambda e: (e.span.file, e.span.line, e.span.col) if e.span else ("", 0, 0))
+    return Compiled(program, definitions, result, errors)
+
+
+def read_program(path: str | os.PathLike) -> str:
+    try:
+        data = Path(path).read_bytes()
+    except OSError as err:
+        raise MopError(f"cannot read '{path}': {err.strerror or err}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        line = data[:err.start].count(b"\n") + 1
+        col = err.start - (data.rfind(b"\n", 0, err.start) + 1) + 1
+        from .runtime.errors import Span
+        raise MopError("the file is not UTF-8 text", Span(str(path), line, col),
+                       text=data.decode("utf-8", errors="replace")) from None
+
+
+def compile_file(path: str | os.PathLike, relative_to: Path | None = None) -> Compiled:
+    """Compile a `.mop` file; raises MopErrors with every diagnostic if any."""
+    text = read_program(path)
+    result = analyse(text, str(path), relative_to=relative_to)
+    if result.errors:
+        raise MopErrors(result.errors)
+    return result

@@ -1,0 +1,155 @@
+"""Evaluating MOP expressions — by the compiler itself, never by Python's eval.
+
+Values are numbers (float) or strings. One evaluator serves both scalars (the
+arguments of statements) and numpy arrays of T (RATE formulas), by the library
+of functions it is given."""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, Mapping
+
+import numpy as np
+
+from . import ast
+from .runtime.errors import MopError
+
+Value = float | str
+
+# Names every program can use without binding them.
+CONSTANTS = {"PI": math.pi}
+# Functions of numbers: name → (least, most arguments).
+ARITY = {"SIN": (1, 1), "COS": (1, 1), "TAN": (1, 1), "SQRT": (1, 1), "ABS": (1, 1),
+         "MIN": (1, None), "MAX": (1, None), "ANGLE": (2, 2), "TOGO": (3, 3)}
+# The queries of the compile-time pose: ANGLE("OBJ", axis), TOGO("OBJ", axis, "NAME").
+QUERIES = frozenset({"ANGLE", "TOGO"})
+
+SCALAR = {
+    "SIN": math.sin, "COS": math.cos, "TAN": math.tan, "ABS": abs,
+    "SQRT": lambda x: math.sqrt(x) if x >= 0 else math.nan,
+    "MIN": min, "MAX": max,
+}
+VECTOR = {
+    "SIN": np.sin, "COS": np.cos, "TAN": np.tan, "ABS": np.abs, "SQRT": np.sqrt,
+    "MIN": lambda *a: np.minimum.reduce(np.broadcast_arrays(*a)),
+    "MAX": lambda *a: np.maximum.reduce(np.broadcast_arrays(*a)),
+}
+
+Query = Callable[[str, tuple, ast.Func], float]
+
+
+class Poisoned(Exception):
+    """A name whose own definition failed (and was reported there): whatever
+    uses it is dropped without a second, confusing error."""
+
+
+def poisoned():
+    raise Poisoned()
+
+
+class Unbound(MopError):
+    """A variable with no value here: the caller decides what that means."""
+
+
+def variables(expr: ast.Expr):
+    """Every variable an expression uses, in order of appearance."""
+    if isinstance(expr, ast.Var):
+        yield expr
+    elif isinstance(expr, ast.Func):
+        for a in expr.args:
+            yield from variables(a)
+    elif isinstance(expr, ast.Unary):
+        yield from variables(expr.operand)
+    elif isinstance(expr, ast.Binary):
+        yield from variables(expr.left)
+        yield from variables(expr.right)
+
+
+def uses_query(expr: ast.Expr) -> bool:
+    if isinstance(expr, ast.Func):
+        return expr.name in QUERIES or any(uses_query(a) for a in expr.args)
+    if isinstance(expr, ast.Unary):
+        return uses_query(expr.operand)
+    if isinstance(expr, ast.Binary):
+        return uses_query(expr.left) or uses_query(expr.right)
+    return False
+
+
+def evaluate(expr: ast.Expr, env: Mapping[str, object], query: Query | None = None, *,
+             vector: bool = False, text: str | None = None):
+    """The value of `expr` where names are looked up in `env` (a value, or a
+    zero-argument callable giving one: a call's argument, evaluated where it is
+    used). `query` answers ANGLE and TOGO; without one they are an error."""
+    lib = VECTOR if vector else SCALAR
+
+    def err(message: str, node) -> MopError:
+        return MopError(message, node.span, text=text)
+
+    def number(value, node):
+        if isinstance(value, str):
+            raise err(f"a string (\"{value}\") cannot be used in arithmetic", node)
+        return value
+
+    def ev(e):
+        if isinstance(e, ast.Number):
+            return e.value
+        if isinstance(e, ast.String):
+            return e.value
+        if isinstance(e, ast.Var):
+            if e.name in env:
+                v = env[e.name]
+                return v() if callable(v) else v
+            if e.name in CONSTANTS:
+                return CONSTANTS[e.name]
+            raise Unbound(f"'{e.name}' has no value here", e.span, text=text)
+        if isinstance(e, ast.Unary):
+            v = number(ev(e.operand), e.operand)
+            return -v if e.op == "-" else v
+        if isinstance(e, ast.Binary):
+            a = number(ev(e.left), e.left)
+            b = number(ev(e.right), e.right)
+            if e.op == "+":
+                return a + b
+            if e.op == "-":
+                return a - b
+            if e.op == "*":
+                return a * b
+            if e.op == "/":
+                if not vector and b == 0:
+                    raise err("division by zero", e.right)
+                return a / b
+            if not vector:
+                try:
+                    result = a ** b
+                except (OverflowError, ZeroDivisionError):
+                    raise err("the power is too large or divides by zero", e) from None
+                if isinstance(result, complex):
+                    raise err("a negative number to a fractional power has no real value", e)
+                return result
+            return np.power(a, b)
+        if isinstance(e, ast.Func):
+            if e.name not in ARITY:
+                raise MopError(f"unknown function '{e.name}'", e.name_span, text=text)
+            least, most = ARITY[e.name]
+            if len(e.args) < least or (most is not None and len(e.args) > most):
+                want = str(least) if least == most else f"at least {least}"
+                raise err(f"{e.name} takes {want} argument{'s' if want != '1' else ''}", e)
+            if e.name in QUERIES:
+                if query is None:
+                    raise err(f"{e.name} asks where an object is, which is not known here", e)
+                return query(e.name, tuple(ev(a) for a in e.args), e)
+            args = [number(ev(a), a) for a in e.args]
+            result = lib[e.name](*args)
+            if not vector and isinstance(result, float) and math.isnan(result):
+                raise err(f"{e.name} has no value for {', '.join(f'{a:g}' for a in args)}", e)
+            return result
+        raise TypeError(f"not an expression: {e!r}")
+
+    try:
+        with np.errstate(all="ignore"):
+            value = ev(expr)
+    except OverflowError:
+        raise err("the number is too large", expr) from None
+    if not vector and isinstance(value, float) and not math.isfinite(value):
+        raise err("the value is not a finite number", expr)
+    return value

@@ -1,0 +1,144 @@
+"""Rates of change and the integration rule of DESIGN §5.
+
+A rate r(T) on 0 ≤ T ≤ 1 says how fast a change happens over its frame period.
+What is applied on frame i of n is the total times the growth of the
+normalised cumulative area C(t) = ∫₀ᵗ r / ∫₀¹ r over that frame:
+
+    change_i = A · (C(i/n) − C((i−1)/n)),   i = 1..n
+
+computed as differences of one array of cumulative values, so the n changes
+add up to A (C(1) is exactly 1), with no drift from accumulating.
+
+Built-in rates have closed-form areas; a TABLE is piecewise linear, integrated
+exactly; a RATE formula is integrated by Gauss–Legendre quadrature on each
+frame's interval."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+
+class RateError(ValueError):
+    """A rate that cannot be used: negative somewhere, or with no area."""
+
+
+@dataclass(frozen=True)
+class Rate:
+    """A rate by its cumulative area: `cumulative(t)` is C(t) for an array of t
+    in [0, 1], with C(0) = 0 and C(1) = 1."""
+
+    name: str
+    cumulative: Callable[[np.ndarray], np.ndarray]
+
+    def fractions(self, n: int) -> np.ndarray:
+        """C(i/n) for i = 0..n, with the ends exact."""
+        c = self.cumulative(np.arange(n + 1) / n)
+        c[0], c[-1] = 0.0, 1.0
+        return c
+
+    def changes(self, total: float, n: int) -> np.ndarray:
+        """The change on each of n frames for a total change `total`."""
+        c = total * self.fractions(n)
+        return np.diff(c)
+
+    def curve(self, samples: int) -> np.ndarray:
+        """The rate itself, r(t)/max r, at `samples` evenly spaced times (for
+        sparklines and hovers): the slope of C."""
+        c = self.fractions(samples * 8)
+        r = np.diff(c).reshape(samples, 8).sum(axis=1)
+        top = r.max()
+        return r / top if top > 0 else r
+
+
+def _clip01(c: np.ndarray) -> np.ndarray:
+    return np.clip(c, 0.0, 1.0)
+
+
+LINEAR = Rate("LINEAR", lambda t: np.asarray(t, dtype=float).copy())
+SINE = Rate("SINE", lambda t: _clip01((1.0 - np.cos(np.pi * np.asarray(t, dtype=float))) / 2.0))
+SLOWIN = Rate("SLOWIN", lambda t: np.asarray(t, dtype=float) ** 2)
+SLOWOUT = Rate("SLOWOUT", lambda t: (lambda t: t * (2.0 - t))(np.asarray(t, dtype=float)))
+BUILTIN: dict[str, Rate] = {r.name: r for r in (LINEAR, SINE, SLOWIN, SLOWOUT)}
+
+
+def table_rate(name: str, values: list[float]) -> Rate:
+    """An empirical rate: samples at equally spaced times over the period,
+    linear between samples (a single value is a constant rate)."""
+    v = np.asarray(values, dtype=float)
+    if v.size == 0:
+        raise RateError("a TABLE needs at least one value")
+    if not np.all(np.isfinite(v)):
+        raise RateError("TABLE values must be finite")
+    if np.any(v < 0):
+        k = int(np.argmax(v < 0))
+        raise RateError(f"a rate must not be negative: value {k + 1} is {values[k]:g}")
+    if v.size == 1:
+        if v[0] <= 0:
+            raise RateError("a rate needs a positive area: every value is zero")
+        return Rate(name, LINEAR.cumulative)
+    m = v.size - 1
+    h = 1.0 / m
+    # Area of each trapezoid, then the running total at each sample.
+    seg = (v[:-1] + v[1:]) * h / 2.0
+    total = float(seg.sum())
+    if total <= 0:
+        raise RateError("a rate needs a positive area: every value is zero")
+    at = np.concatenate([[0.0], np.cumsum(seg)])
+
+    def cumulative(t: np.ndarray) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        k = np.minimum((t * m).astype(np.int64), m - 1)
+        u = t - k * h  # time into segment k
+        slope = (v[k + 1] - v[k]) / h
+        area = at[k] + v[k] * u + slope * u * u / 2.0
+        return _clip01(area / total)
+
+    return Rate(name, cumulative)
+
+
+# Gauss–Legendre nodes on [0, 1]: exact for polynomials of degree ≤ 15 on each
+# frame's interval, and far below a frame's worth of error for smooth formulas.
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+_GL_X = (_GL_X + 1.0) / 2.0
+_GL_W = _GL_W / 2.0
+# Where a formula rate is checked for being negative, besides the quadrature nodes.
+_CHECK_POINTS = np.linspace(0.0, 1.0, 1025)
+
+
+def formula_rate(name: str, r: Callable[[np.ndarray], np.ndarray]) -> Rate:
+    """A rate given by a formula in T, vectorised: `r(T)` takes an array."""
+    def evaluate(t: np.ndarray) -> np.ndarray:
+        with np.errstate(all="ignore"):
+            y = np.broadcast_to(np.asarray(r(t), dtype=float), t.shape)
+        return y
+
+    probe = evaluate(_CHECK_POINTS)
+    if not np.all(np.isfinite(probe)):
+        k = int(np.argmax(~np.isfinite(probe)))
+        raise RateError(f"the rate is not a finite number at T = {_CHECK_POINTS[k]:g}")
+    if np.any(probe < -1e-12):
+        k = int(np.argmax(probe < -1e-12))
+        raise RateError(f"a rate must not be negative: it is {probe[k]:.4g} at T = {_CHECK_POINTS[k]:g}")
+
+    def cumulative(t: np.ndarray) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        a, b = t[:-1], t[1:]
+        nodes = a[:, None] + (b - a)[:, None] * _GL_X[None, :]
+        y = np.maximum(evaluate(nodes.ravel()).reshape(nodes.shape), 0.0)
+        seg = (y @ _GL_W) * (b - a)
+        area = np.concatenate([[0.0], np.cumsum(seg)])
+        if not np.all(np.isfinite(area)):
+            raise RateError("the rate is not a finite number over the period")
+        if area[-1] <= 0:
+            raise RateError("a rate needs a positive area")
+        return _clip01(area / area[-1])
+
+    # The area over the whole period, checked once here rather than at every use.
+    whole = cumulative(np.linspace(0.0, 1.0, 257))
+    if not math.isfinite(whole[-1]):
+        raise RateError("the rate is not a finite number over the period")
+    return Rate(name, cumulative)

@@ -1,0 +1,520 @@
+"""The scheduler: the paper's frame loop, run at compile time.
+
+It starts from the known list, expands calls into instances of routines
+(binding declared or implicit parameters and FIRST/LAST, members without a
+period taking the caller's period and rate, recursion bounded), and sweeps the
+instances by their frame intervals — never testing every statement on every
+frame. Each instance's arguments are evaluated at the start of its period
+against the compile-time pose, so POSITION and the ANGLE()/TOGO() queries see
+where the objects are then.
+
+What one frame changes is merged per (object, axis) and written in canonical
+order (object, then instruction, then axis), then DISPLAY. Nothing depends on
+the order of the program's statements: contributions are added in an order
+fixed by what they are, not where they were written."""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import ast
+from .check import INSTRUCTIONS, Definitions, suggest, type_message
+from .expr import Poisoned, evaluate, uses_query, variables
+from .rates import LINEAR, Rate
+from .runtime import opcodes as oc
+from .runtime.camera import CameraSpec, resolve_camera
+from .runtime.errors import MopError
+from .runtime.opcodes import Instruction, SourceLoc
+
+MAX_DEPTH = 1000  # calls within calls; deeper is runaway recursion
+MAX_INSTANCES = 1_000_000
+MAX_FRAMES = 10_000_000
+
+_OP = {m: oc.BY_MNEMONIC[m] for m in oc.MNEMONICS}
+_ROTATE, _MOVE, _DISPLAY, _CAMERA10 = _OP["ROTATE"][0], _OP["MOVE"][0], _OP["DISPLAY"][0], _OP["CAMERA"][2]
+# The settings a statement applies at the first frame of its period (or at set-up).
+_SETTINGS = ("RESOLUTION", "BACKGROUND", "INTENSITY", "AMBIENT", "LIGHT", "CLIP", "SHADING", "COLOR")
+
+
+@dataclass
+class Instance:
+    """One statement made to run: by being known, or by a call (the chain of
+    call statements that made it, outermost first)."""
+
+    statement: ast.Statement
+    env: dict
+    start: int | None  # None: set-up, before frame 1
+    end: int | None
+    rate: Rate
+    calls: tuple[ast.Statement, ...]
+    total: object = None  # what it changes in all, once it has run (for hovers and the action map)
+
+    @property
+    def frames(self) -> int:
+        return 0 if self.start is None else self.end - self.start + 1
+
+
+@dataclass
+class Schedule:
+    """The compiled film, before it is written out as MOTION."""
+
+    frames: int
+    instances: list[Instance]
+    setup: list[Instruction]
+    rot: np.ndarray  # (slots, frames + 1): the merged change of each axis on each frame
+    mov: np.ndarray  # (objects, frames + 1, 3)
+    events: dict[int, list[Instruction]]  # frame → settings and camera, in opcode order
+    slot_names: list[tuple[str, int]]  # slot → (object, axis number)
+    object_slots: list[list[int]]  # object index → its rotation slots, by axis number
+    object_names: list[str]
+
+    def instructions(self, origins: bool = False) -> list[Instruction]:
+        """The MOTION program: set-up, then for each frame its changes and DISPLAY."""
+        where = self._origins() if origins else None
+        out = list(self.setup) if origins else _bare(self.setup)
+        rot, mov = self.rot, self.mov
+        # The frames and targets that change at all, found for all frames at once.
+        rot_frames = [np.flatnonzero(rot[:, f]).tolist() for f in range(self.frames + 1)] if rot.size else None
+        mov_any = np.any(mov != 0.0, axis=2) if mov.size else None
+        rot_l = rot.T.tolist() if rot.size else None
+        mov_l = mov.tolist() if mov.size else None
+        slot_obj = [self.object_names.index(n) for n, _ in self.slot_names]
+        for f in range(1, self.frames + 1):
+            changed = set(slot_obj[s] for s in rot_frames[f]) if rot_frames else set()
+            if mov_any is not None:
+                changed.update(np.flatnonzero(mov_any[:, f]).tolist())
+            for o in sorted(changed):
+                for s in self.object_slots[o]:
+                    delta = rot_l[f][s]
+                    if delta != 0.0:
+                        name, k = self.slot_names[s]
+                        out.append(Instruction(_ROTATE, (name, k, delta),
+                                               where.get(("R", s, f), ()) if where else ()))
+                if mov_l is not None:
+                    d = mov_l[o][f]
+                    if d[0] != 0.0 or d[1] != 0.0 or d[2] != 0.0:
+                        out.append(Instruction(_MOVE, (self.object_names[o], *d),
+                                               where.get(("M", o, f), ()) if where else ()))
+            ev = self.events.get(f, ())
+            out.extend(ev if origins else _bare(ev))
+            out.append(Instruction(_DISPLAY, ()))
+        if self.frames == 0:
+            out.append(Instruction(_DISPLAY, ()))
+        return out
+
+    def _origins(self) -> dict:
+        """(kind, target, frame) → the statements whose instances changed it."""
+        where: dict = {}
+        slot_of = {nk: s for s, nk in enumerate(self.slot_names)}
+        for inst in self.instances:
+            if inst.start is None or not isinstance(inst.total, tuple):
+                continue
+            kind, target = inst.total[0], inst.total[1]
+            if kind not in ("R", "M"):
+                continue  # settings carry their origin with them
+            key = ("R", slot_of[target]) if kind == "R" else ("M", self.object_names.index(target))
+            loc = _loc(inst.statement)
+            for f in range(inst.start, min(inst.end, self.frames) + 1):
+                where.setdefault((*key, f), []).append(loc)
+        return {k: tuple(sorted(set(v), key=lambda l: (l.line, l.col))) for k, v in where.items()}
+
+
+class _Reported(Exception):
+    """A problem the checker has already reported: the instance is dropped."""
+
+
+def _loc(st: ast.Statement) -> SourceLoc:
+    return SourceLoc(st.span.file, st.span.line, st.span.col)
+
+
+class _Scheduler:
+    def __init__(self, d: Definitions, errors: list[MopError], relative_to: Path):
+        self.d = d
+        self.errors = errors
+        self.seen: set = set()
+        self.relative_to = relative_to
+        scene = d.scene
+        self.scene = scene
+        self.slot_names = [(o.name, a.number) for o in scene.objects for a in o.axes]
+        self.object_slots = [[a.slot for a in o.axes] for o in scene.objects]
+        self.object_names = [o.name for o in scene.objects]
+        self.object_index = {n: i for i, n in enumerate(self.object_names)}
+        self.angles_before = None  # (slot, frame) → angle at the end of frame − 1, during the sweep
+
+    # -- diagnostics, each reported once however many instances hit it
+
+    def error(self, err: MopError) -> None:
+        key = (err.span, err.message)
+        if key not in self.seen:
+            self.seen.add(key)
+            self.errors.append(err)
+
+    def _from_call(self, err: MopError, calls: tuple) -> MopError:
+        """Inside a routine, say which call gave the values that went wrong."""
+        if not calls or err.span is None or err.span.line == calls[-1].span.line:
+            return err
+        call = calls[-1]
+        return MopError(f"{err.message} (in {call.instruction.text} called at line {call.span.line})",
+                        err.span, text=err.text)
+
+    def fail(self, message: str, node) -> MopError:
+        return MopError(message, node.span, text=self.d.text)
+
+    # -- expansion of the known list into instances
+
+    def _period(self, period: ast.Period | None, env: dict, inherited):
+        if period is None:
+            return inherited
+        bounds = []
+        for e in (period.start, period.end):
+            v = evaluate(e, env, text=self.d.text)
+            if isinstance(v, str):
+                raise self.fail("a frame number is a number, not a string", e)
+            if abs(v - round(v)) > 1e-9:
+                raise self.fail(f"frame numbers are whole numbers, not {v:g}", e)
+            bounds.append(int(round(v)))
+        start, end = bounds
+        if start < 1 and end >= start:
+            raise self.fail(f"frames are counted from 1; this period starts at frame {start}", period.start)
+        if end > MAX_FRAMES:
+            raise self.fail(f"a film has at most {MAX_FRAMES} frames", period.end)
+        rate = self.d.rates.get(period.rate.text) if period.rate is not None else LINEAR
+        if rate is None:
+            raise _Reported()
+        return (start, end, rate)
+
+    def expand(self) -> list[Instance]:
+        instances: list[Instance] = []
+        work = [(item, dict(self.d.globals), None, 0, ()) for item in self.d.known]
+        while work:
+            item, env, inherited, depth, calls = work.pop()
+            try:
+                period = self._period(item.period, env, inherited)
+            except (_Reported, Poisoned):
+                continue
+            except MopError as err:
+                self.error(self._from_call(err, calls))
+                continue
+            if period is not None and period[0] > period[1]:
+                continue  # an empty period: the instance is not made
+            if isinstance(item, ast.Group):
+                work.extend((m, env, period, depth, calls) for m in reversed(item.members)
+                            if not isinstance(m, ast.Assign))
+                continue
+            word = item.instruction.text
+            if word.upper() in INSTRUCTIONS:
+                if word.upper() in ("TABLE", "RATE", "FRAMES", "LOAD"):
+                    continue  # definitions, done by the checker
+                start, end, rate = period if period else (None, None, LINEAR)
+                instances.append(Instance(item, env, start, end, rate, calls))
+                if len(instances) > MAX_INSTANCES:
+                    self.error(self.fail(f"the program makes more than {MAX_INSTANCES} instances; "
+                                         "is a routine calling itself without end?", item))
+                    break
+                continue
+            routine = self.d.labels.get(word)
+            if routine is None or len(item.args) != len(routine.params):
+                continue  # reported by the checker
+            if depth >= MAX_DEPTH:
+                self.error(self.fail(f"runaway recursion: calls of {word} nest more than {MAX_DEPTH} deep; "
+                                     "a routine that calls itself needs a frame period that runs out", item))
+                continue
+            callee = dict(self.d.globals)
+            try:
+                for name, arg in zip(routine.params, item.args):
+                    callee[name] = self._argument(arg, env)
+            except Poisoned:
+                continue
+            except MopError as err:
+                self.error(self._from_call(err, calls))
+                continue
+            if period is not None:
+                callee["FIRST"], callee["LAST"] = float(period[0]), float(period[1])
+            work.append((routine.item, callee, period, depth + 1, (*calls, item)))
+        return instances
+
+    def _argument(self, arg: ast.Expr, env: dict):
+        """A call's argument: its value now, or — when it asks where an object
+        is — a thunk evaluated where the routine uses it."""
+        if uses_query(arg) or any(callable(env.get(v.name)) for v in variables(arg)):
+            return lambda: evaluate(arg, env, self.query, text=self.d.text)
+        return evaluate(arg, env, text=self.d.text)
+
+    # -- the compile-time pose
+
+    def query(self, name: str, args: tuple, node: ast.Func) -> float:
+        obj, axis = args[0], args[1]
+        if not isinstance(obj, str):
+            raise self.fail(f"{name} needs an object name in quotes first", node)
+        if isinstance(axis, str) or axis != int(axis):
+            raise self.fail(f"{name} needs a whole axis number second", node)
+        try:
+            slot = self.scene._axis(obj, int(axis)).slot
+            target = self.scene._named(obj, int(axis), args[2]) if name == "TOGO" else 0.0
+        except MopError as err:
+            raise self.fail(err.message, node) from None
+        now = self.angles_before(slot)
+        return target - now if name == "TOGO" else now
+
+    # -- the sweep
+
+    def run(self) -> Schedule:
+        instances = self.expand()
+        last = max((i.end for i in instances if i.start is not None), default=0)
+        frames = self.d.frames if self.d.frames is not None else last
+        n_slots, n_obj = len(self.slot_names), len(self.object_names)
+        rot = np.zeros((n_slots, frames + 1))
+        mov = np.zeros((n_obj, frames + 1, 3))
+        setup_rot = np.zeros(n_slots)
+        setup_mov = np.zeros((n_obj, 3))
+        events: dict[int, dict[str, tuple]] = {}
+        setup_settings: dict[str, tuple] = {}
+
+        setup = [i for i in instances if i.start is None]
+        timed = [i for i in instances if i.start is not None and i.start <= frames]
+        cameras = [i for i in timed if i.statement.instruction.text.upper() == "CAMERA"]
+        timed = [i for i in timed if i.statement.instruction.text.upper() != "CAMERA"]
+
+        # Set-up: everything asks about the rest pose, then all is applied.
+        self.angles_before = lambda slot: 0.0
+        contributions = []
+        for inst in setup:
+            c = self._activate(inst)
+            if c is not None:
+                contributions.append((inst, c))
+        for inst, (kind, target, value) in sorted(contributions, key=lambda ic: _key(ic[0], ic[1])):
+            if kind == "R":
+                setup_rot[target] += value
+            elif kind == "M":
+                setup_mov[target] += value
+            else:
+                self._setting(setup_settings, kind, (target, value), inst, "at set-up")
+
+        # Timed instances: those that ask nothing of the pose first, then the
+        # rest in order of their start, each group seeing the frames before it.
+        pure = [i for i in timed if not self._asks(i)]
+        asking = sorted((i for i in timed if self._asks(i)), key=lambda i: i.start)
+
+        def apply(batch):
+            done = []
+            for inst in batch:
+                c = self._activate(inst)
+                if c is not None:
+                    done.append((inst, c))
+            for inst, (kind, target, value) in sorted(done, key=lambda ic: _key(ic[0], ic[1])):
+                if kind in ("R", "M"):
+                    n = inst.frames
+                    stop = min(inst.end, frames)
+                    cut = stop - inst.start + 1
+                    if kind == "R":
+                        rot[target, inst.start:stop + 1] += inst.rate.changes(value, n)[:cut]
+                    else:
+                        for axis in range(3):
+                            mov[target, inst.start:stop + 1, axis] += inst.rate.changes(value[axis], n)[:cut]
+                else:
+                    self._setting(events.setdefault(inst.start, {}), kind, (target, value), inst, f"at frame {inst.start}")
+
+        apply(pure)
+        i = 0
+        while i < len(asking):
+            j = i
+            while j < len(asking) and asking[j].start == asking[i].start:
+                j += 1
+            start = asking[i].start
+            self.angles_before = lambda slot, s=start: float(setup_rot[slot] + rot[slot, 1:s].sum())
+            apply(asking[i:j])
+            i = j
+
+        setup_instr = self._setup_instructions(setup_settings, setup_rot, setup_mov)
+        event_instr = {f: _ordered(ev) for f, ev in events.items()}
+        self._cameras(cameras, setup_settings, event_instr, setup_rot, setup_mov, rot, mov, frames)
+        return Schedule(frames, instances, setup_instr, rot, mov, event_instr, self.slot_names,
+                        self.object_slots, self.object_names)
+
+    def _asks(self, inst: Instance) -> bool:
+        st = inst.statement
+        if st.instruction.text.upper() == "POSITION":
+            return True
+        return any(uses_query(a) or any(callable(inst.env.get(v.name)) for v in variables(a)) for a in st.args)
+
+    def _activate(self, inst: Instance):
+        """Evaluate an instance's arguments at the start of its period: what it
+        changes, as (kind, target, total) — kind "R" an axis slot, "M" an
+        object's translation, else a setting's word and its operands."""
+        st = inst.statement
+        word = st.instruction.text.upper()
+        env = dict(inst.env)
+        if inst.start is not None:
+            env.setdefault("FIRST", float(inst.start))
+            env.setdefault("LAST", float(inst.end))
+        try:
+            args = [evaluate(a, env, self.query, text=self.d.text) for a in st.args]
+            sig = INSTRUCTIONS[word]
+            counts = [len(s) for s in sig.shapes]
+            if len(args) not in counts:
+                return None  # reported by the checker
+            shape = sig.shapes[counts.index(len(args))]
+            for a, node, kind in zip(args, st.args, shape):
+                if (kind == "number") == isinstance(a, str):
+                    raise self.fail(type_message(word, kind, a), node)
+            result = self._change(word, args, st, inst)
+        except Poisoned:
+            return None
+        except MopError as err:
+            self.error(self._from_call(err, inst.calls))
+            return None
+        inst.total = result
+        if result[0] == "R":
+            inst.total = ("R", self.slot_names[result[1]], result[2])
+        elif result[0] == "M":
+            inst.total = ("M", self.object_names[result[1]], result[2])
+        return result
+
+    def _object(self, name: str, node) -> int:
+        if name not in self.object_index:
+            raise self.fail(f"unknown object '{name}'" + suggest(name, self.object_names), node)
+        return self.object_index[name]
+
+    def _axis_slot(self, name: str, k: float, node_obj, node_axis) -> int:
+        o = self._object(name, node_obj)
+        axes = self.object_slots[o]
+        if k != int(k) or not 1 <= k <= len(axes):
+            have = f"axes 1 to {len(axes)}" if len(axes) > 1 else ("axis 1" if axes else "no axes")
+            raise self.fail(f"'{name}' has {have}; there is no axis {k:g}", node_axis)
+        return axes[int(k) - 1]
+
+    def _change(self, word: str, args: list, st: ast.Statement, inst: Instance):
+        a = st.args
+        if word == "ROTATE":
+            return ("R", self._axis_slot(args[0], args[1], a[0], a[1]), float(args[2]))
+        if word == "POSITION":
+            slot = self._axis_slot(args[0], args[1], a[0], a[1])
+            try:
+                target = self.scene._named(args[0], int(args[1]), args[2])
+            except MopError as err:
+                raise self.fail(err.message, a[2]) from None
+            return ("R", slot, target - self.angles_before(slot))
+        if word == "MOVE":
+            return ("M", self._object(args[0], a[0]), np.array(args[1:4], dtype=float))
+        if word == "COLOR":
+            self._object(args[0], a[0])
+        if word == "SHADING":
+            mode = args[0].upper()
+            if mode not in oc.SHADING_MODES:
+                raise self.fail("SHADING is \"SMOOTH\", \"FLAT\" or \"WIRE\"", a[0])
+            args = [oc.SHADING_MODES.index(mode)]
+        if word == "RESOLUTION":
+            if any(v != int(v) for v in args):
+                raise self.fail("a RESOLUTION is whole numbers of pixels", st.instruction)
+            args = [int(v) for v in args]
+        if word == "CAMERA":
+            ops = _OP["CAMERA"]
+            op = next(o for o in ops if len(o.operands) == len(args))
+        else:
+            op = _OP[word][0]
+        args = tuple(float(v) if isinstance(v, float) else v for v in args)
+        problem = oc.check_operands(op, args)
+        if problem:
+            raise self.fail(problem, st)
+        return (word, op, args)
+
+    def _setting(self, into: dict, word: str, value, inst: Instance, when: str) -> None:
+        op, args = value
+        key = (word, args[0]) if word == "COLOR" else word
+        if key in into and into[key][1] != args:
+            other = into[key][2]
+            self.error(self.fail(f"two {word} settings {when} disagree (the other is at line "
+                                 f"{other.span.line}); which one wins would depend on their order", inst.statement))
+            return
+        into[key] = (op, args, inst.statement)
+
+    def _setup_instructions(self, settings, setup_rot, setup_mov) -> list[Instruction]:
+        out = []
+        for path, _ in sorted(self.d.loads, key=lambda ps: str(ps[0])):
+            rel = os.path.relpath(path, self.relative_to)
+            out.append(Instruction(_OP["LOAD"][0], (Path(rel).as_posix(),)))
+        out.extend(_ordered(settings))
+        for o, slots in enumerate(self.object_slots):
+            for s in slots:
+                if setup_rot[s] != 0.0:
+                    out.append(Instruction(_ROTATE, (*self.slot_names[s], float(setup_rot[s]))))
+            if np.any(setup_mov[o] != 0.0):
+                out.append(Instruction(_MOVE, (self.object_names[o], *map(float, setup_mov[o]))))
+        return out
+
+    def _cameras(self, cameras, setup_settings, events, setup_rot, setup_mov, rot, mov, frames) -> None:
+        """CAMERA over a period moves the camera from where it is to where the
+        statement says, at the statement's rate; periods must not overlap."""
+        if not cameras:
+            return
+        done = [i for i in cameras if self._activate(i) is not None]
+        done.sort(key=lambda i: (i.start, i.end))
+        for a, b in zip(done, done[1:]):
+            if b.start <= a.end:
+                self.error(self.fail(f"two CAMERA moves overlap at frame {b.start} (the other is at line "
+                                     f"{a.statement.span.line})", b.statement))
+                return
+        current = self._first_camera(setup_settings, setup_rot, setup_mov, rot, mov, frames)
+        for inst in done:
+            args = inst.total[2]
+            target = CameraSpec(tuple(args[0:3]), tuple(args[3:6]), *(args[6:7] or (current.fov,)),
+                                *((tuple(args[7:10]),) if len(args) == 10 else (current.up,)))
+            start = np.array([*current.eye, *current.center, current.fov, *current.up])
+            goal = np.array([*target.eye, *target.center, target.fov, *target.up])
+            fractions = inst.rate.fractions(inst.frames)
+            for i, f in enumerate(range(inst.start, min(inst.end, frames) + 1), start=1):
+                v = start + (goal - start) * fractions[i]
+                events.setdefault(f, []).append(Instruction(_CAMERA10, tuple(float(x) for x in v),
+                                                            (_loc(inst.statement),)))
+            current = target
+        for f in events:
+            events[f].sort(key=lambda ins: ins.op.code)
+
+    def _first_camera(self, setup_settings, setup_rot, setup_mov, rot, mov, frames) -> CameraSpec:
+        """The camera of frame 1: a set-up CAMERA, or the default that frames
+        the scene as it is at frame 1 (the VM makes the same one)."""
+        if "CAMERA" in setup_settings:
+            a = setup_settings["CAMERA"][1]
+            return CameraSpec(tuple(a[0:3]), tuple(a[3:6]), *(a[6:7] or (30.0,)),
+                              *((tuple(a[7:10]),) if len(a) == 10 else ()))
+        res = setup_settings.get("RESOLUTION", (None, (640, 480)))[1]
+        scene = self.scene
+        saved = scene.copy_state()
+        try:
+            scene.axis_angles[:] = setup_rot + (rot[:, 1] if frames >= 1 else 0.0)
+            scene.translations[:] = setup_mov + (mov[:, 1] if frames >= 1 else 0.0)
+            scene._pose = None
+            lo, hi = scene.bounds() if scene.objects else (np.zeros(3), np.zeros(3))
+        finally:
+            scene.restore_state(saved)
+        cam = resolve_camera(None, None, res[0], res[1], lo, hi)
+        return CameraSpec(cam.eye, cam.center, cam.fov, cam.up)
+
+
+def _key(inst: Instance, change) -> tuple:
+    """The order contributions are added in: by what they are, never by where
+    they were written, so that shuffling statements changes no bit."""
+    kind, target, value = change
+    if kind in ("R", "M"):
+        total = tuple(np.atleast_1d(value).tolist())
+        return (0, inst.start or 0, inst.end or 0, kind, target, inst.rate.name, total)
+    return (1, inst.start or 0, kind, str(value))
+
+
+def _ordered(settings: dict) -> list[Instruction]:
+    return [Instruction(op, args, (_loc(st),)) for op, args, st in
+            sorted(settings.values(), key=lambda v: (v[0].code, v[1]))]
+
+
+def _bare(instructions) -> list[Instruction]:
+    return [Instruction(i.op, i.args) for i in instructions]
+
+
+def schedule(d: Definitions, errors: list[MopError], relative_to: Path | None = None) -> Schedule:
+    base = relative_to if relative_to is not None else Path(d.file).parent
+    return _Scheduler(d, errors, base).run()

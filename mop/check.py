@@ -62,6 +62,7 @@ NOT_IN_MOP = {
     "WHERE": "WHERE is a teletype query; ANGLE() and TOGO() work in expressions",
 }
 RESERVED = frozenset(INSTRUCTIONS) | {"BEGIN", "END"} | frozenset(NOT_IN_MOP)
+MAX_FRAMES = 1_000_000  # eleven and a half hours of film at 24 frames a second
 # Bound by a call with a frame period, never by a global.
 FRAME_NAMES = ("FIRST", "LAST")
 
@@ -406,8 +407,8 @@ def _check_statement(d: Definitions, st: ast.Statement, errors: list[MopError]) 
         except MopError as err:
             errors.append(err)
             return
-        if isinstance(n, str) or n != int(n) or n < 1:
-            error("FRAMES is a whole number of frames, at least 1", st.args[0].span)
+        if isinstance(n, str) or n != int(n) or not 1 <= n <= MAX_FRAMES:
+            error(f"FRAMES is a whole number of frames, from 1 to {MAX_FRAMES}", st.args[0].span)
         elif d.frames is not None:
             error("FRAMES is given twice", st.instruction.span)
         else:

@@ -115,7 +115,9 @@ def evaluate(expr: ast.Expr, env: Mapping[str, object], query: Query | None = No
             if e.op == "*":
                 return a * b
             if e.op == "/":
-                if not vector and b == 0:
+                if vector:
+                    return np.divide(a, b, dtype=float)
+                if b == 0:
                     raise err("division by zero", e.right)
                 return a / b
             if not vector:
@@ -126,7 +128,7 @@ def evaluate(expr: ast.Expr, env: Mapping[str, object], query: Query | None = No
                 if isinstance(result, complex):
                     raise err("a negative number to a fractional power has no real value", e)
                 return result
-            return np.power(a, b)
+            return np.power(np.asarray(a, dtype=float), b)
         if isinstance(e, ast.Func):
             if e.name not in ARITY:
                 raise MopError(f"unknown function '{e.name}'", e.name_span, text=text)

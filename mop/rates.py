@@ -105,6 +105,7 @@ def table_rate(name: str, values: list[float]) -> Rate:
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 _GL_X = (_GL_X + 1.0) / 2.0
 _GL_W = _GL_W / 2.0
+_MIN_PIECES = 1024
 # Where a formula rate is checked for being negative, besides the quadrature nodes.
 _CHECK_POINTS = np.linspace(0.0, 1.0, 1025)
 
@@ -125,11 +126,17 @@ def formula_rate(name: str, r: Callable[[np.ndarray], np.ndarray]) -> Rate:
         raise RateError(f"a rate must not be negative: it is {probe[k]:.4g} at T = {_CHECK_POINTS[k]:g}")
 
     def cumulative(t: np.ndarray) -> np.ndarray:
+        # t rises from 0; each of its intervals is cut into enough pieces that
+        # the whole period has at least _MIN_PIECES, for formulas that are
+        # steep somewhere (T^0.5 at 0).
         t = np.asarray(t, dtype=float)
+        pieces = max(1, -(-_MIN_PIECES // max(len(t) - 1, 1)))
         a, b = t[:-1], t[1:]
-        nodes = a[:, None] + (b - a)[:, None] * _GL_X[None, :]
+        cuts = a[:, None] + (b - a)[:, None] * (np.arange(pieces + 1) / pieces)[None, :]
+        lo, hi = cuts[:, :-1].ravel(), cuts[:, 1:].ravel()
+        nodes = lo[:, None] + (hi - lo)[:, None] * _GL_X[None, :]
         y = np.maximum(evaluate(nodes.ravel()).reshape(nodes.shape), 0.0)
-        seg = (y @ _GL_W) * (b - a)
+        seg = ((y @ _GL_W) * (hi - lo)).reshape(len(a), pieces).sum(axis=1)
         area = np.concatenate([[0.0], np.cumsum(seg)])
         if not np.all(np.isfinite(area)):
             raise RateError("the rate is not a finite number over the period")

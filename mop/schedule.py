@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from . import ast
-from .check import INSTRUCTIONS, Definitions, suggest, type_message
+from .check import INSTRUCTIONS, MAX_FRAMES, Definitions, suggest, type_message
 from .expr import Poisoned, evaluate, uses_query, variables
 from .rates import LINEAR, Rate
 from .runtime import opcodes as oc
@@ -33,7 +33,6 @@ from .runtime.opcodes import Instruction, SourceLoc
 
 MAX_DEPTH = 1000  # calls within calls; deeper is runaway recursion
 MAX_INSTANCES = 1_000_000
-MAX_FRAMES = 10_000_000
 
 _OP = {m: oc.BY_MNEMONIC[m] for m in oc.MNEMONICS}
 _ROTATE, _MOVE, _DISPLAY, _CAMERA10 = _OP["ROTATE"][0], _OP["MOVE"][0], _OP["DISPLAY"][0], _OP["CAMERA"][2]

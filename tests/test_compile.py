@@ -1,0 +1,240 @@
+"""The MOP compiler's behaviour that golden files cannot state as well: exact
+totals, the integration rule, order-independence, and robustness on any input."""
+
+from __future__ import annotations
+
+import math
+import random
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from mop.compile import analyse
+from mop.rates import BUILTIN, formula_rate, table_rate
+from mop.runtime.bytecode import encode
+
+from .conftest import run_mopc
+
+BODIES = Path(__file__).parent / "golden" / "_bodies"
+
+
+def compile_text(text: str, base: Path = BODIES):
+    result = analyse(text, "prog.mop", base=base)
+    assert not result.errors, "\n".join(e.format() for e in result.errors)
+    return result
+
+
+def rotations(result, obj: str, axis: int) -> dict[int, float]:
+    """frame → the ROTATE of (obj, axis) on that frame, read from the MOTION program."""
+    frame, out = 1, {}
+    for ins in result.instructions():
+        if ins.op.mnemonic == "DISPLAY":
+            frame += 1
+        elif ins.op.mnemonic == "ROTATE" and ins.args[:2] == (obj, axis):
+            out[frame] = out.get(frame, 0.0) + ins.args[2]
+    return out
+
+
+def test_paper_line_rotates_palm_exactly_30_over_its_period():
+    result = compile_text('LOAD "finger.body"\nB: TABLE 0, .2, .6, 1, .6, .2, 0\n76,175,B ROTATE "PALM",1,30\n')
+    per_frame = rotations(result, "PALM", 1)
+    assert set(per_frame) == set(range(76, 176))
+    assert math.fsum(per_frame.values()) == pytest.approx(30.0, abs=1e-9)
+    # B's area, integrated independently: trapezoids of a piecewise-linear rate.
+    v = np.array([0, .2, .6, 1, .6, .2, 0])
+    fine = np.linspace(0, 1, 600_001)
+    r = np.interp(fine, np.linspace(0, 1, len(v)), v)
+    area = np.concatenate([[0], np.cumsum((r[1:] + r[:-1]) / 2 * np.diff(fine))])
+    c = np.interp(np.arange(101) / 100, fine, area / area[-1])
+    expected = 30 * np.diff(c)
+    assert [per_frame[f] for f in range(76, 176)] == pytest.approx(expected, abs=1e-7)
+
+
+def test_nothing_moves_outside_the_period():
+    result = compile_text('LOAD "finger.body"\n5, 9 ROTATE "F1", 1, 10\n')
+    assert set(rotations(result, "F1", 1)) == {5, 6, 7, 8, 9}
+    assert result.schedule.frames == 9
+
+
+@pytest.mark.parametrize("name", sorted(BUILTIN))
+@given(total=st.floats(-1e4, 1e4, allow_nan=False), n=st.integers(1, 3000))
+@settings(max_examples=40, deadline=None)
+def test_builtin_rates_sum_to_the_total(name, total, n):
+    changes = BUILTIN[name].changes(total, n)
+    assert len(changes) == n
+    assert math.fsum(changes) == pytest.approx(total, abs=1e-9 * max(1.0, abs(total)))
+
+
+@given(values=st.lists(st.floats(0, 100), min_size=1, max_size=30).filter(lambda v: sum(v) > 1e-3),
+       total=st.floats(-1e3, 1e3), n=st.integers(1, 2000))
+@settings(max_examples=60, deadline=None)
+def test_table_rates_sum_to_the_total_and_follow_the_samples(values, total, n):
+    rate = table_rate("B", values)
+    changes = rate.changes(total, n)
+    assert math.fsum(changes) == pytest.approx(total, abs=1e-9 * max(1.0, abs(total)))
+    c = rate.fractions(n)
+    assert np.all(np.diff(c) >= -1e-15)  # a rate ≥ 0 never runs backwards
+
+
+@given(k=st.integers(0, 7), n=st.integers(1, 500), total=st.floats(-500, 500))
+@settings(max_examples=40, deadline=None)
+def test_formula_rates_match_their_closed_form(k, n, total):
+    rate = formula_rate("R", lambda t: t ** k)
+    exact = total * np.diff((np.arange(n + 1) / n) ** (k + 1))
+    assert rate.changes(total, n) == pytest.approx(exact, abs=1e-9 * max(1.0, abs(total)))
+
+
+@given(k=st.floats(0.05, 1.0), n=st.integers(1, 500))
+@settings(max_examples=40, deadline=None)
+def test_steep_formula_rates_are_close_to_their_closed_form(k, n):
+    rate = formula_rate("R", lambda t: t ** k)
+    exact = 100 * np.diff((np.arange(n + 1) / n) ** (k + 1))
+    assert rate.changes(100, n) == pytest.approx(exact, abs=1e-4)
+
+
+def test_sine_rate_is_slow_in_fast_slow_out():
+    d = BUILTIN["SINE"].changes(90, 11)
+    assert d[0] < d[2] < d[5] and d[5] > d[8] > d[10]
+    assert d == pytest.approx(d[::-1])
+
+
+PROGRAM_LINES = [
+    'LOAD "finger.body"',
+    'B: TABLE 0, 1, 3, 1, 0',
+    'R: RATE T * (1 - T)',
+    'K = 12',
+    '76,175,B ROTATE "PALM",1,30',
+    'LAB: FIRST,FIRST+50,B ROTATE "PALM",1,30',
+    '10, 30 LAB',
+    'N = 40',
+    'N,N+50 ROTFIN 45,45,50,60;',
+    'ROTFIN(A, B, C, D): BEGIN\n  ROTATE "PALM", 2, A\n  ROTATE "F1", 1, B\n  ROTATE "F2", 1, C\n  ROTATE "F3", 1, D\nEND',
+    '1, 20, SINE ROTATE "F1", 1, K',
+    '15, 25, R ROTATE "F1", 1, -K/2',
+    '5, 60 MOVE "PALM", 1, 2, 3',
+    '100, 120 POSITION "F2", 1, "CLOSED"',
+    '130, 140 ROTATE "F3", 1, ANGLE("F2", 1) / 4',
+    'MOVE "PALM", 0, 0, 1',
+    'CAMERA 0, -20, 5, 1, 3, 0',
+    '150, 170, SLOWOUT CAMERA 10, -10, 5, 1, 3, 0, 40',
+    '60, 60 BACKGROUND 0.2, 0.2, 0.2',
+    'STEP: BEGIN\n  FIRST, FIRST+2 ROTATE "F1", 1, 5\n  FIRST+3, LAST STEP\nEND',
+    '180, 200 STEP',
+]
+
+
+@given(st.randoms(use_true_random=False))
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_shuffled_statements_give_identical_bytecode(rnd):
+    reference = encode(compile_text("\n".join(PROGRAM_LINES) + "\n").instructions())
+    lines = list(PROGRAM_LINES)
+    rnd.shuffle(lines)
+    assert encode(compile_text("\n".join(lines) + "\n").instructions()) == reference
+
+
+# Random programs made of MOP's own pieces, right and wrong: the compiler must
+# answer each with a result or diagnostics, never an exception.
+_WORDS = ["ROTATE", "MOVE", "POSITION", "CAMERA", "LAB", "ROTFIN", "STEP", "BEGIN", "END", "TABLE",
+          "RATE", "FRAMES", "LOAD", "SHADING", "COLOR", "DISPLAY", "X", "FIRST", "LAST", "B", "SINE"]
+_ATOMS = ['"PALM"', '"F1"', '"F9"', '"CLOSED"', "1", "2", "0", "-3", "1e9", "1e400", "X", "N", "FIRST",
+          "LAST", "T", "ANGLE(\"F1\", 1)", "TOGO(\"F1\", 1, \"OPEN\")", "SIN(X)", "(1", ")", "1/0", "SQRT(-1)",
+          "MAX()", '"finger.body"', "2^2000"]
+
+
+def _random_statement(r: random.Random) -> str:
+    parts = []
+    if r.random() < 0.3:
+        parts.append(r.choice(["LAB", "ROTFIN", "STEP", "B", "X", "SINE"]) + r.choice([":", "(A, B):", "(A):"]))
+    if r.random() < 0.6:
+        parts.append(", ".join(r.choice(_ATOMS) for _ in range(r.choice([1, 2, 2, 3]))))
+    parts.append(r.choice(_WORDS))
+    parts.append(", ".join(r.choice(_ATOMS) for _ in range(r.randint(0, 5))))
+    return " ".join(parts)
+
+
+@given(st.randoms(use_true_random=False), st.integers(1, 25))
+@settings(max_examples=200, deadline=None)
+def test_random_programs_give_diagnostics_not_exceptions(rnd, size):
+    text = 'LOAD "finger.body"\n' + "\n".join(_random_statement(rnd) for _ in range(size)) + "\n"
+    result = analyse(text, "prog.mop", base=BODIES)
+    for e in result.errors:
+        assert e.span is None or e.span.line >= 1
+        e.format()
+
+
+@given(st.text(max_size=300))
+@settings(max_examples=300, deadline=None)
+def test_random_text_gives_diagnostics_not_exceptions(text):
+    result = analyse(text, "prog.mop", base=BODIES)
+    for e in result.errors:
+        e.format()
+
+
+def test_all_problems_are_reported_at_once():
+    text = 'LOAD "finger.body"\n1, 2 ROTAT "F1", 1, 2\n1, 2 ROTATE "F1", 1\nA = B\nB = A\n1,2,Q ROTATE "F1", 1, 3\n'
+    result = analyse(text, "prog.mop", base=BODIES)
+    assert [e.span.line for e in result.errors] == [2, 3, 4, 6]
+
+
+# -- the command line
+
+@pytest.fixture
+def work(tmp_path):
+    shutil.copy(BODIES / "finger.body", tmp_path / "finger.body")
+    (tmp_path / "prog.mop").write_text('LOAD "finger.body"\n1, 4, SINE ROTATE "F1", 1, 40\n'
+                                       'ANGLEQ: 5, 5 ROTATE "F2", 1, ANGLE("F1", 1)\n')
+    return tmp_path
+
+
+def test_compile_writes_bytecode_that_runs(work):
+    r = run_mopc("compile", "prog.mop", cwd=work)
+    assert r.returncode == 0, r.stderr
+    assert (work / "prog.mob").read_bytes()[:4] == b"\x1bMOB"
+    dump = run_mopc("run", "prog.mob", "--dump-state", "s.jsonl", cwd=work)
+    assert dump.returncode == 0, dump.stderr
+    import json
+    frames = [json.loads(x) for x in (work / "s.jsonl").read_text().splitlines()]
+    assert len(frames) == 5
+    assert frames[-1]["objects"]["F1"]["angles"]["1"] == pytest.approx(40.0)
+    assert frames[-1]["objects"]["F2"]["angles"]["1"] == pytest.approx(40.0)
+
+
+def test_compile_emit_motion_to_stdout_and_into_another_folder(work):
+    r = run_mopc("compile", "prog.mop", "--emit", "motion", "-o", "-", cwd=work)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines()[0] == 'LOAD "finger.body"'
+    (work / "build").mkdir()
+    r = run_mopc("compile", "prog.mop", "--emit", "motion", "-o", "build/prog.motion", cwd=work)
+    assert r.returncode == 0, r.stderr
+    # Bodies are named from where the output is read.
+    assert (work / "build" / "prog.motion").read_text().splitlines()[0] == 'LOAD "../finger.body"'
+    assert run_mopc("run", "build/prog.motion", cwd=work).returncode == 0
+
+
+def test_run_a_mop_program_directly(work):
+    r = run_mopc("run", "prog.mop", "--dump-state", "s.jsonl", cwd=work)
+    assert r.returncode == 0, r.stderr
+    assert len((work / "s.jsonl").read_text().splitlines()) == 5
+
+
+def test_check_reports_every_error_with_caret_and_exit_1(work):
+    (work / "bad.mop").write_text('LOAD "finger.body"\n1, 2 ROTATE "F11", 1, 2\n1, 2, NOPE ROTATE "F1", 1, 2\n')
+    r = run_mopc("check", "bad.mop", cwd=work)
+    assert r.returncode == 1
+    assert "Traceback" not in r.stderr
+    lines = r.stderr.splitlines()
+    assert lines[0] == "bad.mop:2:13: error: unknown object 'F11'; did you mean 'F1'?"
+    assert lines[1] == '    1, 2 ROTATE "F11", 1, 2'
+    assert lines[2] == "                ^^^^^"
+    assert lines[3].startswith("bad.mop:3:7: error: undefined rate 'NOPE'")
+    assert run_mopc("check", "prog.mop", cwd=work).returncode == 0
+
+
+def test_failed_compile_writes_nothing(work):
+    (work / "bad.mop").write_text('1, 2 ROTATE\n')
+    r = run_mopc("compile", "bad.mop", cwd=work)
+    assert r.returncode == 1 and not (work / "bad.mob").exists()

@@ -35,14 +35,14 @@ class ToAst(Transformer):
 
     def assign(self, meta, children):
         name, value = children
-        return ast.Assign(self._name(name), value, self._span(meta))
+        return ast.Assign(ast.Name(name.name, name.span), value, self._span(meta))
 
     def label(self, meta, children):
         name, params = children
         return ast.Label(self._name(name), params, self._span(meta))
 
     def params(self, meta, names):
-        return tuple(self._name(n) for n in names)
+        return tuple(ast.Name(n.name, n.span) for n in names)
 
     def period(self, meta, children):
         start, end, rate = children
@@ -53,19 +53,25 @@ class ToAst(Transformer):
 
     # expressions
 
-    def number(self, meta, children):
-        return ast.Number(float(children[0]), self._span(meta))
+    # Tokens: every NAME becomes a Var here; the rules that use a NAME as a
+    # name (assign, params, func) take it back.
 
-    def string(self, meta, children):
-        return ast.String(str(children[0])[1:-1], self._span(meta))
+    @v_args(inline=True)
+    def NUMBER(self, tok):
+        return ast.Number(float(tok), self._tok(tok))
 
-    def var(self, meta, children):
-        return ast.Var(str(children[0]), self._span(meta))
+    @v_args(inline=True)
+    def STRING(self, tok):
+        return ast.String(str(tok)[1:-1], self._tok(tok))
+
+    @v_args(inline=True)
+    def NAME(self, tok):
+        return ast.Var(str(tok), self._tok(tok))
 
     def func(self, meta, children):
         name, *args = children
         args = tuple(a for a in args if a is not None)
-        return ast.Func(str(name).upper(), args, self._span(meta), self._tok(name))
+        return ast.Func(name.name.upper(), args, self._span(meta), name.span)
 
     def _binary(self, op, meta, children):
         return ast.Binary(op, children[0], children[1], self._span(meta))

@@ -31,14 +31,19 @@ class MopError(Exception):
     on disk (the teletype, an editor buffer); otherwise the file is read when the
     error is formatted."""
 
-    def __init__(self, message: str, span: Span | None = None, *, text: str | None = None):
+    def __init__(self, message: str, span: Span | None = None, *, text: str | None = None,
+                 place: str | None = None):
         super().__init__(message)
         self.message = message
         self.span = span
         self.text = text
+        # Where the error is when it has no line to point at: "run.mob: instruction 12".
+        self.place = place
 
     def __str__(self) -> str:
-        return f"{self.span}: error: {self.message}" if self.span else f"error: {self.message}"
+        if self.span:
+            return f"{self.span}: error: {self.message}"
+        return f"{self.place}: error: {self.message}" if self.place else f"error: {self.message}"
 
     def format(self) -> str:
         """The full report: the location line, then the source line and a caret."""

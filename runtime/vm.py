@@ -261,4 +261,4 @@ def _locate(err: MopError, ins: Instruction, index: int, source) -> MopError:
     if ins.origin:
         o = ins.origin[0]
         return MopError(err.message, Span(o.file, o.line, o.col))
-    return MopError(f"{source}: instruction {index + 1} ({ins.op.mnemonic}): {err.message}")
+    return MopError(err.message, place=f"{source}: instruction {index + 1} ({ins.op.mnemonic})")

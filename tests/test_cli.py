@@ -73,7 +73,7 @@ def test_runtime_error_in_bytecode_names_the_instruction(work):
     assert run_mopc("asm", "bad.motion", "-o", "bad.mob", cwd=work).returncode == 0
     r = run_mopc("run", "bad.mob", cwd=work)
     assert r.returncode == 1
-    assert r.stderr.startswith("bad.mob: instruction 2 (ROTATE): unknown object 'FLAP9'")
+    assert r.stderr.startswith("bad.mob: instruction 2 (ROTATE): error: unknown object 'FLAP9'")
 
 
 def test_corrupt_bytecode_names_the_offset(work):

@@ -1,0 +1,392 @@
+"""The pose model of DESIGN §3: the flaps check, the tree carrying children and
+their borrowed vertices, named positions, MOVE in the father's frame, the order
+of several axes, normals, order-independence of the deltas, and the vectorised
+pose against a slow per-point reference on random bodies."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mop.runtime.pose import PoseModel, axis_direction, axis_rotation
+from mop.runtime.scene import Scene
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def load(text: str, path: str = "t.body") -> Scene:
+    scene = Scene()
+    scene.load_body(path, text)
+    return scene
+
+
+def points_of(scene: Scene, name: str) -> np.ndarray:
+    obj = scene.get(name)
+    return scene.pose().points[obj.first:obj.first + obj.count]
+
+
+@pytest.fixture
+def flaps() -> Scene:
+    scene = Scene()
+    scene.load_body(EXAMPLES / "flaps.body")
+    return scene
+
+
+# Three levels: ROOT turns about the z axis through the origin; MID hangs from it
+# and turns about the line y=1, z=0 (through ROOT's points 5, 3 and its own 1, all
+# at x=0); TIP hangs from MID. MID's and TIP's polygons borrow their fathers' points.
+TREE = """\
+NAME=ROOT
+POINTS
+1 0 0 0
+2 1 0 0
+3 0 1 0
+4 1 1 0
+5 0 1 1
+POLYGONS
+1 2 4 3
+AXIS 1 2 1 3
+END ROOT
+NAME=MID
+FATHER=ROOT
+POINTS
+1 0 2 0
+2 1 2 0
+POLYGONS
+↑3 ↑4 2 1
+AXIS 1 ↑5 ↑3 1
+OPEN=0
+SHUT=90
+END MID
+NAME=TIP
+FATHER=MID
+POINTS
+1 0 3 0
+2 1 3 0
+POLYGONS
+↑1 ↑2 2 1
+END TIP
+"""
+
+
+# ---------------------------------------------------------------- the model
+
+def test_rotate_flap2_moves_its_first_point_as_the_design_says(flaps):
+    rest = flaps.pose().points.copy()
+    flaps.rotate("FLAP2", 1, 90)
+    np.testing.assert_allclose(points_of(flaps, "FLAP2")[0], [1.0, 0.0, 2.0], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(points_of(flaps, "FLAP1"), rest[:5])
+
+
+def test_axis_direction_turns_p1_toward_p3():
+    d = axis_direction([1, 0, 0], [0, 0, 0], [0, 1, 0])
+    np.testing.assert_array_equal(d, [0, 0, 1])
+    turned = axis_rotation([0, 0, 0], d, 90) @ [1, 0, 0, 1]
+    np.testing.assert_allclose(turned[:3], [0, 1, 0], atol=1e-15)
+    assert axis_direction([0, 0, 0], [1, 1, 1], [2, 2, 2]) is None
+    assert axis_direction([1, 0, 0], [1, 0, 0], [0, 1, 0]) is None
+
+
+def test_rotating_a_father_carries_its_children_and_their_borrowed_vertices():
+    scene = load(TREE)
+    rest = scene.pose().points.copy()
+    scene.rotate("ROOT", 1, 30)
+    turn = axis_rotation([0, 0, 0], [0, 0, 1], 30)
+    expected = rest @ turn[:3, :3].T + turn[:3, 3]
+    pose = scene.pose()
+    np.testing.assert_allclose(pose.points, expected, atol=1e-12)
+    # MID's polygon, half of it ROOT's points, moved rigidly with everything else.
+    mid = scene.get("MID").polygons.start
+    corners = pose.poly_vertices[pose.poly_start[mid]:pose.poly_start[mid + 1]]
+    np.testing.assert_allclose(pose.points[corners], expected[[2, 3, 6, 5]], atol=1e-12)
+    for obj in scene.objects:
+        np.testing.assert_allclose(pose.world[obj.index], turn, atol=1e-12)
+
+
+def test_a_joint_stretches_the_polygon_that_spans_it():
+    scene = load(TREE)
+    scene.rotate("MID", 1, 90)
+    pose = scene.pose()
+    # Axis 1 of MID runs along -x, so a positive turn takes ROOT's point 5 (above
+    # the line) toward MID's point 1: MID, and TIP with it, swing down below the
+    # line; ROOT's points, borrowed by MID's polygon, stay where they are.
+    np.testing.assert_allclose(points_of(scene, "MID"), [[0, 1, -1], [1, 1, -1]], atol=1e-12)
+    np.testing.assert_allclose(points_of(scene, "TIP"), [[0, 1, -2], [1, 1, -2]], atol=1e-12)
+    np.testing.assert_array_equal(points_of(scene, "ROOT"),
+                                  [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0], [0, 1, 1]])
+    assert scene.get("MID").axes[0].direction.tolist() == [-1.0, 0.0, 0.0]
+    assert pose.points[pose.poly_vertices[4:8]].tolist()[:2] == [[0, 1, 0], [1, 1, 0]]
+
+
+def test_position_and_togo(flaps):
+    flaps.position("FLAP2", 1, "CLOSE")
+    assert flaps.angle("FLAP2", 1) == 90.0
+    assert flaps.togo("FLAP2", 1, "FLAT") == -90.0
+    np.testing.assert_allclose(points_of(flaps, "FLAP2")[0], [1.0, 0.0, 2.0], atol=1e-12)
+    flaps.rotate("FLAP2", 1, -30)
+    assert flaps.togo("FLAP2", 1, "CLOSE") == 30.0
+
+
+def test_move_is_in_the_fathers_frame():
+    scene = load(TREE)
+    scene.rotate("ROOT", 1, 90)
+    scene.move("MID", 1, 0, 0)
+    turn = axis_rotation([0, 0, 0], [0, 0, 1], 90)
+    # MID's rest points turned with ROOT, then shifted along ROOT's turned x axis: +y.
+    expected = np.array([[0, 2, 0], [1, 2, 0]]) @ turn[:3, :3].T + [0, 1, 0]
+    np.testing.assert_allclose(points_of(scene, "MID"), expected, atol=1e-12)
+    np.testing.assert_allclose(points_of(scene, "TIP"),
+                               np.array([[0, 3, 0], [1, 3, 0]]) @ turn[:3, :3].T + [0, 1, 0], atol=1e-12)
+    assert scene.translation("MID") == (1.0, 0.0, 0.0)
+
+
+def test_several_axes_compose_as_r1_times_r2():
+    scene = load("NAME=GIMBAL\nPOINTS\n1 0 0 0\n2 1 0 0\n3 0 1 0\n4 0 0 1\n"
+                 "AXIS 1 2 1 3\nAXIS 2 3 1 4\nEND GIMBAL\n")
+    np.testing.assert_array_equal(scene.get("GIMBAL").axes[0].direction, [0, 0, 1])
+    np.testing.assert_array_equal(scene.get("GIMBAL").axes[1].direction, [1, 0, 0])
+    scene.rotate("GIMBAL", 1, 90)
+    scene.rotate("GIMBAL", 2, 90)
+    # L = R1 · R2: axis 2 acts first on a point, then axis 1. (0,1,0) → (0,0,1) → (0,0,1),
+    # while R2 · R1 would give (-1,0,0).
+    np.testing.assert_allclose(points_of(scene, "GIMBAL")[2], [0, 0, 1], atol=1e-12)
+    np.testing.assert_allclose(points_of(scene, "GIMBAL")[1], [0, 1, 0], atol=1e-12)
+    r1 = axis_rotation([0, 0, 0], [0, 0, 1], 90)
+    r2 = axis_rotation([0, 0, 0], [1, 0, 0], 90)
+    np.testing.assert_allclose(scene.pose().world[0], r1 @ r2, atol=1e-12)
+
+
+# ---------------------------------------------------------------- normals
+
+def test_flat_square_normal_is_z(flaps):
+    pose = flaps.pose()
+    np.testing.assert_allclose(pose.poly_normals[0], [0, 0, 1], atol=1e-15)
+    np.testing.assert_allclose(pose.normals[[0, 3]], [[0, 0, 1], [0, 0, 1]], atol=1e-15)
+    flipped = load("NAME=S\nPOINTS\n1 0 0 0\n2 0 1 0\n3 1 1 0\n4 1 0 0\nPOLYGONS\n1 2 3 4\nEND S\n")
+    np.testing.assert_allclose(flipped.pose().normals, np.tile([0, 0, -1], (4, 1)), atol=1e-15)
+
+
+def test_shared_vertex_normal_is_the_normalised_sum(flaps):
+    flaps.rotate("FLAP2", 1, 90)
+    pose = flaps.pose()
+    np.testing.assert_allclose(pose.poly_normals, [[0, 0, 1], [-1, 0, 0]], atol=1e-12)
+    half = math.sqrt(0.5)
+    # FLAP1's points 2 and 3 are corners of both polygons; 1 and 4 of FLAP1's only.
+    np.testing.assert_allclose(pose.normals[[1, 2]], [[-half, 0, half]] * 2, atol=1e-12)
+    np.testing.assert_allclose(pose.normals[[0, 3]], [[0, 0, 1]] * 2, atol=1e-12)
+    np.testing.assert_allclose(pose.normals[[5, 6]], [[-1, 0, 0]] * 2, atol=1e-12)
+    # FLAP1's point 5 is in no polygon.
+    assert pose.normals[4].tolist() == [0.0, 0.0, 0.0]
+
+
+def test_a_degenerate_posed_polygon_has_a_zero_normal():
+    scene = load("NAME=A\nPOINTS\n1 0 0 0\n2 1 0 0\n3 0 1 0\nPOLYGONS\n1 2 3\nEND A\n"
+                 "NAME=B\nFATHER=A\nPOINTS\n1 2 0 0\nPOLYGONS\n↑1 ↑2 1\nEND B\n")
+    pose = scene.pose()
+    assert pose.poly_normals[1].tolist() == [0.0, 0.0, 0.0]
+    np.testing.assert_allclose(pose.normals[3], [0, 0, 0])
+    np.testing.assert_allclose(pose.normals[0], [0, 0, 1], atol=1e-15)
+
+
+def test_a_pose_is_read_only_and_points_are_world_times_rest(flaps):
+    flaps.rotate("FLAP2", 1, 33)
+    flaps.move("FLAP1", 0.5, 0, 0)
+    pose = flaps.pose()
+    for a in (pose.points, pose.normals, pose.world, pose.poly_normals, pose.poly_vertices):
+        with pytest.raises(ValueError):
+            a[0] = 0
+    assert pose.poly_vertices.dtype == pose.poly_start.dtype == pose.poly_object.dtype == np.int32
+    rest = Scene()
+    rest.load_body(EXAMPLES / "flaps.body")
+    rest_h = np.c_[rest.pose().points, np.ones(7)]
+    owner = [0] * 5 + [1] * 2
+    np.testing.assert_allclose(pose.points, np.einsum("nij,nj->ni", pose.world[owner], rest_h)[:, :3],
+                               atol=1e-12)
+
+
+def test_an_empty_scene_poses():
+    pose = Scene().pose()
+    assert pose.points.shape == pose.normals.shape == (0, 3) and pose.world.shape == (0, 4, 4)
+    assert pose.poly_start.tolist() == [0]
+
+
+def test_pose_model_refuses_a_father_cycle():
+    with pytest.raises(ValueError):
+        PoseModel(rest_points=np.zeros((0, 3)), point_object=[], object_father=[1, 0], axis_object=[],
+                  axis_origin=np.zeros((0, 3)), axis_direction=np.zeros((0, 3)), poly_vertices=[],
+                  poly_start=[0], poly_object=[])
+
+
+# ---------------------------------------------------------------- deltas commute
+
+DELTAS = st.lists(
+    st.one_of(
+        st.tuples(st.just("rotate"), st.sampled_from(["ROOT", "MID"]),
+                  st.floats(-360, 360, allow_nan=False)),
+        st.tuples(st.just("move"), st.sampled_from(["ROOT", "MID", "TIP"]),
+                  st.tuples(*[st.floats(-10, 10, allow_nan=False)] * 3)),
+    ),
+    min_size=1, max_size=12,
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.data())
+def test_rotate_and_move_deltas_commute(data):
+    deltas = data.draw(DELTAS)
+    shuffled = data.draw(st.permutations(deltas))
+    poses = []
+    for order in (deltas, shuffled):
+        scene = load(TREE)
+        for kind, name, value in order:
+            if kind == "rotate":
+                scene.rotate(name, 1, value)
+            else:
+                scene.move(name, *value)
+        poses.append(scene.pose())
+    a, b = poses
+    np.testing.assert_allclose(a.points, b.points, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(a.normals, b.normals, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(a.world, b.world, rtol=0, atol=1e-9)
+
+
+# ---------------------------------------------------------------- against a slow reference
+
+def random_body(rng: np.random.Generator):
+    """A random body as text, with the facts the reference needs: per object its
+    father, rest points by number, axes as (p1, p2, p3) coordinates, and polygons
+    as lists of (owner, number)."""
+    n = int(rng.integers(2, 8))
+    names = [f"O{i}" for i in range(n)]
+    tree_order = rng.permutation(n)                     # fathers come earlier here…
+    father = {names[tree_order[0]]: None}
+    for k in range(1, n):
+        father[names[tree_order[k]]] = names[tree_order[rng.integers(0, k)]] if rng.random() < 0.8 else None
+    file_order = [names[i] for i in rng.permutation(n)]  # …but not necessarily in the file
+    brother = {o: (str(rng.choice([m for m in names if m != o])) if rng.random() < 0.5 else None)
+               for o in names}
+    points = {}
+    for o in names:
+        numbers = rng.choice(np.arange(1, 20), size=int(rng.integers(3, 7)), replace=False)
+        points[o] = {int(k): rng.uniform(-3, 3, 3) for k in numbers}
+
+    def pick(o, kinds):
+        kind = str(rng.choice([k for k in kinds if k == "own" or (father if k == "father" else brother)[o]]))
+        owner = {"own": o, "father": father[o], "brother": brother[o]}[kind]
+        number = int(rng.choice(list(points[owner])))
+        text = {"own": str(number), "father": f"{rng.choice(['↑', '^', '+'])}{number}",
+                "brother": f"-{number}"}[kind]
+        return (owner, number), text
+
+    body, axes, polygons = [], {}, {}
+    for o in file_order:
+        lines = [f"NAME={o}"]
+        if father[o]:
+            lines.append(f"FATHER={father[o]}")
+        if brother[o]:
+            lines.append(f"BROTHER={brother[o]}")
+        lines.append("POINTS")
+        lines += [f"{k} {float(x)!r} {float(y)!r} {float(z)!r}" for k, (x, y, z) in points[o].items()]
+        lines.append("POLYGONS")
+        polygons[o] = []
+        for _ in range(int(rng.integers(0, 4))):
+            refs = {}
+            while len(refs) < int(rng.integers(3, 6)):
+                key, text = pick(o, ["own", "father", "brother"])
+                refs.setdefault(key, text)
+            polygons[o].append(list(refs))
+            lines.append(" ".join(refs.values()))
+        axes[o] = []
+        for k in range(int(rng.integers(0, 4))):
+            while True:
+                chosen = [pick(o, ["own", "father"]) for _ in range(3)]
+                p1, p2, p3 = (points[owner][num] for (owner, num), _ in chosen)
+                a, b = p1 - p2, p3 - p2
+                if np.linalg.norm(np.cross(a, b)) > 0.2 * np.linalg.norm(a) * np.linalg.norm(b):
+                    break
+            axes[o].append((p1, p2, p3))
+            lines.append(f"AXIS {k + 1} " + " ".join(text for _, text in chosen))
+        lines.append(f"END {o}")
+        body += lines
+    return "\n".join(body) + "\n", file_order, father, points, axes, polygons
+
+
+def reference_pose(file_order, father, points, axes, polygons, moves, angles):
+    """Point by point with plain vectors: Rodrigues on each point about each axis
+    (the last axis first, as L = T(d)·R1·…·Rk says), then up the fathers."""
+
+    def rotate(v, p1, p2, p3, degrees):
+        k = np.cross(p1 - p2, p3 - p2)
+        k = k / math.sqrt(k @ k)
+        t = math.radians(degrees)
+        r = v - p2
+        return p2 + r * math.cos(t) + np.cross(k, r) * math.sin(t) + k * (k @ r) * (1 - math.cos(t))
+
+    def world(o, v):
+        while o is not None:
+            for i in reversed(range(len(axes[o]))):
+                v = rotate(v, *axes[o][i], angles[o][i])
+            v = v + moves[o]
+            o = father[o]
+        return v
+
+    posed = {(o, k): world(o, p) for o in file_order for k, p in points[o].items()}
+    unit = {}
+    for o in file_order:
+        for i, loop in enumerate(polygons[o]):
+            n = np.zeros(3)
+            for a, b in zip(loop, loop[1:] + loop[:1]):
+                (xa, ya, za), (xb, yb, zb) = posed[a], posed[b]
+                n += [(ya - yb) * (za + zb), (za - zb) * (xa + xb), (xa - xb) * (ya + yb)]
+            unit[(o, i)] = n / math.sqrt(n @ n)
+    normals = {}
+    for key in posed:
+        total = sum((unit[(o, i)] for o in file_order for i, loop in enumerate(polygons[o]) if key in loop),
+                    np.zeros(3))
+        length = math.sqrt(total @ total)
+        # Polygons facing opposite ways at a vertex cancel: then its direction is
+        # rounding noise, in the reference as in the pose, and not compared.
+        normals[key] = total / length if length > 1e-6 else None
+    transforms = {}
+    for o in file_order:
+        origin = world(o, np.zeros(3))
+        m = np.eye(4)
+        m[:3, 3] = origin
+        for j in range(3):
+            m[:3, j] = world(o, np.eye(3)[j]) - origin
+        transforms[o] = m
+    return posed, normals, transforms, unit
+
+
+@pytest.mark.parametrize("seed", range(16))
+def test_vectorised_pose_matches_the_reference(seed):
+    rng = np.random.default_rng(seed)
+    text, file_order, father, points, axes, polygons = random_body(rng)
+    scene = load(text)
+    moves = {o: rng.uniform(-2, 2, 3) for o in file_order}
+    angles = {o: rng.uniform(-180, 180, len(axes[o])) for o in file_order}
+    for o in file_order:
+        scene.move(o, *moves[o])
+        for k, a in enumerate(angles[o]):
+            scene.rotate(o, k + 1, a)
+    posed, normals, transforms, unit = reference_pose(file_order, father, points, axes, polygons,
+                                                      moves, angles)
+    pose = scene.pose()
+    assert [o.name for o in scene.objects] == file_order
+    for obj in scene.objects:
+        own = [(obj.name, k) for k in obj.point_numbers]
+        span = slice(obj.first, obj.first + obj.count)
+        np.testing.assert_allclose(pose.points[span], [posed[k] for k in own], rtol=0, atol=1e-9)
+        for k, normal in zip(own, pose.normals[span]):
+            if normals[k] is not None:
+                np.testing.assert_allclose(normal, normals[k], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(pose.world[obj.index], transforms[obj.name], rtol=0, atol=1e-9)
+        for i, p in enumerate(range(obj.polygons.start, obj.polygons.stop)):
+            np.testing.assert_allclose(pose.poly_normals[p], unit[(obj.name, i)], rtol=0, atol=1e-9)
+            corners = pose.points[pose.poly_vertices[pose.poly_start[p]:pose.poly_start[p + 1]]]
+            np.testing.assert_allclose(corners, [posed[k] for k in polygons[obj.name][i]], rtol=0, atol=1e-9)

@@ -17,6 +17,7 @@ test: $(STAMP)
 	$(PY) -m pytest -q
 
 demo: $(STAMP)
+	mkdir -p out
 	$(VENV)/bin/mopc run examples/flaps.motion --dump-state out/flaps.jsonl
 
 bench: $(STAMP)

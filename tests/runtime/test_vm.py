@@ -169,3 +169,36 @@ def test_state_dump_is_not_written_when_the_run_fails(work):
 @pytest.mark.parametrize("value, text", [(90.00000000000001, "90"), (-0.0, "0"), (0.1 + 0.2, "0.3"), (-12.5, "-12.5")])
 def test_format_number(value, text):
     assert format_number(value) == text
+
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+_FRAME_CHANGES = st.lists(
+    st.one_of(
+        st.tuples(st.just("ROTATE"), st.sampled_from(["FLAP2"]), st.just(1), st.floats(-720, 720)),
+        st.tuples(st.just("MOVE"), st.sampled_from(["FLAP1", "FLAP2"]), st.floats(-50, 50), st.floats(-50, 50),
+                  st.floats(-50, 50)),
+    ),
+    min_size=1, max_size=12)
+
+
+@given(changes=_FRAME_CHANGES, order=st.randoms(use_true_random=False))
+@settings(max_examples=60, deadline=None)
+def test_one_frames_instructions_in_any_order_give_the_same_frame(changes, order):
+    from ..conftest import EXAMPLES
+
+    def frame_of(lines):
+        text = f'LOAD "{EXAMPLES / "flaps.body"}"\n' + "\n".join(" ".join(map(str, c)) for c in lines) + "\nDISPLAY\n"
+        sink = Collect()
+        VM(sink=sink).execute(parse_motion(text, "frame.motion"), "frame.motion")
+        return sink.points[0], sink.frames[0]["objects"]
+
+    shuffled = list(changes)
+    order.shuffle(shuffled)
+    points_a, state_a = frame_of(changes)
+    points_b, state_b = frame_of(shuffled)
+    assert np.allclose(points_a, points_b, atol=1e-9)
+    for name in state_a:
+        assert state_a[name]["move"] == pytest.approx(state_b[name]["move"], abs=1e-9)
+        assert state_a[name]["angles"] == pytest.approx(state_b[name]["angles"], abs=1e-9)

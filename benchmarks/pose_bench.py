@@ -31,6 +31,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from handlike import handlike_body_text  # noqa: E402
 
+from mop.runtime.pose import axis_rotation  # noqa: E402
 from mop.runtime.scene import Scene  # noqa: E402
 
 TARGET_FPS = 5000.0
@@ -64,6 +65,45 @@ def bench_rotate(scene: Scene, angles: np.ndarray) -> float:
     return time.perf_counter() - start
 
 
+def _straightforward_pose(scene: Scene, pose) -> tuple[np.ndarray, np.ndarray]:
+    """The baseline: the pose mathematics written the plain way — one object at
+    a time in tree order, one 4×4 matrix product per axis, then numpy for the
+    normals, summed onto vertices with np.add.at. What posing costs without the
+    precomputed, level-by-level model."""
+    world = {}
+    points = np.empty_like(pose.points)
+    rest = scene._rest
+    for obj in scene.objects:  # fathers load before their children in these bodies
+        m = np.eye(4)
+        m[:3, 3] = scene.translations[obj.index]
+        for axis in obj.axes:
+            m = m @ axis_rotation(axis.origin, axis.direction, scene.axis_angles[axis.slot])
+        w = world[obj.father.index] @ m if obj.father is not None else m
+        world[obj.index] = w
+        own = rest[obj.first:obj.first + obj.count]
+        points[obj.first:obj.first + obj.count] = own @ w[:3, :3].T + w[:3, 3]
+    # Newell's normal of each polygon: the sum of v_i × v_(i+1) around its ring.
+    flat = pose.poly_vertices
+    nxt = np.arange(1, len(flat) + 1)
+    nxt[pose.poly_start[1:] - 1] = pose.poly_start[:-1]
+    poly_normals = np.add.reduceat(np.cross(points[flat], points[flat[nxt]]), pose.poly_start[:-1])
+    lengths = np.linalg.norm(poly_normals, axis=1, keepdims=True)
+    poly_normals = np.divide(poly_normals, lengths, out=np.zeros_like(poly_normals), where=lengths > 0)
+    vertex_normals = np.zeros_like(points)
+    np.add.at(vertex_normals, flat, np.repeat(poly_normals, np.diff(pose.poly_start), axis=0))
+    lengths = np.linalg.norm(vertex_normals, axis=1, keepdims=True)
+    return points, np.divide(vertex_normals, lengths, out=np.zeros_like(vertex_normals), where=lengths > 0)
+
+
+def bench_baseline(scene: Scene, angles: np.ndarray) -> float:
+    pose = scene.pose()
+    start = time.perf_counter()
+    for row in angles:
+        scene.axis_angles[:] = row
+        _straightforward_pose(scene, pose)
+    return time.perf_counter() - start
+
+
 def _blas() -> str:
     try:
         from threadpoolctl import threadpool_info
@@ -92,13 +132,20 @@ def main() -> int:
     print(f"OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '(unset)')} "
           f"OPENBLAS_L2_SIZE={os.environ.get('OPENBLAS_L2_SIZE', '(unset)')}")
     results = {}
-    for label, fn in (("pose + normals", bench_pose), ("rotate x16 + pose + normals", bench_rotate)):
+    # The baseline agrees with the scene's pose before it is timed against it.
+    scene.axis_angles[:] = angles[0]
+    points, normals = _straightforward_pose(scene, scene.pose())
+    assert np.allclose(points, scene.pose().points) and np.allclose(normals, scene.pose().normals, atol=1e-9)
+    for label, fn in (("pose + normals", bench_pose), ("rotate x16 + pose + normals", bench_rotate),
+                      ("baseline (object loop)", bench_baseline)):
         fn(scene, angles[: min(200, len(angles))])  # warm up
         best = min(fn(scene, angles) for _ in range(args.runs))
         fps = args.frames / best
         results[label] = fps
         print(f"{label:30s} {fps:9.0f} frames/s  {1e6 * best / args.frames:7.1f} µs/frame "
               f"(best of {args.runs} × {args.frames} frames)")
+    print(f"pose + normals is {results['pose + normals'] / results['baseline (object loop)']:.1f}x "
+          "the object-loop baseline, measured side by side in this run")
     met = results["pose + normals"] >= TARGET_FPS
     print(f"target {TARGET_FPS:.0f} frames/s: {'met' if met else 'NOT met'}")
     return 0 if met else 1

@@ -99,7 +99,9 @@ def _source_line(span: Span, text: str | None) -> str | None:
             text = Path(span.file).read_text(encoding="utf-8", errors="replace")
         except OSError:
             return None
-    lines = text.splitlines()
+    # Only "\n" ends a line for the parsers; str.splitlines would also split on
+    # form feeds and Unicode separators and show the wrong line.
+    lines = text.split("\n")
     if 1 <= span.line <= len(lines):
-        return lines[span.line - 1].rstrip("\r\n")
+        return lines[span.line - 1].rstrip("\r")
     return None

@@ -166,18 +166,41 @@ class Instruction:
     span: Span | None = field(default=None, compare=False)
 
 
+# The rule each operand value obeys, worded once: the text parser, the bytecode
+# loader and check_operands all report a broken rule in these words.
+OPERAND_RULES = {
+    "F": "numbers must be finite",
+    "A": "axis numbers run from 1 to 255",
+    "I": f"a picture is from 1 to {MAX_PIXELS} pixels wide and tall",
+    "M": "the shading mode must be SMOOTH, FLAT or WIRE",
+    **dict.fromkeys(NAME_KINDS, "names must be non-empty and hold no quote, newline or NUL"),
+}
+NAME_FORBIDDEN = '"\n\r\0'  # a name is written between quotes on one line of text
+
+# The reserved words of MOTION text: a name spelled like one is written quoted.
+KEYWORDS = frozenset(MNEMONICS) | frozenset(SHADING_MODES)
+
+
+def check_operand(kind: str, value) -> str | None:
+    """The rule of one operand kind (see OPERAND_RULES); the message, or None."""
+    if kind == "F":
+        ok = math.isfinite(value)
+    elif kind == "A":
+        ok = 1 <= value <= 255
+    elif kind == "I":
+        ok = 1 <= value <= MAX_PIXELS
+    elif kind == "M":
+        ok = 0 <= value < len(SHADING_MODES)
+    else:
+        ok = bool(value) and not any(c in value for c in NAME_FORBIDDEN)
+    return None if ok else OPERAND_RULES[kind]
+
+
 def check_operands(op: OpInfo, args: tuple) -> str | None:
     """The value checks shared by the assembler and the bytecode loader; returns
     a message for the first problem, or None."""
     for kind, value in zip(op.operands, args):
-        if kind == "F" and not math.isfinite(value):
-            return "numbers must be finite"
-        if kind == "A" and not 1 <= value <= 255:
-            return "axis numbers run from 1 to 255"
-        if kind == "I" and not 1 <= value <= MAX_PIXELS:
-            return f"a picture is from 1 to {MAX_PIXELS} pixels wide and tall"
-        if kind == "M" and not 0 <= value < len(SHADING_MODES):
-            return "the shading mode must be SMOOTH, FLAT or WIRE"
-        if kind in NAME_KINDS and (not value or any(c in value for c in '"\n\r\0')):
-            return "names must be non-empty and hold no quote, newline or NUL"
+        message = check_operand(kind, value)
+        if message:
+            return message
     return op.check(args) if op.check else None

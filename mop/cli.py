@@ -93,7 +93,6 @@ def cmd_run(args) -> int:
 def cmd_compile(args) -> int:
     from .compile import compile_file
     from .runtime.atomic import atomic_output
-    from .runtime.bytecode import encode
     from .runtime.dis import disassemble
 
     out = args.output or args.input.with_suffix(".mob" if args.emit == "bytecode" else ".motion")
@@ -101,16 +100,15 @@ def cmd_compile(args) -> int:
     # Bodies are named relative to where the output will be read from.
     folder = Path.cwd() if to_stdout else (out.parent if str(out.parent) else Path("."))
     compiled = compile_file(args.input, relative_to=folder.resolve())
-    instructions = compiled.instructions(origins=args.source_map)
     if args.emit == "bytecode":
-        data = encode(instructions)
+        data = compiled.bytecode(origins=args.source_map)
         if to_stdout:
             sys.stdout.buffer.write(data)
             return 0
         with atomic_output(out) as f:
             f.write(data)
     else:
-        text = disassemble(instructions)
+        text = disassemble(compiled.instructions(origins=args.source_map))
         if to_stdout:
             sys.stdout.write(text)
             return 0

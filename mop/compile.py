@@ -9,7 +9,9 @@ from pathlib import Path
 
 from . import ast
 from .check import Definitions, check
+from .emit import columns
 from .parse import parse
+from .runtime.bytecode import encode, pack
 from .runtime.errors import MopError, MopErrors
 from .runtime.opcodes import Instruction
 from .schedule import Schedule, schedule
@@ -28,6 +30,16 @@ class Compiled:
         if self.errors:
             raise MopErrors(self.errors)
         return self.schedule.instructions(origins)
+
+    def bytecode(self, origins: bool = False) -> bytes:
+        """The `.mob` file. Without a source map it is written column by column
+        for the whole film at once (mop/emit.py); with one, instruction by
+        instruction — the same bytes either way for the same program."""
+        if self.errors:
+            raise MopErrors(self.errors)
+        if origins:
+            return encode(self.schedule.instructions(True))
+        return pack(*columns(self.schedule))
 
 
 def analyse(text: str, file: str, base: Path | None = None, relative_to: Path | None = None) -> Compiled:

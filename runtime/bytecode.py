@@ -242,6 +242,27 @@ def encode(instructions: Iterable[Instruction]) -> bytes:
                 source_map.extend((i, index, loc.line, loc.col))
             except (TypeError, OverflowError, AttributeError) as e:
                 raise ValueError(f"cannot encode the origin {loc!r} of instruction {i}: {e}") from None
+    if sys.byteorder == "big":
+        for column in (words, numbers, source_map):
+            column.byteswap()
+    return _pack(bytes(opcodes), words.tobytes(), bytes(bytes_), numbers.tobytes(), list(names),
+                 source_map.tobytes(), len(source_map) // 4)
+
+
+def pack(opcodes: np.ndarray, words: np.ndarray, bytes_: np.ndarray, numbers: np.ndarray,
+         names: list[str]) -> bytes:
+    """The bytecode of a program given as its columns (no source map), for a
+    writer that builds them with numpy (the compiler's emitter). Validated
+    like `encode`'s output: the result always decodes."""
+    return _pack(np.ascontiguousarray(opcodes, dtype=np.uint8).tobytes(),
+                 np.ascontiguousarray(words, dtype="<u4").tobytes(),
+                 np.ascontiguousarray(bytes_, dtype=np.uint8).tobytes(),
+                 np.ascontiguousarray(numbers, dtype="<f8").tobytes(), names, b"", 0)
+
+
+def _pack(opcodes: bytes, words: bytes, bytes_: bytes, numbers: bytes, names: list[str],
+          source_map: bytes, n_map: int) -> bytes:
+    """Header, sections and name table; then the loader's verdict on it."""
     table = bytearray()
     for name in names:
         message = name_problem(name)
@@ -249,15 +270,11 @@ def encode(instructions: Iterable[Instruction]) -> bytes:
             raise ValueError(f"cannot encode the name {name!r}: {message}")
         raw = name.encode("utf-8")
         table += len(raw).to_bytes(2, "little") + raw
-    if sys.byteorder == "big":
-        for column in (words, numbers, source_map):
-            column.byteswap()
-    header = _HEADER.pack(MAGIC, VERSION, 0, len(names), len(table), len(opcodes), len(words),
-                          len(bytes_), len(numbers), len(source_map) // 4, 0)
-    data = b"".join((header, numbers.tobytes(), source_map.tobytes(), words.tobytes(),
-                     bytes(bytes_), bytes(opcodes), bytes(table)))
+    header = _HEADER.pack(MAGIC, VERSION, 0, len(names), len(table), len(opcodes), len(words) // 4,
+                          len(bytes_), len(numbers) // 8, n_map, 0)
+    data = b"".join((header, numbers, source_map, words, bytes_, opcodes, bytes(table)))
     # The loader is the one definition of a valid program; running it here means
-    # encode can never write a file that would not load.
+    # nothing can write a file that would not load.
     try:
         decode(data)
     except BytecodeError as e:

@@ -174,6 +174,23 @@ def test_random_text_gives_diagnostics_not_exceptions(text):
         e.format()
 
 
+# The golden cases that compile (those with an expected MOTION text).
+GOLDEN_PROGRAMS = sorted(p.parent / "prog.mop" for p in (Path(__file__).parent / "golden").glob("*/expected.motion"))
+
+
+@pytest.mark.parametrize("prog", GOLDEN_PROGRAMS, ids=[p.parent.name for p in GOLDEN_PROGRAMS])
+def test_column_emitter_writes_the_same_bytes_as_encode(prog):
+    result = compile_text(prog.read_text(), base=prog.parent)
+    assert result.bytecode() == encode(result.instructions())
+
+
+def test_column_emitter_on_a_busy_program():
+    text = "\n".join(PROGRAM_LINES) + "\nFRAMES 400\n"
+    result = compile_text(text)
+    assert result.bytecode() == encode(result.instructions())
+    assert result.bytecode(origins=True) == encode(result.instructions(origins=True))
+
+
 def test_all_problems_are_reported_at_once():
     text = 'LOAD "finger.body"\n1, 2 ROTAT "F1", 1, 2\n1, 2 ROTATE "F1", 1\nA = B\nB = A\n1,2,Q ROTATE "F1", 1, 3\n'
     result = analyse(text, "prog.mop", base=BODIES)

@@ -1,0 +1,156 @@
+"""Writing a schedule out as MOTION bytecode columns, for the whole film at once.
+
+A long film is millions of instructions; making an `Instruction` object for each
+costs more than compiling. Every frame's changes are already in two dense
+arrays (`Schedule.rot`, `Schedule.mov`), so the instruction stream is built
+with numpy: the entries of all frames are found, put in canonical order by one
+sort, and their operands scattered into the bytecode's columns. Only the few
+instructions that are not per-frame changes (set-up, settings, camera moves)
+are made one by one. The result is byte for byte what `encode` makes of
+`Schedule.instructions()`; a test checks that."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .runtime import opcodes as oc
+from .runtime.opcodes import NAME_KINDS, STREAM_OF_KIND, Instruction
+from .schedule import Schedule
+
+_ROTATE, _MOVE, _DISPLAY = oc.ROTATE, oc.MOVE, oc.DISPLAY
+# Entry kinds, in the order they stand within a frame's object.
+_ROT, _MOV, _EVT, _DISP = 0, 1, 2, 3
+
+
+class _Columns:
+    """Columns being filled, names kept as ids until the table is made canonical."""
+
+    def __init__(self, object_names: list[str]):
+        self.ids: dict[str, int] = {n: i for i, n in enumerate(object_names)}
+
+    def name_id(self, name: str) -> int:
+        i = self.ids.get(name)
+        if i is None:
+            i = self.ids[name] = len(self.ids)
+        return i
+
+    def operands(self, instructions: list[Instruction]):
+        """The columns of a few instructions, made one by one."""
+        ops, words, is_name, bytes_, numbers = [], [], [], [], []
+        for ins in instructions:
+            ops.append(ins.op.code)
+            for kind, value in zip(ins.op.operands, ins.args):
+                stream = STREAM_OF_KIND[kind]
+                if stream == "numbers":
+                    numbers.append(value)
+                elif stream == "bytes":
+                    bytes_.append(value)
+                else:
+                    words.append(self.name_id(value) if kind in NAME_KINDS else value)
+                    is_name.append(kind in NAME_KINDS)
+        return ops, words, is_name, bytes_, numbers
+
+
+def columns(schedule: Schedule):
+    """(opcodes, words, bytes, numbers, names) of the film, canonical: the
+    name table in order of first use."""
+    s = schedule
+    col = _Columns(s.object_names)
+    F = s.frames
+    slot_obj = np.array([s.object_names.index(n) for n, _ in s.slot_names], dtype=np.int64)
+    slot_axis = np.array([k for _, k in s.slot_names], dtype=np.int64)
+
+    # Every entry of every frame: (frame, group, object, kind, sub) decide its place.
+    rs, rf = np.nonzero(s.rot[:, 1:]) if s.rot.size else (np.zeros(0, int), np.zeros(0, int))
+    mov_any = np.any(s.mov[:, 1:, :] != 0.0, axis=2) if s.mov.size else np.zeros((0, F), bool)
+    mo, mf = np.nonzero(mov_any)
+    ev_frames, ev_list = [], []
+    for f in sorted(s.events):
+        for ins in s.events[f]:
+            ev_frames.append(f - 1)
+            ev_list.append(ins)
+    ev_frames = np.array(ev_frames, dtype=np.int64)
+    n_r, n_m, n_e = len(rs), len(mo), len(ev_list)
+    frame = np.concatenate([rf, mf, ev_frames, np.arange(F)])
+    group = np.concatenate([np.zeros(n_r + n_m, int), np.ones(n_e, int), np.full(F, 2)])
+    obj = np.concatenate([slot_obj[rs], mo, np.zeros(n_e + F, int)])
+    kind = np.concatenate([np.full(n_r, _ROT), np.full(n_m, _MOV), np.full(n_e, _EVT), np.full(F, _DISP)])
+    sub = np.concatenate([slot_axis[rs], np.zeros(n_m, int), np.arange(n_e), np.zeros(F, int)])
+    order = np.lexsort((sub, kind, obj, group, frame))
+    kind_s = kind[order]
+    index_s = np.concatenate([np.arange(n_r), np.arange(n_m), np.arange(n_e), np.arange(F)])[order]
+
+    # How many operands of each stream every entry takes.
+    ev_cols = col.operands(ev_list)
+    ev_ops = np.array(ev_cols[0], dtype=np.uint8)
+    takes = {st: np.zeros(len(order), dtype=np.int64) for st in ("words", "bytes", "numbers")}
+    per_kind = {_ROT: (1, 1, 1), _MOV: (1, 0, 3), _DISP: (0, 0, 0)}
+    for k, (w, b, n) in per_kind.items():
+        mask = kind_s == k
+        takes["words"][mask], takes["bytes"][mask], takes["numbers"][mask] = w, b, n
+    ev_mask = kind_s == _EVT
+    ev_index = index_s[ev_mask]
+    if n_e:
+        ev_takes = {st: np.array([sum(STREAM_OF_KIND[k] == st for k in ins.op.operands) for ins in ev_list])
+                    for st in takes}
+        for st in takes:
+            takes[st][ev_mask] = ev_takes[st][ev_index]
+
+    opcodes = np.empty(len(order), dtype=np.uint8)
+    opcodes[kind_s == _ROT] = _ROTATE.code
+    opcodes[kind_s == _MOV] = _MOVE.code
+    opcodes[kind_s == _DISP] = _DISPLAY.code
+    opcodes[ev_mask] = ev_ops[ev_index] if n_e else ev_ops
+
+    starts = {st: np.cumsum(takes[st]) - takes[st] for st in takes}
+    words = np.zeros(int(takes["words"].sum()), dtype=np.int64)
+    word_is_name = np.zeros(len(words), dtype=bool)
+    bytes_ = np.zeros(int(takes["bytes"].sum()), dtype=np.uint8)
+    numbers = np.zeros(int(takes["numbers"].sum()), dtype=np.float64)
+
+    r = kind_s == _ROT
+    ri = index_s[r]
+    words[starts["words"][r]] = slot_obj[rs[ri]]
+    word_is_name[starts["words"][r]] = True
+    bytes_[starts["bytes"][r]] = slot_axis[rs[ri]]
+    numbers[starts["numbers"][r]] = s.rot[rs[ri], rf[ri] + 1]
+    m = kind_s == _MOV
+    mi = index_s[m]
+    words[starts["words"][m]] = mo[mi]
+    word_is_name[starts["words"][m]] = True
+    for axis in range(3):
+        numbers[starts["numbers"][m] + axis] = s.mov[mo[mi], mf[mi] + 1, axis]
+    if n_e:
+        # Scatter each event's operands (few) into its place.
+        _, ev_words, ev_names, ev_bytes, ev_numbers = ev_cols
+        ev_w = np.cumsum(ev_takes["words"]) - ev_takes["words"]
+        ev_b = np.cumsum(ev_takes["bytes"]) - ev_takes["bytes"]
+        ev_n = np.cumsum(ev_takes["numbers"]) - ev_takes["numbers"]
+        for pos, e in zip(np.flatnonzero(ev_mask).tolist(), ev_index.tolist()):
+            for j in range(ev_takes["words"][e]):
+                words[starts["words"][pos] + j] = ev_words[ev_w[e] + j]
+                word_is_name[starts["words"][pos] + j] = ev_names[ev_w[e] + j]
+            for j in range(ev_takes["bytes"][e]):
+                bytes_[starts["bytes"][pos] + j] = ev_bytes[ev_b[e] + j]
+            for j in range(ev_takes["numbers"][e]):
+                numbers[starts["numbers"][pos] + j] = ev_numbers[ev_n[e] + j]
+
+    # Set-up first, then the frames; DISPLAY alone for a still.
+    setup = list(s.setup) + ([Instruction(_DISPLAY, ())] if F == 0 else [])
+    su_ops, su_words, su_names, su_bytes, su_numbers = col.operands(setup)
+    opcodes = np.concatenate([np.array(su_ops, dtype=np.uint8), opcodes])
+    words = np.concatenate([np.array(su_words, dtype=np.int64), words])
+    word_is_name = np.concatenate([np.array(su_names, dtype=bool), word_is_name])
+    bytes_ = np.concatenate([np.array(su_bytes, dtype=np.uint8), bytes_])
+    numbers = np.concatenate([np.array(su_numbers, dtype=np.float64), numbers])
+
+    # The name table in order of first use, and the name operands renumbered to it.
+    all_names = sorted(col.ids, key=col.ids.get)
+    used = words[word_is_name]
+    ids, first = np.unique(used, return_index=True)
+    ranked = ids[np.argsort(first)]
+    renumber = np.zeros(len(all_names), dtype=np.int64)
+    renumber[ranked] = np.arange(len(ranked))
+    words[word_is_name] = renumber[used]
+    names = [all_names[i] for i in ranked.tolist()]
+    return opcodes, words.astype(np.uint32), bytes_, numbers, names

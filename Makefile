@@ -23,6 +23,7 @@ demo: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/pose_bench.py
 	$(PY) benchmarks/bytecode_bench.py
+	$(PY) benchmarks/compile_bench.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info out

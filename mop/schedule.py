@@ -31,7 +31,8 @@ from .runtime.camera import CameraSpec, resolve_camera
 from .runtime.errors import MopError
 from .runtime.opcodes import Instruction, SourceLoc
 
-MAX_DEPTH = 1000  # calls within calls; deeper is runaway recursion
+MAX_DEPTH = 100_000  # calls within calls: a walk may call itself once a step, for as long as the film
+_REPEAT_WINDOW = 64  # how many enclosing calls are searched for one with the same routine and frames
 MAX_INSTANCES = 1_000_000
 
 _OP = {m: oc.BY_MNEMONIC[m] for m in oc.MNEMONICS}
@@ -50,8 +51,18 @@ class Instance:
     start: int | None  # None: set-up, before frame 1
     end: int | None
     rate: Rate
-    calls: tuple[ast.Statement, ...]
+    chain: "_Call | None"  # the call that made it, and that call's caller…
     total: object = None  # what it changes in all, once it has run (for hovers and the action map)
+
+    @property
+    def calls(self) -> tuple[ast.Statement, ...]:
+        """The call statements that made this instance, outermost first."""
+        out = []
+        link = self.chain
+        while link is not None:
+            out.append(link.statement)
+            link = link.parent
+        return tuple(reversed(out))
 
     @property
     def frames(self) -> int:
@@ -123,6 +134,18 @@ class Schedule:
         return {k: tuple(sorted(set(v), key=lambda l: (l.line, l.col))) for k, v in where.items()}
 
 
+@dataclass(frozen=True, slots=True)
+class _Call:
+    """A link of the chain of calls: shared by every instance below it, so a
+    deep recursion costs one link a level, not a copy of the whole chain."""
+
+    statement: ast.Statement
+    routine: str
+    period: tuple | None
+    parent: "_Call | None"
+    depth: int
+
+
 class _Reported(Exception):
     """A problem the checker has already reported: the instance is dropped."""
 
@@ -153,11 +176,11 @@ class _Scheduler:
             self.seen.add(key)
             self.errors.append(err)
 
-    def _from_call(self, err: MopError, calls: tuple) -> MopError:
+    def _from_call(self, err: MopError, chain: "_Call | None") -> MopError:
         """Inside a routine, say which call gave the values that went wrong."""
-        if not calls or err.span is None or err.span.line == calls[-1].span.line:
+        if chain is None or err.span is None or err.span.line == chain.statement.span.line:
             return err
-        call = calls[-1]
+        call = chain.statement
         return MopError(f"{err.message} (in {call.instruction.text} called at line {call.span.line})",
                         err.span, text=err.text)
 
@@ -189,9 +212,9 @@ class _Scheduler:
 
     def expand(self) -> list[Instance]:
         instances: list[Instance] = []
-        work = [(item, dict(self.d.globals), None, 0, ()) for item in self.d.known]
+        work = [(item, dict(self.d.globals), None, None) for item in self.d.known]
         while work:
-            item, env, inherited, depth, calls = work.pop()
+            item, env, inherited, calls = work.pop()
             try:
                 period = self._period(item.period, env, inherited)
             except (_Reported, Poisoned):
@@ -202,7 +225,7 @@ class _Scheduler:
             if period is not None and period[0] > period[1]:
                 continue  # an empty period: the instance is not made
             if isinstance(item, ast.Group):
-                work.extend((m, env, period, depth, calls) for m in reversed(item.members)
+                work.extend((m, env, period, calls) for m in reversed(item.members)
                             if not isinstance(m, ast.Assign))
                 continue
             word = item.instruction.text
@@ -219,9 +242,12 @@ class _Scheduler:
             routine = self.d.labels.get(word)
             if routine is None or len(item.args) != len(routine.params):
                 continue  # reported by the checker
-            if depth >= MAX_DEPTH:
-                self.error(self.fail(f"runaway recursion: calls of {word} nest more than {MAX_DEPTH} deep; "
-                                     "a routine that calls itself needs a frame period that runs out", item))
+            depth = calls.depth + 1 if calls is not None else 1
+            if depth > MAX_DEPTH or self._repeats(calls, word, period):
+                self.error(self.fail(f"runaway recursion: {word} calls itself over the same frames again and "
+                                     "again; a routine that calls itself needs a frame period that runs out"
+                                     if depth <= MAX_DEPTH else
+                                     f"runaway recursion: calls of {word} nest more than {MAX_DEPTH} deep", item))
                 continue
             callee = dict(self.d.globals)
             try:
@@ -234,8 +260,21 @@ class _Scheduler:
                 continue
             if period is not None:
                 callee["FIRST"], callee["LAST"] = float(period[0]), float(period[1])
-            work.append((routine.item, callee, period, depth + 1, (*calls, item)))
+            work.append((routine.item, callee, period, _Call(item, word, period, calls, depth)))
         return instances
+
+    @staticmethod
+    def _repeats(chain: "_Call | None", routine: str, period) -> bool:
+        """A call of a routine over the frames an enclosing call of it already
+        covers: with no conditionals in MOP, it would do so forever."""
+        key = period[:2] if period else None
+        for _ in range(_REPEAT_WINDOW):
+            if chain is None:
+                return False
+            if chain.routine == routine and (chain.period[:2] if chain.period else None) == key:
+                return True
+            chain = chain.parent
+        return False
 
     def _argument(self, arg: ast.Expr, env: dict):
         """A call's argument: its value now, or — when it asks where an object
@@ -365,7 +404,7 @@ class _Scheduler:
         except Poisoned:
             return None
         except MopError as err:
-            self.error(self._from_call(err, inst.calls))
+            self.error(self._from_call(err, inst.chain))
             return None
         inst.total = result
         if result[0] == "R":

@@ -255,3 +255,21 @@ def test_failed_compile_writes_nothing(work):
     (work / "bad.mop").write_text('1, 2 ROTATE\n')
     r = run_mopc("compile", "bad.mop", cwd=work)
     assert r.returncode == 1 and not (work / "bad.mob").exists()
+
+
+def test_a_walk_that_calls_itself_runs_for_any_length():
+    text = ('LOAD "finger.body"\nSTEP: BEGIN\n  FIRST, FIRST+11, SINE ROTATE "F1", 1, 30\n'
+            '  FIRST+12, FIRST+23, SINE ROTATE "F1", 1, -30\n  FIRST+24, LAST STEP\nEND\n1, 30000 STEP\n')
+    result = compile_text(text)
+    per_frame = rotations(result, "F1", 1)
+    assert len(per_frame) == 30000 and result.schedule.frames == 30000
+    assert math.fsum(per_frame[f] for f in range(1, 25)) == pytest.approx(0.0, abs=1e-9)
+    assert [inst.statement.span.line for inst in result.schedule.instances][:2] == [3, 4]
+    deepest = max(len(inst.calls) for inst in result.schedule.instances)
+    assert deepest == 1250
+
+
+def test_recursion_over_the_same_frames_is_runaway():
+    result = analyse('LOAD "finger.body"\nR: BEGIN\n  1, 2 ROTATE "F1", 1, 1\n  FIRST, LAST R\nEND\n1, 9 R\n',
+                     "prog.mop", base=BODIES)
+    assert [(e.span.line, e.message.split(":")[0]) for e in result.errors] == [(4, "runaway recursion")]

@@ -5,7 +5,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: test demo bench clean
+.PHONY: test demo bench asan clean
 
 $(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,22 @@ bench: $(STAMP)
 	$(PY) benchmarks/pose_bench.py
 	$(PY) benchmarks/bytecode_bench.py
 	$(PY) benchmarks/compile_bench.py
+
+# The renderer's tests against a build of the C module with AddressSanitizer
+# and UBSan (MOP_ASAN=1, read by csrc/build_raster.py). It gets a venv of its
+# own under build/, so .venv keeps its normal build; Python itself is not
+# instrumented, hence the preloaded libasan.
+ASAN_VENV := build/venv-asan
+
+asan:
+	$(PYTHON) -m venv $(ASAN_VENV)
+	$(ASAN_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(ASAN_VENV)/bin/python -m pip install --quiet '.[dev]'
+	MOP_ASAN=1 $(ASAN_VENV)/bin/python -m pip install --quiet --no-deps --force-reinstall .
+	cd $(ASAN_VENV) && LD_PRELOAD="$$($${CC:-gcc} -print-file-name=libasan.so)" \
+	  ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  bin/pytest -q -p no:cacheprovider --import-mode=importlib --rootdir=$(CURDIR) \
+	  $(CURDIR)/tests/runtime/test_raster.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info out

@@ -19,6 +19,16 @@ def _frames(text: str) -> tuple[int | None, int | None]:
     return (int(m[1]) if m[1] else None, int(m[2]) if m[2] else None)
 
 
+def _fps(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0.1 <= value <= 1000:
+        raise argparse.ArgumentTypeError("expected a number of frames a second, from 0.1 to 1000")
+    return value
+
+
 def _size(text: str) -> tuple[int, int]:
     from .runtime.opcodes import MAX_PIXELS
 
@@ -52,7 +62,30 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--frames", type=_frames, default=(None, None), metavar="A:B", help="only frames A to B")
     run.add_argument("--size", type=_size, metavar="WxH", help="picture size, overriding RESOLUTION")
     run.add_argument("--dump-state", type=Path, metavar="FILE.jsonl", help="write every frame's state as JSON lines")
+    run.add_argument("--fps", type=_fps, default=24.0, help="frames a second of a movie (default 24)")
+    run.add_argument("--shading", choices=("smooth", "flat", "wire"), type=str.lower,
+                     help="overrides the program's SHADING")
+    run.add_argument("--ids", type=Path, metavar="DIR/", help="write each frame's polygon-id buffer (frame_NNNN.npy)")
     run.set_defaults(handler=cmd_run)
+
+    contact = sub.add_parser("contact", help="a contact sheet: N frames evenly spaced, in a labelled grid")
+    contact.add_argument("input", type=Path)
+    contact.add_argument("--frames", type=int, required=True, metavar="N", help="how many frames")
+    contact.add_argument("-o", "--output", type=Path, required=True, help="SHEET.png")
+    contact.add_argument("--columns", type=int, help="frames in a row (default: up to 4)")
+    contact.add_argument("--size", type=_size, metavar="WxH", help="size of each frame (default 320x240)")
+    contact.add_argument("--shading", choices=("smooth", "flat", "wire"), type=str.lower)
+    contact.set_defaults(handler=cmd_contact)
+
+    timeline = sub.add_parser("timeline", help="the action map: a bar per statement instance along the frames")
+    timeline.add_argument("input", type=Path)
+    timeline.add_argument("-o", "--output", type=Path, required=True, help="MAP.svg or MAP.png")
+    timeline.set_defaults(handler=cmd_timeline)
+
+    repl = sub.add_parser("repl", help="the teletype: MOTION instructions one line at a time")
+    repl.add_argument("bodies", type=Path, nargs="*", metavar="BODY.body", help="bodies to load first")
+    repl.add_argument("--log", type=Path, metavar="FILE.motion", help="journal every accepted instruction")
+    repl.set_defaults(handler=cmd_repl)
 
     asm = sub.add_parser("asm", help="assemble MOTION text into bytecode")
     asm.add_argument("input", type=Path)
@@ -62,32 +95,106 @@ def _parser() -> argparse.ArgumentParser:
     dis = sub.add_parser("dis", help="disassemble bytecode into MOTION text")
     dis.add_argument("input", type=Path)
     dis.set_defaults(handler=cmd_dis)
+
+    fmt = sub.add_parser("fmt", help="print a MOP program in canonical layout")
+    fmt.add_argument("input", type=Path)
+    how = fmt.add_mutually_exclusive_group()
+    how.add_argument("--check", action="store_true", help="print nothing; exit 1 if the program is not formatted")
+    how.add_argument("-i", "--in-place", action="store_true", help="rewrite the file in place")
+    fmt.set_defaults(handler=cmd_fmt)
+
+    lsp = sub.add_parser("lsp", help="the language server, on standard input and output")
+    lsp.set_defaults(handler=cmd_lsp)
     return p
 
 
+def _instructions(path: Path) -> list:
+    """The MOTION instructions of a program of any kind: a .mop is compiled
+    (with its source map, so that errors at run time point into the .mop)."""
+    from .runtime.vm import load_instructions
+
+    if path.suffix == ".mop":
+        from .compile import compile_file
+
+        return compile_file(path).instructions(origins=True)
+    return list(load_instructions(path))
+
+
+def _frames_shown(instructions: list, first: int | None, last: int | None) -> int:
+    displays = sum(1 for ins in instructions if ins.op.mnemonic == "DISPLAY")
+    lo, hi = first or 1, min(last or displays, displays)
+    return max(0, hi - lo + 1)
+
+
 def cmd_run(args) -> int:
-    from .runtime.sinks import FrameRange, StateDump
+    from contextlib import ExitStack
+
+    from .runtime.sinks import Fanout, FrameRange, IdFrames, Pictures, SinglePng, StateDump, picture_writer
     from .runtime.vm import VM
 
-    if args.output is not None:
-        raise MopError("pictures and movies (-o) are not available yet: the renderer comes in a later "
-                       "version; use --dump-state FILE.jsonl to see every frame's state")
     first, last = args.frames
     overrides = {"width": args.size[0], "height": args.size[1]} if args.size else {}
-    def execute(vm: VM) -> None:
-        if args.input.suffix == ".mop":
-            from .compile import compile_file
-
-            vm.execute(compile_file(args.input).instructions(origins=True), args.input)
-        else:
-            vm.run_file(args.input)
-
-    if args.dump_state is None:
-        execute(VM(overrides=overrides))
-        return 0
-    with StateDump(args.dump_state) as dump:
-        execute(VM(sink=FrameRange(dump, first, last), overrides=overrides))
+    instructions = _instructions(args.input)
+    with ExitStack() as stack:
+        sinks = []
+        if args.dump_state is not None:
+            sinks.append(stack.enter_context(StateDump(args.dump_state)))
+        if args.output is not None or args.ids is not None:
+            shown = _frames_shown(instructions, first, last)
+            writer = picture_writer(args.output, args.fps) if args.output else None
+            if isinstance(writer, SinglePng) and shown > 1:
+                raise MopError(f"'{args.output}' holds one picture, but {shown} frames would be drawn: write a "
+                               "folder (out/), a .gif or an .mp4, or pick one frame with --frames N:N")
+            if writer is not None:
+                stack.enter_context(writer)
+            ids = stack.enter_context(IdFrames(args.ids)) if args.ids else None
+            progress = stack.enter_context(_progress(shown))
+            shading = args.shading.upper() if args.shading else None
+            sinks.append(Pictures(writer, ids, shading=shading, progress=progress))
+        sink = FrameRange(Fanout(*sinks), first, last) if sinks else None
+        VM(sink=sink, overrides=overrides).run_program(instructions, args.input)
     return 0
+
+
+def _progress(total: int):
+    """A progress bar on standard error, shown only when a render takes more
+    than a second and standard error is a terminal."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="frame", delay=1.0, disable=None, leave=False, dynamic_ncols=True)
+
+
+def cmd_contact(args) -> int:
+    from .runtime.contact import ContactSheet, spaced_frames
+    from .runtime.vm import VM
+
+    if args.output.suffix.lower() != ".png":
+        raise MopError(f"a contact sheet is a PNG picture, not '{args.output}'")
+    if args.columns is not None and args.columns < 1:
+        raise MopError("--columns must be at least 1")
+    instructions = _instructions(args.input)
+    numbers = spaced_frames(_frames_shown(instructions, None, None), args.frames)
+    width, height = args.size or (320, 240)
+    sheet = ContactSheet(args.output, numbers, columns=args.columns,
+                         shading=args.shading.upper() if args.shading else None)
+    VM(sink=sheet, overrides={"width": width, "height": height},
+       teletype=lambda line: None).run_program(instructions, args.input)
+    sheet.save()
+    return 0
+
+
+def cmd_timeline(args) -> int:
+    from .compile import compile_file
+    from .timeline import write
+
+    write(compile_file(args.input), args.output)
+    return 0
+
+
+def cmd_repl(args) -> int:
+    from .repl import run
+
+    return run(args.bodies, args.log)
 
 
 def cmd_compile(args) -> int:
@@ -140,6 +247,34 @@ def cmd_dis(args) -> int:
     from .runtime.dis import disassemble
 
     sys.stdout.write(disassemble(read_mob_file(args.input)))
+    return 0
+
+
+def cmd_fmt(args) -> int:
+    from .compile import read_program
+    from .format import format_program
+    from .runtime.atomic import atomic_output
+
+    text = read_program(args.input)
+    formatted = format_program(text, str(args.input))
+    if args.check:
+        if formatted != text:
+            print(f"{args.input}: not formatted (mopc fmt -i {args.input} rewrites it)", file=sys.stderr)
+            return 1
+        return 0
+    if args.in_place:
+        if formatted != text:
+            with atomic_output(args.input, "w") as f:
+                f.write(formatted)
+        return 0
+    sys.stdout.write(formatted)
+    return 0
+
+
+def cmd_lsp(args) -> int:
+    from .lsp.server import main as serve
+
+    serve()
     return 0
 
 

@@ -52,6 +52,7 @@ class Instance:
     end: int | None
     rate: Rate
     chain: "_Call | None"  # the call that made it, and that call's caller…
+    root: object = None  # the entry of the known list it came from: a statement or a group
     total: object = None  # what it changes in all, once it has run (for hovers and the action map)
 
     @property
@@ -212,9 +213,9 @@ class _Scheduler:
 
     def expand(self) -> list[Instance]:
         instances: list[Instance] = []
-        work = [(item, dict(self.d.globals), None, None) for item in self.d.known]
+        work = [(item, dict(self.d.globals), None, None, item) for item in self.d.known]
         while work:
-            item, env, inherited, calls = work.pop()
+            item, env, inherited, calls, root = work.pop()
             try:
                 period = self._period(item.period, env, inherited)
             except (_Reported, Poisoned):
@@ -225,7 +226,7 @@ class _Scheduler:
             if period is not None and period[0] > period[1]:
                 continue  # an empty period: the instance is not made
             if isinstance(item, ast.Group):
-                work.extend((m, env, period, calls) for m in reversed(item.members)
+                work.extend((m, env, period, calls, root) for m in reversed(item.members)
                             if not isinstance(m, ast.Assign))
                 continue
             word = item.instruction.text
@@ -233,7 +234,7 @@ class _Scheduler:
                 if word.upper() in ("TABLE", "RATE", "FRAMES", "LOAD"):
                     continue  # definitions, done by the checker
                 start, end, rate = period if period else (None, None, LINEAR)
-                instances.append(Instance(item, env, start, end, rate, calls))
+                instances.append(Instance(item, env, start, end, rate, calls, root))
                 if len(instances) > MAX_INSTANCES:
                     self.error(self.fail(f"the program makes more than {MAX_INSTANCES} instances; "
                                          "is a routine calling itself without end?", item))
@@ -260,7 +261,7 @@ class _Scheduler:
                 continue
             if period is not None:
                 callee["FIRST"], callee["LAST"] = float(period[0]), float(period[1])
-            work.append((routine.item, callee, period, _Call(item, word, period, calls, depth)))
+            work.append((routine.item, callee, period, _Call(item, word, period, calls, depth), root))
         return instances
 
     @staticmethod

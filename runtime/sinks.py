@@ -1,13 +1,20 @@
-"""Frame sinks: where the VM's DISPLAYs go. Each sink takes frames one at a time
-and writes its output whole when closed, or nothing when aborted."""
+"""Frame sinks: where the VM's DISPLAYs go — the state dump, pictures as PNG
+frames, a GIF or an H.264 MP4, polygon-id buffers. Each sink takes frames one
+at a time and, used as a context manager, writes its output whole when the run
+completes, or nothing at all when it fails."""
 
 from __future__ import annotations
 
 import json
 import os
+from contextlib import ExitStack
+from pathlib import Path
 from typing import IO
 
-from .atomic import atomic_output
+import numpy as np
+
+from .atomic import atomic_directory, atomic_output
+from .errors import MopError
 from .vm import Frame
 
 
@@ -53,3 +60,171 @@ class StateDump:
 
     def frame(self, frame: Frame) -> None:
         self._file.write(json.dumps(frame.to_json(), separators=(",", ":")) + "\n")
+
+
+class PngFrames:
+    """`-o DIR/`: one PNG a frame, `frame_0001.png`…, named by frame number."""
+
+    def __init__(self, folder: str | os.PathLike, prefix: str = "frame_", suffix: str = ".png"):
+        self.folder, self.prefix, self.suffix = Path(folder), prefix, suffix
+        self._stack = ExitStack()
+        self._tmp: Path | None = None
+
+    def __enter__(self):
+        self._tmp = self._stack.enter_context(atomic_directory(self.folder))
+        return self
+
+    def __exit__(self, *exc) -> bool:
+        return bool(self._stack.__exit__(*exc))
+
+    def add(self, number: int, rgb: np.ndarray) -> None:
+        from PIL import Image
+
+        Image.fromarray(rgb).save(self._tmp / f"{self.prefix}{number:04d}{self.suffix}", compress_level=3)
+
+
+class IdFrames(PngFrames):
+    """`--ids DIR/`: each frame's polygon-id buffer as `frame_NNNN.npy` (int32)."""
+
+    def __init__(self, folder: str | os.PathLike):
+        super().__init__(folder, suffix=".npy")
+
+    def add(self, number: int, ids: np.ndarray) -> None:
+        np.save(self._tmp / f"{self.prefix}{number:04d}{self.suffix}", ids.astype(np.int32, copy=False))
+
+
+class SinglePng:
+    """`-o still.png`: the one frame of a still."""
+
+    def __init__(self, path: str | os.PathLike):
+        self.path = Path(path)
+        self._rgb: np.ndarray | None = None
+        self._count = 0
+
+    def __enter__(self):
+        return self
+
+    def add(self, number: int, rgb: np.ndarray) -> None:
+        self._count += 1
+        if self._count > 1:
+            raise MopError(f"'{self.path}' holds one picture, but the film has more than one frame: "
+                           "write a folder (out/), a .gif or an .mp4, or pick a frame with --frames N:N")
+        self._rgb = rgb
+
+    def __exit__(self, exc_type, *exc) -> bool:
+        if exc_type is None and self._rgb is not None:
+            from PIL import Image
+
+            with atomic_output(self.path) as f:
+                Image.fromarray(self._rgb).save(f, format="PNG")
+        return False
+
+
+class Gif:
+    """`-o film.gif`: an animated GIF that loops, each frame with its own palette."""
+
+    def __init__(self, path: str | os.PathLike, fps: float):
+        self.path, self.fps = Path(path), fps
+        self._frames: list = []
+
+    def __enter__(self):
+        return self
+
+    def add(self, number: int, rgb: np.ndarray) -> None:
+        from PIL import Image
+
+        self._frames.append(Image.fromarray(rgb).quantize(colors=256, dither=Image.Dither.NONE))
+
+    def __exit__(self, exc_type, *exc) -> bool:
+        if exc_type is None and self._frames:
+            first, *rest = self._frames
+            with atomic_output(self.path) as f:
+                first.save(f, format="GIF", save_all=True, append_images=rest, loop=0,
+                           duration=max(20, round(1000 / self.fps)), disposal=1)
+        self._frames = []
+        return False
+
+
+class Mp4:
+    """`-o film.mp4`: H.264 in yuv420p, which every player plays. Odd picture
+    sizes are padded by one pixel (yuv420p needs even ones)."""
+
+    def __init__(self, path: str | os.PathLike, fps: float):
+        self.path, self.fps = Path(path), fps
+        self._stack = ExitStack()
+        self._container = self._stream = None
+
+    def __enter__(self):
+        self._file = self._stack.enter_context(atomic_output(self.path))
+        return self
+
+    def add(self, number: int, rgb: np.ndarray) -> None:
+        import av
+        from fractions import Fraction
+
+        h, w = rgb.shape[:2]
+        if h % 2 or w % 2:
+            rgb = np.pad(rgb, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
+        if self._container is None:
+            self._container = av.open(self._file, mode="w", format="mp4")
+            self._stream = self._container.add_stream("libx264", rate=Fraction(self.fps).limit_denominator(1001))
+            self._stream.width, self._stream.height = rgb.shape[1], rgb.shape[0]
+            self._stream.pix_fmt = "yuv420p"
+            self._stream.options = {"crf": "18", "preset": "veryfast"}
+        elif (rgb.shape[1], rgb.shape[0]) != (self._stream.width, self._stream.height):
+            raise MopError(f"frame {number} is {w}x{h}, but the movie began at "
+                           f"{self._stream.width}x{self._stream.height}: an MP4 keeps one size")
+        frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb24")
+        for packet in self._stream.encode(frame):
+            self._container.mux(packet)
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        try:
+            if self._container is not None:
+                if exc_type is None:
+                    for packet in self._stream.encode():
+                        self._container.mux(packet)
+                self._container.close()
+        except BaseException as failure:
+            # The movie could not be finished: the half-written file goes too.
+            self._stack.__exit__(type(failure), failure, failure.__traceback__)
+            raise
+        return bool(self._stack.__exit__(exc_type, exc, tb))
+
+
+def picture_writer(path: str | os.PathLike, fps: float):
+    """The writer `-o` asks for: a folder for PNG frames (a trailing / or an
+    existing folder), .png for a still, .gif or .mp4."""
+    text = os.fspath(path)
+    suffix = Path(text).suffix.lower()
+    if text.endswith(("/", os.sep)) or Path(text).is_dir() or suffix == "":
+        return PngFrames(text)
+    if suffix == ".mp4":
+        return Mp4(text, fps)
+    if suffix == ".gif":
+        return Gif(text, fps)
+    if suffix == ".png":
+        return SinglePng(text)
+    raise MopError(f"cannot tell what to write from '{text}': use a folder (out/), .png, .gif or .mp4")
+
+
+class Pictures:
+    """Renders each frame and hands its picture to a writer (and its id buffer
+    to another), advancing a progress bar."""
+
+    def __init__(self, writer=None, ids=None, *, shading: str | None = None, progress=None):
+        from .raster import Renderer
+
+        self.writer, self.ids, self.shading, self.progress = writer, ids, shading, progress
+        self.renderer = Renderer()
+
+    def frame(self, frame: Frame) -> None:
+        from .picture import render
+
+        rgb, ids = render(frame, self.renderer, shading=self.shading, ids=self.ids is not None)
+        if self.writer is not None:
+            self.writer.add(frame.number, rgb)
+        if self.ids is not None:
+            self.ids.add(frame.number, ids)
+        if self.progress is not None:
+            self.progress.update(1)

@@ -115,6 +115,10 @@ class VM:
     def run_file(self, path: str | os.PathLike) -> None:
         """Execute a `.motion` or `.mob` file; relative paths in it are taken
         relative to the file's folder."""
+        self.run_program(load_instructions(Path(path)), path)
+
+    def run_program(self, instructions: Iterable[Instruction], path: str | os.PathLike) -> None:
+        """Execute the instructions of the file at `path` (already read)."""
         path = Path(path)
         resolved = path.resolve()
         if resolved in self._reading:
@@ -122,14 +126,15 @@ class VM:
             raise MopError(f"READ cycle: {chain}")
         self._reading.append(resolved)
         try:
-            self.execute(load_instructions(path), path)
+            self.execute(instructions, path)
         finally:
             self._reading.pop()
 
     def execute(self, instructions: Iterable[Instruction], source: str | os.PathLike = "<teletype>") -> None:
         """Execute instructions in order. `source` is the file they came from:
         LOAD and READ paths are relative to its folder."""
-        base = Path(source).parent if str(source) != "<teletype>" else Path.cwd()
+        # From the teletype, paths are the typed ones, relative to where it runs.
+        base = Path(source).parent if str(source) != "<teletype>" else Path()
         for index, ins in enumerate(instructions):
             try:
                 self._dispatch[ins.op.code](ins, base)

@@ -98,10 +98,3 @@ def test_missing_input_file(work):
     r = run_mopc("run", "nothing.motion", cwd=work)
     assert r.returncode == 1
     assert "cannot read 'nothing.motion'" in r.stderr and "Traceback" not in r.stderr
-
-
-def test_pictures_are_not_available_yet(work):
-    r = run_mopc("run", "flaps.motion", "-o", "out.mp4", cwd=work)
-    assert r.returncode == 1
-    assert "not available yet" in r.stderr
-    assert not (work / "out.mp4").exists()

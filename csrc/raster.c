@@ -1,0 +1,1010 @@
+/* raster.c — the Watkins scan-line renderer declared in raster.h.
+ *
+ * A frame goes through four stages, all in this one call:
+ *   1. points:   clip coordinates, an outcode, the screen position and (for
+ *                SMOOTH) the lit intensity of every point, once per point;
+ *   2. polygons: trivial rejection by outcodes, corner colours, near-plane
+ *                clipping in homogeneous space, the perspective divide, a 2-D
+ *                guard-band clip for absurdly large screen coordinates, and
+ *                one edge record per non-horizontal edge, bucketed by the
+ *                first scan line it crosses;
+ *   3. lines:    the active edge list: edges that ended leave it, x steps
+ *                on, the edges starting on the line merge in, and it is
+ *                sorted by insertion in the same pass (edges cross rarely);
+ *                each polygon's crossings pair even-odd into spans, which
+ *                are clamped once to the image and to the far plane;
+ *   4. segments: the line is swept left to right and cut only where the
+ *                visible span changes (a span ends, starts in front, or
+ *                crosses in front in depth); each pixel is written once.
+ *
+ * Invariants that make seams exact: an edge's crossings are computed only
+ * from its two endpoints, ordered by y, and its first line, so two polygons
+ * that share an edge get bit-identical crossings; clipped vertices are
+ * always interpolated from the inside endpoint, so they are identical too;
+ * spans are half-open on the right and edges half-open at the bottom.
+ * build_raster.py turns off fused multiply-add contraction so that the same
+ * expression compiles the same way everywhere. */
+
+#include "raster.h"
+
+#include <math.h>
+#include <string.h>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+/* Outcodes of a point in clip space.  A polygon whose points share a bit
+ * other than NEEDS_GUARD or BAD cannot show; BAD (a non-finite coordinate, or
+ * a point that projects through w ≤ 0) drops the polygon. */
+enum {
+    OUT_LEFT = 1, OUT_RIGHT = 2, OUT_BOTTOM = 4, OUT_TOP = 8,
+    OUT_NEAR = 16, OUT_FAR = 32, NEEDS_GUARD = 64, BAD = 128,
+    OUTSIDE = OUT_LEFT | OUT_RIGHT | OUT_BOTTOM | OUT_TOP | OUT_NEAR | OUT_FAR
+};
+
+/* Screen coordinates are kept within GUARD pixels of the image, so every
+ * later product and difference stays finite and precise. */
+#define GUARD 1048576.0
+
+/* Per-polygon clipping may multiply the corner count by at most 1.5 for each
+ * of the 5 planes (near and four guard lines): 1.5^5 < 8. */
+#define CLIP_GROWTH 8
+#define CLIP_SLACK 8
+
+#define ALIGN 64
+
+typedef struct {
+    double cx, cy, cz, cw;    /* clip coordinates */
+    double sx, sy, sz;        /* screen x, y and NDC depth, when not OUT_NEAR or BAD */
+    double light;             /* lit intensity before the polygon colour (SMOOTH) */
+    uint32_t code;
+    uint32_t pad;
+} vertex_t;
+
+/* A polygon corner on its way through clipping: clip coordinates, or after
+ * the divide screen x, y, NDC depth (w unused); colour in 0..255. */
+typedef struct {
+    double x, y, z, w;
+    double r, g, b;
+} corner_t;
+
+/* An edge from its top endpoint (x0, y0) down to row_end; at a row centre yc
+ * its crossing is x0 + (yc − y0)·dxdy, and likewise for depth and colour. */
+typedef struct {
+    double x0, y0, dxdy;
+    double z0, dzdy;
+    double c0[3], dcdy[3];
+    int32_t poly, row_end, next, pad;
+} edge_t;
+
+/* An entry of the active edge list: what the per-row update and the sort
+ * need, next to each other. */
+typedef struct {
+    double x, dxdy;
+    int32_t row_end, edge;
+} active_edge_t;
+
+/* A span of one polygon on the current line: its crossings' x, depth and
+ * colour, then (once the right crossing is in) the pixel columns [i0, i1)
+ * it covers and its depth at i0's centre and per pixel.  The colour steps
+ * are worked out only for the runs that get painted: many spans are hidden. */
+typedef struct {
+    double xl, zl, cl[3];
+    double inv_dx;            /* 1 / (xr − xl) */
+    double cr[3];
+    double z, dz;
+    double first;             /* i0 as a double, for depth_at() */
+    int32_t i0, i1;
+    int32_t poly, pad;
+} span_t;
+
+typedef struct {
+    vertex_t *vertex;       /* n_points */
+    edge_t *edge;           /* edge_cap */
+    active_edge_t *ael;     /* edge_cap each: the active edge list, its merge target, */
+    active_edge_t *ael_next;
+    active_edge_t *fresh;   /* and the edges that join it on a row */
+    span_t *span;           /* span_cap */
+    int32_t *active;        /* span_cap: spans under the sweep */
+    double *depth;          /* span_cap: their depths at the sweep's pixel */
+    int32_t *bucket;        /* height: first edge starting on each row */
+    int32_t *open;          /* n_polys: the span a polygon has open on this line, or −1 */
+    corner_t *ring_a;       /* ring_cap each: clipping ping-pong */
+    corner_t *ring_b;
+    uint8_t *bg_row;        /* width × 3: the background, for memcpy */
+    size_t edge_cap, ring_cap;
+} layout_t;
+
+typedef struct {
+    uint8_t *rgb;
+    int32_t *ids;
+    int32_t width, height, stride;
+    uint8_t bg[3];
+} target_t;
+
+/* ceil() for |v| < 2^62, which every screen coordinate is after the guard
+ * clip: inline, where the library call is not (no SSE4.1 in the baseline). */
+static inline double ceil_bounded(double v)
+{
+    double t = (double)(int64_t)v;
+    return t < v ? t + 1.0 : t;
+}
+
+/* ---------------------------------------------------------------- layout */
+
+static int reserve(size_t *offset, size_t count, size_t elem, size_t *at)
+{
+    size_t start = (*offset + (ALIGN - 1)) & ~(size_t)(ALIGN - 1);
+    if (start < *offset) return 0;
+    if (count != 0 && elem > (SIZE_MAX - start) / count) return 0;
+    *at = start;
+    *offset = start + count * elem;
+    return 1;
+}
+
+/* Lays the workspace out from `base` (NULL: only measure); returns the bytes
+ * needed, or 0 when a count is negative or the total overflows. */
+static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_t n_corners,
+                      int32_t n_polys, int32_t max_poly_corners, int32_t width, int32_t height)
+{
+    if (n_points < 0 || n_corners < 0 || n_polys < 0 || max_poly_corners < 0 || width < 0 || height < 0)
+        return 0;
+    size_t edge_cap = (size_t)CLIP_GROWTH * (size_t)n_corners + (size_t)CLIP_SLACK * (size_t)n_polys;
+    size_t span_cap = edge_cap; /* a span opens at a crossing at most */
+    size_t ring_cap = (size_t)CLIP_GROWTH * (size_t)max_poly_corners + CLIP_SLACK;
+    size_t off = 0, at[13];
+    if (!reserve(&off, (size_t)n_points, sizeof(vertex_t), &at[0])) return 0;
+    if (!reserve(&off, edge_cap, sizeof(edge_t), &at[1])) return 0;
+    if (!reserve(&off, edge_cap, sizeof(active_edge_t), &at[2])) return 0;
+    if (!reserve(&off, edge_cap, sizeof(active_edge_t), &at[3])) return 0;
+    if (!reserve(&off, edge_cap, sizeof(active_edge_t), &at[4])) return 0;
+    if (!reserve(&off, span_cap, sizeof(span_t), &at[5])) return 0;
+    if (!reserve(&off, span_cap, sizeof(int32_t), &at[6])) return 0;
+    if (!reserve(&off, span_cap, sizeof(double), &at[7])) return 0;
+    if (!reserve(&off, (size_t)height, sizeof(int32_t), &at[8])) return 0;
+    if (!reserve(&off, (size_t)n_polys, sizeof(int32_t), &at[9])) return 0;
+    if (!reserve(&off, ring_cap, sizeof(corner_t), &at[10])) return 0;
+    if (!reserve(&off, ring_cap, sizeof(corner_t), &at[11])) return 0;
+    if (!reserve(&off, (size_t)width, 3, &at[12])) return 0;
+    if (off > SIZE_MAX - ALIGN) return 0;
+    if (base != NULL) {
+        /* The offsets are aligned relative to b, the first aligned byte of base;
+         * the ALIGN bytes added to the size below leave room for the shift. */
+        unsigned char *b = base + (ALIGN - (uintptr_t)base % ALIGN) % ALIGN;
+        L->vertex = (vertex_t *)(b + at[0]);
+        L->edge = (edge_t *)(b + at[1]);
+        L->ael = (active_edge_t *)(b + at[2]);
+        L->ael_next = (active_edge_t *)(b + at[3]);
+        L->fresh = (active_edge_t *)(b + at[4]);
+        L->span = (span_t *)(b + at[5]);
+        L->active = (int32_t *)(b + at[6]);
+        L->depth = (double *)(b + at[7]);
+        L->bucket = (int32_t *)(b + at[8]);
+        L->open = (int32_t *)(b + at[9]);
+        L->ring_a = (corner_t *)(b + at[10]);
+        L->ring_b = (corner_t *)(b + at[11]);
+        L->bg_row = (uint8_t *)(b + at[12]);
+        L->edge_cap = edge_cap;
+        L->ring_cap = ring_cap;
+    }
+    return off + ALIGN;
+}
+
+int32_t mop_abi_version(void) { return MOP_RASTER_ABI_VERSION; }
+
+size_t mop_workspace_size(int32_t n_points, int32_t n_corners, int32_t n_polys,
+                          int32_t max_poly_corners, int32_t width, int32_t height)
+{
+    return lay_out(NULL, NULL, n_points, n_corners, n_polys, max_poly_corners, width, height);
+}
+
+const char *mop_status_text(int status)
+{
+    switch (status) {
+    case MOP_OK: return "ok";
+    case MOP_ERR_ARGUMENT: return "a missing buffer, a negative count or an unknown shading mode";
+    case MOP_ERR_SIZE: return "the picture size is outside 1..16384 or its stride is narrower than its width";
+    case MOP_ERR_BUFFER: return "the picture or id buffer is smaller than the picture";
+    case MOP_ERR_POLYGON: return "the polygon offsets do not start at 0, rise, and end at the corner count";
+    case MOP_ERR_INDEX: return "a polygon refers to a point that does not exist";
+    case MOP_ERR_WORKSPACE: return "the workspace is smaller than mop_workspace_size() asks for";
+    default: return "unknown status";
+    }
+}
+
+/* ---------------------------------------------------------------- shading */
+
+static double clamp01(double v)
+{
+    return v > 0.0 ? (v < 1.0 ? v : 1.0) : 0.0; /* NaN → 0 */
+}
+
+/* AMBIENT + INTENSITY · max(0, n̂·l), n flipped to face the eye; a zero or
+ * non-finite normal gets the ambient term only. */
+static double lit(const mop_view *view, double nx, double ny, double nz, const double *p)
+{
+    double m = fmax(fabs(nx), fmax(fabs(ny), fabs(nz)));
+    double d = 0.0;
+    if (m > 0.0 && isfinite(m)) {
+        nx /= m; ny /= m; nz /= m;
+        double len = sqrt(nx * nx + ny * ny + nz * nz);
+        d = (nx * view->light[0] + ny * view->light[1] + nz * view->light[2]) / len;
+        double facing = nx * (view->eye[0] - p[0]) + ny * (view->eye[1] - p[1]) + nz * (view->eye[2] - p[2]);
+        if (facing < 0.0) d = -d;
+    }
+    return view->ambient + view->intensity * (d > 0.0 ? d : 0.0);
+}
+
+/* FLAT: the polygon lit with its Newell normal, seen from its centroid. */
+static double lit_polygon(const mop_view *view, const mop_mesh *mesh, int32_t s, int32_t e)
+{
+    double n[3] = {0.0, 0.0, 0.0}, c[3] = {0.0, 0.0, 0.0};
+    for (int32_t k = s; k < e; ++k) {
+        const double *a = mesh->points + 3 * (size_t)mesh->poly_vertices[k];
+        const double *b = mesh->points + 3 * (size_t)mesh->poly_vertices[k + 1 < e ? k + 1 : s];
+        n[0] += (a[1] - b[1]) * (a[2] + b[2]);
+        n[1] += (a[2] - b[2]) * (a[0] + b[0]);
+        n[2] += (a[0] - b[0]) * (a[1] + b[1]);
+        c[0] += a[0]; c[1] += a[1]; c[2] += a[2];
+    }
+    double inv = 1.0 / (double)(e - s);
+    c[0] *= inv; c[1] *= inv; c[2] *= inv;
+    return lit(view, n[0], n[1], n[2], c);
+}
+
+/* ---------------------------------------------------------------- points */
+
+static void transform_points(const mop_mesh *mesh, const mop_view *view, vertex_t *vertex,
+                             double width, double height)
+{
+    const double *M = view->clip_from_world;
+    int smooth = view->shading == MOP_SMOOTH;
+    for (int32_t i = 0; i < mesh->n_points; ++i) {
+        const double *p = mesh->points + 3 * (size_t)i;
+        vertex_t *v = &vertex[i];
+        double x = M[0] * p[0] + M[1] * p[1] + M[2] * p[2] + M[3];
+        double y = M[4] * p[0] + M[5] * p[1] + M[6] * p[2] + M[7];
+        double z = M[8] * p[0] + M[9] * p[1] + M[10] * p[2] + M[11];
+        double w = M[12] * p[0] + M[13] * p[1] + M[14] * p[2] + M[15];
+        uint32_t code = 0;
+        v->cx = x; v->cy = y; v->cz = z; v->cw = w;
+        if (!(isfinite(x) && isfinite(y) && isfinite(z) && isfinite(w))) {
+            code = BAD;
+        } else {
+            code |= (x < -w) ? OUT_LEFT : 0;
+            code |= (x > w) ? OUT_RIGHT : 0;
+            code |= (y < -w) ? OUT_BOTTOM : 0;
+            code |= (y > w) ? OUT_TOP : 0;
+            code |= (z < -w) ? OUT_NEAR : 0;
+            code |= (z > w) ? OUT_FAR : 0;
+            if (!(code & OUT_NEAR)) {
+                if (w > 0.0) {
+                    double inv = 1.0 / w;
+                    v->sx = (x * inv + 1.0) * 0.5 * width;
+                    v->sy = (1.0 - y * inv) * 0.5 * height;
+                    v->sz = z * inv;
+                    if (!(isfinite(v->sx) && isfinite(v->sy) && isfinite(v->sz)))
+                        code |= BAD;
+                    else if (v->sx < -GUARD || v->sx > width + GUARD || v->sy < -GUARD || v->sy > height + GUARD)
+                        code |= NEEDS_GUARD;
+                } else {
+                    code |= BAD;
+                }
+            }
+        }
+        v->code = code;
+        v->light = smooth ? lit(view, mesh->normals[3 * (size_t)i], mesh->normals[3 * (size_t)i + 1],
+                                mesh->normals[3 * (size_t)i + 2], p)
+                          : 0.0;
+    }
+}
+
+/* ---------------------------------------------------------------- clipping */
+
+enum { PLANE_NEAR, PLANE_LEFT, PLANE_RIGHT, PLANE_TOP, PLANE_BOTTOM };
+
+/* Signed distance of a corner from a clip plane: ≥ 0 inside. */
+static double plane_distance(const corner_t *c, int plane, double width, double height)
+{
+    switch (plane) {
+    case PLANE_NEAR: return c->z + c->w;
+    case PLANE_LEFT: return c->x + GUARD;
+    case PLANE_RIGHT: return width + GUARD - c->x;
+    case PLANE_TOP: return c->y + GUARD;
+    default: return height + GUARD - c->y;
+    }
+}
+
+/* The point where the edge from inside corner a to outside corner b meets
+ * the plane; always from the inside end, so a shared edge clips identically
+ * in both of its polygons. */
+static corner_t intersect(const corner_t *a, double da, const corner_t *b, double db, int plane,
+                          double width, double height)
+{
+    double t = da / (da - db);
+    double s = 1.0 - t;
+    corner_t c = {s * a->x + t * b->x, s * a->y + t * b->y, s * a->z + t * b->z, s * a->w + t * b->w,
+                  s * a->r + t * b->r, s * a->g + t * b->g, s * a->b + t * b->b};
+    switch (plane) {
+    case PLANE_LEFT: c.x = -GUARD; break;
+    case PLANE_RIGHT: c.x = width + GUARD; break;
+    case PLANE_TOP: c.y = -GUARD; break;
+    case PLANE_BOTTOM: c.y = height + GUARD; break;
+    default: break;
+    }
+    return c;
+}
+
+/* Sutherland–Hodgman against one plane; returns the new corner count, or −1
+ * if it would not fit in cap (which the CLIP_GROWTH bound rules out). */
+static int clip_ring(const corner_t *in, int n, corner_t *out, size_t cap, int plane,
+                     double width, double height)
+{
+    int m = 0;
+    if (n == 0) return 0;
+    const corner_t *prev = &in[n - 1];
+    double dprev = plane_distance(prev, plane, width, height);
+    for (int k = 0; k < n; ++k) {
+        const corner_t *cur = &in[k];
+        double dcur = plane_distance(cur, plane, width, height);
+        if ((dcur >= 0.0) != (dprev >= 0.0)) {
+            if ((size_t)m >= cap) return -1;
+            out[m++] = dcur >= 0.0 ? intersect(cur, dcur, prev, dprev, plane, width, height)
+                                   : intersect(prev, dprev, cur, dcur, plane, width, height);
+        }
+        if (dcur >= 0.0) {
+            if ((size_t)m >= cap) return -1;
+            out[m++] = *cur;
+        }
+        prev = cur;
+        dprev = dcur;
+    }
+    return m;
+}
+
+/* ---------------------------------------------------------------- edges */
+
+typedef struct {
+    edge_t *edge;
+    int32_t *bucket;
+    size_t count, cap;
+    int32_t height;
+} edge_table_t;
+
+/* Records the edge a–b of polygon `poly` if it crosses a row centre of the
+ * image; rows [ceil(y_top − ½), ceil(y_bottom − ½)) (top-left rule). */
+static int add_edge(edge_table_t *T, const corner_t *a, const corner_t *b, int32_t poly)
+{
+    if (a->y == b->y) return 1;
+    const corner_t *top = a->y < b->y ? a : b;
+    const corner_t *bot = a->y < b->y ? b : a;
+    double first = ceil_bounded(top->y - 0.5);
+    double last = ceil_bounded(bot->y - 0.5);
+    if (first < 0.0) first = 0.0;
+    if (last > (double)T->height) last = (double)T->height;
+    if (!(first < last)) return 1;
+    if (T->count >= T->cap) return 0;
+    edge_t *e = &T->edge[T->count];
+    double dy = bot->y - top->y;
+    e->x0 = top->x;
+    e->y0 = top->y;
+    e->dxdy = (bot->x - top->x) / dy;
+    e->z0 = top->z;
+    e->dzdy = (bot->z - top->z) / dy;
+    e->c0[0] = top->r; e->dcdy[0] = (bot->r - top->r) / dy;
+    e->c0[1] = top->g; e->dcdy[1] = (bot->g - top->g) / dy;
+    e->c0[2] = top->b; e->dcdy[2] = (bot->b - top->b) / dy;
+    e->poly = poly;
+    e->row_end = (int32_t)last;
+    int32_t row = (int32_t)first;
+    e->next = T->bucket[row];
+    T->bucket[row] = (int32_t)T->count;
+    T->count++;
+    return 1;
+}
+
+static int add_ring(edge_table_t *T, const corner_t *ring, int n, int32_t poly)
+{
+    for (int k = 0; k < n; ++k)
+        if (!add_edge(T, &ring[k], &ring[k + 1 < n ? k + 1 : 0], poly)) return 0;
+    return 1;
+}
+
+static int all_finite(const corner_t *ring, int n)
+{
+    for (int k = 0; k < n; ++k)
+        if (!(isfinite(ring[k].x) && isfinite(ring[k].y) && isfinite(ring[k].z))) return 0;
+    return 1;
+}
+
+/* Stage 2: every polygon's edges into the edge table. */
+static int build_edges(const mop_mesh *mesh, const mop_view *view, const layout_t *L,
+                       edge_table_t *T, double width, double height)
+{
+    const vertex_t *vertex = L->vertex;
+    for (int32_t p = 0; p < mesh->n_polys; ++p) {
+        int32_t s = mesh->poly_start[p], e = mesh->poly_start[p + 1];
+        int n = (int)(e - s);
+        if (n < 3) continue;
+        uint32_t all = ~0u, any = 0;
+        for (int32_t k = s; k < e; ++k) {
+            uint32_t code = vertex[mesh->poly_vertices[k]].code;
+            all &= code;
+            any |= code;
+        }
+        if ((all & OUTSIDE) || (any & BAD)) continue;
+
+        const double *color = mesh->poly_colors + 3 * (size_t)p;
+        double flat = view->shading == MOP_FLAT ? lit_polygon(view, mesh, s, e) : 0.0;
+        corner_t *ring = L->ring_a;
+        int near = (any & OUT_NEAR) != 0;
+        for (int k = 0; k < n; ++k) {
+            const vertex_t *v = &vertex[mesh->poly_vertices[s + k]];
+            double light = view->shading == MOP_FLAT ? flat : v->light;
+            corner_t *c = &ring[k];
+            if (near) {
+                c->x = v->cx; c->y = v->cy; c->z = v->cz; c->w = v->cw;
+            } else {
+                c->x = v->sx; c->y = v->sy; c->z = v->sz; c->w = 1.0;
+            }
+            c->r = 255.0 * clamp01(light * color[0]);
+            c->g = 255.0 * clamp01(light * color[1]);
+            c->b = 255.0 * clamp01(light * color[2]);
+        }
+        if (near) {
+            n = clip_ring(L->ring_a, n, L->ring_b, L->ring_cap, PLANE_NEAR, width, height);
+            if (n < 0) return MOP_ERR_WORKSPACE;
+            ring = L->ring_b;
+            int guard = 0;
+            for (int k = 0; k < n; ++k) {
+                corner_t *c = &ring[k];
+                if (!(c->w > 0.0)) { n = 0; break; }
+                double inv = 1.0 / c->w;
+                c->x = (c->x * inv + 1.0) * 0.5 * width;
+                c->y = (1.0 - c->y * inv) * 0.5 * height;
+                c->z = c->z * inv;
+                if (!(c->x >= -GUARD && c->x <= width + GUARD && c->y >= -GUARD && c->y <= height + GUARD))
+                    guard = 1;
+            }
+            if (!all_finite(ring, n)) continue;
+            if (guard) any |= NEEDS_GUARD;
+        }
+        if (any & NEEDS_GUARD) {
+            corner_t *other = ring == L->ring_a ? L->ring_b : L->ring_a;
+            for (int plane = PLANE_LEFT; plane <= PLANE_BOTTOM && n > 0; ++plane) {
+                n = clip_ring(ring, n, other, L->ring_cap, plane, width, height);
+                if (n < 0) return MOP_ERR_WORKSPACE;
+                corner_t *t = ring; ring = other; other = t;
+            }
+            if (!all_finite(ring, n)) continue;
+        }
+        if (!add_ring(T, ring, n, p)) return MOP_ERR_WORKSPACE;
+    }
+    return MOP_OK;
+}
+
+/* ---------------------------------------------------------------- painting */
+
+/* n pixels of one colour: four pixels are three 32-bit words. */
+static void fill_rgb(uint8_t *dst, int n, uint8_t r, uint8_t g, uint8_t b)
+{
+    if (r == g && g == b) {
+        memset(dst, r, (size_t)n * 3);
+        return;
+    }
+    const uint8_t four[12] = {r, g, b, r, g, b, r, g, b, r, g, b};
+    uint32_t w[3];
+    memcpy(w, four, sizeof w);
+    for (; n >= 4; n -= 4, dst += 12) {
+        memcpy(dst, &w[0], 4);
+        memcpy(dst + 4, &w[1], 4);
+        memcpy(dst + 8, &w[2], 4);
+    }
+    for (; n > 0; --n, dst += 3) {
+        dst[0] = r; dst[1] = g; dst[2] = b;
+    }
+}
+
+static void fill_ids(int32_t *dst, int n, int32_t id)
+{
+    if (id == -1) { /* the background: all bits set */
+        memset(dst, 0xff, (size_t)n * sizeof *dst);
+        return;
+    }
+    for (int k = 0; k < n; ++k) dst[k] = id;
+}
+
+/* A colour in 0..255 as 16.16 fixed point, rounded (the + ½). */
+static int32_t fixed(double c)
+{
+    c = c > 0.0 ? (c < 255.0 ? c : 255.0) : 0.0;
+    return (int32_t)(c * 65536.0 + 32768.0);
+}
+
+/* Pixels [a, b) of row `row`, painted by span s: the colour at a, then a
+ * fixed-point step.  Two pixel centres inside a span put its crossings more
+ * than a pixel apart, so a run of n ≥ 2 pixels has |step| < 255·2^16.  The
+ * step is truncated toward zero and the colour at every pixel centre of a
+ * span lies in 0..255 (it interpolates corner colours that do), so the
+ * running value stays in ½..255½ and the byte never wraps. */
+static void paint_span(const target_t *t, int32_t row, int a, int b, const span_t *s)
+{
+    uint8_t *dst = t->rgb + ((size_t)row * (size_t)t->stride + (size_t)a) * 3;
+    int n = b - a;
+    double k = (double)a + 0.5 - s->xl;
+    double dr = (s->cr[0] - s->cl[0]) * s->inv_dx, dg = (s->cr[1] - s->cl[1]) * s->inv_dx,
+           db = (s->cr[2] - s->cl[2]) * s->inv_dx;
+    int32_t r = fixed(s->cl[0] + k * dr), g = fixed(s->cl[1] + k * dg), bl = fixed(s->cl[2] + k * db);
+    int32_t sr = 0, sg = 0, sb = 0;
+    if (n >= 2) {
+        sr = (int32_t)(dr * 65536.0);
+        sg = (int32_t)(dg * 65536.0);
+        sb = (int32_t)(db * 65536.0);
+    }
+    if ((sr | sg | sb) == 0) {
+        fill_rgb(dst, n, (uint8_t)(r >> 16), (uint8_t)(g >> 16), (uint8_t)(bl >> 16));
+    } else {
+#if defined(__SSE2__)
+        /* r, g, b in three lanes: one add, shift and pack a pixel, stored as
+         * 4 bytes whose fourth the next pixel overwrites; the last pixel is
+         * stored as 3 bytes, so nothing is written past the run. */
+        __m128i v = _mm_setr_epi32(r, g, bl, 0), step = _mm_setr_epi32(sr, sg, sb, 0);
+        for (int i = 0; i < n - 1; ++i) {
+            __m128i w = _mm_srli_epi32(v, 16);
+            w = _mm_packs_epi32(w, w);
+            w = _mm_packus_epi16(w, w);
+            uint32_t px = (uint32_t)_mm_cvtsi128_si32(w);
+            memcpy(dst, &px, 4);
+            dst += 3;
+            v = _mm_add_epi32(v, step);
+        }
+        r += (n - 1) * sr; g += (n - 1) * sg; bl += (n - 1) * sb;
+        dst[0] = (uint8_t)(r >> 16);
+        dst[1] = (uint8_t)(g >> 16);
+        dst[2] = (uint8_t)(bl >> 16);
+#else
+        for (int i = 0; i < n; ++i) {
+            dst[0] = (uint8_t)(r >> 16);
+            dst[1] = (uint8_t)(g >> 16);
+            dst[2] = (uint8_t)(bl >> 16);
+            dst += 3;
+            r += sr; g += sg; bl += sb;
+        }
+#endif
+    }
+    if (t->ids) fill_ids(t->ids + (size_t)row * (size_t)t->stride + (size_t)a, n, s->poly);
+}
+
+static void paint_background(const target_t *t, const uint8_t *bg_row, int32_t row, int a, int b)
+{
+    memcpy(t->rgb + ((size_t)row * (size_t)t->stride + (size_t)a) * 3, bg_row + (size_t)a * 3,
+           (size_t)(b - a) * 3);
+    if (t->ids) fill_ids(t->ids + (size_t)row * (size_t)t->stride + (size_t)a, b - a, -1);
+}
+
+/* ---------------------------------------------------------------- spans */
+
+/* Closes span s with its right crossing (xr, zr, cr): pixel columns whose
+ * centres lie in [xl, xr), clamped once to the image and to the far plane.
+ * An empty span keeps i0 = i1 = 0.  Returns 1 when the far plane moved the
+ * left end, which may break the order of the spans by i0. */
+static int close_span(span_t *s, double xr, double zr, const double *cr, double width)
+{
+    int moved = 0;
+    double a = ceil_bounded(s->xl - 0.5), b = ceil_bounded(xr - 0.5);
+    if (a < 0.0) a = 0.0;
+    if (b > width) b = width;
+    s->i0 = s->i1 = 0;
+    if (!(a < b)) return 0;
+    double inv_dx = 1.0 / (xr - s->xl);
+    double dz = (zr - s->zl) * inv_dx;
+    double za = s->zl + (a + 0.5 - s->xl) * dz;
+    double zb = za + (b - 1.0 - a) * dz;
+    if (za > 1.0 || zb > 1.0) {
+        if (za > 1.0 && zb > 1.0) return 0;
+        if (za > 1.0) {          /* dz < 0: the far plane cuts the left end */
+            double skip = ceil((za - 1.0) / -dz);
+            if (!(skip < b - a)) return 0;
+            a += skip;
+            moved = 1;
+        } else {                 /* dz > 0: it cuts the right end */
+            double keep = floor((1.0 - za) / dz) + 1.0;
+            if (keep < b - a) b = a + keep;
+        }
+        za = s->zl + (a + 0.5 - s->xl) * dz;
+    }
+    s->i0 = (int32_t)a;
+    s->i1 = (int32_t)b;
+    s->first = a;
+    s->z = za;
+    s->dz = dz;
+    s->inv_dx = inv_dx;
+    s->cr[0] = cr[0]; s->cr[1] = cr[1]; s->cr[2] = cr[2];
+    return moved;
+}
+
+static double depth_at(const span_t *s, double x) { return s->z + (x - s->first) * s->dz; }
+
+/* The first pixel of (lo, hi) at which span s, diff = z_s(lo) − z_t(lo) ≥ 0
+ * behind span t at lo, comes in front of t; hi when it does not.  Depths
+ * are linear in x, so s comes in front only if it is in front at hi − 1,
+ * and then first at lo + j for the least j > diff / (dz_t − dz_s). */
+static int overtakes(double diff, double dz_s, double dz_t, int lo, int hi)
+{
+    double closing = dz_t - dz_s;
+    if (!(closing > 0.0) || hi - lo < 2 || !(diff < (double)(hi - 1 - lo) * closing)) return hi;
+    double j = floor(diff / closing) + 1.0;
+    if (!(j >= 1.0)) j = 1.0;
+    return j < (double)(hi - lo) ? lo + (int)j : hi;
+}
+
+/* Stage 4: sweep one line's spans (sorted by i0; empty ones have i0 = i1 = 0)
+ * from left to right.  At a, the nearest of the spans over a paints until
+ * it ends, until another of them crosses in front of it, or until a span
+ * starts in front of it or crosses in front later: the line is cut only
+ * where the visible span changes, and every pixel is written once.  Ties in
+ * depth go to the polygon listed first, as in a z-buffer that draws in
+ * polygon order. */
+static void sweep(const target_t *t, const uint8_t *bg_row, int32_t row, const span_t *span, int n_spans,
+                  int32_t *active, double *depth)
+{
+    int a = 0, next = 0, n_active = 0;
+    const int width = t->width;
+    const span_t *run = NULL;     /* the span painting [run_start, a) */
+    int run_start = 0;
+    while (a < width) {
+        while (next < n_spans && span[next].i0 <= a) {
+            if (span[next].i1 > a) active[n_active++] = next;
+            next++;
+        }
+        /* Drop the spans that ended; the depth of the others at a; the nearest. */
+        const double at = (double)a;
+        int m = 0, nearest = -1;
+        double zbest = HUGE_VAL;
+        int32_t pbest = INT32_MAX;
+        for (int k = 0; k < n_active; ++k) {
+            const span_t *s = &span[active[k]];
+            if (s->i1 <= a) continue;
+            double z = depth_at(s, at);
+            /* Selects rather than branches: which span is nearest is data,
+             * not a pattern the branch predictor can learn. */
+            int better = (z < zbest) | ((z == zbest) & (s->poly < pbest));
+            nearest = better ? m : nearest;
+            zbest = better ? z : zbest;
+            pbest = better ? s->poly : pbest;
+            depth[m] = z;
+            active[m++] = active[k];
+        }
+        n_active = m;
+        if (nearest < 0) {
+            int b = next < n_spans ? span[next].i0 : width;
+            if (run) paint_span(t, row, run_start, a, run);
+            run = NULL;
+            paint_background(t, bg_row, row, a, b);
+            a = b;
+            continue;
+        }
+        const span_t *best = &span[active[nearest]];
+        int end = best->i1;
+        for (int k = 0; k < n_active; ++k) {
+            if (k == nearest) continue;
+            const span_t *s = &span[active[k]];
+            int hi = s->i1 < end ? s->i1 : end;
+            int c = overtakes(depth[k] - zbest, s->dz, best->dz, a, hi);
+            if (c < hi) end = c;
+        }
+        for (int k = next; k < n_spans && span[k].i0 < end; ++k) {
+            const span_t *s = &span[k];
+            if (s->i1 <= s->i0) continue;
+            double x = (double)s->i0;
+            double diff = s->z - depth_at(best, x);
+            if (diff < 0.0 || (diff == 0.0 && s->poly < best->poly)) {
+                end = s->i0;   /* s starts in front */
+                break;
+            }
+            int hi = s->i1 < end ? s->i1 : end;
+            int c = overtakes(diff, s->dz, best->dz, s->i0, hi);
+            if (c < hi) end = c;
+        }
+        if (run != best) {
+            if (run) paint_span(t, row, run_start, a, run);
+            run = best;
+            run_start = a;
+        }
+        a = end;
+    }
+    if (run) paint_span(t, row, run_start, width, run);
+}
+
+static void sort_by_x(active_edge_t *list, size_t n)
+{
+    /* Insertion sort: the lists it gets are short or nearly sorted. */
+    for (size_t k = 1; k < n; ++k) {
+        active_edge_t v = list[k];
+        size_t j = k;
+        while (j > 0 && list[j - 1].x > v.x) {
+            list[j] = list[j - 1];
+            j--;
+        }
+        list[j] = v;
+    }
+}
+
+/* Stage 3 and 4 for every row. */
+static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, int32_t n_polys, int smooth)
+{
+    active_edge_t *ael = L->ael, *ael_next = L->ael_next, *fresh = L->fresh;
+    span_t *span = L->span;
+    int32_t *open = L->open;
+    const edge_t *edge = T->edge;
+    const double width = (double)t->width;
+    size_t n_ael = 0;
+    for (int32_t p = 0; p < n_polys; ++p) open[p] = -1;
+
+    for (int32_t row = 0; row < t->height; ++row) {
+        const double yc = (double)row + 0.5;
+        /* Edges starting on this row, sorted among themselves. */
+        size_t n_fresh = 0;
+        for (int32_t i = L->bucket[row]; i >= 0; i = edge[i].next) {
+            fresh[n_fresh].x = edge[i].x0 + (yc - edge[i].y0) * edge[i].dxdy;
+            fresh[n_fresh].dxdy = edge[i].dxdy;
+            fresh[n_fresh].row_end = edge[i].row_end;
+            fresh[n_fresh].edge = i;
+            n_fresh++;
+        }
+        sort_by_x(fresh, n_fresh);
+        /* One pass over the list of the row above: drop the edges that
+         * ended, step x by dxdy, merge in the new edges, and sort by
+         * insertion as it goes (edges cross rarely, so little moves).  An
+         * edge shared by two polygons starts on the same row with the same x
+         * and step in both, so its crossings stay identical. */
+        size_t m = 0, j = 0;
+        for (size_t k = 0; k < n_ael; ++k) {
+            if (ael[k].row_end <= row) continue;
+            active_edge_t v = ael[k];
+            v.x += v.dxdy;
+            while (j < n_fresh && fresh[j].x < v.x) ael_next[m++] = fresh[j++];
+            size_t i = m++;
+            while (i > 0 && ael_next[i - 1].x > v.x) {
+                ael_next[i] = ael_next[i - 1];
+                i--;
+            }
+            ael_next[i] = v;
+        }
+        while (j < n_fresh) ael_next[m++] = fresh[j++];
+        active_edge_t *swap = ael;
+        ael = ael_next;
+        ael_next = swap;
+        n_ael = m;
+        if (n_ael == 0) {
+            paint_background(t, L->bg_row, row, 0, t->width);
+            continue;
+        }
+        /* Pair each polygon's crossings even-odd.  A span takes its slot when
+         * it opens, so the slots come out sorted by their left ends. */
+        int n_spans = 0, n_open = 0, far_cut = 0;
+        for (size_t k = 0; k < n_ael; ++k) {
+            const edge_t *e = &edge[ael[k].edge];
+            double dy = yc - e->y0;
+            double z = e->z0 + dy * e->dzdy;
+            double c[3];
+            if (smooth) {
+                c[0] = e->c0[0] + dy * e->dcdy[0];
+                c[1] = e->c0[1] + dy * e->dcdy[1];
+                c[2] = e->c0[2] + dy * e->dcdy[2];
+            } else {
+                c[0] = e->c0[0]; c[1] = e->c0[1]; c[2] = e->c0[2];
+            }
+            int32_t p = e->poly;
+            if (open[p] < 0) {
+                span_t *s = &span[n_spans];
+                s->xl = ael[k].x;
+                s->zl = z;
+                s->cl[0] = c[0]; s->cl[1] = c[1]; s->cl[2] = c[2];
+                s->poly = p;
+                s->i0 = s->i1 = 0;
+                open[p] = n_spans++;
+                n_open++;
+            } else {
+                far_cut |= close_span(&span[open[p]], ael[k].x, z, c, width);
+                open[p] = -1;
+                n_open--;
+            }
+        }
+        if (n_open != 0) /* an odd crossing count cannot happen for closed rings; stay safe */
+            for (int k = 0; k < n_spans; ++k) open[span[k].poly] = -1;
+        /* The far-plane cut may move a left end: then restore the order by i0. */
+        if (far_cut) {
+            for (int k = 1; k < n_spans; ++k) {
+                span_t v = span[k];
+                int j = k;
+                while (j > 0 && span[j - 1].i0 > v.i0) {
+                    span[j] = span[j - 1];
+                    j--;
+                }
+                span[j] = v;
+            }
+        }
+        sweep(t, L->bg_row, row, span, n_spans, L->active, L->depth);
+    }
+}
+
+/* ---------------------------------------------------------------- wire */
+
+static void plot(const target_t *t, int i, int j, const uint8_t *rgb, int32_t id)
+{
+    uint8_t *dst = t->rgb + ((size_t)j * (size_t)t->stride + (size_t)i) * 3;
+    dst[0] = rgb[0]; dst[1] = rgb[1]; dst[2] = rgb[2];
+    if (t->ids) t->ids[(size_t)j * (size_t)t->stride + (size_t)i] = id;
+}
+
+/* Liang–Barsky: narrows [*t0, *t1] to where p + t·d ≥ lo and ≤ hi. */
+static int clip_axis(double p, double d, double lo, double hi, double *t0, double *t1)
+{
+    if (d == 0.0) return p >= lo && p <= hi;
+    double ta = (lo - p) / d, tb = (hi - p) / d;
+    if (ta > tb) { double x = ta; ta = tb; tb = x; }
+    if (ta > *t0) *t0 = ta;
+    if (tb < *t1) *t1 = tb;
+    return *t0 <= *t1;
+}
+
+/* A 1-pixel line between two screen points (x, y, NDC depth): the part in
+ * front of the far plane, one pixel per column (or per row, whichever axis
+ * is longer) at the pixel centres between the ends. */
+static void draw_line(const target_t *t, const double *p, const double *q, const uint8_t *rgb, int32_t id)
+{
+    double t0 = 0.0, t1 = 1.0;
+    double dz = q[2] - p[2];
+    if (p[2] > 1.0 && q[2] > 1.0) return;
+    if (p[2] > 1.0) t0 = (1.0 - p[2]) / dz;
+    else if (q[2] > 1.0) t1 = (1.0 - p[2]) / dz;
+    const double W = (double)t->width, H = (double)t->height;
+    if (!clip_axis(p[0], q[0] - p[0], -1.0, W + 1.0, &t0, &t1)) return;
+    if (!clip_axis(p[1], q[1] - p[1], -1.0, H + 1.0, &t0, &t1)) return;
+    double x0 = (1.0 - t0) * p[0] + t0 * q[0], y0 = (1.0 - t0) * p[1] + t0 * q[1];
+    double x1 = (1.0 - t1) * p[0] + t1 * q[0], y1 = (1.0 - t1) * p[1] + t1 * q[1];
+    int xmajor = fabs(x1 - x0) >= fabs(y1 - y0);
+    /* Along the major axis u, the minor axis v. */
+    double u0 = xmajor ? x0 : y0, u1 = xmajor ? x1 : y1;
+    double v0 = xmajor ? y0 : x0, v1 = xmajor ? y1 : x1;
+    double ulimit = xmajor ? W : H, vlimit = xmajor ? H : W;
+    if (u1 < u0) {
+        double s = u0; u0 = u1; u1 = s;
+        s = v0; v0 = v1; v1 = s;
+    }
+    double first = ceil(u0 - 0.5), last = floor(u1 - 0.5);
+    if (first > last) { /* shorter than a pixel: the pixel under its middle */
+        double um = 0.5 * (u0 + u1), vm = 0.5 * (v0 + v1);
+        if (um >= 0.0 && um < ulimit && vm >= 0.0 && vm < vlimit) {
+            int i = (int)um, j = (int)vm;
+            if (xmajor) plot(t, i, j, rgb, id); else plot(t, j, i, rgb, id);
+        }
+        return;
+    }
+    if (first < 0.0) first = 0.0;
+    if (last > ulimit - 1.0) last = ulimit - 1.0;
+    if (first > last) return;
+    double slope = u1 > u0 ? (v1 - v0) / (u1 - u0) : 0.0;
+    for (int i = (int)first, end = (int)last; i <= end; ++i) {
+        double v = v0 + ((double)i + 0.5 - u0) * slope;
+        if (v >= 0.0 && v < vlimit) {
+            int j = (int)v;
+            if (xmajor) plot(t, i, j, rgb, id); else plot(t, j, i, rgb, id);
+        }
+    }
+}
+
+/* The screen position of a point, or of where the segment toward `other`
+ * meets the near plane (interpolated from this, the inside end); 0 when the
+ * result is not finite. */
+static int screen_point(const vertex_t *v, const vertex_t *other, int clip, double width, double height,
+                        double *out)
+{
+    if (!clip) {
+        out[0] = v->sx; out[1] = v->sy; out[2] = v->sz;
+        return 1;
+    }
+    double da = v->cz + v->cw, db = other->cz + other->cw;
+    double t = da / (da - db), s = 1.0 - t;
+    double x = s * v->cx + t * other->cx, y = s * v->cy + t * other->cy;
+    double z = s * v->cz + t * other->cz, w = s * v->cw + t * other->cw;
+    if (!(w > 0.0)) return 0;
+    out[0] = (x / w + 1.0) * 0.5 * width;
+    out[1] = (1.0 - y / w) * 0.5 * height;
+    out[2] = z / w;
+    return isfinite(out[0]) && isfinite(out[1]) && isfinite(out[2]);
+}
+
+static void draw_wire(const target_t *t, const mop_mesh *mesh, const vertex_t *vertex)
+{
+    const double width = (double)t->width, height = (double)t->height;
+    for (int32_t p = 0; p < mesh->n_polys; ++p) {
+        int32_t s = mesh->poly_start[p], e = mesh->poly_start[p + 1];
+        if (e - s < 2) continue;
+        const double *color = mesh->poly_colors + 3 * (size_t)p;
+        uint8_t rgb[3];
+        for (int k = 0; k < 3; ++k) rgb[k] = (uint8_t)(255.0 * clamp01(color[k]) + 0.5);
+        for (int32_t k = s; k < e; ++k) {
+            int32_t ia = mesh->poly_vertices[k], ib = mesh->poly_vertices[k + 1 < e ? k + 1 : s];
+            if (ia > ib) { int32_t x = ia; ia = ib; ib = x; }   /* a shared edge draws the same pixels */
+            const vertex_t *a = &vertex[ia], *b = &vertex[ib];
+            if ((a->code & b->code & OUTSIDE) || ((a->code | b->code) & BAD)) continue;
+            double pa[3], pb[3];
+            if (!screen_point(a, b, (a->code & OUT_NEAR) != 0, width, height, pa)) continue;
+            if (!screen_point(b, a, (b->code & OUT_NEAR) != 0, width, height, pb)) continue;
+            draw_line(t, pa, pb, rgb, p);
+        }
+    }
+}
+
+/* ---------------------------------------------------------------- entry */
+
+static int check_mesh(const mop_mesh *mesh, int shading, int32_t *max_corners)
+{
+    if (mesh->n_points < 0 || mesh->n_corners < 0 || mesh->n_polys < 0) return MOP_ERR_ARGUMENT;
+    if (mesh->poly_start == NULL) return MOP_ERR_ARGUMENT;
+    if ((mesh->n_points > 0 && mesh->points == NULL) ||
+        (mesh->n_points > 0 && shading == MOP_SMOOTH && mesh->normals == NULL) ||
+        (mesh->n_corners > 0 && mesh->poly_vertices == NULL) ||
+        (mesh->n_polys > 0 && mesh->poly_colors == NULL))
+        return MOP_ERR_ARGUMENT;
+    if (mesh->poly_start[0] != 0 || mesh->poly_start[mesh->n_polys] != mesh->n_corners) return MOP_ERR_POLYGON;
+    int32_t most = 0;
+    for (int32_t p = 0; p < mesh->n_polys; ++p) {
+        if (mesh->poly_start[p + 1] < mesh->poly_start[p]) return MOP_ERR_POLYGON;
+        int32_t n = mesh->poly_start[p + 1] - mesh->poly_start[p]; /* both in 0..n_corners */
+        if (n > most) most = n;
+    }
+    for (int32_t k = 0; k < mesh->n_corners; ++k)
+        if ((uint32_t)mesh->poly_vertices[k] >= (uint32_t)mesh->n_points) return MOP_ERR_INDEX;
+    *max_corners = most;
+    return MOP_OK;
+}
+
+static uint8_t to_byte(double c) { return (uint8_t)(255.0 * clamp01(c) + 0.5); }
+
+int mop_render(mop_canvas canvas, const mop_mesh *mesh, const mop_view *view, mop_workspace workspace)
+{
+    if (mesh == NULL || view == NULL || canvas.rgb == NULL || workspace.base == NULL) return MOP_ERR_ARGUMENT;
+    if (view->shading != MOP_SMOOTH && view->shading != MOP_FLAT && view->shading != MOP_WIRE)
+        return MOP_ERR_ARGUMENT;
+    if (canvas.width < 1 || canvas.width > MOP_MAX_SIZE || canvas.height < 1 || canvas.height > MOP_MAX_SIZE ||
+        canvas.stride < canvas.width || canvas.stride > MOP_MAX_SIZE)
+        return MOP_ERR_SIZE;
+    size_t pixels = (size_t)canvas.height * (size_t)canvas.stride;
+    if (canvas.rgb_size / 3 < pixels || (canvas.ids != NULL && canvas.ids_size < pixels)) return MOP_ERR_BUFFER;
+    int32_t max_corners = 0;
+    int status = check_mesh(mesh, view->shading, &max_corners);
+    if (status != MOP_OK) return status;
+    layout_t L;
+    size_t need = lay_out(NULL, NULL, mesh->n_points, mesh->n_corners, mesh->n_polys, max_corners,
+                          canvas.width, canvas.height);
+    if (need == 0 || workspace.size < need) return MOP_ERR_WORKSPACE;
+    lay_out(&L, (unsigned char *)workspace.base, mesh->n_points, mesh->n_corners, mesh->n_polys, max_corners,
+            canvas.width, canvas.height);
+
+    target_t t = {canvas.rgb, canvas.ids, canvas.width, canvas.height, canvas.stride,
+                  {to_byte(view->background[0]), to_byte(view->background[1]), to_byte(view->background[2])}};
+    fill_rgb(L.bg_row, canvas.width, t.bg[0], t.bg[1], t.bg[2]);
+    const double width = (double)canvas.width, height = (double)canvas.height;
+    transform_points(mesh, view, L.vertex, width, height);
+
+    if (view->shading == MOP_WIRE) {
+        for (int32_t row = 0; row < canvas.height; ++row) paint_background(&t, L.bg_row, row, 0, canvas.width);
+        draw_wire(&t, mesh, L.vertex);
+        return MOP_OK;
+    }
+    for (int32_t row = 0; row < canvas.height; ++row) L.bucket[row] = -1;
+    edge_table_t T = {L.edge, L.bucket, 0, L.edge_cap, canvas.height};
+    status = build_edges(mesh, view, &L, &T, width, height);
+    if (status != MOP_OK) {
+        /* Unreachable with a workspace of the size asked for; the canvas is
+         * left as the background, never half-drawn. */
+        for (int32_t row = 0; row < canvas.height; ++row) paint_background(&t, L.bg_row, row, 0, canvas.width);
+        return status;
+    }
+    scan(&t, &L, &T, mesh->n_polys, view->shading == MOP_SMOOTH);
+    return MOP_OK;
+}

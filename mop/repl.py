@@ -1,0 +1,228 @@
+"""The teletype: MOTION instructions typed one line at a time, as the paper's
+MOTION took them from a teletype.
+
+On a terminal it edits lines, keeps a history and completes instruction words,
+object names and named positions (prompt_toolkit). From a pipe it reads lines
+with no prompts, so a script of instructions just runs. Queries print their
+answers; DISPLAY draws the current state into display_NNNN.png and, on a
+terminal with 24-bit colour, inline in half-block characters. A bad line
+prints its error and the session goes on, its state untouched. With a log,
+every accepted instruction is journalled, so `mopc run LOG.motion` replays the
+session frame for frame."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from typing import IO, Iterable, Iterator
+
+from .runtime import opcodes as oc
+from .runtime.dis import format_instruction
+from .runtime.errors import MopError
+from .runtime.motion import parse_motion_line
+from .runtime.opcodes import Instruction
+from .runtime.vm import VM, Frame
+
+PROMPT = "* "
+# Words of the teletype itself, not MOTION instructions: never journalled.
+LEAVE = frozenset({"QUIT", "EXIT", "BYE"})
+HELP = frozenset({"HELP", "?"})
+
+
+def half_blocks(rgb, columns: int) -> str:
+    """A picture as text for a 24-bit colour terminal: each character is two
+    pixels, the upper as the foreground of '▀', the lower as its background."""
+    from PIL import Image
+
+    h, w = rgb.shape[:2]
+    columns = max(1, min(columns, w))
+    rows = max(1, round(h * columns / w / 2))
+    small = Image.fromarray(rgb).resize((columns, rows * 2), Image.Resampling.BOX)
+    px = small.load()
+    lines = []
+    for r in range(rows):
+        cells = []
+        for c in range(columns):
+            (r1, g1, b1), (r2, g2, b2) = px[c, 2 * r], px[c, 2 * r + 1]
+            cells.append(f"\x1b[38;2;{r1};{g1};{b1}m\x1b[48;2;{r2};{g2};{b2}m▀")
+        lines.append("".join(cells) + "\x1b[0m")
+    return "\n".join(lines) + "\n"
+
+
+def truecolor(stream: IO) -> bool:
+    return stream.isatty() and os.environ.get("COLORTERM", "").lower() in ("truecolor", "24bit")
+
+
+class Display:
+    """The teletype's DISPLAY: a PNG a frame in `folder`, and the terminal picture."""
+
+    def __init__(self, folder: Path, out: IO, inline: bool):
+        from .runtime.raster import Renderer
+
+        self.folder, self.out, self.inline = folder, out, inline
+        self.renderer = Renderer()
+
+    def frame(self, frame: Frame) -> None:
+        from PIL import Image
+
+        from .runtime.atomic import atomic_output
+        from .runtime.picture import render
+
+        rgb, _ = render(frame, self.renderer)
+        path = self.folder / f"display_{frame.number:04d}.png"
+        with atomic_output(path) as f:
+            Image.fromarray(rgb).save(f, format="PNG")
+        if self.inline:
+            width = os.get_terminal_size(self.out.fileno()).columns if self.out.isatty() else 80
+            self.out.write(half_blocks(rgb, min(width - 1, 100)))
+        shown = path.name if self.folder.resolve() == Path.cwd().resolve() else path
+        self.out.write(f"frame {frame.number}: {shown}\n")
+        self.out.flush()
+
+
+class Journal:
+    """`--log FILE.motion`: the accepted instructions, in canonical form, flushed
+    line by line so that a session that ends badly keeps what it did. Paths in
+    LOAD and READ are rewritten to be relative to the log's folder."""
+
+    def __init__(self, path: Path | None):
+        self.path = path
+        try:
+            self.file = open(path, "w", encoding="utf-8") if path else None
+        except OSError as err:
+            raise MopError(f"cannot write the log '{path}': {err.strerror or err}") from None
+
+    def write(self, ins: Instruction) -> None:
+        if self.file is None:
+            return
+        if ins.op.operands == "P":
+            target = os.path.relpath(Path.cwd() / ins.args[0], self.path.resolve().parent)
+            ins = Instruction(ins.op, (Path(target).as_posix(),))
+        self.file.write(format_instruction(ins) + "\n")
+        self.file.flush()
+
+    def close(self) -> None:
+        if self.file is not None:
+            self.file.close()
+
+
+class Completer:
+    """Completes the word under the cursor from what the session knows now:
+    instruction words first, then object names, axis numbers and positions."""
+
+    def __init__(self, vm: VM):
+        self.vm = vm
+
+    def candidates(self, before: str) -> list[str]:
+        words = before.replace(",", " ").split()
+        typing_new = before.endswith((" ", ","))
+        index = len(words) if typing_new else len(words) - 1
+        if index <= 0:
+            return sorted(oc.MNEMONICS) + sorted(LEAVE | {"HELP"})
+        mnemonic = words[0].upper()
+        ops = oc.BY_MNEMONIC.get(mnemonic)
+        if not ops:
+            return []
+        kinds = max((op.operands for op in ops), key=len)
+        if index - 1 >= len(kinds):
+            return []
+        kind = kinds[index - 1]
+        scene = self.vm.scene
+        if kind == "O":
+            return [o.name for o in scene.objects]
+        if kind == "A" and len(words) >= 2:
+            name = words[1].strip('"')
+            obj = next((o for o in scene.objects if o.name == name), None)
+            return [str(a.number) for a in obj.axes] if obj else []
+        if kind == "S" and len(words) >= 3:
+            name = words[1].strip('"')
+            obj = next((o for o in scene.objects if o.name == name), None)
+            try:
+                return list(obj.axes[int(words[2]) - 1].positions) if obj else []
+            except (ValueError, IndexError):
+                return []
+        if kind == "M":
+            return list(oc.SHADING_MODES)
+        return []
+
+    def as_prompt_toolkit(self):
+        from prompt_toolkit.completion import Completer as PtCompleter, Completion
+
+        outer = self
+
+        class _Completer(PtCompleter):
+            def get_completions(self, document, complete_event):
+                word = document.get_word_before_cursor(WORD=True)
+                for candidate in outer.candidates(document.text_before_cursor):
+                    if candidate.upper().startswith(word.strip('"').upper()):
+                        yield Completion(candidate, start_position=-len(word))
+
+        return _Completer()
+
+
+def _terminal_lines(vm: VM) -> Iterator[str]:
+    from prompt_toolkit import PromptSession
+    from prompt_toolkit.history import InMemoryHistory
+
+    session = PromptSession(history=InMemoryHistory(), completer=Completer(vm).as_prompt_toolkit(),
+                            complete_while_typing=False)
+    while True:
+        try:
+            yield session.prompt(PROMPT)
+        except KeyboardInterrupt:
+            continue  # Ctrl-C abandons the line, as in a shell
+        except EOFError:
+            return
+
+
+def _help() -> str:
+    rows = [f"  {op.signature:32s} {op.doc.split('— ', 1)[-1]}" for op in oc.OPCODES]
+    return "MOTION instructions:\n" + "\n".join(dict.fromkeys(rows)) + "\n  QUIT                             end the session\n"
+
+
+def run(bodies: Iterable[Path], log: Path | None, lines: Iterable[str] | None = None,
+        out: IO = sys.stdout, err: IO = sys.stderr, folder: Path | None = None) -> int:
+    """Run a session. `lines` defaults to the terminal (when standard input is
+    one) or to standard input's lines. Returns the exit status: 0, or 1 when a
+    piped script had errors."""
+    folder = folder or Path.cwd()
+    vm = VM(teletype=lambda answer: (out.write(answer + "\n"), out.flush()))
+    vm.sink = Display(folder, out, inline=truecolor(out))
+    journal = Journal(log)
+    interactive = lines is None and sys.stdin.isatty() and out.isatty()
+    if lines is None:
+        lines = _terminal_lines(vm) if interactive else (line.rstrip("\n") for line in sys.stdin)
+    failed = False
+    try:
+        for body in bodies:
+            ins = Instruction(oc.LOAD, (os.fspath(body),))
+            try:
+                vm.step(ins)
+                journal.write(ins)
+            except MopError as e:
+                err.write(e.format() + "\n")
+                return 1
+        for number, line in enumerate(lines, start=1):
+            word = line.strip().upper()
+            if word in LEAVE:
+                break
+            if word in HELP:
+                out.write(_help())
+                continue
+            try:
+                ins = parse_motion_line(line, "<teletype>", number)
+                if ins is None:
+                    continue
+                vm.step(ins)
+            except MopError as e:
+                failed = True
+                if e.span is not None and e.span.file == "<teletype>" and e.text is None:
+                    e.text = "\n" * (number - 1) + line  # the typed line, for the caret
+                err.write(e.format() + "\n")
+                err.flush()
+                continue
+            journal.write(ins)
+    finally:
+        journal.close()
+    return 1 if failed and not interactive else 0

@@ -1,0 +1,79 @@
+"""Contact sheets: N frames of a film, evenly spaced, in a labelled grid — the
+paper's Figure 2, eleven frames of the hand closing and opening."""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from .atomic import atomic_output
+from .errors import MopError
+from .vm import Frame
+
+LABEL_HEIGHT = 22
+GAP = 6
+SHEET = (24, 24, 24)
+INK = (230, 230, 230)
+
+
+def spaced_frames(total: int, count: int) -> list[int]:
+    """`count` frame numbers from 1 to `total`, evenly spaced, first and last included."""
+    if total < 1:
+        raise MopError("the film has no frames (no DISPLAY)")
+    if count < 1:
+        raise MopError("a contact sheet needs at least one frame")
+    if count > total:
+        raise MopError(f"the film has {total} frame{'s' if total != 1 else ''}; "
+                       f"a sheet of {count} would repeat frames")
+    if count == 1:
+        return [1]
+    return [1 + round(k * (total - 1) / (count - 1)) for k in range(count)]
+
+
+class ContactSheet:
+    """A sink that keeps the pictures of the chosen frames and lays them out."""
+
+    def __init__(self, path: str | os.PathLike, numbers: list[int], *, columns: int | None = None,
+                 shading: str | None = None):
+        from .raster import Renderer
+
+        self.path = path
+        self.wanted = set(numbers)
+        self.numbers = numbers
+        self.columns = columns or min(len(numbers), 4)
+        self.shading = shading
+        self.renderer = Renderer()
+        self.pictures: dict[int, np.ndarray] = {}
+
+    def frame(self, frame: Frame) -> None:
+        from .picture import render
+
+        if frame.number in self.wanted:
+            self.pictures[frame.number], _ = render(frame, self.renderer, shading=self.shading)
+
+    def sheet(self):
+        from PIL import Image, ImageDraw, ImageFont
+
+        missing = [n for n in self.numbers if n not in self.pictures]
+        if missing:
+            raise MopError(f"the film ended before frame {missing[0]}")
+        h = max(p.shape[0] for p in self.pictures.values())
+        w = max(p.shape[1] for p in self.pictures.values())
+        cols = self.columns
+        rows = math.ceil(len(self.numbers) / cols)
+        sheet = Image.new("RGB", (GAP + cols * (w + GAP), GAP + rows * (h + LABEL_HEIGHT + GAP)), SHEET)
+        draw = ImageDraw.Draw(sheet)
+        font = ImageFont.load_default(size=14)
+        for k, number in enumerate(self.numbers):
+            x = GAP + (k % cols) * (w + GAP)
+            y = GAP + (k // cols) * (h + LABEL_HEIGHT + GAP)
+            sheet.paste(Image.fromarray(self.pictures[number]), (x, y))
+            draw.text((x + w / 2, y + h + LABEL_HEIGHT / 2), f"frame {number}", fill=INK, font=font, anchor="mm")
+        return sheet
+
+    def save(self) -> None:
+        image = self.sheet()
+        with atomic_output(self.path) as f:
+            image.save(f, format="PNG")

@@ -1,0 +1,29 @@
+"""A frame's picture: the posed scene of a DISPLAY, through the scan-line
+renderer, with the frame's settings (light, shading, colours, background)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .raster import Renderer
+from .vm import Frame
+
+
+def polygon_colors(frame: Frame) -> np.ndarray:
+    """(P, 3): each polygon in its object's colour — the body's COLOR, or the
+    program's COLOR instruction where one was given."""
+    scene = frame.scene
+    per_object = np.array([frame.colors.get(o.name, o.color) for o in scene.objects], dtype=float).reshape(-1, 3)
+    return per_object[frame.pose.poly_object] if len(per_object) else np.zeros((0, 3))
+
+
+def render(frame: Frame, renderer: Renderer, *, shading: str | None = None,
+           ids: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+    """The frame's RGB picture (H, W, 3 uint8) and, with `ids`, its polygon-id
+    buffer. `shading` overrides the program's SHADING (the command line's choice)."""
+    s = frame.settings
+    pose = frame.pose
+    return renderer.render(pose.points, pose.normals, pose.poly_vertices, pose.poly_start,
+                           polygon_colors(frame), frame.camera, light=s.light, ambient=s.ambient,
+                           intensity=s.intensity, background=s.background,
+                           shading=shading or s.shading, ids=ids)

@@ -1,0 +1,282 @@
+"""The picture processor: the Python side of the C scan-line renderer
+(csrc/raster.h, built by cffi into `mop.runtime._raster`).
+
+`Renderer.render` validates a posed frame (shapes, dtypes, finite numbers,
+indices in range, picture size), hands it to one C call that does all the
+per-point and per-pixel work, and turns the C status codes into `MopError`s.
+A `Renderer` keeps its scratch workspace between frames and grows it when a
+larger scene comes; every frame's image and id buffer are new arrays that the
+caller may keep (C writes straight into them, so this costs no copy)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from .camera import Camera
+from .errors import MopError
+
+try:
+    from ._raster import ffi, lib
+except ImportError as exc:  # pragma: no cover - only when the build failed
+    raise ImportError("the C renderer mop.runtime._raster is not built; reinstall the project "
+                      "(`pip install -e .`), which compiles csrc/raster.c with cffi") from exc
+
+# The ABI this wrapper was written for; the module says which one it was built with.
+ABI_VERSION = 1
+if lib.mop_abi_version() != ABI_VERSION or lib.MOP_RASTER_ABI_VERSION != ABI_VERSION:
+    raise ImportError(f"mop.runtime._raster has ABI {lib.mop_abi_version()}, this wrapper needs "
+                      f"{ABI_VERSION}: reinstall the project to rebuild it")
+
+MAX_SIZE = int(lib.MOP_MAX_SIZE)
+SHADINGS = {"SMOOTH": lib.MOP_SMOOTH, "FLAT": lib.MOP_FLAT, "WIRE": lib.MOP_WIRE}
+_INT32_MAX = 2**31 - 1
+
+
+class Renderer:
+    """Renders frames; keeps the C workspace from one frame to the next.
+
+    Not thread-safe: use one Renderer per thread."""
+
+    def __init__(self) -> None:
+        self._workspace = np.empty(0, dtype=np.uint8)
+        self._canvas = ffi.new("mop_canvas *")
+        self._mesh = ffi.new("mop_mesh *")
+        self._view = ffi.new("mop_view *")
+        self._camera: Camera | None = None
+        self._clip_from_world: list[float] = []
+        self._headlight: list[float] = []
+
+    def render(self, points, normals, poly_vertices, poly_start, poly_colors, camera: Camera, *,
+               light: Sequence[float] | None = None, ambient: float = 0.2, intensity: float = 0.8,
+               background: Sequence[float] = (0.0, 0.0, 0.0), shading: str = "SMOOTH",
+               ids: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+        """One frame: an (H, W, 3) uint8 RGB image, row 0 at the top, and when
+        `ids` is true an (H, W) int32 array of the polygon visible at each
+        pixel (−1: background; in WIRE, the polygon whose edge was drawn last).
+
+        points: (N, 3) world coordinates; normals: (N, 3) vertex normals (needed
+        for SMOOTH only, may be None otherwise; they need not be unit length);
+        poly_vertices: point indices of every polygon, one after the other;
+        poly_start: (P + 1,) offsets into poly_vertices, from 0 to its length;
+        poly_colors: (P, 3) r g b. light: the direction toward the light, or
+        None for a headlight from the centre of interest toward the eye.
+        background: r g b in 0..1 (clamped). Both returned arrays are new."""
+        mode = _shading(shading)
+        width, height = _picture_size(camera)
+        pts = _float_rows("points", points)
+        n_points = pts.shape[0]
+        if normals is None:
+            if mode == lib.MOP_SMOOTH:
+                raise MopError("SMOOTH shading needs vertex normals")
+            nrm = None
+        else:
+            nrm = _float_rows("normals", normals)
+            if nrm.shape[0] != n_points:
+                raise MopError(f"there are {n_points} points but {nrm.shape[0]} normals")
+        verts, starts, max_corners = _polygon_table(poly_vertices, poly_start, n_points)
+        n_polys = starts.shape[0] - 1
+        colors = _float_rows("poly_colors", poly_colors)
+        if colors.shape[0] != n_polys:
+            raise MopError(f"there are {n_polys} polygons but {colors.shape[0]} polygon colours")
+
+        view = self._view
+        self._set_camera(camera, view)
+        view.light = self._headlight if light is None else _unit("light direction", _triple("light direction", light))
+        view.ambient = _finite("ambient", ambient)
+        view.intensity = _finite("intensity", intensity)
+        view.background = _triple("background", background)
+        view.shading = mode
+
+        need = lib.mop_workspace_size(n_points, verts.shape[0], n_polys, max_corners, width, height)
+        if need == 0:
+            raise MopError("the scene is too large to render")
+        workspace = self._grow_workspace(need)
+
+        rgb = np.empty((height, width, 3), dtype=np.uint8)
+        id_buffer = np.empty((height, width), dtype=np.int32) if ids else None
+
+        mesh = self._mesh
+        keep = (ffi.from_buffer("double[]", pts), ffi.from_buffer("double[]", nrm) if nrm is not None else ffi.NULL,
+                ffi.from_buffer("int32_t[]", verts), ffi.from_buffer("int32_t[]", starts),
+                ffi.from_buffer("double[]", colors))
+        mesh.points, mesh.normals, mesh.poly_vertices, mesh.poly_start, mesh.poly_colors = keep
+        mesh.n_points, mesh.n_corners, mesh.n_polys = n_points, verts.shape[0], n_polys
+
+        canvas = self._canvas
+        canvas.rgb = ffi.from_buffer("uint8_t[]", rgb, require_writable=True)
+        canvas.rgb_size = rgb.nbytes
+        if id_buffer is not None:
+            canvas.ids = ffi.from_buffer("int32_t[]", id_buffer, require_writable=True)
+            canvas.ids_size = id_buffer.size
+        else:
+            canvas.ids = ffi.NULL
+            canvas.ids_size = 0
+        canvas.width, canvas.height, canvas.stride = width, height, width
+        ws = ffi.new("mop_workspace *")
+        ws.base = ffi.from_buffer(workspace, require_writable=True)
+        ws.size = workspace.nbytes
+
+        status = lib.mop_render(canvas[0], mesh, view, ws[0])
+        # The cdata above point into the arrays; drop them before the arrays go.
+        canvas.rgb = canvas.ids = ffi.NULL
+        del keep
+        if status != lib.MOP_OK:
+            raise MopError("renderer: " + ffi.string(lib.mop_status_text(status)).decode())
+        return rgb, id_buffer
+
+    def _set_camera(self, camera: Camera, view) -> None:
+        if camera != self._camera:
+            self._clip_from_world = _clip_from_world(camera)
+            # The headlight: from the centre of interest toward the eye.
+            eye, center = _triple("camera eye", camera.eye), _triple("centre of interest", camera.center)
+            self._headlight = _unit("headlight direction", [e - c for e, c in zip(eye, center)])
+            self._camera = camera
+        view.clip_from_world = self._clip_from_world
+        view.eye = _triple("camera eye", camera.eye)
+
+    def _grow_workspace(self, need: int) -> np.ndarray:
+        if self._workspace.nbytes < need:
+            try:
+                # Half as much again, so a scene that grows a little each frame
+                # does not reallocate every frame.
+                self._workspace = np.empty(need + need // 2, dtype=np.uint8)
+            except MemoryError:
+                raise MopError(f"the scene needs {need} bytes of renderer workspace, "
+                               "more than this machine can give") from None
+        return self._workspace
+
+
+def _shading(shading: str) -> int:
+    mode = SHADINGS.get(str(shading).upper())
+    if mode is None:
+        raise MopError(f"unknown shading {shading!r}: use SMOOTH, FLAT or WIRE")
+    return mode
+
+
+def _picture_size(camera: Camera) -> tuple[int, int]:
+    sizes = []
+    for name in ("width", "height"):
+        value = getattr(camera, name)
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise MopError(f"the picture {name} must be a whole number, not {value!r}")
+        if not 1 <= value <= MAX_SIZE:
+            raise MopError(f"the picture {name} {value} is outside 1..{MAX_SIZE}")
+        sizes.append(int(value))
+    return sizes[0], sizes[1]
+
+
+def _clip_from_world(camera: Camera) -> list[float]:
+    near, far = _finite("near plane", camera.near), _finite("far plane", camera.far)
+    if not 0.0 < near < far:
+        raise MopError(f"the clipping planes must satisfy 0 < near < far, not near {near}, far {far}")
+    fov = _finite("field of view", camera.fov)
+    if not 0.0 < fov < 180.0:
+        raise MopError(f"the field of view {fov} is outside 0..180 degrees")
+    eye = np.array(_triple("camera eye", camera.eye))
+    center = np.array(_triple("centre of interest", camera.center))
+    up = np.array(_triple("camera up", camera.up))
+    sight = center - eye
+    if not np.linalg.norm(sight) > 0.0:
+        raise MopError("the camera eye and its centre of interest are the same point")
+    if not np.linalg.norm(np.cross(sight / np.linalg.norm(sight), up)) > 1e-12 * np.linalg.norm(up):
+        raise MopError("the camera up vector is zero or along the line of sight")
+    with np.errstate(all="ignore"):
+        m = camera.projection_matrix() @ camera.view_matrix()
+    if not np.isfinite(m).all():
+        raise MopError("the camera's position is too far out to project")
+    return [float(v) for v in m.ravel()]
+
+
+def _unit(what: str, v: list[float]) -> list[float]:
+    scale = max(abs(x) for x in v)
+    if not (scale > 0.0 and math.isfinite(scale)):
+        raise MopError(f"the {what} is zero")
+    v = [x / scale for x in v]
+    length = math.sqrt(sum(x * x for x in v))
+    return [x / length for x in v]
+
+
+def _finite(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise MopError(f"the {name} must be a number, not {value!r}") from None
+    if not math.isfinite(v):
+        raise MopError(f"the {name} must be finite, not {v}")
+    return v
+
+
+def _triple(name: str, value) -> list[float]:
+    try:
+        items = [float(v) for v in value]
+    except (TypeError, ValueError):
+        raise MopError(f"the {name} must be three numbers, not {value!r}") from None
+    if len(items) != 3 or not all(math.isfinite(v) for v in items):
+        raise MopError(f"the {name} must be three finite numbers, not {value!r}")
+    return items
+
+
+def _float_rows(name: str, value) -> np.ndarray:
+    """A C-contiguous (n, 3) float64 array with only finite numbers."""
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise MopError(f"{name} is not an array of numbers: {exc}") from None
+    if a.dtype.kind not in "fiu" and not (a.dtype == object and a.size == 0):
+        raise MopError(f"{name} must hold numbers, not {a.dtype}")
+    if a.ndim == 1 and a.size == 0:
+        a = a.reshape(0, 3)
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise MopError(f"{name} must have shape (n, 3), not {a.shape}")
+    if a.shape[0] > _INT32_MAX:
+        raise MopError(f"{name} has too many rows ({a.shape[0]})")
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    finite = np.isfinite(a)
+    if not finite.all():
+        row = int(np.flatnonzero(~finite.all(axis=1))[0])
+        raise MopError(f"{name} row {row} is not finite: {a[row].tolist()}")
+    return a
+
+
+def _int_vector(name: str, value) -> np.ndarray:
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise MopError(f"{name} is not an array of integers: {exc}") from None
+    if a.size == 0 and a.ndim == 1:
+        return np.zeros(0, dtype=np.int32)
+    if a.dtype.kind not in "iu":
+        raise MopError(f"{name} must hold integers, not {a.dtype}")
+    if a.ndim != 1:
+        raise MopError(f"{name} must be one-dimensional, not of shape {a.shape}")
+    if a.shape[0] > _INT32_MAX:
+        raise MopError(f"{name} is too long ({a.shape[0]})")
+    return a
+
+
+def _polygon_table(poly_vertices, poly_start, n_points: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """Checked int32 copies (or views) of the polygon table, and the most
+    corners of any polygon."""
+    verts = _int_vector("poly_vertices", poly_vertices)
+    starts = _int_vector("poly_start", poly_start)
+    if starts.shape[0] == 0:
+        raise MopError("poly_start needs at least one offset (0, for no polygons)")
+    if starts[0] != 0 or starts[-1] != verts.shape[0]:
+        raise MopError(f"poly_start must run from 0 to the number of polygon corners ({verts.shape[0]}), "
+                       f"not from {starts[0]} to {starts[-1]}")
+    steps = np.diff(starts)
+    if steps.size and steps.min() < 0:
+        p = int(np.flatnonzero(steps < 0)[0])
+        raise MopError(f"poly_start falls at polygon {p}: {starts[p]} then {starts[p + 1]}")
+    if verts.size:
+        lo, hi = verts.min(), verts.max()
+        if lo < 0 or hi >= n_points:
+            k = int(np.flatnonzero((verts < 0) | (verts >= n_points))[0])
+            p = int(np.searchsorted(starts, k, side="right")) - 1
+            raise MopError(f"polygon {p} refers to point {int(verts[k])}, "
+                           f"but the points are numbered 0..{n_points - 1}")
+    return (np.ascontiguousarray(verts, dtype=np.int32), np.ascontiguousarray(starts, dtype=np.int32),
+            int(steps.max()) if steps.size else 0)

@@ -13,8 +13,11 @@ $(STAMP): pyproject.toml setup.py
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
+# The whole suite, then the renderer's tests again on a build of the C module
+# with AddressSanitizer and UBSan.
 test: $(STAMP)
 	$(PY) -m pytest -q
+	$(MAKE) asan
 
 demo: $(STAMP)
 	mkdir -p out

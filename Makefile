@@ -27,6 +27,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/pose_bench.py
 	$(PY) benchmarks/bytecode_bench.py
 	$(PY) benchmarks/compile_bench.py
+	$(PY) benchmarks/render_bench.py
 
 # The renderer's tests against a build of the C module with AddressSanitizer
 # and UBSan (MOP_ASAN=1, read by csrc/build_raster.py). It gets a venv of its

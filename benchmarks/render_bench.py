@@ -1,0 +1,300 @@
+"""Frames per second of MOP's renderer against two others, in one run.
+
+Renderers, on the same frames (640×480, smooth shaded, new vertex positions
+every frame, the picture read back into a numpy array):
+
+* MOP's Watkins scan-line renderer in C — the C pass alone (posed points
+  given), and the full frame (pose, project, clip, render);
+* a straightforward z-buffer written in numpy (the baseline any Python
+  programmer would write first);
+* Mesa's llvmpipe through moderngl on a headless EGL context, with one thread
+  and with its default threads, each in a subprocess of this run (llvmpipe
+  reads LP_NUM_THREADS when it starts). It needs Debian's libegl1,
+  libegl-mesa0 and libgl1-mesa-dri and `pip install 'mop-lang[bench]'`; if it
+  cannot run, the script says so plainly and goes on.
+
+Scenes: the hand-sized body of handlike.py (~350 polygons) and a 20,000-polygon
+torus, each posed anew every frame.
+
+    .venv/bin/python benchmarks/render_bench.py [--seconds 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from handlike import handlike_body_text  # noqa: E402
+
+from mop.runtime.camera import resolve_camera  # noqa: E402
+from mop.runtime.raster import Renderer  # noqa: E402
+from mop.runtime.scene import Scene  # noqa: E402
+
+WIDTH, HEIGHT = 640, 480
+AMBIENT, INTENSITY = 0.2, 0.8
+POSES = 48  # distinct poses cycled through, so every frame has new vertices
+
+
+def torus_body_text(rings: int = 100, sides: int = 100) -> str:
+    """One object, a torus of rings × sides × 2 triangles, turning about an axis."""
+    lines = ["# a torus for the renderer benchmark", "NAME=TORUS", "COLOR=0.8 0.7 0.6", "POINTS"]
+    n = 0
+    for i in range(rings):
+        u = 2 * np.pi * i / rings
+        for j in range(sides):
+            v = 2 * np.pi * j / sides
+            r = 3 + np.cos(v)
+            n += 1
+            lines.append(f"{n} {r * np.cos(u):.6f} {r * np.sin(u):.6f} {np.sin(v):.6f}")
+    lines += [f"{n + 1} 0 0 0", f"{n + 2} 1 0 0", f"{n + 3} 0 1 0", "POLYGONS"]
+    for i in range(rings):
+        for j in range(sides):
+            a = i * sides + j + 1
+            b = ((i + 1) % rings) * sides + j + 1
+            c = ((i + 1) % rings) * sides + (j + 1) % sides + 1
+            d = i * sides + (j + 1) % sides + 1
+            lines += [f"{a} {b} {c}", f"{a} {c} {d}"]
+    lines += [f"AXIS 1 {n + 2} {n + 1} {n + 3}", "END TORUS"]
+    return "\n".join(lines) + "\n"
+
+
+def make_scene(name: str) -> Scene:
+    scene = Scene()
+    text = handlike_body_text() if name == "hand" else torus_body_text()
+    scene.load_body(f"{name}.body", text)
+    return scene
+
+
+def poses_of(scene: Scene, count: int):
+    """`count` poses, every axis at a new angle each time."""
+    rng = np.random.default_rng(1972)
+    out = []
+    for _ in range(count):
+        scene.axis_angles[:] = rng.uniform(0, 60, len(scene.axis_angles))
+        out.append(scene.pose())
+    return out
+
+
+def camera_for(scene: Scene):
+    lo, hi = scene.bounds()
+    return resolve_camera(None, None, WIDTH, HEIGHT, lo, hi)
+
+
+def colors_of(scene: Scene, pose) -> np.ndarray:
+    return np.array([o.color for o in scene.objects])[pose.poly_object]
+
+
+def timed(step, seconds: float, least: int = 3) -> float:
+    """Frames a second of step(i), run for about `seconds`."""
+    step(0)
+    count, start = 0, time.perf_counter()
+    while count < least or time.perf_counter() - start < seconds:
+        step(count)
+        count += 1
+    return count / (time.perf_counter() - start)
+
+
+# ------------------------------------------------------------------ MOP
+
+def bench_mop(scene: Scene, poses, seconds: float) -> dict:
+    renderer = Renderer()
+    camera = camera_for(scene)
+    colors = colors_of(scene, poses[0])
+    first = poses[0]
+
+    def c_pass(i):
+        p = poses[i % len(poses)]
+        renderer.render(p.points, p.normals, first.poly_vertices, first.poly_start, colors, camera)
+
+    rng = np.random.default_rng(7)
+    angles = rng.uniform(0, 60, (POSES, len(scene.axis_angles)))
+
+    def full(i):
+        scene.axis_angles[:] = angles[i % POSES]
+        p = scene.pose()
+        renderer.render(p.points, p.normals, p.poly_vertices, p.poly_start, colors, camera)
+
+    return {"C scan-line pass": timed(c_pass, seconds), "full frame": timed(full, seconds)}
+
+
+# ------------------------------------------------------------- numpy z-buffer
+
+def zbuffer_frame(pose, colors, camera) -> np.ndarray:
+    """The plain way: project, light, then for each triangle of a fan its
+    bounding box of pixel centres, barycentric weights, a depth test."""
+    m = camera.projection_matrix() @ camera.view_matrix()
+    pts = np.c_[pose.points, np.ones(len(pose.points))] @ m.T
+    ndc = pts[:, :3] / pts[:, 3:]
+    sx = (ndc[:, 0] + 1) / 2 * WIDTH
+    sy = (1 - ndc[:, 1]) / 2 * HEIGHT
+    eye = np.asarray(camera.eye)
+    light = eye - np.asarray(camera.center)
+    light /= np.linalg.norm(light)
+    n = pose.normals
+    facing = np.where(((eye - pose.points) * n).sum(axis=1, keepdims=True) < 0, -n, n)
+    shade = np.clip(AMBIENT + INTENSITY * np.maximum(0, facing @ light), 0, 1)
+    depth = np.full((HEIGHT, WIDTH), np.inf)
+    rgb = np.zeros((HEIGHT, WIDTH, 3))
+    starts = pose.poly_start
+    for p in range(len(starts) - 1):
+        ring = pose.poly_vertices[starts[p]:starts[p + 1]]
+        for k in range(1, len(ring) - 1):
+            a, b, c = ring[0], ring[k], ring[k + 1]
+            xs, ys = sx[[a, b, c]], sy[[a, b, c]]
+            x0, x1 = max(int(np.floor(xs.min() - 0.5)), 0), min(int(np.ceil(xs.max() - 0.5)), WIDTH - 1)
+            y0, y1 = max(int(np.floor(ys.min() - 0.5)), 0), min(int(np.ceil(ys.max() - 0.5)), HEIGHT - 1)
+            if x0 > x1 or y0 > y1:
+                continue
+            area = (xs[1] - xs[0]) * (ys[2] - ys[0]) - (xs[2] - xs[0]) * (ys[1] - ys[0])
+            if area == 0:
+                continue
+            px, py = np.meshgrid(np.arange(x0, x1 + 1) + 0.5, np.arange(y0, y1 + 1) + 0.5)
+            w0 = ((xs[1] - px) * (ys[2] - py) - (xs[2] - px) * (ys[1] - py)) / area
+            w1 = ((xs[2] - px) * (ys[0] - py) - (xs[0] - px) * (ys[2] - py)) / area
+            w2 = 1 - w0 - w1
+            inside = (w0 >= 0) & (w1 >= 0) & (w2 >= 0)
+            z = w0 * ndc[a, 2] + w1 * ndc[b, 2] + w2 * ndc[c, 2]
+            region = depth[y0:y1 + 1, x0:x1 + 1]
+            win = inside & (z < region)
+            region[win] = z[win]
+            s = w0 * shade[a] + w1 * shade[b] + w2 * shade[c]
+            rgb[y0:y1 + 1, x0:x1 + 1][win] = s[win, None] * colors[p]
+    return (rgb * 255 + 0.5).astype(np.uint8)
+
+
+def bench_zbuffer(scene: Scene, poses, seconds: float) -> dict:
+    camera = camera_for(scene)
+    colors = colors_of(scene, poses[0])
+    return {"numpy z-buffer": timed(lambda i: zbuffer_frame(poses[i % len(poses)], colors, camera),
+                                    seconds, least=2)}
+
+
+# ------------------------------------------------------------------ llvmpipe
+
+VERTEX_SHADER = """
+#version 330
+uniform mat4 mvp; uniform vec3 eye; uniform vec3 light; uniform float ambient; uniform float intensity;
+in vec3 position; in vec3 normal; in vec3 color;
+out vec3 v_color;
+void main() {
+    vec3 n = normalize(normal);
+    if (dot(n, eye - position) < 0.0) n = -n;
+    v_color = clamp((ambient + intensity * max(0.0, dot(n, light))) * color, 0.0, 1.0);
+    gl_Position = mvp * vec4(position, 1.0);
+}
+"""
+FRAGMENT_SHADER = """
+#version 330
+in vec3 v_color; out vec4 f_color;
+void main() { f_color = vec4(v_color, 1.0); }
+"""
+
+
+def llvmpipe_child(scene_name: str, seconds: float) -> dict:
+    """Runs in a subprocess whose environment chose llvmpipe's threads."""
+    import moderngl
+
+    scene = make_scene(scene_name)
+    poses = poses_of(scene, POSES)
+    camera = camera_for(scene)
+    ctx = moderngl.create_context(standalone=True, backend="egl")
+    renderer_name = ctx.info["GL_RENDERER"]
+    ctx.enable(moderngl.DEPTH_TEST)
+    fbo = ctx.simple_framebuffer((WIDTH, HEIGHT), components=3)
+    fbo.use()
+    prog = ctx.program(vertex_shader=VERTEX_SHADER, fragment_shader=FRAGMENT_SHADER)
+    mvp = (camera.projection_matrix() @ camera.view_matrix()).astype("f4")
+    prog["mvp"].write(mvp.T.tobytes())
+    prog["eye"].value = tuple(camera.eye)
+    light = np.subtract(camera.eye, camera.center)
+    prog["light"].value = tuple(light / np.linalg.norm(light))
+    prog["ambient"].value, prog["intensity"].value = AMBIENT, INTENSITY
+    first = poses[0]
+    tris = []
+    for p in range(len(first.poly_start) - 1):
+        ring = first.poly_vertices[first.poly_start[p]:first.poly_start[p + 1]]
+        tris += [(ring[0], ring[k], ring[k + 1]) for k in range(1, len(ring) - 1)]
+    index = ctx.buffer(np.array(tris, dtype="i4").tobytes())
+    point_color = np.zeros((len(first.points), 3), dtype="f4")
+    point_color[first.poly_vertices] = colors_of(scene, first)[np.repeat(np.arange(len(first.poly_start) - 1),
+                                                                          np.diff(first.poly_start))]
+    vbo = ctx.buffer(reserve=len(first.points) * 9 * 4, dynamic=True)
+    vao = ctx.vertex_array(prog, [(vbo, "3f 3f 3f", "position", "normal", "color")], index_buffer=index)
+    frames = [np.hstack([p.points, p.normals, point_color]).astype("f4").tobytes() for p in poses]
+
+    def frame(i):
+        vbo.write(frames[i % len(frames)])
+        fbo.clear(0.0, 0.0, 0.0)
+        vao.render(moderngl.TRIANGLES)
+        np.frombuffer(fbo.read(components=3), dtype=np.uint8).reshape(HEIGHT, WIDTH, 3)[::-1].copy()
+
+    return {"fps": timed(frame, seconds), "renderer": renderer_name}
+
+
+def bench_llvmpipe(scene_name: str, seconds: float, threads: int | None) -> dict:
+    env = dict(os.environ, EGL_PLATFORM="surfaceless")
+    if threads is not None:
+        env["LP_NUM_THREADS"] = str(threads)
+    cmd = [sys.executable, __file__, "--llvmpipe-child", scene_name, "--seconds", str(seconds)]
+    r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+    if r.returncode != 0:
+        last = (r.stderr.strip().splitlines() or ["no message"])[-1]
+        return {"error": last}
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description="render frames with MOP, a numpy z-buffer and llvmpipe")
+    parser.add_argument("--seconds", type=float, default=2.0, help="how long each measurement runs")
+    parser.add_argument("--llvmpipe-child", metavar="SCENE", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.llvmpipe_child:
+        print(json.dumps(llvmpipe_child(args.llvmpipe_child, args.seconds)))
+        return 0
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core for our own figures
+    print(f"{WIDTH}x{HEIGHT}, smooth shaded, new vertex positions every frame, picture read back")
+    met = True
+    for name in ("hand", "torus"):
+        scene = make_scene(name)
+        poses = poses_of(scene, POSES)
+        pose = poses[0]
+        print(f"\n{name}: {len(pose.points)} points, {len(pose.poly_start) - 1} polygons")
+        results = bench_mop(scene, poses, args.seconds)
+        results.update(bench_zbuffer(scene, poses, args.seconds if name == "hand" else 1.0))
+        lp = {}
+        for threads, label in ((1, "llvmpipe, 1 thread"), (None, "llvmpipe, default threads")):
+            out = bench_llvmpipe(name, args.seconds, threads)
+            lp[label] = out
+            if "fps" in out:
+                results[label] = out["fps"]
+        for label, fps in results.items():
+            print(f"  {label:28s} {fps:10.1f} frames/s")
+        for label, out in lp.items():
+            if "error" in out:
+                print(f"  {label:28s} could not run: {out['error']}")
+        ours = results["C scan-line pass"]
+        for other in ("numpy z-buffer", "llvmpipe, 1 thread", "llvmpipe, default threads"):
+            if other in results:
+                print(f"  C pass / {other}: {ours / results[other]:.1f}x;  "
+                      f"full frame / {other}: {results['full frame'] / results[other]:.1f}x")
+        if name == "hand":
+            met &= ours >= 5000 and results["full frame"] >= 1500
+            if "llvmpipe, 1 thread" in results:
+                met &= results["full frame"] >= 3 * results["llvmpipe, 1 thread"]
+        elif "llvmpipe, 1 thread" in results:
+            met &= results["full frame"] >= 2 * results["llvmpipe, 1 thread"]
+    print("\ntargets:", "met" if met else "NOT met")
+    return 0 if met else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

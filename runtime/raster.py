@@ -45,6 +45,7 @@ class Renderer:
         self._canvas = ffi.new("mop_canvas *")
         self._mesh = ffi.new("mop_mesh *")
         self._view = ffi.new("mop_view *")
+        self._workspace_struct = ffi.new("mop_workspace *")
         self._camera: Camera | None = None
         self._clip_from_world: list[float] = []
         self._headlight: list[float] = []
@@ -98,31 +99,31 @@ class Renderer:
         rgb = np.empty((height, width, 3), dtype=np.uint8)
         id_buffer = np.empty((height, width), dtype=np.int32) if ids else None
 
-        mesh = self._mesh
-        keep = (ffi.from_buffer("double[]", pts), ffi.from_buffer("double[]", nrm) if nrm is not None else ffi.NULL,
-                ffi.from_buffer("int32_t[]", verts), ffi.from_buffer("int32_t[]", starts),
-                ffi.from_buffer("double[]", colors))
-        mesh.points, mesh.normals, mesh.poly_vertices, mesh.poly_start, mesh.poly_colors = keep
-        mesh.n_points, mesh.n_corners, mesh.n_polys = n_points, verts.shape[0], n_polys
+        # cffi keeps a buffer exported only while its cdata lives: hold them all
+        # until the call returns.
+        buffers = (ffi.from_buffer("double[]", pts), ffi.from_buffer("double[]", nrm) if nrm is not None else ffi.NULL,
+                   ffi.from_buffer("int32_t[]", verts), ffi.from_buffer("int32_t[]", starts),
+                   ffi.from_buffer("double[]", colors))
+        image = ffi.from_buffer("uint8_t[]", rgb, require_writable=True)
+        id_cdata = ffi.from_buffer("int32_t[]", id_buffer, require_writable=True) if id_buffer is not None else ffi.NULL
+        scratch = ffi.from_buffer(workspace, require_writable=True)
 
+        mesh = self._mesh
+        mesh.points, mesh.normals, mesh.poly_vertices, mesh.poly_start, mesh.poly_colors = buffers
+        mesh.n_points, mesh.n_corners, mesh.n_polys = n_points, verts.shape[0], n_polys
         canvas = self._canvas
-        canvas.rgb = ffi.from_buffer("uint8_t[]", rgb, require_writable=True)
-        canvas.rgb_size = rgb.nbytes
-        if id_buffer is not None:
-            canvas.ids = ffi.from_buffer("int32_t[]", id_buffer, require_writable=True)
-            canvas.ids_size = id_buffer.size
-        else:
-            canvas.ids = ffi.NULL
-            canvas.ids_size = 0
+        canvas.rgb, canvas.rgb_size = image, rgb.nbytes
+        canvas.ids, canvas.ids_size = id_cdata, id_buffer.size if id_buffer is not None else 0
         canvas.width, canvas.height, canvas.stride = width, height, width
-        ws = ffi.new("mop_workspace *")
-        ws.base = ffi.from_buffer(workspace, require_writable=True)
-        ws.size = workspace.nbytes
+        ws = self._workspace_struct
+        ws.base, ws.size = scratch, workspace.nbytes
 
         status = lib.mop_render(canvas[0], mesh, view, ws[0])
-        # The cdata above point into the arrays; drop them before the arrays go.
-        canvas.rgb = canvas.ids = ffi.NULL
-        del keep
+        # The structs outlive this call but the arrays need not: leave no raw
+        # pointer to them behind.
+        canvas.rgb = canvas.ids = ws.base = ffi.NULL
+        mesh.points = mesh.normals = mesh.poly_vertices = mesh.poly_start = mesh.poly_colors = ffi.NULL
+        del buffers, image, id_cdata, scratch
         if status != lib.MOP_OK:
             raise MopError("renderer: " + ffi.string(lib.mop_status_text(status)).decode())
         return rgb, id_buffer

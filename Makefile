@@ -5,7 +5,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: test demo bench asan clean
+.PHONY: test demo bench asan vscode clean
 
 $(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -19,9 +19,17 @@ test: $(STAMP)
 	$(PY) -m pytest -q
 	$(MAKE) asan
 
+# The sample movie: the paper's one-minute film of the hand, its Figure 2 and
+# the film's action map (its Figure 6).
 demo: $(STAMP)
 	mkdir -p out
-	$(VENV)/bin/mopc run examples/flaps.motion --dump-state out/flaps.jsonl
+	$(VENV)/bin/mopc run examples/hand-minute.mop --size 640x480 -o out/hand-minute.mp4 --timings
+	$(VENV)/bin/mopc contact examples/figure2.mop --frames 11 -o out/figure2.png
+	$(VENV)/bin/mopc timeline examples/hand-minute.mop -o out/hand-minute-map.svg
+	@echo
+	@echo "the movie:         out/hand-minute.mp4  (1,440 frames, 640x480, 24 frames a second)"
+	@echo "Figure 2:          out/figure2.png"
+	@echo "the action map:    out/hand-minute-map.svg"
 
 bench: $(STAMP)
 	$(PY) benchmarks/pose_bench.py
@@ -44,6 +52,10 @@ asan:
 	  ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  bin/pytest -q -p no:cacheprovider --import-mode=importlib --rootdir=$(CURDIR) \
 	  $(CURDIR)/tests/runtime/test_raster.py
+
+# The VS Code extension: its grammar tests, then mop.vsix (Node 20 and npm).
+vscode:
+	cd editors/vscode && npm install --no-audit --no-fund && npm test && npm run package
 
 clean:
 	rm -rf $(VENV) build *.egg-info out

@@ -66,6 +66,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--shading", choices=("smooth", "flat", "wire"), type=str.lower,
                      help="overrides the program's SHADING")
     run.add_argument("--ids", type=Path, metavar="DIR/", help="write each frame's polygon-id buffer (frame_NNNN.npy)")
+    run.add_argument("--timings", action="store_true",
+                     help="say where the time went: compile, posing, rendering, encoding")
     run.set_defaults(handler=cmd_run)
 
     contact = sub.add_parser("contact", help="a contact sheet: N frames evenly spaced, in a labelled grid")
@@ -128,13 +130,17 @@ def _frames_shown(instructions: list, first: int | None, last: int | None) -> in
 
 def cmd_run(args) -> int:
     from contextlib import ExitStack
+    from time import perf_counter
 
     from .runtime.sinks import Fanout, FrameRange, IdFrames, Pictures, SinglePng, StateDump, picture_writer
     from .runtime.vm import VM
 
+    started = perf_counter()
     first, last = args.frames
     overrides = {"width": args.size[0], "height": args.size[1]} if args.size else {}
     instructions = _instructions(args.input)
+    compiled = perf_counter()
+    pictures = None
     with ExitStack() as stack:
         sinks = []
         if args.dump_state is not None:
@@ -150,9 +156,20 @@ def cmd_run(args) -> int:
             ids = stack.enter_context(IdFrames(args.ids)) if args.ids else None
             progress = stack.enter_context(_progress(shown))
             shading = args.shading.upper() if args.shading else None
-            sinks.append(Pictures(writer, ids, shading=shading, progress=progress))
+            pictures = Pictures(writer, ids, shading=shading, progress=progress)
+            sinks.append(pictures)
         sink = FrameRange(Fanout(*sinks), first, last) if sinks else None
         VM(sink=sink, overrides=overrides).run_program(instructions, args.input)
+        ran = perf_counter()
+    finished = perf_counter()  # the writers have finished their files
+    if args.timings:
+        spent = dict(pictures.seconds) if pictures else {"posing": 0.0, "rendering": 0.0, "encoding": 0.0}
+        spent["encoding"] += finished - ran
+        rows = [("compile" if args.input.suffix == ".mop" else "read", compiled - started), *spent.items()]
+        rows.append(("the VM and the rest", (finished - started) - sum(t for _, t in rows)))
+        rows.append(("total", finished - started))
+        for name, seconds in rows:
+            print(f"{name:20s} {seconds:8.2f} s", file=sys.stderr)
     return 0
 
 

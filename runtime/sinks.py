@@ -171,6 +171,7 @@ class Mp4:
             self._stream.width, self._stream.height = rgb.shape[1], rgb.shape[0]
             self._stream.pix_fmt = "yuv420p"
             self._stream.options = {"crf": "18", "preset": "veryfast"}
+            self._stream.thread_type = "AUTO"  # x264's frame threads: encoding is most of a film's time
         elif (rgb.shape[1], rgb.shape[0]) != (self._stream.width, self._stream.height):
             raise MopError(f"frame {number} is {w}x{h}, but the movie began at "
                            f"{self._stream.width}x{self._stream.height}: an MP4 keeps one size")
@@ -210,21 +211,34 @@ def picture_writer(path: str | os.PathLike, fps: float):
 
 class Pictures:
     """Renders each frame and hands its picture to a writer (and its id buffer
-    to another), advancing a progress bar."""
+    to another), advancing a progress bar. `seconds` adds up where the time
+    went: posing, rendering, encoding (for `mopc run --timings`)."""
 
     def __init__(self, writer=None, ids=None, *, shading: str | None = None, progress=None):
         from .raster import Renderer
 
         self.writer, self.ids, self.shading, self.progress = writer, ids, shading, progress
         self.renderer = Renderer()
+        self.seconds = {"posing": 0.0, "rendering": 0.0, "encoding": 0.0}
 
     def frame(self, frame: Frame) -> None:
+        from time import perf_counter
+
         from .picture import render
 
+        t0 = perf_counter()
+        frame.pose  # posed here, so that its time is told apart from rendering's
+        t1 = perf_counter()
         rgb, ids = render(frame, self.renderer, shading=self.shading, ids=self.ids is not None)
+        t2 = perf_counter()
         if self.writer is not None:
             self.writer.add(frame.number, rgb)
         if self.ids is not None:
             self.ids.add(frame.number, ids)
+        t3 = perf_counter()
+        s = self.seconds
+        s["posing"] += t1 - t0
+        s["rendering"] += t2 - t1
+        s["encoding"] += t3 - t2
         if self.progress is not None:
             self.progress.update(1)

@@ -139,3 +139,12 @@ def test_contact_sheet_frame_numbers():
 def test_contact_sheet_of_too_many_frames(work):
     r = run_mopc("contact", "flaps.motion", "--frames", "5", "-o", "sheet.png", cwd=work)
     assert r.returncode == 1 and "the film has 3 frames" in r.stderr
+
+
+def test_timings_say_where_the_time_went(work):
+    r = run_mopc("run", "flaps.motion", "-o", "out/", "--timings", cwd=work)
+    assert r.returncode == 0, r.stderr
+    names = [line.rsplit(None, 2)[0] for line in r.stderr.splitlines()]
+    assert names == ["read", "posing", "rendering", "encoding", "the VM and the rest", "total"]
+    total = float(r.stderr.splitlines()[-1].split()[-2])
+    assert total >= 0

@@ -14,10 +14,12 @@ $(STAMP): pyproject.toml setup.py
 	touch $(STAMP)
 
 # The whole suite, then the renderer's tests again on a build of the C module
-# with AddressSanitizer and UBSan.
+# with AddressSanitizer and UBSan, then the VS Code extension: its npm
+# dependencies, its grammar tests and its .vsix.
 test: $(STAMP)
 	$(PY) -m pytest -q
 	$(MAKE) asan
+	$(MAKE) vscode
 
 # The sample movie: the paper's one-minute film of the hand, its Figure 2 and
 # the film's action map (its Figure 6).

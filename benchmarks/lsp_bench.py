@@ -1,0 +1,196 @@
+"""How fast the MOP language server answers on a large program.
+
+A generated program of 2,000 lines (known statements with every kind of rate,
+globals, routines of groups with declared parameters, calls, comments) on the
+test body (tests/golden/_bodies/finger.body), and two figures, each the
+median of repeated requests:
+
+* diagnostics after an edit: one character of one statement changed, the
+  line count kept (the common keystroke), and — separately — a line inserted
+  near the top, which moves every statement below it;
+* a hover on a statement's instruction (its frames and change).
+
+Measured two ways: through `mop.lsp.analysis` in this process (`analysis`),
+and through the real server over stdio (`server`: `python -m mop.lsp`, a
+didChange answered by publishDiagnostics, a hover request answered), which
+adds the protocol and the process boundary. The target is 100 ms for each.
+
+    .venv/bin/python benchmarks/lsp_bench.py [--edits 30] [--hovers 200]
+
+It exits 1 if a median over the server misses the target.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import random
+import shutil
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from lsprotocol import types
+from pygls.lsp.client import LanguageClient
+from pygls.uris import from_fs_path
+
+from mop.lsp.analysis import Parser, analyse
+
+ROOT = Path(__file__).resolve().parent.parent
+BODY = ROOT / "tests" / "golden" / "_bodies" / "finger.body"
+TARGET_MS = 100.0
+
+
+def program(lines: int = 2000, seed: int = 1972) -> str:
+    rng = random.Random(seed)
+    out = ["# A generated program for the language server benchmark.", 'LOAD "finger.body"',
+           "B: TABLE 0, .2, .6, 1, .6, .2, 0", "W: RATE SIN(PI * T)^2", "N = 10", "SPEED = 2 * N"]
+    parts = [("PALM", 2), ("F1", 1), ("F2", 1), ("F3", 1)]
+    k = 0
+    while len(out) < lines:
+        k += 1
+        roll = rng.random()
+        if roll < 0.08:
+            out += [f"CURL{k}(A, C): BEGIN", '  ROTATE "F1", 1, A', '  FIRST, FIRST + 5 ROTATE "F2", 1, C', "END"]
+            s = rng.randint(1, 1000)
+            out.append(f"{s}, {s + rng.randint(5, 60)}, SINE CURL{k} {rng.randint(1, 40)}, {rng.randint(1, 40)}")
+        elif roll < 0.13:
+            out.append(f"G{k} = N + {rng.randint(1, 9)} * SPEED")
+        elif roll < 0.18:
+            out.append(f"# step {k}: what happens next")
+        else:
+            name, axes = rng.choice(parts)
+            s = rng.randint(1, 1400)
+            rate = rng.choice(["", ", B", ", W", ", SLOWIN", ", LINEAR", ", SINE"])
+            out.append(f'{s}, {s + rng.randint(0, 80)}{rate} ROTATE "{name}", {rng.randint(1, axes)}, '
+                       f"{rng.uniform(-30, 30):.2f}")
+    return "\n".join(out[:lines]) + "\n"
+
+
+def edits(text: str, count: int, seed: int = 7) -> list[tuple[str, tuple[int, int]]]:
+    """`count` versions of the text, each with one digit of one ROTATE changed,
+    and where a hover on that ROTATE goes."""
+    rng = random.Random(seed)
+    lines = text.split("\n")
+    rotates = [i for i, line in enumerate(lines) if " ROTATE " in line and not line.startswith(" ")]
+    out = []
+    for _ in range(count):
+        i = rng.choice(rotates)
+        line = lines[i]
+        digit = max(j for j, ch in enumerate(line) if ch.isdigit())
+        lines[i] = line[:digit] + str((int(line[digit]) + 1) % 10) + line[digit + 1:]
+        out.append(("\n".join(lines), (i + 1, line.index(" ROTATE ") + 2)))
+    return out
+
+
+def ms(values: list[float]) -> str:
+    return f"{statistics.median(values) * 1000:7.1f} ms (min {min(values) * 1000:.1f}, max {max(values) * 1000:.1f})"
+
+
+def bench_analysis(work: Path, text: str, n_edits: int, n_hovers: int) -> dict[str, list[float]]:
+    parser = Parser()
+    file = str(work / "big.mop")
+    t = time.perf_counter()
+    a = analyse(text, file, work, parser)
+    first = time.perf_counter() - t
+    assert not a.compiled.errors, a.compiled.errors[:3]
+    results: dict[str, list[float]] = {"first open": [first], "diagnostics after an edit": [],
+                                       "diagnostics after a new line": [], "hover after an edit": [], "hover": []}
+    for version, (new, (line, col)) in enumerate(edits(text, n_edits)):
+        t = time.perf_counter()
+        a = analyse(new, file, work, parser)
+        a.diagnostics()
+        results["diagnostics after an edit"].append(time.perf_counter() - t)
+        t = time.perf_counter()
+        assert "frames" in a.hover(line, col)
+        results["hover after an edit"].append(time.perf_counter() - t)
+    lines = text.split("\n")
+    for i in range(n_edits):
+        lines.insert(5, f"X{i} = {i}")
+        t = time.perf_counter()
+        analyse("\n".join(lines), file, work, parser).diagnostics()
+        results["diagnostics after a new line"].append(time.perf_counter() - t)
+    spots = [pos for _, pos in edits(text, n_hovers, seed=3)]
+    a = analyse(text, file, work, parser)
+    for line, col in spots:
+        t = time.perf_counter()
+        a.hover(line, col)
+        results["hover"].append(time.perf_counter() - t)
+    return results
+
+
+async def bench_server(work: Path, text: str, n_edits: int, n_hovers: int) -> dict[str, list[float]]:
+    client = LanguageClient("lsp-bench", "1")
+    published: dict[int, asyncio.Future] = {}
+
+    @client.feature(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
+    def on_diagnostics(params: types.PublishDiagnosticsParams):
+        future = published.get(params.version)
+        if future is not None and not future.done():
+            future.set_result(params)
+
+    await client.start_io(sys.executable, "-m", "mop.lsp")
+    await client.initialize_async(types.InitializeParams(capabilities=types.ClientCapabilities(),
+                                                         root_uri=from_fs_path(str(work))))
+    client.initialized(types.InitializedParams())
+    uri = from_fs_path(str(work / "big.mop"))
+    doc = types.TextDocumentIdentifier(uri=uri)
+    loop = asyncio.get_running_loop()
+    results: dict[str, list[float]] = {"first open": [], "diagnostics after an edit": [], "hover": []}
+
+    async def until_published(version: int, send) -> float:
+        published[version] = loop.create_future()
+        t = time.perf_counter()
+        send()
+        params = await asyncio.wait_for(published[version], 60)
+        assert not params.diagnostics, params.diagnostics[:3]
+        return time.perf_counter() - t
+
+    results["first open"].append(await until_published(1, lambda: client.text_document_did_open(
+        types.DidOpenTextDocumentParams(text_document=types.TextDocumentItem(
+            uri=uri, language_id="mop", version=1, text=text)))))
+    for version, (new, _) in enumerate(edits(text, n_edits), start=2):
+        results["diagnostics after an edit"].append(await until_published(version, lambda new=new, v=version: (
+            client.text_document_did_change(types.DidChangeTextDocumentParams(
+                text_document=types.VersionedTextDocumentIdentifier(uri=uri, version=v),
+                content_changes=[types.TextDocumentContentChangeWholeDocument(text=new)])))))
+    last = edits(text, n_edits)[-1][0]
+    spots = [pos for _, pos in edits(last, n_hovers, seed=3)]
+    for line, col in spots:
+        t = time.perf_counter()
+        await client.text_document_hover_async(types.HoverParams(
+            text_document=doc, position=types.Position(line=line - 1, character=col - 1)))
+        results["hover"].append(time.perf_counter() - t)
+    await client.shutdown_async(None)
+    client.exit(None)
+    await client.stop()
+    return results
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--edits", type=int, default=30)
+    ap.add_argument("--hovers", type=int, default=200)
+    args = ap.parse_args()
+    text = program()
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        shutil.copy(BODY, work / "finger.body")
+        (work / "big.mop").write_text(text, encoding="utf-8")
+        print(f"program: {text.count(chr(10))} lines")
+        missed = False
+        for how, results in (("analysis", bench_analysis(work, text, args.edits, args.hovers)),
+                             ("server", asyncio.run(bench_server(work, text, args.edits, args.hovers)))):
+            print(f"\n{how}:")
+            for name, values in results.items():
+                print(f"  {name:30} {ms(values)}  [{len(values)}]")
+                if how == "server" and name in ("diagnostics after an edit", "hover"):
+                    missed |= statistics.median(values) * 1000 > TARGET_MS
+    print(f"\ntarget: {TARGET_MS:.0f} ms each (server medians): " + ("MISSED" if missed else "met"))
+    return 1 if missed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

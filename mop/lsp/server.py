@@ -1,0 +1,364 @@
+"""The MOP language server (pygls): protocol glue only. Every answer comes
+from `analysis.py`; this module turns protocol positions into the compiler's
+places and the answers into LSP types, keeps one analysis per open document,
+and publishes diagnostics — a program's own, and those of the bodies it loads
+under the body file's URI.
+
+Each handler stands alone: an exception in one is logged to the client
+(window/logMessage) and becomes the error answer of that request, and the
+server goes on answering the next."""
+
+from __future__ import annotations
+
+import functools
+import traceback
+from pathlib import Path
+
+from lsprotocol import types
+from pygls.exceptions import JsonRpcException, JsonRpcInternalError
+from pygls.lsp.server import LanguageServer
+from pygls.uris import from_fs_path, to_fs_path
+
+from .. import __version__
+from ..runtime.errors import MopError, Span
+from .analysis import (TOKEN_MODIFIERS, TOKEN_TYPES, Analysis, BodyAnalysis, Lines, Parser, RenameError,
+                       Symbol, analyse, analyse_body)
+
+_REQUEST_FAILED = -32803  # LSP's RequestFailed
+
+_COMPLETION_KIND = {
+    "keyword": types.CompletionItemKind.Keyword, "routine": types.CompletionItemKind.Function,
+    "rate": types.CompletionItemKind.EnumMember, "global": types.CompletionItemKind.Variable,
+    "param": types.CompletionItemKind.Variable, "constant": types.CompletionItemKind.Constant,
+    "function": types.CompletionItemKind.Function, "object": types.CompletionItemKind.Class,
+    "position": types.CompletionItemKind.EnumMember, "axis": types.CompletionItemKind.Value,
+    "file": types.CompletionItemKind.File, "mode": types.CompletionItemKind.EnumMember,
+}
+_SYMBOL_KIND = {
+    "routine": types.SymbolKind.Function, "statement": types.SymbolKind.Event,
+    "group": types.SymbolKind.Namespace, "rate": types.SymbolKind.EnumMember,
+    "global": types.SymbolKind.Variable, "object": types.SymbolKind.Class, "axis": types.SymbolKind.Property,
+}
+
+
+class MopLanguageServer(LanguageServer):
+    def __init__(self) -> None:
+        super().__init__("mop-lsp", __version__, text_document_sync_kind=types.TextDocumentSyncKind.Full)
+        self.parsers: dict[str, Parser] = {}
+        self.analyses: dict[str, tuple[str, Analysis | BodyAnalysis]] = {}
+        # body URI → program URI → the diagnostics that program's LOAD found in it
+        self.body_reports: dict[str, dict[str, list[types.Diagnostic]]] = {}
+
+    # -- documents
+
+    def log(self, message: str, kind: types.MessageType = types.MessageType.Error) -> None:
+        self.window_log_message(types.LogMessageParams(type=kind, message=message))
+
+    def analysis(self, uri: str) -> Analysis | BodyAnalysis:
+        doc = self.workspace.get_text_document(uri)
+        text = doc.source
+        cached = self.analyses.get(uri)
+        if cached is not None and cached[0] == text:
+            return cached[1]
+        path = to_fs_path(uri) or uri
+        encoding = self.encoding
+        if is_body(uri, doc.language_id):
+            result: Analysis | BodyAnalysis = analyse_body(text, path, encoding)
+        else:
+            base = Path(path).parent if to_fs_path(uri) else Path.cwd()
+            result = analyse(text, path, base, self.parsers.setdefault(uri, Parser()), encoding)
+            if result.internal_error:
+                self.log(f"the compiler failed on {uri}: {result.internal_error}")
+        self.analyses[uri] = (text, result)
+        return result
+
+    @property
+    def encoding(self) -> str:
+        """The position encoding agreed with the client."""
+        encoding = self.workspace.position_encoding
+        return str(getattr(encoding, "value", encoding) or "utf-16")
+
+    def lines_of(self, file: str, a: Analysis | BodyAnalysis) -> Lines:
+        if file == a.file:
+            return a.lines
+        uri = uri_of(file)
+        doc = self.workspace.text_documents.get(uri)
+        if doc is not None:
+            return Lines(doc.source, self.encoding)
+        try:
+            return Lines(Path(file).read_text(encoding="utf-8", errors="replace"), self.encoding)
+        except OSError:
+            return Lines("", self.encoding)
+
+    def publish(self, uri: str) -> None:
+        doc = self.workspace.get_text_document(uri)
+        a = self.analysis(uri)
+        if isinstance(a, BodyAnalysis):
+            self.publish_body(uri)
+            return
+        found = a.diagnostics()
+        own = [diagnostic(e, a.lines) for e in found.pop(a.file, [])]
+        self.text_document_publish_diagnostics(
+            types.PublishDiagnosticsParams(uri=uri, version=doc.version, diagnostics=own))
+        bodies = {uri_of(f): [diagnostic(e, self.lines_of(f, a)) for e in errs] for f, errs in found.items()}
+        for body_uri in set(bodies) | {b for b, by in self.body_reports.items() if uri in by}:
+            reports = self.body_reports.setdefault(body_uri, {})
+            if body_uri in bodies:
+                reports[uri] = bodies[body_uri]
+            else:
+                reports.pop(uri, None)
+            self.publish_body(body_uri)
+
+    def publish_body(self, uri: str) -> None:
+        """A body's diagnostics: its own when it is open (its text may be
+        newer than the disk's), else what the programs that load it found."""
+        if uri in self.workspace.text_documents and is_body(uri, self.workspace.get_text_document(uri).language_id):
+            doc = self.workspace.get_text_document(uri)
+            a = self.analysis(uri)
+            diagnostics = [diagnostic(e, a.lines) for e in a.errors]
+            version = doc.version
+        else:
+            seen, diagnostics = set(), []
+            for found in self.body_reports.get(uri, {}).values():
+                for d in found:
+                    key = (d.range.start.line, d.range.start.character, d.message)
+                    if key not in seen:
+                        seen.add(key)
+                        diagnostics.append(d)
+            version = None
+        self.text_document_publish_diagnostics(
+            types.PublishDiagnosticsParams(uri=uri, version=version, diagnostics=diagnostics))
+
+    def forget(self, uri: str) -> None:
+        self.analyses.pop(uri, None)
+        self.parsers.pop(uri, None)
+        for body_uri, by in list(self.body_reports.items()):
+            if by.pop(uri, None) is not None:
+                self.publish_body(body_uri)
+        self.text_document_publish_diagnostics(types.PublishDiagnosticsParams(uri=uri, diagnostics=[]))
+
+
+def is_body(uri: str, language_id: str | None = None) -> bool:
+    return language_id == "mop-body" or uri.endswith(".body")
+
+
+def uri_of(file: str) -> str:
+    try:
+        return from_fs_path(str(Path(file).resolve())) or file
+    except (OSError, ValueError):
+        return file
+
+
+def diagnostic(e: MopError, lines: Lines) -> types.Diagnostic:
+    return types.Diagnostic(range=lsp_range(e.span, lines), message=e.message,
+                            severity=types.DiagnosticSeverity.Error, source="mop")
+
+
+def lsp_range(span: Span | None, lines: Lines) -> types.Range:
+    (l0, c0), (l1, c1) = lines.range(span)
+    return types.Range(start=types.Position(line=l0, character=c0), end=types.Position(line=l1, character=c1))
+
+
+server = MopLanguageServer()
+
+
+def guarded(request: bool = True):
+    """Keep a handler's failure to itself: logged, and for a request the
+    error answer of that request only."""
+    def wrap(fn):
+        @functools.wraps(fn)
+        def handler(ls: MopLanguageServer, params):
+            try:
+                return fn(ls, params)
+            except JsonRpcException:
+                raise
+            except Exception as err:
+                ls.log(f"{fn.__name__} failed: {err!r}\n{traceback.format_exc()}")
+                if request:
+                    raise JsonRpcInternalError(message=f"{fn.__name__} failed: {err}") from None
+                return None
+        return handler
+    return wrap
+
+
+def _place(a: Analysis | BodyAnalysis, position: types.Position) -> tuple[int, int]:
+    return a.lines.from_lsp(position.line, position.character)
+
+
+def _program(ls: MopLanguageServer, uri: str) -> Analysis | None:
+    a = ls.analysis(uri)
+    return a if isinstance(a, Analysis) else None
+
+
+# ---------------------------------------------------------------- documents
+
+@server.feature(types.TEXT_DOCUMENT_DID_OPEN)
+@guarded(request=False)
+def did_open(ls: MopLanguageServer, params: types.DidOpenTextDocumentParams):
+    ls.publish(params.text_document.uri)
+
+
+@server.feature(types.TEXT_DOCUMENT_DID_CHANGE)
+@guarded(request=False)
+def did_change(ls: MopLanguageServer, params: types.DidChangeTextDocumentParams):
+    ls.publish(params.text_document.uri)
+
+
+@server.feature(types.TEXT_DOCUMENT_DID_SAVE)
+@guarded(request=False)
+def did_save(ls: MopLanguageServer, params: types.DidSaveTextDocumentParams):
+    uri = params.text_document.uri
+    if is_body(uri):
+        # The programs read their bodies from disk: what changed there changes them.
+        for other, (_, a) in list(ls.analyses.items()):
+            if isinstance(a, Analysis) and other in ls.workspace.text_documents:
+                ls.analyses.pop(other, None)
+                ls.publish(other)
+
+
+@server.feature(types.TEXT_DOCUMENT_DID_CLOSE)
+@guarded(request=False)
+def did_close(ls: MopLanguageServer, params: types.DidCloseTextDocumentParams):
+    ls.forget(params.text_document.uri)
+
+
+# ---------------------------------------------------------------- requests
+
+@server.feature(types.TEXT_DOCUMENT_HOVER)
+@guarded()
+def hover(ls: MopLanguageServer, params: types.HoverParams):
+    a = _program(ls, params.text_document.uri)
+    if a is None:
+        return None
+    line, col = _place(a, params.position)
+    text = a.hover(line, col)
+    if text is None:
+        return None
+    r = a.ref_at(line, col)
+    return types.Hover(contents=types.MarkupContent(kind=types.MarkupKind.Markdown, value=text),
+                       range=lsp_range(r.span, a.lines) if r else None)
+
+
+@server.feature(types.TEXT_DOCUMENT_COMPLETION, types.CompletionOptions(trigger_characters=['"', ","]))
+@guarded()
+def completion(ls: MopLanguageServer, params: types.CompletionParams):
+    a = _program(ls, params.text_document.uri)
+    if a is None:
+        return None
+    line, col = _place(a, params.position)
+    items = [types.CompletionItem(label=c.label, kind=_COMPLETION_KIND.get(c.kind), detail=c.detail or None,
+                                  documentation=c.documentation or None, sort_text=f"{c.sort}{c.label}")
+             for c in a.completion(line, col)]
+    return types.CompletionList(is_incomplete=False, items=items)
+
+
+def _locations(ls: MopLanguageServer, a: Analysis, found) -> list[types.Location]:
+    return [types.Location(uri=uri_of(loc.file), range=lsp_range(loc.span, ls.lines_of(loc.file, a)))
+            for loc in found]
+
+
+@server.feature(types.TEXT_DOCUMENT_DEFINITION)
+@guarded()
+def definition(ls: MopLanguageServer, params: types.DefinitionParams):
+    a = _program(ls, params.text_document.uri)
+    if a is None:
+        return None
+    return _locations(ls, a, a.definition(*_place(a, params.position))) or None
+
+
+@server.feature(types.TEXT_DOCUMENT_REFERENCES)
+@guarded()
+def references(ls: MopLanguageServer, params: types.ReferenceParams):
+    a = _program(ls, params.text_document.uri)
+    if a is None:
+        return None
+    found = a.references(*_place(a, params.position), include_declaration=params.context.include_declaration)
+    return _locations(ls, a, found) or None
+
+
+@server.feature(types.TEXT_DOCUMENT_PREPARE_RENAME)
+@guarded()
+def prepare_rename(ls: MopLanguageServer, params: types.PrepareRenameParams):
+    a = _program(ls, params.text_document.uri)
+    r = a.prepare_rename(*_place(a, params.position)) if a is not None else None
+    return lsp_range(r.span, a.lines) if r is not None else None
+
+
+@server.feature(types.TEXT_DOCUMENT_RENAME)
+@guarded()
+def rename(ls: MopLanguageServer, params: types.RenameParams):
+    a = _program(ls, params.text_document.uri)
+    if a is None:
+        return None
+    try:
+        edits = a.rename(*_place(a, params.position), params.new_name)
+    except RenameError as err:
+        raise JsonRpcException(message=str(err), code=_REQUEST_FAILED) from None
+    changes = {}
+    for file, found in edits.items():
+        uri = params.text_document.uri if file == a.file else uri_of(file)
+        lines = ls.lines_of(file, a)
+        changes[uri] = [types.TextEdit(range=lsp_range(span, lines), new_text=text) for span, text in found]
+    return types.WorkspaceEdit(changes=changes)
+
+
+def _document_symbol(s: Symbol, lines: Lines) -> types.DocumentSymbol:
+    return types.DocumentSymbol(name=s.name, kind=_SYMBOL_KIND[s.kind], range=lsp_range(s.span, lines),
+                                selection_range=lsp_range(s.selection, lines), detail=s.detail or None,
+                                children=[_document_symbol(c, lines) for c in s.children])
+
+
+@server.feature(types.TEXT_DOCUMENT_DOCUMENT_SYMBOL)
+@guarded()
+def document_symbol(ls: MopLanguageServer, params: types.DocumentSymbolParams):
+    a = ls.analysis(params.text_document.uri)
+    return [_document_symbol(s, a.lines) for s in a.symbols()]
+
+
+@server.feature(types.TEXT_DOCUMENT_SEMANTIC_TOKENS_FULL,
+                types.SemanticTokensLegend(token_types=list(TOKEN_TYPES), token_modifiers=list(TOKEN_MODIFIERS)))
+@guarded()
+def semantic_tokens(ls: MopLanguageServer, params: types.SemanticTokensParams):
+    a = _program(ls, params.text_document.uri)
+    return types.SemanticTokens(data=a.encoded_semantic_tokens() if a is not None else [])
+
+
+@server.feature(types.TEXT_DOCUMENT_INLAY_HINT)
+@guarded()
+def inlay_hint(ls: MopLanguageServer, params: types.InlayHintParams):
+    a = _program(ls, params.text_document.uri)
+    if a is None:
+        return None
+    first = params.range.start.line + 1
+    last = params.range.end.line + 1
+    out = []
+    for h in a.inlay_hints(first, last):
+        l0, c0 = a.lines.to_lsp(h.line, h.col)
+        parameter = h.kind == "parameter"
+        out.append(types.InlayHint(position=types.Position(line=l0, character=c0), label=h.label,
+                                   kind=types.InlayHintKind.Parameter if parameter else None,
+                                   padding_right=parameter, padding_left=not parameter))
+    return out
+
+
+@server.feature(types.TEXT_DOCUMENT_FORMATTING)
+@guarded()
+def formatting(ls: MopLanguageServer, params: types.DocumentFormattingParams):
+    a = _program(ls, params.text_document.uri)
+    if a is None:
+        return None
+    new = a.formatted()
+    if new is None:
+        ls.log("not formatted: the program has syntax errors", types.MessageType.Warning)
+        return []
+    if new == a.text:
+        return []
+    end_line = len(a.lines.lines) - 1
+    end = a.lines.to_lsp(end_line + 1, len(a.lines.lines[-1]) + 1)
+    return [types.TextEdit(range=types.Range(start=types.Position(line=0, character=0),
+                                             end=types.Position(line=end[0], character=end[1])),
+                           new_text=new)]
+
+
+def main() -> None:
+    server.start_io()

@@ -1,0 +1,60 @@
+"""The VS Code extension's TextMate grammars must name the same words as the
+compiler: reserved words, functions, built-in rates and the names MOP binds
+for MOP programs, and the keywords of grammar/body.lark for body files."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+from mop.check import FRAME_NAMES, RESERVED
+from mop.expr import ARITY, CONSTANTS
+from mop.rates import BUILTIN
+from mop.runtime.scene import _keywords
+
+EXTENSION = Path(__file__).resolve().parents[2] / "editors" / "vscode"
+
+
+def grammar(name: str) -> dict:
+    return json.loads((EXTENSION / "syntaxes" / name).read_text(encoding="utf-8"))
+
+
+def words(pattern: str) -> set[str]:
+    """The alternatives of the first group of a word-list pattern: (A|B|C)."""
+    m = re.search(r"\(([A-Za-z_|]+)\)", pattern)
+    assert m, pattern
+    return set(m.group(1).split("|"))
+
+
+def test_the_mop_grammar_knows_the_reserved_words():
+    repo = grammar("mop.tmLanguage.json")["repository"]
+    assert words(repo["instructions"]["match"]) | words(repo["groups"]["match"]) == set(RESERVED)
+    assert words(repo["groups"]["match"]) == {"BEGIN", "END"}
+    assert repo["instructions"]["match"].startswith("(?i)")  # reserved words are case-insensitive
+
+
+def test_the_mop_grammar_knows_the_functions_rates_and_bound_names():
+    repo = grammar("mop.tmLanguage.json")["repository"]
+    assert words(repo["functions"]["match"]) == set(ARITY)
+    assert words(repo["rates"]["match"]) == set(BUILTIN)
+    assert words(repo["language-variables"]["match"]) == set(CONSTANTS) | set(FRAME_NAMES) | {"T"}
+
+
+def test_the_body_grammar_knows_the_body_keywords():
+    repo = grammar("mop-body.tmLanguage.json")["repository"]
+    found = set()
+    for key in ("header", "sections", "axis", "end"):
+        found |= words(repo[key]["match"])
+    assert found == set(_keywords())
+
+
+def test_the_extension_contributes_both_languages():
+    package = json.loads((EXTENSION / "package.json").read_text(encoding="utf-8"))
+    languages = {lang["id"]: lang["extensions"] for lang in package["contributes"]["languages"]}
+    assert languages == {"mop": [".mop"], "mop-body": [".body"]}
+    grammars = {g["language"]: g["scopeName"] for g in package["contributes"]["grammars"]}
+    assert grammars == {"mop": "source.mop", "mop-body": "source.mop-body"}
+    setting = package["contributes"]["configuration"]["properties"]["mop.server.command"]
+    assert setting["default"] == ["mopc", "lsp"]
+    assert package["engines"]["vscode"] == "^1.91.0"

@@ -270,7 +270,9 @@ def _evaluate_globals(d: Definitions, errors: list[MopError]) -> None:
 
     def value(name: str, chain: list[str]):
         if state.get(name) == "done":
-            return d.globals.get(name)
+            if name not in d.globals:
+                raise Poisoned()  # its own error is reported already
+            return d.globals[name]
         item = d.global_items[name]
         if state.get(name) == "busy":
             cycle = " → ".join([*chain[chain.index(name):], name])
@@ -289,7 +291,7 @@ def _evaluate_globals(d: Definitions, errors: list[MopError]) -> None:
             raise
         finally:
             state[name] = "done"
-        return d.globals.get(name)
+        return d.globals[name]
 
     for name in d.global_items:
         try:

@@ -27,7 +27,8 @@ QUERIES = frozenset({"ANGLE", "TOGO"})
 SCALAR = {
     "SIN": math.sin, "COS": math.cos, "TAN": math.tan, "ABS": abs,
     "SQRT": lambda x: math.sqrt(x) if x >= 0 else math.nan,
-    "MIN": min, "MAX": max,
+    # Python's min and max take one iterable or several numbers: always give them numbers.
+    "MIN": lambda *a: min(a), "MAX": lambda *a: max(a),
 }
 VECTOR = {
     "SIN": np.sin, "COS": np.cos, "TAN": np.tan, "ABS": np.abs, "SQRT": np.sqrt,
@@ -148,7 +149,10 @@ def evaluate(expr: ast.Expr, env: Mapping[str, object], query: Query | None = No
         raise TypeError(f"not an expression: {e!r}")
 
     try:
-        with np.errstate(all="ignore"):
+        if vector:
+            with np.errstate(all="ignore"):
+                value = ev(expr)
+        else:
             value = ev(expr)
     except OverflowError:
         raise err("the number is too large", expr) from None

@@ -38,7 +38,8 @@ class _Given(Lexer):
 
 @lru_cache(maxsize=1)
 def _lexer() -> Lark:
-    return Lark.open_from_package("mop.grammar", "mop.lark", parser="lalr", lexer="basic")
+    # parser=None: Lark keeps the lexer it builds, instead of building it anew at each lex().
+    return Lark.open_from_package("mop.grammar", "mop.lark", parser=None, lexer="basic")
 
 
 @lru_cache(maxsize=1)

@@ -16,7 +16,7 @@ frame's interval."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
@@ -33,11 +33,19 @@ class Rate:
 
     name: str
     cumulative: Callable[[np.ndarray], np.ndarray]
+    # Periods of the same length share their fractions: a routine called many
+    # times, a formula integrated once per length rather than per instance.
+    _memo: dict = field(default_factory=dict, compare=False, repr=False)
 
     def fractions(self, n: int) -> np.ndarray:
-        """C(i/n) for i = 0..n, with the ends exact."""
-        c = self.cumulative(np.arange(n + 1) / n)
-        c[0], c[-1] = 0.0, 1.0
+        """C(i/n) for i = 0..n, with the ends exact (read-only)."""
+        c = self._memo.get(n)
+        if c is None:
+            c = self.cumulative(np.arange(n + 1) / n)
+            c[0], c[-1] = 0.0, 1.0
+            c.setflags(write=False)
+            if len(self._memo) < 4096:
+                self._memo[n] = c
         return c
 
     def changes(self, total: float, n: int) -> np.ndarray:

@@ -316,7 +316,8 @@ def _syntax_error(file: str, e: UnexpectedInput, text: str, lines: list[str]) ->
     if label is not None:
         return MopError(f"{label}; found {found}", span, text=text)
     expected = sorted(_TOKEN_WORDS.get(t, t) for t in getattr(e, "expected", ()) or ())
-    message = f"unexpected {found}"
+    # "the end of the line" comes too soon; a token is unexpected.
+    message = f"{found} comes too soon" if found.startswith("the end") else f"unexpected {found}"
     if expected:
         message += f"; expected {', '.join(expected)}"
     return MopError(message, span, text=text)

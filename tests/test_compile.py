@@ -273,3 +273,13 @@ def test_recursion_over_the_same_frames_is_runaway():
     result = analyse('LOAD "finger.body"\nR: BEGIN\n  1, 2 ROTATE "F1", 1, 1\n  FIRST, LAST R\nEND\n1, 9 R\n',
                      "prog.mop", base=BODIES)
     assert [(e.span.line, e.message.split(":")[0]) for e in result.errors] == [(4, "runaway recursion")]
+
+
+@pytest.mark.parametrize("text, messages", [
+    # Found by fuzzing the language server.
+    ('LOAD "finger.body"\nA = MAX( 3)\n1, 1 ROTATE "F1", 1, A\n', []),
+    ('LOAD "finger.body"\nA = B + 1\nD = C * 2\nC = A\n1, 2 ROTATE "F1", 1, A\n', ["'B' has no value here"]),
+])
+def test_regressions(text, messages):
+    result = analyse(text, "prog.mop", base=BODIES)
+    assert [e.message for e in result.errors] == messages

@@ -75,7 +75,7 @@ def _parser() -> argparse.ArgumentParser:
     contact.add_argument("--frames", type=int, required=True, metavar="N", help="how many frames")
     contact.add_argument("-o", "--output", type=Path, required=True, help="SHEET.png")
     contact.add_argument("--columns", type=int, help="frames in a row (default: up to 4)")
-    contact.add_argument("--size", type=_size, metavar="WxH", help="size of each frame (default 320x240)")
+    contact.add_argument("--size", type=_size, metavar="WxH", help="size of each frame (default: the program's RESOLUTION)")
     contact.add_argument("--shading", choices=("smooth", "flat", "wire"), type=str.lower)
     contact.set_defaults(handler=cmd_contact)
 
@@ -191,11 +191,10 @@ def cmd_contact(args) -> int:
         raise MopError("--columns must be at least 1")
     instructions = _instructions(args.input)
     numbers = spaced_frames(_frames_shown(instructions, None, None), args.frames)
-    width, height = args.size or (320, 240)
+    overrides = {"width": args.size[0], "height": args.size[1]} if args.size else {}
     sheet = ContactSheet(args.output, numbers, columns=args.columns,
                          shading=args.shading.upper() if args.shading else None)
-    VM(sink=sheet, overrides={"width": width, "height": height},
-       teletype=lambda line: None).run_program(instructions, args.input)
+    VM(sink=sheet, overrides=overrides, teletype=lambda line: None).run_program(instructions, args.input)
     sheet.save()
     return 0
 

@@ -6,13 +6,15 @@
  *   2. polygons: trivial rejection by outcodes, corner colours, near-plane
  *                clipping in homogeneous space, the perspective divide, a 2-D
  *                guard-band clip for absurdly large screen coordinates, and
- *                one edge record per non-horizontal edge, bucketed by the
- *                first scan line it crosses;
+ *                one edge record per non-horizontal edge, stored with the
+ *                others that start on the same scan line (a counting pass,
+ *                then a filling pass);
  *   3. lines:    the active edge list: edges that ended leave it, x steps
- *                on, the edges starting on the line merge in, and it is
- *                sorted by insertion in the same pass (edges cross rarely);
- *                each polygon's crossings pair even-odd into spans, which
- *                are clamped once to the image and to the far plane;
+ *                on, the edges starting on the line (stably sorted in x)
+ *                merge in, and it is sorted by insertion in the same pass
+ *                (edges cross rarely); each polygon's crossings pair
+ *                even-odd into spans, which are clamped once to the image
+ *                and to the far plane;
  *   4. segments: the line is swept left to right and cut only where the
  *                visible span changes (a span ends, starts in front, or
  *                crosses in front in depth); each pixel is written once.
@@ -59,7 +61,9 @@ typedef struct {
     double sx, sy, sz;        /* screen x, y and NDC depth, when not OUT_NEAR or BAD */
     double light;             /* lit intensity before the polygon colour (SMOOTH) */
     uint32_t code;
-    uint32_t pad;
+    int32_t row;              /* ceil(sy − ½) clamped to 0..height, when code has no
+                               * OUT_NEAR, NEEDS_GUARD or BAD: edge_rows() of a
+                               * polygon that needs no clipping, without a ceil */
 } vertex_t;
 
 /* A polygon corner on its way through clipping: clip coordinates, or after
@@ -75,7 +79,7 @@ typedef struct {
     double x0, y0, dxdy;
     double z0, dzdy;
     double c0[3], dcdy[3];
-    int32_t poly, row_end, next, pad;
+    int32_t poly, row_end;
 } edge_t;
 
 /* An entry of the active edge list: what the per-row update and the sort
@@ -85,18 +89,19 @@ typedef struct {
     int32_t row_end, edge;
 } active_edge_t;
 
-/* A span of one polygon on the current line: its crossings' x, depth and
- * colour, then (once the right crossing is in) the pixel columns [i0, i1)
- * it covers and its depth at i0's centre and per pixel.  The colour steps
- * are worked out only for the runs that get painted: many spans are hidden. */
+/* A span of one polygon on the current line: its two crossings (x, depth
+ * and colour of the left end, then of the right), then the pixel columns
+ * [i0, i1) it covers and its depth at i0's centre and per pixel.  The
+ * colour steps are worked out only for the runs that get painted: many
+ * spans are hidden. */
+enum { END_X, END_Z, END_R, END_G, END_B, END_FIELDS };
 typedef struct {
-    double xl, zl, cl[3];
-    double inv_dx;            /* 1 / (xr − xl) */
-    double cr[3];
+    double end[2][END_FIELDS];   /* [0]: the left crossing, [1]: the right */
+    double inv_dx;               /* 1 / (xr − xl) */
     double z, dz;
-    double first;             /* i0 as a double, for depth_at() */
+    double first;                /* i0 as a double, for depth_at() */
     int32_t i0, i1;
-    int32_t poly, pad;
+    int32_t poly, closed;        /* closed: the right crossing came */
 } span_t;
 
 typedef struct {
@@ -108,7 +113,9 @@ typedef struct {
     span_t *span;           /* span_cap */
     int32_t *active;        /* span_cap: spans under the sweep */
     double *depth;          /* span_cap: their depths at the sweep's pixel */
-    int32_t *bucket;        /* height: first edge starting on each row */
+    int32_t *bucket;        /* height + 2: where each row's edges start in the edge table
+                             * (the last entry only absorbs counts of edges with no rows) */
+    int32_t *fill;          /* height: filling those slices */
     int32_t *open;          /* n_polys: the span a polygon has open on this line, or −1 */
     corner_t *ring_a;       /* ring_cap each: clipping ping-pong */
     corner_t *ring_b;
@@ -128,7 +135,9 @@ typedef struct {
 static inline double ceil_bounded(double v)
 {
     double t = (double)(int64_t)v;
-    return t < v ? t + 1.0 : t;
+    /* Added, not branched on: whether a crossing rounds up is data that the
+     * branch predictor cannot learn, and a miss costs more than the add. */
+    return t + (t < v ? 1.0 : 0.0);
 }
 
 /* ---------------------------------------------------------------- layout */
@@ -153,7 +162,7 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
     size_t edge_cap = (size_t)CLIP_GROWTH * (size_t)n_corners + (size_t)CLIP_SLACK * (size_t)n_polys;
     size_t span_cap = edge_cap; /* a span opens at a crossing at most */
     size_t ring_cap = (size_t)CLIP_GROWTH * (size_t)max_poly_corners + CLIP_SLACK;
-    size_t off = 0, at[13];
+    size_t off = 0, at[14];
     if (!reserve(&off, (size_t)n_points, sizeof(vertex_t), &at[0])) return 0;
     if (!reserve(&off, edge_cap, sizeof(edge_t), &at[1])) return 0;
     if (!reserve(&off, edge_cap, sizeof(active_edge_t), &at[2])) return 0;
@@ -162,7 +171,8 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
     if (!reserve(&off, span_cap, sizeof(span_t), &at[5])) return 0;
     if (!reserve(&off, span_cap, sizeof(int32_t), &at[6])) return 0;
     if (!reserve(&off, span_cap, sizeof(double), &at[7])) return 0;
-    if (!reserve(&off, (size_t)height, sizeof(int32_t), &at[8])) return 0;
+    if (!reserve(&off, (size_t)height + 2, sizeof(int32_t), &at[8])) return 0;
+    if (!reserve(&off, (size_t)height, sizeof(int32_t), &at[13])) return 0;
     if (!reserve(&off, (size_t)n_polys, sizeof(int32_t), &at[9])) return 0;
     if (!reserve(&off, ring_cap, sizeof(corner_t), &at[10])) return 0;
     if (!reserve(&off, ring_cap, sizeof(corner_t), &at[11])) return 0;
@@ -181,6 +191,7 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
         L->active = (int32_t *)(b + at[6]);
         L->depth = (double *)(b + at[7]);
         L->bucket = (int32_t *)(b + at[8]);
+        L->fill = (int32_t *)(b + at[13]);
         L->open = (int32_t *)(b + at[9]);
         L->ring_a = (corner_t *)(b + at[10]);
         L->ring_b = (corner_t *)(b + at[11]);
@@ -294,6 +305,11 @@ static void transform_points(const mop_mesh *mesh, const mop_view *view, vertex_
             }
         }
         v->code = code;
+        v->row = 0;
+        if (!(code & (OUT_NEAR | NEEDS_GUARD | BAD))) {
+            double r = ceil_bounded(v->sy - 0.5);
+            v->row = r < 0.0 ? 0 : r > height ? (int32_t)height : (int32_t)r;
+        }
         v->light = smooth ? lit(view, mesh->normals[3 * (size_t)i], mesh->normals[3 * (size_t)i + 1],
                                 mesh->normals[3 * (size_t)i + 2], p)
                           : 0.0;
@@ -365,42 +381,69 @@ static int clip_ring(const corner_t *in, int n, corner_t *out, size_t cap, int p
 
 /* ---------------------------------------------------------------- edges */
 
+/* The edge table is filled in two passes over the polygons: the first only
+ * counts the edges that start on each row, the second writes every edge
+ * record into its row's slice.  So the edges that join the active list on a
+ * row are read in order from one stretch of memory, and the edges active
+ * together lie near each other, instead of being chased one by one through
+ * a linked list across the whole table (on the 20,000-polygon benchmark
+ * torus the table is ~6 MB, more than the L2 cache). */
 typedef struct {
     edge_t *edge;
-    int32_t *bucket;
+    int32_t *start;         /* height + 2: the first edge of each row's slice */
+    int32_t *fill;          /* height: the next free slot of each slice, from its end */
     size_t count, cap;
     int32_t height;
+    int counting;           /* first pass: count into start[row + 1] only */
 } edge_table_t;
 
+/* The rows [*first, *last) whose centres edge a–b crosses, within the
+ * image: [ceil(y_top − ½), ceil(y_bottom − ½)) (top-left rule); 0 when none. */
+static int edge_rows(double ya, double yb, int32_t height, int32_t *first, int32_t *last)
+{
+    if (ya == yb) return 0;
+    double f = ceil_bounded((ya < yb ? ya : yb) - 0.5);
+    double l = ceil_bounded((ya < yb ? yb : ya) - 0.5);
+    if (f < 0.0) f = 0.0;
+    if (l > (double)height) l = (double)height;
+    if (!(f < l)) return 0;
+    *first = (int32_t)f;
+    *last = (int32_t)l;
+    return 1;
+}
+
 /* Records the edge a–b of polygon `poly` if it crosses a row centre of the
- * image; rows [ceil(y_top − ½), ceil(y_bottom − ½)) (top-left rule). */
+ * image.  A row's slice is filled from its end, so it lists its edges in
+ * the reverse of the order they were made: the order the rows' linked
+ * lists had, which decides ties in x. */
 static int add_edge(edge_table_t *T, const corner_t *a, const corner_t *b, int32_t poly)
 {
-    if (a->y == b->y) return 1;
+    int32_t row, last;
+    if (!edge_rows(a->y, b->y, T->height, &row, &last)) return 1;
+    if (T->counting) {
+        if (T->count >= T->cap) return 0; /* keeps the counts in range, too */
+        T->count++;
+        T->start[row + 1]++;
+        return 1;
+    }
+    if (T->fill[row] <= T->start[row]) return 0; /* more than counted: cannot happen */
     const corner_t *top = a->y < b->y ? a : b;
     const corner_t *bot = a->y < b->y ? b : a;
-    double first = ceil_bounded(top->y - 0.5);
-    double last = ceil_bounded(bot->y - 0.5);
-    if (first < 0.0) first = 0.0;
-    if (last > (double)T->height) last = (double)T->height;
-    if (!(first < last)) return 1;
-    if (T->count >= T->cap) return 0;
-    edge_t *e = &T->edge[T->count];
+    edge_t *e = &T->edge[--T->fill[row]];
     double dy = bot->y - top->y;
     e->x0 = top->x;
     e->y0 = top->y;
-    e->dxdy = (bot->x - top->x) / dy;
     e->z0 = top->z;
+    e->c0[0] = top->r;
+    e->c0[1] = top->g;
+    e->c0[2] = top->b;
+    e->dxdy = (bot->x - top->x) / dy;
     e->dzdy = (bot->z - top->z) / dy;
-    e->c0[0] = top->r; e->dcdy[0] = (bot->r - top->r) / dy;
-    e->c0[1] = top->g; e->dcdy[1] = (bot->g - top->g) / dy;
-    e->c0[2] = top->b; e->dcdy[2] = (bot->b - top->b) / dy;
+    e->dcdy[0] = (bot->r - top->r) / dy;
+    e->dcdy[1] = (bot->g - top->g) / dy;
+    e->dcdy[2] = (bot->b - top->b) / dy;
     e->poly = poly;
-    e->row_end = (int32_t)last;
-    int32_t row = (int32_t)first;
-    e->next = T->bucket[row];
-    T->bucket[row] = (int32_t)T->count;
-    T->count++;
+    e->row_end = last;
     return 1;
 }
 
@@ -434,6 +477,24 @@ static int build_edges(const mop_mesh *mesh, const mop_view *view, const layout_
             any |= code;
         }
         if ((all & OUTSIDE) || (any & BAD)) continue;
+        if (T->counting && !(any & (OUT_NEAR | NEEDS_GUARD))) {
+            /* Unclipped: its edges join the corners' screen positions, and
+             * ceil is monotonic, so an edge's rows run from the smaller of
+             * its ends' rows to the larger, exactly as edge_rows() finds
+             * them (equal rows, horizontal edges included: none).  Counted
+             * without a branch on whether the edge has rows. */
+            if (T->cap - T->count < (size_t)n) return MOP_ERR_WORKSPACE;
+            int32_t prev = vertex[mesh->poly_vertices[e - 1]].row;
+            for (int32_t k = s; k < e; ++k) {
+                int32_t cur = vertex[mesh->poly_vertices[k]].row;
+                int32_t lo = cur < prev ? cur : prev, hi = cur < prev ? prev : cur;
+                int has = lo < hi;
+                T->count += (size_t)has;
+                T->start[lo + 1] += has;   /* lo ≤ height: start has height + 2 entries */
+                prev = cur;
+            }
+            continue;
+        }
 
         const double *color = mesh->poly_colors + 3 * (size_t)p;
         double flat = view->shading == MOP_FLAT ? lit_polygon(view, mesh, s, e) : 0.0;
@@ -528,14 +589,16 @@ static int32_t fixed(double c)
  * step is truncated toward zero and the colour at every pixel centre of a
  * span lies in 0..255 (it interpolates corner colours that do), so the
  * running value stays in ½..255½ and the byte never wraps. */
+#define PAINT_BLOCK 16
 static void paint_span(const target_t *t, int32_t row, int a, int b, const span_t *s)
 {
     uint8_t *dst = t->rgb + ((size_t)row * (size_t)t->stride + (size_t)a) * 3;
     int n = b - a;
-    double k = (double)a + 0.5 - s->xl;
-    double dr = (s->cr[0] - s->cl[0]) * s->inv_dx, dg = (s->cr[1] - s->cl[1]) * s->inv_dx,
-           db = (s->cr[2] - s->cl[2]) * s->inv_dx;
-    int32_t r = fixed(s->cl[0] + k * dr), g = fixed(s->cl[1] + k * dg), bl = fixed(s->cl[2] + k * db);
+    const double *l = s->end[0], *rt = s->end[1];
+    double k = (double)a + 0.5 - l[END_X];
+    double dr = (rt[END_R] - l[END_R]) * s->inv_dx, dg = (rt[END_G] - l[END_G]) * s->inv_dx,
+           db = (rt[END_B] - l[END_B]) * s->inv_dx;
+    int32_t r = fixed(l[END_R] + k * dr), g = fixed(l[END_G] + k * dg), bl = fixed(l[END_B] + k * db);
     int32_t sr = 0, sg = 0, sb = 0;
     if (n >= 2) {
         sr = (int32_t)(dr * 65536.0);
@@ -546,11 +609,50 @@ static void paint_span(const target_t *t, int32_t row, int a, int b, const span_
         fill_rgb(dst, n, (uint8_t)(r >> 16), (uint8_t)(g >> 16), (uint8_t)(bl >> 16));
     } else {
 #if defined(__SSE2__)
-        /* r, g, b in three lanes: one add, shift and pack a pixel, stored as
-         * 4 bytes whose fourth the next pixel overwrites; the last pixel is
-         * stored as 3 bytes, so nothing is written past the run. */
+        const int32_t r0 = r, g0 = g, b0 = bl;
+        int i = 0;
+        if (n > PAINT_BLOCK) {
+            /* Sixteen pixels at a time: the 48 bytes they fill, one 32-bit
+             * lane each (byte j is channel j mod 3 of pixel j / 3), in twelve
+             * registers that shift, pack and store as three 16-byte words.
+             * The lanes add 16 steps a block, so every byte gets exactly the
+             * c + i·step of the pixel loop below, and the same saturating
+             * packs; a block ends before the run's last pixel.  Pixels 0–3
+             * fill lanes 0–11, and lane q + 3 holds the same channels four
+             * pixels on as lane q. */
+            const __m128i p0 = _mm_setr_epi32(sr, sg, sb, sr), p1 = _mm_setr_epi32(sg, sb, sr, sg),
+                          p2 = _mm_setr_epi32(sb, sr, sg, sb);
+            const __m128i four0 = _mm_slli_epi32(p0, 2), four1 = _mm_slli_epi32(p1, 2), four2 = _mm_slli_epi32(p2, 2);
+            const __m128i inc0 = _mm_slli_epi32(p0, 4), inc1 = _mm_slli_epi32(p1, 4), inc2 = _mm_slli_epi32(p2, 4);
+            /* Only pixels 0–3 are carried from block to block; the other
+             * nine lanes are derived each time, which keeps everything in
+             * registers (twelve lanes and their steps would not fit). */
+            __m128i c0 = _mm_setr_epi32(r, g, bl, r + sr);
+            __m128i c1 = _mm_setr_epi32(g + sg, bl + sb, r + 2 * sr, g + 2 * sg);
+            __m128i c2 = _mm_setr_epi32(bl + 2 * sb, r + 3 * sr, g + 3 * sg, bl + 3 * sb);
+            for (; i + PAINT_BLOCK < n; i += PAINT_BLOCK, dst += 3 * PAINT_BLOCK) {
+                __m128i c3 = _mm_add_epi32(c0, four0), c4 = _mm_add_epi32(c1, four1), c5 = _mm_add_epi32(c2, four2);
+                __m128i c6 = _mm_add_epi32(c3, four0), c7 = _mm_add_epi32(c4, four1), c8 = _mm_add_epi32(c5, four2);
+                __m128i c9 = _mm_add_epi32(c6, four0), c10 = _mm_add_epi32(c7, four1), c11 = _mm_add_epi32(c8, four2);
+#define MOP_PACK4(a, b, c, d)                                                                  \
+    _mm_packus_epi16(_mm_packs_epi32(_mm_srli_epi32(a, 16), _mm_srli_epi32(b, 16)),          \
+                     _mm_packs_epi32(_mm_srli_epi32(c, 16), _mm_srli_epi32(d, 16)))
+                _mm_storeu_si128((__m128i *)dst, MOP_PACK4(c0, c1, c2, c3));
+                _mm_storeu_si128((__m128i *)(dst + 16), MOP_PACK4(c4, c5, c6, c7));
+                _mm_storeu_si128((__m128i *)(dst + 32), MOP_PACK4(c8, c9, c10, c11));
+#undef MOP_PACK4
+                c0 = _mm_add_epi32(c0, inc0);
+                c1 = _mm_add_epi32(c1, inc1);
+                c2 = _mm_add_epi32(c2, inc2);
+            }
+            r += i * sr; g += i * sg; bl += i * sb;
+        }
+        /* The rest, one pixel at a time: r, g, b in three lanes, one add,
+         * shift and pack a pixel, stored as 4 bytes whose fourth the next
+         * pixel overwrites; the last pixel is stored as 3 bytes, so nothing
+         * is written past the run. */
         __m128i v = _mm_setr_epi32(r, g, bl, 0), step = _mm_setr_epi32(sr, sg, sb, 0);
-        for (int i = 0; i < n - 1; ++i) {
+        for (; i < n - 1; ++i) {
             __m128i w = _mm_srli_epi32(v, 16);
             w = _mm_packs_epi32(w, w);
             w = _mm_packus_epi16(w, w);
@@ -559,7 +661,7 @@ static void paint_span(const target_t *t, int32_t row, int a, int b, const span_
             dst += 3;
             v = _mm_add_epi32(v, step);
         }
-        r += (n - 1) * sr; g += (n - 1) * sg; bl += (n - 1) * sb;
+        r = r0 + (n - 1) * sr; g = g0 + (n - 1) * sg; bl = b0 + (n - 1) * sb;
         dst[0] = (uint8_t)(r >> 16);
         dst[1] = (uint8_t)(g >> 16);
         dst[2] = (uint8_t)(bl >> 16);
@@ -585,21 +687,23 @@ static void paint_background(const target_t *t, const uint8_t *bg_row, int32_t r
 
 /* ---------------------------------------------------------------- spans */
 
-/* Closes span s with its right crossing (xr, zr, cr): pixel columns whose
+/* Closes span s, both of whose crossings are in: pixel columns whose
  * centres lie in [xl, xr), clamped once to the image and to the far plane.
- * An empty span keeps i0 = i1 = 0.  Returns 1 when the far plane moved the
+ * An empty span gets i0 = i1 = 0.  Returns 1 when the far plane moved the
  * left end, which may break the order of the spans by i0. */
-static int close_span(span_t *s, double xr, double zr, const double *cr, double width)
+static int close_span(span_t *s, double width)
 {
     int moved = 0;
-    double a = ceil_bounded(s->xl - 0.5), b = ceil_bounded(xr - 0.5);
+    const double xl = s->end[0][END_X], zl = s->end[0][END_Z];
+    const double xr = s->end[1][END_X], zr = s->end[1][END_Z];
+    double a = ceil_bounded(xl - 0.5), b = ceil_bounded(xr - 0.5);
     if (a < 0.0) a = 0.0;
     if (b > width) b = width;
     s->i0 = s->i1 = 0;
     if (!(a < b)) return 0;
-    double inv_dx = 1.0 / (xr - s->xl);
-    double dz = (zr - s->zl) * inv_dx;
-    double za = s->zl + (a + 0.5 - s->xl) * dz;
+    double inv_dx = 1.0 / (xr - xl);
+    double dz = (zr - zl) * inv_dx;
+    double za = zl + (a + 0.5 - xl) * dz;
     double zb = za + (b - 1.0 - a) * dz;
     if (za > 1.0 || zb > 1.0) {
         if (za > 1.0 && zb > 1.0) return 0;
@@ -612,7 +716,7 @@ static int close_span(span_t *s, double xr, double zr, const double *cr, double 
             double keep = floor((1.0 - za) / dz) + 1.0;
             if (keep < b - a) b = a + keep;
         }
-        za = s->zl + (a + 0.5 - s->xl) * dz;
+        za = zl + (a + 0.5 - xl) * dz;
     }
     s->i0 = (int32_t)a;
     s->i1 = (int32_t)b;
@@ -620,7 +724,6 @@ static int close_span(span_t *s, double xr, double zr, const double *cr, double 
     s->z = za;
     s->dz = dz;
     s->inv_dx = inv_dx;
-    s->cr[0] = cr[0]; s->cr[1] = cr[1]; s->cr[2] = cr[2];
     return moved;
 }
 
@@ -633,7 +736,10 @@ static double depth_at(const span_t *s, double x) { return s->z + (x - s->first)
 static int overtakes(double diff, double dz_s, double dz_t, int lo, int hi)
 {
     double closing = dz_t - dz_s;
-    if (!(closing > 0.0) || hi - lo < 2 || !(diff < (double)(hi - 1 - lo) * closing)) return hi;
+    /* One branch, not three: each test alone is a coin toss (is s's slope
+     * steeper?), while all three together are almost always false. */
+    int meets = (closing > 0.0) & (hi - lo >= 2) & (diff < (double)(hi - 1 - lo) * closing);
+    if (!meets) return hi;
     double j = floor(diff / closing) + 1.0;
     if (!(j >= 1.0)) j = 1.0;
     return j < (double)(hi - lo) ? lo + (int)j : hi;
@@ -717,9 +823,9 @@ static void sweep(const target_t *t, const uint8_t *bg_row, int32_t row, const s
     if (run) paint_span(t, row, run_start, width, run);
 }
 
-static void sort_by_x(active_edge_t *list, size_t n)
+/* Insertion sort, stable: what sort_by_x() uses on short runs. */
+static void insertion_sort_by_x(active_edge_t *list, size_t n)
 {
-    /* Insertion sort: the lists it gets are short or nearly sorted. */
     for (size_t k = 1; k < n; ++k) {
         active_edge_t v = list[k];
         size_t j = k;
@@ -729,6 +835,36 @@ static void sort_by_x(active_edge_t *list, size_t n)
         }
         list[j] = v;
     }
+}
+
+/* A stable sort by x, with `tmp` (n entries) as scratch.  The edges that
+ * start on one row come in polygon order, not in x: on a dense mesh a row
+ * starts a hundred or more of them, where an insertion sort's n²/4 moves
+ * cost more than all the rest of the row.  So: insertion sort on runs of
+ * SORT_RUN, then bottom-up merges.  Stability keeps ties in exactly the
+ * order the plain insertion sort gave (the bucket's order), so the edge
+ * list, and with it every pixel, is the same. */
+#define SORT_RUN 16
+static void sort_by_x(active_edge_t *list, active_edge_t *tmp, size_t n)
+{
+    if (n <= SORT_RUN) {
+        insertion_sort_by_x(list, n);
+        return;
+    }
+    for (size_t k = 0; k < n; k += SORT_RUN) insertion_sort_by_x(list + k, n - k < SORT_RUN ? n - k : SORT_RUN);
+    active_edge_t *src = list, *dst = tmp;
+    for (size_t width = SORT_RUN; width < n; width *= 2) {
+        for (size_t lo = 0; lo < n; lo += 2 * width) {
+            size_t mid = lo + width < n ? lo + width : n, hi = lo + 2 * width < n ? lo + 2 * width : n;
+            size_t i = lo, j = mid, o = lo;
+            /* Take from the right run only when strictly smaller: stable. */
+            while (i < mid && j < hi) dst[o++] = src[j].x < src[i].x ? src[j++] : src[i++];
+            while (i < mid) dst[o++] = src[i++];
+            while (j < hi) dst[o++] = src[j++];
+        }
+        active_edge_t *t = src; src = dst; dst = t;
+    }
+    if (src != list) memcpy(list, src, n * sizeof *list);
 }
 
 /* Stage 3 and 4 for every row. */
@@ -746,31 +882,43 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
         const double yc = (double)row + 0.5;
         /* Edges starting on this row, sorted among themselves. */
         size_t n_fresh = 0;
-        for (int32_t i = L->bucket[row]; i >= 0; i = edge[i].next) {
+        for (int32_t i = L->bucket[row], i_end = L->bucket[row + 1]; i < i_end; ++i) {
             fresh[n_fresh].x = edge[i].x0 + (yc - edge[i].y0) * edge[i].dxdy;
             fresh[n_fresh].dxdy = edge[i].dxdy;
             fresh[n_fresh].row_end = edge[i].row_end;
             fresh[n_fresh].edge = i;
             n_fresh++;
         }
-        sort_by_x(fresh, n_fresh);
+        sort_by_x(fresh, ael_next, n_fresh); /* ael_next is free until the merge */
         /* One pass over the list of the row above: drop the edges that
          * ended, step x by dxdy, merge in the new edges, and sort by
          * insertion as it goes (edges cross rarely, so little moves).  An
          * edge shared by two polygons starts on the same row with the same x
          * and step in both, so its crossings stay identical. */
         size_t m = 0, j = 0;
+        /* The x of the list's last entry, kept in a register: most edges
+         * land at the end, and reading it back from the entry just stored
+         * would wait on that store every time. */
+        double last = -HUGE_VAL;
         for (size_t k = 0; k < n_ael; ++k) {
             if (ael[k].row_end <= row) continue;
             active_edge_t v = ael[k];
             v.x += v.dxdy;
-            while (j < n_fresh && fresh[j].x < v.x) ael_next[m++] = fresh[j++];
+            while (j < n_fresh && fresh[j].x < v.x) {
+                last = fresh[j].x;
+                ael_next[m++] = fresh[j++];
+            }
+            if (!(last > v.x)) {
+                last = v.x;
+                ael_next[m++] = v;
+                continue;
+            }
             size_t i = m++;
             while (i > 0 && ael_next[i - 1].x > v.x) {
                 ael_next[i] = ael_next[i - 1];
                 i--;
             }
-            ael_next[i] = v;
+            ael_next[i] = v;   /* the last entry is still the one that was last */
         }
         while (j < n_fresh) ael_next[m++] = fresh[j++];
         active_edge_t *swap = ael;
@@ -782,37 +930,46 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
             continue;
         }
         /* Pair each polygon's crossings even-odd.  A span takes its slot when
-         * it opens, so the slots come out sorted by their left ends. */
+         * it opens, so the slots come out sorted by their left ends.  Whether
+         * a crossing opens or closes its polygon's span follows how the
+         * polygons interleave along the line, which no branch predictor
+         * guesses: so both cases are one path that writes the crossing into
+         * end 0 of a new slot or end 1 of the open one, and the spans are
+         * closed in a second loop. */
         int n_spans = 0, n_open = 0, far_cut = 0;
         for (size_t k = 0; k < n_ael; ++k) {
             const edge_t *e = &edge[ael[k].edge];
             double dy = yc - e->y0;
-            double z = e->z0 + dy * e->dzdy;
-            double c[3];
-            if (smooth) {
-                c[0] = e->c0[0] + dy * e->dcdy[0];
-                c[1] = e->c0[1] + dy * e->dcdy[1];
-                c[2] = e->c0[2] + dy * e->dcdy[2];
-            } else {
-                c[0] = e->c0[0]; c[1] = e->c0[1]; c[2] = e->c0[2];
-            }
             int32_t p = e->poly;
-            if (open[p] < 0) {
-                span_t *s = &span[n_spans];
-                s->xl = ael[k].x;
-                s->zl = z;
-                s->cl[0] = c[0]; s->cl[1] = c[1]; s->cl[2] = c[2];
-                s->poly = p;
-                s->i0 = s->i1 = 0;
-                open[p] = n_spans++;
-                n_open++;
+            int32_t o = open[p];
+            int side = o >= 0;
+            int32_t slot = side ? o : n_spans;
+            span_t *s = &span[slot];
+            double *end = s->end[side];
+            end[END_X] = ael[k].x;
+            end[END_Z] = e->z0 + dy * e->dzdy;
+            if (smooth) {
+                end[END_R] = e->c0[0] + dy * e->dcdy[0];
+                end[END_G] = e->c0[1] + dy * e->dcdy[1];
+                end[END_B] = e->c0[2] + dy * e->dcdy[2];
             } else {
-                far_cut |= close_span(&span[open[p]], ael[k].x, z, c, width);
-                open[p] = -1;
-                n_open--;
+                end[END_R] = e->c0[0]; end[END_G] = e->c0[1]; end[END_B] = e->c0[2];
+            }
+            s->poly = p;
+            s->closed = side;
+            open[p] = side ? -1 : slot;
+            n_spans += 1 - side;
+            n_open += 1 - 2 * side;
+        }
+        for (int k = 0; k < n_spans; ++k) {
+            if (span[k].closed) {
+                far_cut |= close_span(&span[k], width);
+            } else {
+                /* An odd crossing count cannot happen for closed rings; stay safe. */
+                span[k].i0 = span[k].i1 = 0;
             }
         }
-        if (n_open != 0) /* an odd crossing count cannot happen for closed rings; stay safe */
+        if (n_open != 0)
             for (int k = 0; k < n_spans; ++k) open[span[k].poly] = -1;
         /* The far-plane cut may move a left end: then restore the order by i0. */
         if (far_cut) {
@@ -996,9 +1153,21 @@ int mop_render(mop_canvas canvas, const mop_mesh *mesh, const mop_view *view, mo
         draw_wire(&t, mesh, L.vertex);
         return MOP_OK;
     }
-    for (int32_t row = 0; row < canvas.height; ++row) L.bucket[row] = -1;
-    edge_table_t T = {L.edge, L.bucket, 0, L.edge_cap, canvas.height};
+    edge_table_t T = {L.edge, L.bucket, L.fill, 0, L.edge_cap, canvas.height, 1};
+    memset(L.bucket, 0, ((size_t)canvas.height + 2) * sizeof *L.bucket);
     status = build_edges(mesh, view, &L, &T, width, height);
+    if (status == MOP_OK) {
+        size_t total = 0;
+        for (int32_t row = 0; row < canvas.height; ++row) {
+            total += (size_t)L.bucket[row + 1];
+            if (total > L.edge_cap) { status = MOP_ERR_WORKSPACE; break; }
+            L.bucket[row + 1] = (int32_t)total;
+            L.fill[row] = (int32_t)total;
+        }
+        T.count = total;
+        T.counting = 0;
+    }
+    if (status == MOP_OK) status = build_edges(mesh, view, &L, &T, width, height);
     if (status != MOP_OK) {
         /* Unreachable with a workspace of the size asked for; the canvas is
          * left as the background, never half-drawn. */

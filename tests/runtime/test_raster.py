@@ -280,6 +280,68 @@ def test_a_polygon_crossing_the_near_plane_shows_its_visible_part():
     assert (ids[24, 35:int(near_column)] == 0).all()
 
 
+@pytest.mark.parametrize("seed", [11, 12, 13])
+def test_a_strip_of_triangles_that_all_start_on_one_row_covers_its_outline_exactly(seed):
+    # Some 150 edges join the active edge list on row 2, listed in a random
+    # order: far more than the insertion sort of short lists handles, so
+    # they go through the merge sort.  Coverage must still be exact.
+    rng = np.random.default_rng(seed)
+    cam = screen_camera(400, 24)
+    n = 80
+    top = np.c_[np.linspace(4, 396, n) + rng.uniform(-1, 1, n), rng.uniform(1.6, 2.5, n)]
+    bottom = np.c_[np.linspace(4, 396, n) + rng.uniform(-1, 1, n), rng.uniform(19.5, 21.5, n)]
+    corners = np.r_[top, bottom]
+    points = np.array([unproject(cam, x, y, z) for (x, y), z in zip(corners, rng.uniform(0.2, 0.6, 2 * n))])
+    triangles = [t for i in range(n - 1) for t in ([i, i + 1, n + i], [i + 1, n + i + 1, n + i])]
+    order = rng.permutation(len(triangles))
+    triangles = [triangles[k] for k in order]
+    _, ids = render(points, *table(triangles), cam)
+    outline = np.r_[top, bottom[::-1]]
+    np.testing.assert_array_equal(ids >= 0, inside_even_odd(outline, *pixel_centres(cam)))
+    assert_agrees_with_zbuffer(cam, points, triangles, ids)
+
+
+def test_a_floor_from_behind_the_eye_mixes_clipped_and_unclipped_polygons_on_the_same_rows():
+    # The edge table is counted in one pass and filled in a second; polygons
+    # cut by the near plane are counted from their clipped outline, the
+    # others from their corners' rows.  A floor of quads running from behind
+    # the eye to the distance has both kinds on the same rows.
+    cam = Camera(eye=(0.0, 0.0, 1.0), center=(0.0, 5.0, 0.6), up=(0.0, 0.0, 1.0), fov=60.0,
+                 near=0.3, far=100.0, width=96, height=64)
+    xs, ys = np.linspace(-12, 12, 25), np.linspace(-3, 30, 34)
+    points = np.array([(x, y, 0.0) for y in ys for x in xs])
+    quads = [[j * 25 + i, j * 25 + i + 1, (j + 1) * 25 + i + 1, (j + 1) * 25 + i]
+             for j in range(33) for i in range(24)]
+    rgb, ids = render(points, *table(quads), cam)
+    _, ids_reversed = render(points, *table(quads[::-1]), cam)
+    # The quads do not overlap, so each pixel shows the same one whatever
+    # the order, and the floor fills the picture below its horizon.
+    back = np.where(ids_reversed >= 0, len(quads) - 1 - ids_reversed, -1)
+    np.testing.assert_array_equal(ids, back)
+    assert (ids[40:] >= 0).all()
+    assert (ids[:20] == -1).all()
+
+
+def test_long_gouraud_spans_are_exact_interpolations_in_every_channel():
+    # Spans hundreds of pixels long are painted sixteen pixels at a time:
+    # every channel must still follow its own interpolation, without a seam.
+    cam = screen_camera(640, 8)
+    corners = np.array([(1.3, 0.7), (638.6, 0.7), (638.6, 7.4), (1.3, 7.4)])
+    values = np.array([0.1, 0.95, 0.95, 0.1])
+    points = np.array([unproject(cam, x, y, 0.4) for x, y in corners])
+    color = (1.0, 0.5, 0.25)
+    rgb, ids = render(points, *table([[0, 1, 2, 3]]), cam, normals=lit_normals(values, points, cam.eye),
+                      colors=[color], light=LIGHT, ambient=0.0, intensity=1.0)
+    cols = np.arange(math.ceil(1.3 - 0.5), math.ceil(638.6 - 0.5))
+    expected = 0.1 + (cols + 0.5 - 1.3) / (638.6 - 1.3) * 0.85
+    for row in range(1, 7):
+        np.testing.assert_array_equal(np.flatnonzero(ids[row] == 0), cols)
+        for channel, c in enumerate(color):
+            got = rgb[row, cols, channel].astype(int)
+            np.testing.assert_allclose(got, 255 * c * expected, atol=1.0)
+            assert (np.diff(got) >= 0).all()
+
+
 def test_polygons_behind_the_eye_or_off_screen_draw_nothing():
     cam = screen_camera(16, 12)
     off_screen = square(cam, 20, 2, 30, 10, 0.3)

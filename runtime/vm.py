@@ -253,7 +253,8 @@ def load_instructions(path: Path) -> list[Instruction] | Iterable[Instruction]:
             head = f.read(len(MAGIC))
     except OSError as err:
         raise MopError(f"cannot read '{path}': {err.strerror or err}") from None
-    if head == MAGIC:
+    # A .mob is bytecode even when its first bytes are wrong: then the loader says why.
+    if head == MAGIC or path.suffix.lower() == ".mob":
         return read_mob_file(path)
     return read_motion_file(path)
 

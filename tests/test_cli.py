@@ -98,3 +98,10 @@ def test_missing_input_file(work):
     r = run_mopc("run", "nothing.motion", cwd=work)
     assert r.returncode == 1
     assert "cannot read 'nothing.motion'" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_mob_without_its_magic_is_still_read_as_bytecode(work):
+    (work / "junk.mob").write_bytes(b"LOAD flaps\x00\xff" * 3)
+    r = run_mopc("run", "junk.mob", cwd=work)
+    assert r.returncode == 1
+    assert r.stderr.startswith("junk.mob: error: at byte 0: not MOTION bytecode")

@@ -12,6 +12,7 @@ from .check import Definitions, check
 from .emit import columns
 from .parse import parse
 from .runtime.bytecode import encode, pack
+from .runtime.source import read_source
 from .runtime.errors import MopError, MopErrors
 from .runtime.opcodes import Instruction
 from .schedule import Schedule, schedule
@@ -63,18 +64,7 @@ def analyse(text: str, file: str, base: Path | None = None, relative_to: Path | 
 
 
 def read_program(path: str | os.PathLike) -> str:
-    try:
-        data = Path(path).read_bytes()
-    except OSError as err:
-        raise MopError(f"cannot read '{path}': {err.strerror or err}") from None
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as err:
-        line = data[:err.start].count(b"\n") + 1
-        col = err.start - (data.rfind(b"\n", 0, err.start) + 1) + 1
-        from .runtime.errors import Span
-        raise MopError("the file is not UTF-8 text", Span(str(path), line, col),
-                       text=data.decode("utf-8", errors="replace")) from None
+    return read_source(path, "program")
 
 
 def compile_file(path: str | os.PathLike, relative_to: Path | None = None) -> Compiled:

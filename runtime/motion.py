@@ -26,6 +26,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedInput
 # A name the bytecode could not store is refused here, where it can be pointed at.
 from .bytecode import MAX_LOCATION, MAX_NAME_BYTES, name_problem
 from .errors import MopError, MopErrors, Span
+from .source import read_source
 from .opcodes import (BY_MNEMONIC, KEYWORDS, KIND_NAMES, KIND_WORDS, MAX_PIXELS, MNEMONICS,
                       SHADING_MODES, Instruction, OpInfo, SourceLoc, check_operand)
 
@@ -117,21 +118,7 @@ def parse_motion_line(line: str, file: str = "<teletype>", lineno: int = 1) -> I
 
 def read_motion_file(path) -> list[Instruction]:
     """Read, decode (UTF-8) and parse a MOTION file; every failure is a MopError."""
-    file = str(path)
-    try:
-        data = Path(path).read_bytes()
-    except OSError as e:
-        raise MopError(f"cannot read {file}: {e.strerror or e}") from None
-    try:
-        text = data.decode("utf-8").removeprefix("\ufeff")  # editors may start with a BOM
-    except UnicodeDecodeError as e:
-        line_start = data.rfind(b"\n", 0, e.start) + 1
-        lineno = data.count(b"\n", 0, e.start) + 1
-        col = len(data[line_start:e.start].decode("utf-8")) + 1
-        raise MopError(f"the file is not valid UTF-8 (byte {e.start})",
-                       Span(file, lineno, col, lineno, col + 1),
-                       text=data.decode("utf-8", errors="replace")) from None
-    return parse_motion(text, file)
+    return parse_motion(read_source(path, "MOTION file"), str(path))
 
 
 # ------------------------------------------------------------------ syntax

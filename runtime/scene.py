@@ -28,6 +28,7 @@ from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 
 from .errors import MopError, MopErrors, Span
+from .source import read_source
 from .pose import Pose, PoseModel, axis_direction
 
 # A file with more syntax errors than this is probably not a body file at all.
@@ -395,22 +396,10 @@ def parse_body(text: str, file: str) -> list[Statement]:
 
 def read_body_text(path: str | os.PathLike) -> str:
     """The text of a body file; `MopErrors` if it cannot be read or is not UTF-8."""
-    file = os.fspath(path)
     try:
-        data = Path(file).read_bytes()
-    except OSError as e:
-        reason = e.strerror or str(e)
-        raise MopErrors([MopError(f"cannot read body file '{file}': {reason}")]) from None
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError as e:
-        before = data[:e.start]
-        line = before.count(b"\n") + 1
-        line_start = before.rfind(b"\n") + 1
-        col = len(before[line_start:].decode("utf-8", errors="replace")) + 1
-        message = f"not UTF-8 text: byte 0x{data[e.start]:02x} cannot be decoded"
-        raise MopErrors([MopError(message, Span(file, line, col, line, col + 1),
-                                  text=data.decode("utf-8", errors="replace"))]) from None
+        return read_source(path, "body file")
+    except MopError as e:
+        raise MopErrors([e]) from None
 
 
 def _did_you_mean(name: str, candidates) -> str:

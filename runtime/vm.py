@@ -252,7 +252,7 @@ def load_instructions(path: Path) -> list[Instruction] | Iterable[Instruction]:
         with open(path, "rb") as f:
             head = f.read(len(MAGIC))
     except OSError as err:
-        raise MopError(f"cannot read '{path}': {err.strerror or err}") from None
+        raise MopError(f"cannot read MOTION file '{path}': {err.strerror or err}") from None
     # A .mob is bytecode even when its first bytes are wrong: then the loader says why.
     if head == MAGIC or path.suffix.lower() == ".mob":
         return read_mob_file(path)

@@ -97,7 +97,7 @@ def test_failed_asm_leaves_no_output(work):
 def test_missing_input_file(work):
     r = run_mopc("run", "nothing.motion", cwd=work)
     assert r.returncode == 1
-    assert "cannot read 'nothing.motion'" in r.stderr and "Traceback" not in r.stderr
+    assert r.stderr == "error: cannot read MOTION file 'nothing.motion': No such file or directory\n"
 
 
 def test_a_mob_without_its_magic_is_still_read_as_bytecode(work):

@@ -265,9 +265,9 @@ def test_read_motion_file_that_is_not_utf8(tmp_path):
     path.write_bytes(b"DISPLAY\nWHERE \"ab\xffc\"\n")
     with pytest.raises(MopError) as info:
         read_motion_file(path)
-    assert info.value.message == "the file is not valid UTF-8 (byte 17)"
+    assert info.value.message == "not UTF-8 text: byte 0xff cannot be decoded"
     assert info.value.span == Span(str(path), 2, 10, 2, 11)
-    assert info.value.format().splitlines()[0] == f"{path}:2:10: error: the file is not valid UTF-8 (byte 17)"
+    assert info.value.format().splitlines()[0] == f"{path}:2:10: error: not UTF-8 text: byte 0xff cannot be decoded"
 
 
 def test_read_motion_file_that_is_missing(tmp_path):

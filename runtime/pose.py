@@ -173,10 +173,19 @@ class PoseModel:
         self._local = np.zeros((n_obj, 4, 4))
         self._world = np.zeros((n_obj, 4, 4))
 
-        # -- points: a gather of each point's world transform, then one einsum.
+        # -- points: a gather of each point's world transform, then one einsum;
+        # or, for objects of many points, one product per object's block of
+        # points (each object's points are contiguous), which moves 16 times less.
         self._rest_h = np.ascontiguousarray(np.c_[rest, np.ones(n_pts)])
         self._point_slot = slot[point_object]
         self._point_w = np.zeros((n_pts, 4, 4))
+        self._rest = np.ascontiguousarray(rest, dtype=np.float64).reshape(-1, 3)
+        self._blocks = None
+        if n_obj and n_pts > _BLOCK_POINTS * n_obj:
+            cuts = np.flatnonzero(np.diff(point_object)) + 1
+            starts = np.concatenate([[0], cuts]).tolist()
+            stops = np.concatenate([cuts, [n_pts]]).tolist()
+            self._blocks = [(int(slot[point_object[a]]), a, b) for a, b in zip(starts, stops)]
 
         # -- polygon normals (Newell): every polygon's vertices padded to the longest
         # with its first vertex, so that edge m runs from vertex m to vertex m+1
@@ -233,8 +242,14 @@ class PoseModel:
         for lo, hi, fathers in self._levels:
             np.matmul(world[fathers], local[lo:hi], out=world[lo:hi])
 
-        point_w = world.take(self._point_slot, axis=0, out=self._point_w, mode="clip")
-        points = np.einsum("nij,nj->ni", point_w[:, :3, :], self._rest_h)
+        if self._blocks is None:
+            point_w = world.take(self._point_slot, axis=0, out=self._point_w, mode="clip")
+            points = np.einsum("nij,nj->ni", point_w[:, :3, :], self._rest_h)
+        else:
+            points = np.empty_like(self._rest)
+            for s, a, b in self._blocks:
+                np.matmul(self._rest[a:b], world[s, :3, :3].T, out=points[a:b])
+                points[a:b] += world[s, :3, 3]
 
         poly_normals = self._polygon_normals(points)
         normals = self._vertex_normals(poly_normals)
@@ -262,6 +277,9 @@ class PoseModel:
         weights = poly_normals.reshape(-1).take(self._incidence_weight)
         sums = np.bincount(self._incidence_bin, weights=weights, minlength=3 * self.n_points)
         return _normalised(sums.reshape(self.n_points, 3))
+
+
+_BLOCK_POINTS = 64  # points per object above which posing goes object by object
 
 
 def _normalised(v: np.ndarray) -> np.ndarray:

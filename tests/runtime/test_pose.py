@@ -390,3 +390,28 @@ def test_vectorised_pose_matches_the_reference(seed):
             np.testing.assert_allclose(pose.poly_normals[p], unit[(obj.name, i)], rtol=0, atol=1e-9)
             corners = pose.points[pose.poly_vertices[pose.poly_start[p]:pose.poly_start[p + 1]]]
             np.testing.assert_allclose(corners, [posed[k] for k in polygons[obj.name][i]], rtol=0, atol=1e-9)
+
+
+def test_objects_of_many_points_pose_block_by_block_alike():
+    """Objects of many points are posed one block at a time; the result is the
+    same as the per-point gather used for small objects."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+    from handlike import handlike_body_text
+
+    scene = Scene()
+    scene.load_body("big.body", handlike_body_text(points_per_ring=40, grid=(30, 20)))
+    model = scene._model
+    assert model._blocks is not None
+    rng = np.random.default_rng(3)
+    translations = rng.uniform(-2, 2, scene.translations.shape)
+    angles = rng.uniform(-90, 90, scene.axis_angles.shape)
+    by_block = model.pose(translations, angles)
+    blocks, model._blocks = model._blocks, None
+    try:
+        by_point = model.pose(translations, angles)
+    finally:
+        model._blocks = blocks
+    assert np.allclose(by_block.points, by_point.points, atol=1e-12)
+    assert np.allclose(by_block.normals, by_point.normals, atol=1e-12)

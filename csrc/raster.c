@@ -6,15 +6,23 @@
  *   2. polygons: trivial rejection by outcodes, corner colours, near-plane
  *                clipping in homogeneous space, the perspective divide, a 2-D
  *                guard-band clip for absurdly large screen coordinates, and
- *                one edge record per non-horizontal edge, stored with the
- *                others that start on the same scan line (a counting pass,
- *                then a filling pass);
- *   3. lines:    the active edge list: edges that ended leave it, x steps
- *                on, the edges starting on the line (stably sorted in x)
- *                merge in, and it is sorted by insertion in the same pass
- *                (edges cross rarely); each polygon's crossings pair
- *                even-odd into spans, which are clamped once to the image
- *                and to the far plane;
+ *                one edge record per edge that crosses a row centre (a
+ *                counting pass, then a filling pass).  A y-monotone polygon
+ *                (every triangle, and nearly every quad after projection)
+ *                becomes one record at its first scan line, with its left
+ *                and right chains of edges; any other polygon's edges are
+ *                stored with the others that start on the same scan line;
+ *   3. lines:    the monotone polygons: each has exactly one span a line,
+ *                between the current edges of its two chains, which step on
+ *                (edge DDA) or pass to the chain's next edge; the list of
+ *                active ones is kept in x order from line to line (those
+ *                starting on the line, sorted, merge in; the rest are
+ *                sorted by insertion in the same pass, as they rarely
+ *                cross).  The other polygons go through the general
+ *                active edge list, kept the same way, whose crossings pair
+ *                even-odd into spans.  Spans are clamped once to the image
+ *                and to the far plane, and the two lists merge by their
+ *                first pixel;
  *   4. segments: the line is swept left to right and cut only where the
  *                visible span changes (a span ends, starts in front, or
  *                crosses in front in depth); each pixel is written once.
@@ -56,6 +64,14 @@ enum {
 
 #define ALIGN 64
 
+/* For the small helpers called once a span or an edge from more than one
+ * place, which the compiler would otherwise leave as calls. */
+#if defined(__GNUC__)
+#define MOP_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define MOP_ALWAYS_INLINE inline
+#endif
+
 typedef struct {
     double cx, cy, cz, cw;    /* clip coordinates */
     double sx, sy, sz;        /* screen x, y and NDC depth, when not OUT_NEAR or BAD */
@@ -71,6 +87,7 @@ typedef struct {
 typedef struct {
     double x, y, z, w;
     double r, g, b;
+    int32_t row;          /* the point's row, for a polygon that needs no clipping */
 } corner_t;
 
 /* An edge from its top endpoint (x0, y0) down to row_end; at a row centre yc
@@ -89,14 +106,36 @@ typedef struct {
     int32_t row_end, edge;
 } active_edge_t;
 
+/* A y-monotone polygon: every scan line it crosses meets it in exactly two
+ * crossings, one on each of its two chains of edges (the ring from its top
+ * corner forward, and backward, to its bottom).  Its edges that cross row
+ * centres are stored top to bottom, chain A at [edge, edge + na), chain B
+ * right after it, each chain's edges covering the rows [row_first,
+ * row_last) once and in order. */
+typedef struct {
+    int32_t edge, na;
+    int32_t row_first, row_last;
+} mono_t;
+
+/* An active monotone polygon: the current edge of each chain, its crossing
+ * at this row's centre and its step; the list is kept in order of xl, the
+ * smaller of the two crossings. */
+typedef struct {
+    double xl;
+    double xa, dxa, xb, dxb;
+    int32_t ea, enda, eb, endb;
+    int32_t row_last, pad;
+} mono_active_t;
+
 /* A span of one polygon on the current line: its two crossings (x, depth
  * and colour of the left end, then of the right), then the pixel columns
  * [i0, i1) it covers and its depth at i0's centre and per pixel.  The
  * colour steps are worked out only for the runs that get painted: many
  * spans are hidden. */
-enum { END_X, END_Z, END_R, END_G, END_B, END_FIELDS };
+enum { END_X, END_Z, END_FIELDS };
 typedef struct {
     double end[2][END_FIELDS];   /* [0]: the left crossing, [1]: the right */
+    const edge_t *edge[2];       /* their edges, for the colours at the crossings */
     double inv_dx;               /* 1 / (xr − xl) */
     double z, dz;
     double first;                /* i0 as a double, for depth_at() */
@@ -117,6 +156,14 @@ typedef struct {
                              * (the last entry only absorbs counts of edges with no rows) */
     int32_t *fill;          /* height: filling those slices */
     int32_t *open;          /* n_polys: the span a polygon has open on this line, or −1 */
+    mono_t *mono;           /* n_polys: the monotone polygons, by first row */
+    int32_t *mono_bucket;   /* height + 2: where each row's monotone polygons start */
+    int32_t *mono_fill;     /* height */
+    mono_active_t *mact;    /* n_polys each: the active monotone polygons, the merge */
+    mono_active_t *mact_next; /* target, and those that join on a row */
+    mono_active_t *mfresh;
+    span_t *mspan;          /* n_polys: the monotone polygons' spans on this line */
+    span_t *aspan;          /* span_cap + n_polys: both kinds of span, merged by i0 */
     corner_t *ring_a;       /* ring_cap each: clipping ping-pong */
     corner_t *ring_b;
     uint8_t *bg_row;        /* width × 3: the background, for memcpy */
@@ -128,6 +175,7 @@ typedef struct {
     int32_t *ids;
     int32_t width, height, stride;
     uint8_t bg[3];
+    int smooth;
 } target_t;
 
 /* ceil() for |v| < 2^62, which every screen coordinate is after the guard
@@ -162,7 +210,7 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
     size_t edge_cap = (size_t)CLIP_GROWTH * (size_t)n_corners + (size_t)CLIP_SLACK * (size_t)n_polys;
     size_t span_cap = edge_cap; /* a span opens at a crossing at most */
     size_t ring_cap = (size_t)CLIP_GROWTH * (size_t)max_poly_corners + CLIP_SLACK;
-    size_t off = 0, at[14];
+    size_t off = 0, at[22];
     if (!reserve(&off, (size_t)n_points, sizeof(vertex_t), &at[0])) return 0;
     if (!reserve(&off, edge_cap, sizeof(edge_t), &at[1])) return 0;
     if (!reserve(&off, edge_cap, sizeof(active_edge_t), &at[2])) return 0;
@@ -177,6 +225,15 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
     if (!reserve(&off, ring_cap, sizeof(corner_t), &at[10])) return 0;
     if (!reserve(&off, ring_cap, sizeof(corner_t), &at[11])) return 0;
     if (!reserve(&off, (size_t)width, 3, &at[12])) return 0;
+    if (!reserve(&off, (size_t)n_polys, sizeof(mono_t), &at[14])) return 0;
+    if (!reserve(&off, (size_t)height + 2, sizeof(int32_t), &at[15])) return 0;
+    if (!reserve(&off, (size_t)height, sizeof(int32_t), &at[16])) return 0;
+    if (!reserve(&off, (size_t)n_polys, sizeof(mono_active_t), &at[17])) return 0;
+    if (!reserve(&off, (size_t)n_polys, sizeof(mono_active_t), &at[18])) return 0;
+    if (!reserve(&off, (size_t)n_polys, sizeof(mono_active_t), &at[19])) return 0;
+    if (!reserve(&off, (size_t)n_polys, sizeof(span_t), &at[20])) return 0;
+    if (span_cap > SIZE_MAX - (size_t)n_polys) return 0;
+    if (!reserve(&off, span_cap + (size_t)n_polys, sizeof(span_t), &at[21])) return 0;
     if (off > SIZE_MAX - ALIGN) return 0;
     if (base != NULL) {
         /* The offsets are aligned relative to b, the first aligned byte of base;
@@ -196,6 +253,14 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
         L->ring_a = (corner_t *)(b + at[10]);
         L->ring_b = (corner_t *)(b + at[11]);
         L->bg_row = (uint8_t *)(b + at[12]);
+        L->mono = (mono_t *)(b + at[14]);
+        L->mono_bucket = (int32_t *)(b + at[15]);
+        L->mono_fill = (int32_t *)(b + at[16]);
+        L->mact = (mono_active_t *)(b + at[17]);
+        L->mact_next = (mono_active_t *)(b + at[18]);
+        L->mfresh = (mono_active_t *)(b + at[19]);
+        L->mspan = (span_t *)(b + at[20]);
+        L->aspan = (span_t *)(b + at[21]);
         L->edge_cap = edge_cap;
         L->ring_cap = ring_cap;
     }
@@ -341,7 +406,7 @@ static corner_t intersect(const corner_t *a, double da, const corner_t *b, doubl
     double t = da / (da - db);
     double s = 1.0 - t;
     corner_t c = {s * a->x + t * b->x, s * a->y + t * b->y, s * a->z + t * b->z, s * a->w + t * b->w,
-                  s * a->r + t * b->r, s * a->g + t * b->g, s * a->b + t * b->b};
+                  s * a->r + t * b->r, s * a->g + t * b->g, s * a->b + t * b->b, 0};
     switch (plane) {
     case PLANE_LEFT: c.x = -GUARD; break;
     case PLANE_RIGHT: c.x = width + GUARD; break;
@@ -395,11 +460,17 @@ typedef struct {
     size_t count, cap;
     int32_t height;
     int counting;           /* first pass: count into start[row + 1] only */
+    mono_t *mono;           /* the monotone polygons: bucketed by first row like the edges */
+    int32_t *mono_start;    /* height + 2 */
+    int32_t *mono_fill;     /* height: the next free slot of each slice, from its start */
+    size_t mono_edges;      /* edges of monotone polygons: counted, then the next free one */
+    size_t mono_base;       /* where they start in `edge`: after the other edges */
+    int32_t n_mono;
 } edge_table_t;
 
 /* The rows [*first, *last) whose centres edge a–b crosses, within the
  * image: [ceil(y_top − ½), ceil(y_bottom − ½)) (top-left rule); 0 when none. */
-static int edge_rows(double ya, double yb, int32_t height, int32_t *first, int32_t *last)
+static MOP_ALWAYS_INLINE int edge_rows(double ya, double yb, int32_t height, int32_t *first, int32_t *last)
 {
     if (ya == yb) return 0;
     double f = ceil_bounded((ya < yb ? ya : yb) - 0.5);
@@ -412,6 +483,8 @@ static int edge_rows(double ya, double yb, int32_t height, int32_t *first, int32
     return 1;
 }
 
+static inline void make_edge(edge_t *e, const corner_t *a, const corner_t *b, int32_t poly, int32_t last);
+
 /* Records the edge a–b of polygon `poly` if it crosses a row centre of the
  * image.  A row's slice is filled from its end, so it lists its edges in
  * the reverse of the order they were made: the order the rows' linked
@@ -421,15 +494,117 @@ static int add_edge(edge_table_t *T, const corner_t *a, const corner_t *b, int32
     int32_t row, last;
     if (!edge_rows(a->y, b->y, T->height, &row, &last)) return 1;
     if (T->counting) {
-        if (T->count >= T->cap) return 0; /* keeps the counts in range, too */
+        if (T->count + T->mono_edges >= T->cap) return 0; /* keeps the counts in range, too */
         T->count++;
         T->start[row + 1]++;
         return 1;
     }
     if (T->fill[row] <= T->start[row]) return 0; /* more than counted: cannot happen */
+    make_edge(&T->edge[--T->fill[row]], a, b, poly, last);
+    return 1;
+}
+
+static int add_ring(edge_table_t *T, const corner_t *ring, int n, int32_t poly)
+{
+    for (int k = 0; k < n; ++k)
+        if (!add_edge(T, &ring[k], &ring[k + 1 < n ? k + 1 : 0], poly)) return 0;
+    return 1;
+}
+
+/* Whether the ring is y-monotone: its y rises and falls (ignoring flat
+ * steps) at most once each way around it. */
+#define MONOTONE_TEST(Y)                                                   \
+    do {                                                                   \
+        int first = 0, prev = 0, changes = 0;                              \
+        if (n <= 3) return 1; /* a triangle always is */                   \
+        for (int k = 0; k < n; ++k) {                                      \
+            double d = Y(k + 1 < n ? k + 1 : 0) - Y(k);                    \
+            int sign = (d > 0.0) - (d < 0.0);                              \
+            if (sign == 0) continue;                                       \
+            if (first == 0) first = sign;                                  \
+            else if (sign != prev && ++changes > 2) return 0;              \
+            prev = sign;                                                   \
+        }                                                                  \
+        if (first != 0 && prev != first) changes++;                        \
+        return changes <= 2;                                               \
+    } while (0)
+
+static int monotone_ring(const corner_t *ring, int n)
+{
+#define RING_Y(k) ring[k].y
+    MONOTONE_TEST(RING_Y);
+#undef RING_Y
+}
+
+static int monotone_points(const vertex_t *vertex, const int32_t *index, int n)
+{
+#define POINT_Y(k) vertex[index[k]].sy
+    MONOTONE_TEST(POINT_Y);
+#undef POINT_Y
+}
+
+/* A monotone ring (after clipping) as one record and its two chains.
+ * unclipped: the corners' rows are their points' rows, which give each
+ * edge's rows without a ceil (as in the counting pass). */
+static int add_mono(edge_table_t *T, const corner_t *ring, int n, int32_t poly, int unclipped)
+{
+    int kmin = 0;
+    double ymin = ring[0].y, ymax = ring[0].y;
+    for (int k = 1; k < n; ++k) {
+        if (ring[k].y < ymin) { ymin = ring[k].y; kmin = k; }
+        if (ring[k].y > ymax) ymax = ring[k].y;
+    }
+    double f = ceil_bounded(ymin - 0.5), l = ceil_bounded(ymax - 0.5);
+    if (f < 0.0) f = 0.0;
+    if (l > (double)T->height) l = (double)T->height;
+    if (!(f < l)) return 1;
+    int32_t first = (int32_t)f;
+    mono_t *m = NULL;
+    if (T->counting) {
+        T->mono_start[first + 1]++;
+        T->n_mono++;
+    } else {
+        if (T->mono_fill[first] >= T->mono_start[first + 1]) return 0; /* cannot happen */
+        m = &T->mono[T->mono_fill[first]++];
+        m->edge = (int32_t)(T->mono_base + T->mono_edges);
+        m->row_first = first;
+        m->row_last = (int32_t)l;
+    }
+    for (int chain = 0; chain < 2; ++chain) {
+        int k = kmin;
+        for (int step = 0; step < n; ++step) {
+            int o = chain == 0 ? (k + 1 < n ? k + 1 : 0) : (k > 0 ? k - 1 : n - 1);
+            if (ring[o].y < ring[k].y) break;
+            int32_t row, last;
+            int has;
+            if (unclipped) {
+                int32_t ra = ring[k].row, rb = ring[o].row;
+                has = ra != rb;
+                last = ra < rb ? rb : ra;
+            } else {
+                has = edge_rows(ring[k].y, ring[o].y, T->height, &row, &last);
+            }
+            if (has) {
+                if (T->counting) {
+                    T->mono_edges++;
+                } else {
+                    if (T->mono_base + T->mono_edges >= T->cap) return 0; /* cannot happen */
+                    make_edge(&T->edge[T->mono_base + T->mono_edges++], &ring[k], &ring[o], poly, last);
+                }
+            }
+            k = o;
+        }
+        if (m && chain == 0) m->na = (int32_t)(T->mono_base + T->mono_edges) - m->edge;
+    }
+    if (T->counting && T->count + T->mono_edges > T->cap) return 0;
+    return 1;
+}
+#undef MONOTONE_TEST
+
+static MOP_ALWAYS_INLINE void make_edge(edge_t *e, const corner_t *a, const corner_t *b, int32_t poly, int32_t last)
+{
     const corner_t *top = a->y < b->y ? a : b;
     const corner_t *bot = a->y < b->y ? b : a;
-    edge_t *e = &T->edge[--T->fill[row]];
     double dy = bot->y - top->y;
     e->x0 = top->x;
     e->y0 = top->y;
@@ -444,14 +619,6 @@ static int add_edge(edge_table_t *T, const corner_t *a, const corner_t *b, int32
     e->dcdy[2] = (bot->b - top->b) / dy;
     e->poly = poly;
     e->row_end = last;
-    return 1;
-}
-
-static int add_ring(edge_table_t *T, const corner_t *ring, int n, int32_t poly)
-{
-    for (int k = 0; k < n; ++k)
-        if (!add_edge(T, &ring[k], &ring[k + 1 < n ? k + 1 : 0], poly)) return 0;
-    return 1;
 }
 
 static int all_finite(const corner_t *ring, int n)
@@ -483,8 +650,25 @@ static int build_edges(const mop_mesh *mesh, const mop_view *view, const layout_
              * its ends' rows to the larger, exactly as edge_rows() finds
              * them (equal rows, horizontal edges included: none).  Counted
              * without a branch on whether the edge has rows. */
-            if (T->cap - T->count < (size_t)n) return MOP_ERR_WORKSPACE;
+            if (T->cap - T->count - T->mono_edges < (size_t)n) return MOP_ERR_WORKSPACE;
             int32_t prev = vertex[mesh->poly_vertices[e - 1]].row;
+            if (monotone_points(vertex, mesh->poly_vertices + s, n)) {
+                /* One record at its first row, and its edges that have rows. */
+                int32_t top = prev, bottom = prev;
+                for (int32_t k = s; k < e; ++k) {
+                    int32_t cur = vertex[mesh->poly_vertices[k]].row;
+                    int32_t lo = cur < prev ? cur : prev, hi = cur < prev ? prev : cur;
+                    T->mono_edges += (size_t)(lo < hi);
+                    top = cur < top ? cur : top;
+                    bottom = cur > bottom ? cur : bottom;
+                    prev = cur;
+                }
+                if (top < bottom) {
+                    T->mono_start[top + 1]++;
+                    T->n_mono++;
+                }
+                continue;
+            }
             for (int32_t k = s; k < e; ++k) {
                 int32_t cur = vertex[mesh->poly_vertices[k]].row;
                 int32_t lo = cur < prev ? cur : prev, hi = cur < prev ? prev : cur;
@@ -508,6 +692,7 @@ static int build_edges(const mop_mesh *mesh, const mop_view *view, const layout_
                 c->x = v->cx; c->y = v->cy; c->z = v->cz; c->w = v->cw;
             } else {
                 c->x = v->sx; c->y = v->sy; c->z = v->sz; c->w = 1.0;
+                c->row = v->row;
             }
             c->r = 255.0 * clamp01(light * color[0]);
             c->g = 255.0 * clamp01(light * color[1]);
@@ -540,7 +725,11 @@ static int build_edges(const mop_mesh *mesh, const mop_view *view, const layout_
             }
             if (!all_finite(ring, n)) continue;
         }
-        if (!add_ring(T, ring, n, p)) return MOP_ERR_WORKSPACE;
+        if (n >= 3 && monotone_ring(ring, n)) {
+            if (!add_mono(T, ring, n, p, !(any & (OUT_NEAR | NEEDS_GUARD)))) return MOP_ERR_WORKSPACE;
+        } else if (!add_ring(T, ring, n, p)) {
+            return MOP_ERR_WORKSPACE;
+        }
     }
     return MOP_OK;
 }
@@ -594,11 +783,28 @@ static void paint_span(const target_t *t, int32_t row, int a, int b, const span_
 {
     uint8_t *dst = t->rgb + ((size_t)row * (size_t)t->stride + (size_t)a) * 3;
     int n = b - a;
-    const double *l = s->end[0], *rt = s->end[1];
-    double k = (double)a + 0.5 - l[END_X];
-    double dr = (rt[END_R] - l[END_R]) * s->inv_dx, dg = (rt[END_G] - l[END_G]) * s->inv_dx,
-           db = (rt[END_B] - l[END_B]) * s->inv_dx;
-    int32_t r = fixed(l[END_R] + k * dr), g = fixed(l[END_G] + k * dg), bl = fixed(l[END_B] + k * db);
+    /* The colours at the two crossings, worked out only now: most spans are
+     * never painted.  The same expressions as for the depth, so a seam's
+     * colours are the same in both of its polygons. */
+    double l[3], rt[3];
+    const edge_t *el = s->edge[0], *er = s->edge[1];
+    if (t->smooth) {
+        const double yc = (double)row + 0.5;
+        double dyl = yc - el->y0, dyr = yc - er->y0;
+        for (int c = 0; c < 3; ++c) {
+            l[c] = el->c0[c] + dyl * el->dcdy[c];
+            rt[c] = er->c0[c] + dyr * er->dcdy[c];
+        }
+    } else {
+        for (int c = 0; c < 3; ++c) {
+            l[c] = el->c0[c];
+            rt[c] = er->c0[c];
+        }
+    }
+    double k = (double)a + 0.5 - s->end[0][END_X];
+    double dr = (rt[0] - l[0]) * s->inv_dx, dg = (rt[1] - l[1]) * s->inv_dx,
+           db = (rt[2] - l[2]) * s->inv_dx;
+    int32_t r = fixed(l[0] + k * dr), g = fixed(l[1] + k * dg), bl = fixed(l[2] + k * db);
     int32_t sr = 0, sg = 0, sb = 0;
     if (n >= 2) {
         sr = (int32_t)(dr * 65536.0);
@@ -691,7 +897,7 @@ static void paint_background(const target_t *t, const uint8_t *bg_row, int32_t r
  * centres lie in [xl, xr), clamped once to the image and to the far plane.
  * An empty span gets i0 = i1 = 0.  Returns 1 when the far plane moved the
  * left end, which may break the order of the spans by i0. */
-static int close_span(span_t *s, double width)
+static MOP_ALWAYS_INLINE int close_span(span_t *s, double width)
 {
     int moved = 0;
     const double xl = s->end[0][END_X], zl = s->end[0][END_Z];
@@ -867,9 +1073,72 @@ static void sort_by_x(active_edge_t *list, active_edge_t *tmp, size_t n)
     if (src != list) memcpy(list, src, n * sizeof *list);
 }
 
-/* Stage 3 and 4 for every row. */
-static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, int32_t n_polys, int smooth)
+/* The same sort for the monotone polygons that join on a row, by xl. */
+static void insertion_sort_mono(mono_active_t *list, size_t n)
 {
+    for (size_t k = 1; k < n; ++k) {
+        mono_active_t v = list[k];
+        size_t j = k;
+        while (j > 0 && list[j - 1].xl > v.xl) {
+            list[j] = list[j - 1];
+            j--;
+        }
+        list[j] = v;
+    }
+}
+
+static void sort_mono(mono_active_t *list, mono_active_t *tmp, size_t n)
+{
+    if (n <= SORT_RUN) {
+        insertion_sort_mono(list, n);
+        return;
+    }
+    for (size_t k = 0; k < n; k += SORT_RUN) insertion_sort_mono(list + k, n - k < SORT_RUN ? n - k : SORT_RUN);
+    mono_active_t *src = list, *dst = tmp;
+    for (size_t width = SORT_RUN; width < n; width *= 2) {
+        for (size_t lo = 0; lo < n; lo += 2 * width) {
+            size_t mid = lo + width < n ? lo + width : n, hi = lo + 2 * width < n ? lo + 2 * width : n;
+            size_t i = lo, j = mid, o = lo;
+            while (i < mid && j < hi) dst[o++] = src[j].xl < src[i].xl ? src[j++] : src[i++];
+            while (i < mid) dst[o++] = src[i++];
+            while (j < hi) dst[o++] = src[j++];
+        }
+        mono_active_t *t = src; src = dst; dst = t;
+    }
+    if (src != list) memcpy(list, src, n * sizeof *list);
+}
+
+/* One end of a span: the crossing x of edge e at the row centre yc, its
+ * depth and colour there. */
+static inline void span_end(span_t *s, int side, const edge_t *e, double x, double yc)
+{
+    double dy = yc - e->y0;
+    s->end[side][END_X] = x;
+    s->end[side][END_Z] = e->z0 + dy * e->dzdy;
+    s->edge[side] = e;
+}
+
+/* Restores the order of spans by i0 after the far plane moved left ends. */
+static void sort_spans_by_i0(span_t *span, int n_spans)
+{
+    for (int k = 1; k < n_spans; ++k) {
+        span_t v = span[k];
+        int j = k;
+        while (j > 0 && span[j - 1].i0 > v.i0) {
+            span[j] = span[j - 1];
+            j--;
+        }
+        span[j] = v;
+    }
+}
+
+/* Stage 3 and 4 for every row. */
+static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, int32_t n_polys)
+{
+    mono_active_t *mact = L->mact, *mact_next = L->mact_next, *mfresh = L->mfresh;
+    const mono_t *mono = T->mono;
+    span_t *mspan = L->mspan;
+    size_t n_mact = 0;
     active_edge_t *ael = L->ael, *ael_next = L->ael_next, *fresh = L->fresh;
     span_t *span = L->span;
     int32_t *open = L->open;
@@ -925,10 +1194,95 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
         ael = ael_next;
         ael_next = swap;
         n_ael = m;
-        if (n_ael == 0) {
+
+        /* The monotone polygons: those starting on this row, sorted among
+         * themselves, merge into the list of the row above, whose chains
+         * step on (or pass to their next edge), kept in order of xl. */
+        size_t n_mf = 0;
+        for (int32_t i = T->mono_start[row], i_end = T->mono_start[row + 1]; i < i_end; ++i) {
+            const mono_t *mp = &mono[i];
+            const edge_t *ea = &edge[mp->edge], *eb = &edge[mp->edge + mp->na];
+            mono_active_t *f = &mfresh[n_mf++];
+            f->ea = mp->edge;
+            f->xa = ea->x0 + (yc - ea->y0) * ea->dxdy;
+            f->dxa = ea->dxdy;
+            f->enda = ea->row_end;
+            f->eb = mp->edge + mp->na;
+            f->xb = eb->x0 + (yc - eb->y0) * eb->dxdy;
+            f->dxb = eb->dxdy;
+            f->endb = eb->row_end;
+            f->xl = f->xa < f->xb ? f->xa : f->xb;
+            f->row_last = mp->row_last;
+        }
+        sort_mono(mfresh, mact_next, n_mf);
+        m = 0;
+        j = 0;
+        last = -HUGE_VAL;
+        for (size_t k = 0; k < n_mact; ++k) {
+            if (mact[k].row_last <= row) continue;
+            mono_active_t v = mact[k];
+            if (v.enda <= row) {
+                const edge_t *e = &edge[++v.ea];
+                v.xa = e->x0 + (yc - e->y0) * e->dxdy;
+                v.dxa = e->dxdy;
+                v.enda = e->row_end;
+            } else {
+                v.xa += v.dxa;
+            }
+            if (v.endb <= row) {
+                const edge_t *e = &edge[++v.eb];
+                v.xb = e->x0 + (yc - e->y0) * e->dxdy;
+                v.dxb = e->dxdy;
+                v.endb = e->row_end;
+            } else {
+                v.xb += v.dxb;
+            }
+            v.xl = v.xa < v.xb ? v.xa : v.xb;
+            while (j < n_mf && mfresh[j].xl < v.xl) {
+                last = mfresh[j].xl;
+                mact_next[m++] = mfresh[j++];
+            }
+            if (!(last > v.xl)) {
+                last = v.xl;
+                mact_next[m++] = v;
+                continue;
+            }
+            size_t i = m++;
+            while (i > 0 && mact_next[i - 1].xl > v.xl) {
+                mact_next[i] = mact_next[i - 1];
+                i--;
+            }
+            mact_next[i] = v;
+        }
+        while (j < n_mf) mact_next[m++] = mfresh[j++];
+        {
+            mono_active_t *ms = mact;
+            mact = mact_next;
+            mact_next = ms;
+        }
+        n_mact = m;
+        if (n_ael == 0 && n_mact == 0) {
             paint_background(t, L->bg_row, row, 0, t->width);
             continue;
         }
+
+        /* One span for each monotone polygon, between its two crossings;
+         * empty ones are left out (the sweep would skip them). */
+        int n_ms = 0, mono_cut = 0;
+        for (size_t k = 0; k < n_mact; ++k) {
+            const mono_active_t *v = &mact[k];
+            if (!(v->xa != v->xb)) continue;
+            int a_left = v->xa < v->xb;
+            const edge_t *el = &edge[a_left ? v->ea : v->eb], *er = &edge[a_left ? v->eb : v->ea];
+            span_t *sp = &mspan[n_ms];
+            span_end(sp, 0, el, a_left ? v->xa : v->xb, yc);
+            span_end(sp, 1, er, a_left ? v->xb : v->xa, yc);
+            sp->poly = el->poly;
+            sp->closed = 1;
+            mono_cut |= close_span(sp, width);
+            n_ms += sp->i0 < sp->i1;
+        }
+        if (mono_cut) sort_spans_by_i0(mspan, n_ms);
         /* Pair each polygon's crossings even-odd.  A span takes its slot when
          * it opens, so the slots come out sorted by their left ends.  Whether
          * a crossing opens or closes its polygon's span follows how the
@@ -939,22 +1293,12 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
         int n_spans = 0, n_open = 0, far_cut = 0;
         for (size_t k = 0; k < n_ael; ++k) {
             const edge_t *e = &edge[ael[k].edge];
-            double dy = yc - e->y0;
             int32_t p = e->poly;
             int32_t o = open[p];
             int side = o >= 0;
             int32_t slot = side ? o : n_spans;
             span_t *s = &span[slot];
-            double *end = s->end[side];
-            end[END_X] = ael[k].x;
-            end[END_Z] = e->z0 + dy * e->dzdy;
-            if (smooth) {
-                end[END_R] = e->c0[0] + dy * e->dcdy[0];
-                end[END_G] = e->c0[1] + dy * e->dcdy[1];
-                end[END_B] = e->c0[2] + dy * e->dcdy[2];
-            } else {
-                end[END_R] = e->c0[0]; end[END_G] = e->c0[1]; end[END_B] = e->c0[2];
-            }
+            span_end(s, side, e, ael[k].x, yc);
             s->poly = p;
             s->closed = side;
             open[p] = side ? -1 : slot;
@@ -972,18 +1316,23 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
         if (n_open != 0)
             for (int k = 0; k < n_spans; ++k) open[span[k].poly] = -1;
         /* The far-plane cut may move a left end: then restore the order by i0. */
-        if (far_cut) {
-            for (int k = 1; k < n_spans; ++k) {
-                span_t v = span[k];
-                int j = k;
-                while (j > 0 && span[j - 1].i0 > v.i0) {
-                    span[j] = span[j - 1];
-                    j--;
-                }
-                span[j] = v;
-            }
+        if (far_cut) sort_spans_by_i0(span, n_spans);
+        /* Both kinds of span into one list by i0. */
+        const span_t *line = span;
+        int n_line = n_spans;
+        if (n_ms > 0 && n_spans == 0) {
+            line = mspan;
+            n_line = n_ms;
+        } else if (n_ms > 0) {
+            span_t *all = L->aspan;
+            int a = 0, b = 0, o = 0;
+            while (a < n_spans && b < n_ms) all[o++] = mspan[b].i0 < span[a].i0 ? mspan[b++] : span[a++];
+            while (a < n_spans) all[o++] = span[a++];
+            while (b < n_ms) all[o++] = mspan[b++];
+            line = all;
+            n_line = o;
         }
-        sweep(t, L->bg_row, row, span, n_spans, L->active, L->depth);
+        sweep(t, L->bg_row, row, line, n_line, L->active, L->depth);
     }
 }
 
@@ -1143,7 +1492,8 @@ int mop_render(mop_canvas canvas, const mop_mesh *mesh, const mop_view *view, mo
             canvas.width, canvas.height);
 
     target_t t = {canvas.rgb, canvas.ids, canvas.width, canvas.height, canvas.stride,
-                  {to_byte(view->background[0]), to_byte(view->background[1]), to_byte(view->background[2])}};
+                  {to_byte(view->background[0]), to_byte(view->background[1]), to_byte(view->background[2])},
+                  view->shading == MOP_SMOOTH};
     fill_rgb(L.bg_row, canvas.width, t.bg[0], t.bg[1], t.bg[2]);
     const double width = (double)canvas.width, height = (double)canvas.height;
     transform_points(mesh, view, L.vertex, width, height);
@@ -1153,8 +1503,10 @@ int mop_render(mop_canvas canvas, const mop_mesh *mesh, const mop_view *view, mo
         draw_wire(&t, mesh, L.vertex);
         return MOP_OK;
     }
-    edge_table_t T = {L.edge, L.bucket, L.fill, 0, L.edge_cap, canvas.height, 1};
+    edge_table_t T = {L.edge, L.bucket, L.fill, 0, L.edge_cap, canvas.height, 1,
+                      L.mono, L.mono_bucket, L.mono_fill, 0, 0, 0};
     memset(L.bucket, 0, ((size_t)canvas.height + 2) * sizeof *L.bucket);
+    memset(L.mono_bucket, 0, ((size_t)canvas.height + 2) * sizeof *L.mono_bucket);
     status = build_edges(mesh, view, &L, &T, width, height);
     if (status == MOP_OK) {
         size_t total = 0;
@@ -1166,6 +1518,15 @@ int mop_render(mop_canvas canvas, const mop_mesh *mesh, const mop_view *view, mo
         }
         T.count = total;
         T.counting = 0;
+        if (status == MOP_OK && total + T.mono_edges > L.edge_cap) status = MOP_ERR_WORKSPACE;
+        T.mono_base = total;
+        T.mono_edges = 0;
+        int32_t monos = 0;
+        for (int32_t row = 0; row < canvas.height; ++row) {
+            monos += L.mono_bucket[row + 1];   /* at most n_polys: no overflow */
+            L.mono_bucket[row + 1] = monos;
+            L.mono_fill[row] = L.mono_bucket[row];
+        }
     }
     if (status == MOP_OK) status = build_edges(mesh, view, &L, &T, width, height);
     if (status != MOP_OK) {
@@ -1174,6 +1535,6 @@ int mop_render(mop_canvas canvas, const mop_mesh *mesh, const mop_view *view, mo
         for (int32_t row = 0; row < canvas.height; ++row) paint_background(&t, L.bg_row, row, 0, canvas.width);
         return status;
     }
-    scan(&t, &L, &T, mesh->n_polys, view->shading == MOP_SMOOTH);
+    scan(&t, &L, &T, mesh->n_polys);
     return MOP_OK;
 }

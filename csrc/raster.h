@@ -4,12 +4,14 @@
  * WHAT
  *   One call, mop_render(), turns a posed frame into pixels: it lights every
  *   point, transforms it to clip space, clips each polygon against the near
- *   plane, and then scans the picture line by line.  Polygon edges are
- *   bucketed by their first scan line and kept in an active edge list; on
- *   each line every active polygon yields its spans (its edge crossings at
- *   the pixel-centre y, paired even-odd), the line is cut into segments at
- *   span ends and at depth crossings, and each segment is painted by the
- *   nearest polygon.  It is not a z-buffer: no depth is stored per pixel.
+ *   plane, and then scans the picture line by line.  A y-monotone polygon
+ *   (most of them) has one span a line, between its left and right chains
+ *   of edges, which are walked as the line moves down; other polygons'
+ *   edges are bucketed by their first scan line and kept in an active edge
+ *   list, their crossings at the pixel-centre y paired even-odd into spans.
+ *   The line is cut into segments at span ends and at depth crossings, and
+ *   each segment is painted by the nearest polygon.  It is not a z-buffer:
+ *   no depth is stored per pixel.
  *
  *   Shading (mop_view.shading):
  *     MOP_SMOOTH  Gouraud: a colour per vertex, interpolated along the edges

@@ -7,6 +7,12 @@ import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# The machines are shared and their speed swings: a property test is judged by
+# what it finds, never by how long an example took.
+settings.register_profile("mop", deadline=None)
+settings.load_profile("mop")
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"

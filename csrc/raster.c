@@ -1029,84 +1029,54 @@ static void sweep(const target_t *t, const uint8_t *bg_row, int32_t row, const s
     if (run) paint_span(t, row, run_start, width, run);
 }
 
-/* Insertion sort, stable: what sort_by_x() uses on short runs. */
-static void insertion_sort_by_x(active_edge_t *list, size_t n)
-{
-    for (size_t k = 1; k < n; ++k) {
-        active_edge_t v = list[k];
-        size_t j = k;
-        while (j > 0 && list[j - 1].x > v.x) {
-            list[j] = list[j - 1];
-            j--;
-        }
-        list[j] = v;
-    }
-}
-
-/* A stable sort by x, with `tmp` (n entries) as scratch.  The edges that
- * start on one row come in polygon order, not in x: on a dense mesh a row
- * starts a hundred or more of them, where an insertion sort's n²/4 moves
+/* A stable sort by a key, with `tmp` (n entries) as scratch.  The entries
+ * that start on one row come in polygon order, not in x: on a dense mesh a
+ * row starts a hundred or more of them, where an insertion sort's n²/4 moves
  * cost more than all the rest of the row.  So: insertion sort on runs of
  * SORT_RUN, then bottom-up merges.  Stability keeps ties in exactly the
- * order the plain insertion sort gave (the bucket's order), so the edge
- * list, and with it every pixel, is the same. */
+ * order the plain insertion sort gave (the bucket's order), so the lists,
+ * and with them every pixel, are the same.  Made once for each of the two
+ * kinds of entry that join a row: edges (by x) and monotone polygons (by xl). */
 #define SORT_RUN 16
-static void sort_by_x(active_edge_t *list, active_edge_t *tmp, size_t n)
-{
-    if (n <= SORT_RUN) {
-        insertion_sort_by_x(list, n);
-        return;
+#define DEFINE_STABLE_SORT(name, type, key)                                                  \
+    static void insertion_##name(type *list, size_t n)                                        \
+    {                                                                                         \
+        for (size_t k = 1; k < n; ++k) {                                                      \
+            type v = list[k];                                                                 \
+            size_t j = k;                                                                     \
+            while (j > 0 && list[j - 1].key > v.key) {                                        \
+                list[j] = list[j - 1];                                                        \
+                j--;                                                                          \
+            }                                                                                 \
+            list[j] = v;                                                                      \
+        }                                                                                     \
+    }                                                                                         \
+    static void name(type *list, type *tmp, size_t n)                                         \
+    {                                                                                         \
+        if (n <= SORT_RUN) {                                                                  \
+            insertion_##name(list, n);                                                        \
+            return;                                                                           \
+        }                                                                                     \
+        for (size_t k = 0; k < n; k += SORT_RUN)                                              \
+            insertion_##name(list + k, n - k < SORT_RUN ? n - k : SORT_RUN);                  \
+        type *src = list, *dst = tmp;                                                         \
+        for (size_t width = SORT_RUN; width < n; width *= 2) {                                \
+            for (size_t lo = 0; lo < n; lo += 2 * width) {                                    \
+                size_t mid = lo + width < n ? lo + width : n;                                 \
+                size_t hi = lo + 2 * width < n ? lo + 2 * width : n;                          \
+                size_t i = lo, j = mid, o = lo;                                               \
+                /* Take from the right run only when strictly smaller: stable. */             \
+                while (i < mid && j < hi) dst[o++] = src[j].key < src[i].key ? src[j++] : src[i++]; \
+                while (i < mid) dst[o++] = src[i++];                                          \
+                while (j < hi) dst[o++] = src[j++];                                           \
+            }                                                                                 \
+            type *t = src; src = dst; dst = t;                                                \
+        }                                                                                     \
+        if (src != list) memcpy(list, src, n * sizeof *list);                                 \
     }
-    for (size_t k = 0; k < n; k += SORT_RUN) insertion_sort_by_x(list + k, n - k < SORT_RUN ? n - k : SORT_RUN);
-    active_edge_t *src = list, *dst = tmp;
-    for (size_t width = SORT_RUN; width < n; width *= 2) {
-        for (size_t lo = 0; lo < n; lo += 2 * width) {
-            size_t mid = lo + width < n ? lo + width : n, hi = lo + 2 * width < n ? lo + 2 * width : n;
-            size_t i = lo, j = mid, o = lo;
-            /* Take from the right run only when strictly smaller: stable. */
-            while (i < mid && j < hi) dst[o++] = src[j].x < src[i].x ? src[j++] : src[i++];
-            while (i < mid) dst[o++] = src[i++];
-            while (j < hi) dst[o++] = src[j++];
-        }
-        active_edge_t *t = src; src = dst; dst = t;
-    }
-    if (src != list) memcpy(list, src, n * sizeof *list);
-}
 
-/* The same sort for the monotone polygons that join on a row, by xl. */
-static void insertion_sort_mono(mono_active_t *list, size_t n)
-{
-    for (size_t k = 1; k < n; ++k) {
-        mono_active_t v = list[k];
-        size_t j = k;
-        while (j > 0 && list[j - 1].xl > v.xl) {
-            list[j] = list[j - 1];
-            j--;
-        }
-        list[j] = v;
-    }
-}
-
-static void sort_mono(mono_active_t *list, mono_active_t *tmp, size_t n)
-{
-    if (n <= SORT_RUN) {
-        insertion_sort_mono(list, n);
-        return;
-    }
-    for (size_t k = 0; k < n; k += SORT_RUN) insertion_sort_mono(list + k, n - k < SORT_RUN ? n - k : SORT_RUN);
-    mono_active_t *src = list, *dst = tmp;
-    for (size_t width = SORT_RUN; width < n; width *= 2) {
-        for (size_t lo = 0; lo < n; lo += 2 * width) {
-            size_t mid = lo + width < n ? lo + width : n, hi = lo + 2 * width < n ? lo + 2 * width : n;
-            size_t i = lo, j = mid, o = lo;
-            while (i < mid && j < hi) dst[o++] = src[j].xl < src[i].xl ? src[j++] : src[i++];
-            while (i < mid) dst[o++] = src[i++];
-            while (j < hi) dst[o++] = src[j++];
-        }
-        mono_active_t *t = src; src = dst; dst = t;
-    }
-    if (src != list) memcpy(list, src, n * sizeof *list);
-}
+DEFINE_STABLE_SORT(sort_by_x, active_edge_t, x)
+DEFINE_STABLE_SORT(sort_mono, mono_active_t, xl)
 
 /* One end of a span: the crossing x of edge e at the row centre yc, its
  * depth and colour there. */

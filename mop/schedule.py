@@ -30,6 +30,7 @@ from .runtime import opcodes as oc
 from .runtime.camera import CameraSpec, resolve_camera
 from .runtime.errors import MopError
 from .runtime.opcodes import Instruction, SourceLoc
+from .runtime.scene import SceneState
 
 MAX_DEPTH = 100_000  # calls within calls: a walk may call itself once a step, for as long as the film
 _REPEAT_WINDOW = 64  # how many enclosing calls are searched for one with the same routine and frames
@@ -525,9 +526,8 @@ class _Scheduler:
         scene = self.scene
         saved = scene.copy_state()
         try:
-            scene.axis_angles[:] = setup_rot + (rot[:, 1] if frames >= 1 else 0.0)
-            scene.translations[:] = setup_mov + (mov[:, 1] if frames >= 1 else 0.0)
-            scene._pose = None
+            scene.restore_state(SceneState(setup_mov + (mov[:, 1] if frames >= 1 else 0.0),
+                                           setup_rot + (rot[:, 1] if frames >= 1 else 0.0)))
             lo, hi = scene.bounds() if scene.objects else (np.zeros(3), np.zeros(3))
         finally:
             scene.restore_state(saved)

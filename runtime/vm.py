@@ -153,13 +153,9 @@ class VM:
         self.scene.load_body(base / ins.args[0])
 
     def _op_read(self, ins: Instruction, base: Path) -> None:
-        target = base / ins.args[0]
-        try:
-            self.run_file(target)
-        except MopError as err:
-            if err.span is None and err.message.startswith("READ cycle"):
-                raise MopError(err.message, ins.span) from None
-            raise
+        # A cycle (or a file that cannot be read) has no span of its own:
+        # execute() gives it this READ's.
+        self.run_file(base / ins.args[0])
 
     def _op_rotate(self, ins: Instruction, base: Path) -> None:
         self.scene.rotate(*ins.args)

@@ -13,8 +13,8 @@ $(STAMP): pyproject.toml setup.py
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
-# The whole suite, then the renderer's tests again on a build of the C module
-# with AddressSanitizer and UBSan, then the VS Code extension: its npm
+# The whole suite, then the tests of the C modules (renderer and pose) again on
+# a build with AddressSanitizer and UBSan, then the VS Code extension: its npm
 # dependencies, its grammar tests and its .vsix.
 test: $(STAMP)
 	$(PY) -m pytest -q
@@ -39,10 +39,11 @@ bench: $(STAMP)
 	$(PY) benchmarks/compile_bench.py
 	$(PY) benchmarks/render_bench.py
 
-# The renderer's tests against a build of the C module with AddressSanitizer
-# and UBSan (MOP_ASAN=1, read by csrc/build_raster.py). It gets a venv of its
-# own under build/, so .venv keeps its normal build; Python itself is not
-# instrumented, hence the preloaded libasan.
+# The tests of the C modules, the renderer's and the pose's, against a build
+# with AddressSanitizer and UBSan (MOP_ASAN=1, read by csrc/build_raster.py and
+# csrc/build_pose.py). It gets a venv of its own under build/, so .venv keeps
+# its normal build; Python itself is not instrumented, hence the preloaded
+# libasan.
 ASAN_VENV := build/venv-asan
 
 asan:
@@ -53,7 +54,7 @@ asan:
 	cd $(ASAN_VENV) && LD_PRELOAD="$$($${CC:-gcc} -print-file-name=libasan.so)" \
 	  ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  bin/pytest -q -p no:cacheprovider --import-mode=importlib --rootdir=$(CURDIR) \
-	  $(CURDIR)/tests/runtime/test_raster.py
+	  $(CURDIR)/tests/runtime/test_raster.py $(CURDIR)/tests/runtime/test_pose.py
 
 # The VS Code extension: its grammar tests, then mop.vsix (Node 20 and npm).
 vscode:

@@ -18,9 +18,12 @@ The model, exactly:
   unit normals of the polygons that use the vertex, zero for a point in none.
 
 A movie poses the scene once a frame, so `PoseModel` precomputes everything that
-does not change between frames when a body is loaded, and a frame is a fixed
-number of whole-array numpy operations: no Python loop over objects, points or
-polygons (only over tree depths and over axis slots, a handful of each).
+does not change between frames when a body is loaded — the tree in an order
+that puts fathers first, a Rodrigues basis per axis, the polygon table and the
+vertex → polygon incidences — and checks it once; a frame is then one call into
+C (csrc/pose.h, built by cffi into `mop.runtime._pose`) that does all the
+per-object, per-point and per-polygon work, writing straight into the new
+arrays of the `Pose`.
 """
 
 from __future__ import annotations
@@ -29,13 +32,35 @@ from dataclasses import dataclass
 
 import numpy as np
 
+try:
+    from ._pose import ffi, lib
+except ImportError as exc:  # pragma: no cover - only when the build failed
+    raise ImportError("the C pose mop.runtime._pose is not built; reinstall the project "
+                      "(`pip install -e .`), which compiles csrc/pose.c with cffi") from exc
+
+# The ABI this wrapper was written for; the module says which one it was built with.
+ABI_VERSION = 1
+if lib.mop_pose_abi_version() != ABI_VERSION or lib.MOP_POSE_ABI_VERSION != ABI_VERSION:
+    raise ImportError(f"mop.runtime._pose has ABI {lib.mop_pose_abi_version()}, this wrapper needs "
+                      f"{ABI_VERSION}: reinstall the project to rebuild it")
+
 # Three points closer to one line than this (relative to the lengths of the two
 # edges at p2) define no axis: the direction would be noise.
 COLLINEAR_TOLERANCE = 1e-9
 
 _DEGREE = np.pi / 180.0
-# Dividing a zero vector by this leaves it zero; any real length is far larger.
-_TINY = 1e-300
+_INT32_MAX = 2**31 - 1
+
+# What each refusal of mop_pose_check means; PoseModel's own checks come first,
+# so one of these is a bug in the tables built here, not in the caller's input.
+_CHECK_FAILURES = {
+    lib.MOP_POSE_ERR_ARGUMENT: "a missing table or a negative count",
+    lib.MOP_POSE_ERR_TREE: "a father that does not come before its child",
+    lib.MOP_POSE_ERR_AXES: "an axis table out of step",
+    lib.MOP_POSE_ERR_POINTS: "a point of no object",
+    lib.MOP_POSE_ERR_POLYGON: "a polygon table out of step",
+    lib.MOP_POSE_ERR_INCIDENCE: "a vertex incidence table out of step",
+}
 
 
 def axis_direction(p1, p2, p3) -> np.ndarray | None:
@@ -96,29 +121,33 @@ def _frozen(a: np.ndarray) -> np.ndarray:
 
 class PoseModel:
     """The static half of posing a scene: the tree, the axes and the polygon
-    topology, turned at load time into the index arrays and bases that let
-    `pose` work on whole arrays.
+    topology, turned at load time into the tables of `mop_pose_model`
+    (csrc/pose.h), checked once, so that `pose` is one C call.
 
-    Inside, objects are kept sorted by depth in the tree (stable, so load order
-    within a depth), which makes each depth level a contiguous slice whose
-    fathers all lie in earlier slices."""
+    Inside, objects are kept in slots sorted by depth in the tree (stable, so
+    load order within a depth): every father's slot comes before its children's,
+    which is the order in which C composes the world transforms.
+
+    Not thread-safe: the state is copied into buffers of the model for the call."""
 
     def __init__(self, *, rest_points, point_object, object_father, axis_object,
                  axis_origin, axis_direction, poly_vertices, poly_start, poly_object):
-        rest = np.asarray(rest_points, dtype=np.float64).reshape(-1, 3)
-        point_object = np.asarray(point_object, dtype=np.intp)
-        father = np.asarray(object_father, dtype=np.intp)
-        axis_object = np.asarray(axis_object, dtype=np.intp)
+        rest = np.ascontiguousarray(rest_points, dtype=np.float64).reshape(-1, 3)
+        point_object = np.asarray(point_object, dtype=np.intp).reshape(-1)
+        father = np.asarray(object_father, dtype=np.intp).reshape(-1)
+        axis_object = np.asarray(axis_object, dtype=np.intp).reshape(-1)
         origin = np.asarray(axis_origin, dtype=np.float64).reshape(-1, 3)
         direction = np.asarray(axis_direction, dtype=np.float64).reshape(-1, 3)
         self.n_objects = n_obj = len(father)
         self.n_points = n_pts = len(rest)
         self.n_axes = n_ax = len(axis_object)
 
-        self.poly_vertices = _frozen(np.asarray(poly_vertices, dtype=np.int32).copy())
-        self.poly_start = _frozen(np.asarray(poly_start, dtype=np.int32).copy())
-        self.poly_object = _frozen(np.asarray(poly_object, dtype=np.int32).copy())
+        self.poly_vertices = _frozen(np.asarray(poly_vertices, dtype=np.int32).reshape(-1).copy())
+        self.poly_start = _frozen(np.asarray(poly_start, dtype=np.int32).reshape(-1).copy())
+        self.poly_object = _frozen(np.asarray(poly_object, dtype=np.int32).reshape(-1).copy())
         self.n_polygons = n_poly = len(self.poly_object)
+        counts = _validate(rest, point_object, father, axis_object, origin, direction,
+                           self.poly_vertices, self.poly_start, self.poly_object)
 
         # -- the tree, by depth level
         depth = np.zeros(n_obj, dtype=np.intp)
@@ -129,18 +158,14 @@ class PoseModel:
                 if d > n_obj:
                     raise ValueError("the fathers of the objects form a cycle")
             depth[obj] = d
-        order = np.argsort(depth, kind="stable")      # internal slot -> object
-        slot = np.empty(n_obj, dtype=np.intp)          # object -> internal slot
+        order = np.argsort(depth, kind="stable")      # slot -> object
+        slot = np.empty(n_obj, dtype=np.intp)          # object -> slot
         slot[order] = np.arange(n_obj)
-        self._order = order
-        self._slot = slot
-        bounds = np.searchsorted(depth[order], np.arange(int(depth.max(initial=0)) + 2))
-        self._n_roots = int(bounds[1]) if n_obj else 0
-        self._levels = [(int(lo), int(hi), slot[father[order[lo:hi]]])
-                        for lo, hi in zip(bounds[1:-1], bounds[2:]) if hi > lo]
+        fathers = father[order]
+        slot_father = np.where(fathers >= 0, slot[np.maximum(fathers, 0)], -1)
 
-        # -- axes: each frame an axis transform is coef · basis, coef = (1, sin θ, 1 − cos θ),
-        # basis rows [I | 0], [K | −K p], [K² | −K² p] (Rodrigues about the line through p).
+        # -- axes: each frame an axis transform is B0 + sin θ·B1 + (1 − cos θ)·B2,
+        # rows [I | 0], [K | −K p], [K² | −K² p] (Rodrigues about the line through p).
         basis = np.zeros((n_ax, 3, 12))
         for a in range(n_ax):
             k = _cross_matrix(direction[a])
@@ -150,140 +175,111 @@ class PoseModel:
                 block[:, :3] = m
                 block[:, 3] = -(m @ origin[a]) if row else 0.0
                 basis[a, row] = block.ravel()
-        self._basis = basis
-        self._coef = np.zeros((n_ax, 3))
-        self._coef[:, 0] = 1.0
-        self._theta = np.zeros(n_ax)
-        # One spare identity after the axes stands in for "no axis" in the gathers.
-        self._axis = np.tile(np.eye(4), (n_ax + 1, 1, 1))
-        self._axis_top = self._axis.reshape(n_ax + 1, 16)[:n_ax, None, :12]
+        # Each object's axes in load order, the objects by slot: L = A1 · A2 · … · Ak.
+        by_slot = np.argsort(slot[axis_object], kind="stable")
+        axis_start = np.concatenate([[0], np.cumsum(np.bincount(slot[axis_object], minlength=n_obj))])
 
-        # -- local transforms: slot s holds every object's (s+1)-th axis, so
-        # L = A(first) · A(second) · … is one gather and then a matmul per further slot.
-        axes_of = [[] for _ in range(n_obj)]
-        for a, obj in enumerate(axis_object):
-            axes_of[obj].append(a)
-        self._first_axis = np.array([axes_of[o][0] if axes_of[o] else n_ax for o in order],
-                                    dtype=np.intp)
-        self._more_axes = []
-        for s in range(1, max((len(x) for x in axes_of), default=0)):
-            rows = [i for i, o in enumerate(order) if len(axes_of[o]) > s]
-            self._more_axes.append((np.array(rows, dtype=np.intp),
-                                    np.array([axes_of[order[i]][s] for i in rows], dtype=np.intp)))
-        self._local = np.zeros((n_obj, 4, 4))
-        self._world = np.zeros((n_obj, 4, 4))
-
-        # -- points: a gather of each point's world transform, then one einsum;
-        # or, for objects of many points, one product per object's block of
-        # points (each object's points are contiguous), which moves 16 times less.
-        self._rest_h = np.ascontiguousarray(np.c_[rest, np.ones(n_pts)])
-        self._point_slot = slot[point_object]
-        self._point_w = np.zeros((n_pts, 4, 4))
-        self._rest = np.ascontiguousarray(rest, dtype=np.float64).reshape(-1, 3)
-        self._blocks = None
-        if n_obj and n_pts > _BLOCK_POINTS * n_obj:
-            cuts = np.flatnonzero(np.diff(point_object)) + 1
-            starts = np.concatenate([[0], cuts]).tolist()
-            stops = np.concatenate([cuts, [n_pts]]).tolist()
-            self._blocks = [(int(slot[point_object[a]]), a, b) for a, b in zip(starts, stops)]
-
-        # -- polygon normals (Newell): every polygon's vertices padded to the longest
-        # with its first vertex, so that edge m runs from vertex m to vertex m+1
-        # and the padding adds zero-length edges only. Newell's normal is
-        # n_c = Σ (v_{c+1} − w_{c+1}) (v_{c+2} + w_{c+2}) over the edges v → w, so
-        # one gather fetches v and w with their components rotated by one and by
-        # two places, as four flat arrays on which the arithmetic runs contiguous.
-        counts = np.diff(self.poly_start.astype(np.intp))
-        width = int(counts.max(initial=0))
-        pad = np.empty((n_poly, width + 1), dtype=np.intp)
-        for p in range(n_poly):
-            loop = self.poly_vertices[self.poly_start[p]:self.poly_start[p + 1]]
-            pad[p, :] = loop[0]
-            pad[p, :len(loop)] = loop
-        comp = np.arange(3)
-        v, w = 3 * pad[:, :-1, None], 3 * pad[:, 1:, None]
-        self._newell_index = np.stack([v + (comp + 1) % 3, w + (comp + 1) % 3,
-                                       v + (comp + 2) % 3, w + (comp + 2) % 3]).reshape(4, -1)
-        self._newell = np.zeros(self._newell_index.shape)
-        self._newell_diff = np.zeros(self._newell_index.shape[1])
-        self._newell_sum = np.zeros(self._newell_index.shape[1])
-        # Summing over the edges of each polygon as one small matrix product.
-        self._edge_sum = np.tile(np.eye(3), (width, 1))
-        self._width = width
-
-        # -- vertex normals: one weighted bincount over the (vertex, polygon)
-        # incidences, each pair once even if a polygon lists a point twice.
+        # -- vertex normals gather, for each point, the polygons that use it: each
+        # (vertex, polygon) pair once even if a polygon lists a point twice, in
+        # increasing polygon order.
         pairs = np.unique(np.c_[self.poly_vertices.astype(np.intp),
                                 np.repeat(np.arange(n_poly, dtype=np.intp), counts)], axis=0)
-        self._incidence_weight = (3 * pairs[:, 1:2] + comp).ravel()
-        self._incidence_bin = (3 * pairs[:, 0:1] + comp).ravel()
+        vertex_start = np.concatenate([[0], np.cumsum(np.bincount(pairs[:, 0], minlength=n_pts))])
+
+        tables = {
+            "slot_object": _int32(order),
+            "slot_father": _int32(slot_father),
+            "slot_axis_start": _int32(axis_start),
+            "slot_axes": _int32(by_slot),
+            "axis_basis": _frozen(np.ascontiguousarray(basis)),
+            "rest": _frozen(rest.copy()),
+            "point_object": _int32(point_object),
+            "poly_start": self.poly_start,
+            "poly_vertices": self.poly_vertices,
+            "vertex_start": _int32(vertex_start),
+            "vertex_polys": _int32(pairs[:, 1]),
+        }
+        model = ffi.new("mop_pose_model *")
+        model.n_objects, model.n_axes, model.n_points = n_obj, n_ax, n_pts
+        model.n_polys, model.n_corners, model.n_incidences = n_poly, len(self.poly_vertices), len(pairs)
+        # The cdata of each buffer must outlive the model that points into it.
+        self._buffers = []
+        for name, array in tables.items():
+            cdata = ffi.from_buffer("int32_t[]" if array.dtype == np.int32 else "double[]", array)
+            self._buffers.append(cdata)
+            setattr(model, name, cdata)
+        status = lib.mop_pose_check(model)
+        if status != lib.MOP_POSE_OK:
+            raise RuntimeError(f"the pose tables are inconsistent: {_CHECK_FAILURES.get(status, status)}")
+        self._model = model
+        self._tables = tables
+
+        self._translations = np.zeros((n_obj, 3))
+        self._angles = np.zeros(n_ax)
+        frame = ffi.new("mop_pose_frame *")
+        self._buffers += [ffi.from_buffer("double[]", self._translations),
+                          ffi.from_buffer("double[]", self._angles)]
+        frame.translations, frame.angles = self._buffers[-2:]
+        self._frame = frame
 
     def pose(self, translations: np.ndarray, angles: np.ndarray) -> Pose:
         """Pose the scene: `translations` (n_objects, 3) in each father's frame,
         `angles` (n_axes,) in degrees, axes in load order."""
-        n_ax = self.n_axes
-        # Every axis transform at once: coef (n_ax, 1, 3) @ basis (n_ax, 3, 12).
-        np.multiply(angles, _DEGREE, out=self._theta)
-        np.sin(self._theta, out=self._coef[:, 1])
-        np.cos(self._theta, out=self._coef[:, 2])
-        np.subtract(1.0, self._coef[:, 2], out=self._coef[:, 2])
-        if n_ax:
-            np.matmul(self._coef[:, None, :], self._basis, out=self._axis_top)
-
-        local = self._local
-        self._axis.take(self._first_axis, axis=0, out=local, mode="clip")
-        for rows, axes in self._more_axes:
-            local[rows] = local[rows] @ self._axis[axes]
-        # T(d) · M only adds d to M's translation column.
-        local[:, :3, 3] += translations[self._order]
-
-        world = self._world
-        world[:self._n_roots] = local[:self._n_roots]
-        for lo, hi, fathers in self._levels:
-            np.matmul(world[fathers], local[lo:hi], out=world[lo:hi])
-
-        if self._blocks is None:
-            point_w = world.take(self._point_slot, axis=0, out=self._point_w, mode="clip")
-            points = np.einsum("nij,nj->ni", point_w[:, :3, :], self._rest_h)
-        else:
-            points = np.empty_like(self._rest)
-            for s, a, b in self._blocks:
-                np.matmul(self._rest[a:b], world[s, :3, :3].T, out=points[a:b])
-                points[a:b] += world[s, :3, 3]
-
-        poly_normals = self._polygon_normals(points)
-        normals = self._vertex_normals(poly_normals)
+        self._translations[...] = translations
+        self._angles[...] = angles
+        # New arrays every frame, since a Pose may be kept; C writes straight into them.
+        points = np.empty((self.n_points, 3))
+        normals = np.empty((self.n_points, 3))
+        world = np.empty((self.n_objects, 4, 4))
+        poly_normals = np.empty((self.n_polygons, 3))
+        frame = self._frame
+        # cffi keeps a buffer exported only while its cdata lives: hold them all
+        # until the call returns.
+        out = (ffi.from_buffer("double[]", world, require_writable=True),
+               ffi.from_buffer("double[]", points, require_writable=True),
+               ffi.from_buffer("double[]", poly_normals, require_writable=True),
+               ffi.from_buffer("double[]", normals, require_writable=True))
+        frame.world, frame.points, frame.poly_normals, frame.normals = out
+        lib.mop_pose(self._model, frame)
+        del out
         return Pose(
             points=_frozen(points),
             normals=_frozen(normals),
-            world=_frozen(world.take(self._slot, axis=0)),
+            world=_frozen(world),
             poly_normals=_frozen(poly_normals),
             poly_vertices=self.poly_vertices,
             poly_start=self.poly_start,
             poly_object=self.poly_object,
         )
 
-    def _polygon_normals(self, points: np.ndarray) -> np.ndarray:
-        # mode="clip" lets take write straight into `out` (the indices are valid by
-        # construction); the default mode buffers the whole result first.
-        g = points.reshape(-1).take(self._newell_index, out=self._newell, mode="clip")
-        diff = np.subtract(g[0], g[1], out=self._newell_diff)
-        np.add(g[2], g[3], out=self._newell_sum)
-        np.multiply(diff, self._newell_sum, out=diff)
-        n = diff.reshape(self.n_polygons, 3 * self._width) @ self._edge_sum
-        return _normalised(n)
 
-    def _vertex_normals(self, poly_normals: np.ndarray) -> np.ndarray:
-        weights = poly_normals.reshape(-1).take(self._incidence_weight)
-        sums = np.bincount(self._incidence_bin, weights=weights, minlength=3 * self.n_points)
-        return _normalised(sums.reshape(self.n_points, 3))
+def _int32(a: np.ndarray) -> np.ndarray:
+    return _frozen(np.ascontiguousarray(a, dtype=np.int32))
 
 
-_BLOCK_POINTS = 64  # points per object above which posing goes object by object
-
-
-def _normalised(v: np.ndarray) -> np.ndarray:
-    """Each row scaled to unit length; zero rows stay zero."""
-    length = np.sqrt(np.einsum("ij,ij->i", v, v))
-    np.maximum(length, _TINY, out=length)
-    return v / length[:, None]
+def _validate(rest, point_object, father, axis_object, origin, direction,
+              poly_vertices, poly_start, poly_object) -> np.ndarray:
+    """Raise ValueError unless the model's input is consistent: every length
+    matching, every index in range, every count within int32. Returns the
+    number of corners of each polygon."""
+    n_obj, n_pts, n_ax, n_poly = len(father), len(rest), len(axis_object), len(poly_object)
+    if max(n_obj, n_pts, n_ax, n_poly, len(poly_vertices)) > _INT32_MAX:
+        raise ValueError("the scene is too large to pose")
+    if len(point_object) != n_pts:
+        raise ValueError(f"there are {n_pts} points but {len(point_object)} point objects")
+    if len(origin) != n_ax or len(direction) != n_ax:
+        raise ValueError(f"there are {n_ax} axes but {len(origin)} origins and {len(direction)} directions")
+    if len(poly_start) != n_poly + 1:
+        raise ValueError(f"there are {n_poly} polygons but {len(poly_start)} polygon starts")
+    if not (np.all(point_object >= 0) and np.all(point_object < n_obj)):
+        raise ValueError("a point belongs to no object")
+    if not (np.all(father >= -1) and np.all(father < n_obj)):
+        raise ValueError("an object's father is not an object")
+    if not (np.all(axis_object >= 0) and np.all(axis_object < n_obj)):
+        raise ValueError("an axis belongs to no object")
+    counts = np.diff(poly_start.astype(np.intp))
+    if poly_start[0] != 0 or poly_start[-1] != len(poly_vertices) or np.any(counts < 0):
+        raise ValueError("poly_start must rise from 0 to the number of polygon corners")
+    if not (np.all(poly_vertices >= 0) and np.all(poly_vertices < n_pts)):
+        raise ValueError("a polygon corner is not a point")
+    return counts

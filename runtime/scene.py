@@ -8,8 +8,8 @@ caused it. Only a body with no problems joins the scene: a failed load leaves
 the scene exactly as it was.
 
 The scene keeps its state in numpy arrays (a translation per object, an angle
-per axis) and its static structure in a `PoseModel`, so that posing a frame is a
-few whole-array operations (`pose.py`). Lookups by name raise `MopError` with no
+per axis) and its static structure in a `PoseModel`, so that posing a frame is
+one call into C (`pose.py`). Lookups by name raise `MopError` with no
 span; the caller (the VM, the REPL) knows which instruction asked and attaches
 its span.
 """
@@ -814,8 +814,12 @@ class Scene:
         return owner.point_index[ref.number]
 
     def _build_model(self) -> PoseModel:
+        return PoseModel(**self._model_arrays())
+
+    def _model_arrays(self) -> dict:
+        """The static structure of the scene, as PoseModel's keyword arguments."""
         axes = [(o.index, a) for o in self.objects for a in o.axes]
-        return PoseModel(
+        return dict(
             rest_points=self._rest,
             point_object=np.repeat(np.arange(len(self.objects)), [o.count for o in self.objects]),
             object_father=[o.father.index if o.father else -1 for o in self.objects],

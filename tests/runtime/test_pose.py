@@ -1,11 +1,14 @@
 """The pose model of DESIGN §3: the flaps check, the tree carrying children and
 their borrowed vertices, named positions, MOVE in the father's frame, the order
-of several axes, normals, order-independence of the deltas, and the vectorised
-pose against a slow per-point reference on random bodies."""
+of several axes, normals, order-independence of the deltas, the pose against a
+slow per-point reference on random bodies, and the C pose against the same
+formulas in numpy (and against the numpy model it replaced) on a torus, the
+hand, deep trees and the odd polygons; then the C module and its check."""
 
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,10 +16,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from mop.runtime import pose as pose_module
 from mop.runtime.pose import PoseModel, axis_direction, axis_rotation
 from mop.runtime.scene import Scene
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+from handlike import handlike_body_text  # noqa: E402
+from numpy_pose import NumpyPoseModel  # noqa: E402
 
 
 def load(text: str, path: str = "t.body") -> Scene:
@@ -392,26 +399,293 @@ def test_vectorised_pose_matches_the_reference(seed):
             np.testing.assert_allclose(corners, [posed[k] for k in polygons[obj.name][i]], rtol=0, atol=1e-9)
 
 
-def test_objects_of_many_points_pose_block_by_block_alike():
-    """Objects of many points are posed one block at a time; the result is the
-    same as the per-point gather used for small objects."""
-    import sys
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
-    from handlike import handlike_body_text
-
+def test_objects_of_many_points_pose_as_the_numpy_model_did():
+    """A body whose objects have many points each (which the numpy model posed
+    one object's block at a time) poses as that model posed it."""
     scene = Scene()
     scene.load_body("big.body", handlike_body_text(points_per_ring=40, grid=(30, 20)))
-    model = scene._model
-    assert model._blocks is not None
     rng = np.random.default_rng(3)
     translations = rng.uniform(-2, 2, scene.translations.shape)
     angles = rng.uniform(-90, 90, scene.axis_angles.shape)
-    by_block = model.pose(translations, angles)
-    blocks, model._blocks = model._blocks, None
-    try:
-        by_point = model.pose(translations, angles)
-    finally:
-        model._blocks = blocks
-    assert np.allclose(by_block.points, by_point.points, atol=1e-12)
-    assert np.allclose(by_block.normals, by_point.normals, atol=1e-12)
+    assert_same_pose(scene._model.pose(translations, angles),
+                     NumpyPoseModel(**scene._model_arrays()).pose(translations, angles))
+
+
+# ---------------------------------------------------------------- the C pose against numpy
+
+def numpy_pose(rest, point_object, father, axis_object, origin, direction, poly_vertices, poly_start,
+               translations, angles):
+    """The formulas of the module docstring in plain numpy, one object and one
+    polygon at a time: L = T(d)·R1·…·Rk, W = W(father)·L, Newell's normal, and
+    each vertex the normalised sum over the distinct polygons that use it, with
+    `_normalised`'s rule that a zero vector stays zero (v / max(|v|, 1e-300))."""
+    rest, father = np.asarray(rest, dtype=float).reshape(-1, 3), list(father)
+    point_object, axis_object = np.asarray(point_object), np.asarray(axis_object)
+    local = []
+    for o in range(len(father)):
+        m = np.eye(4)
+        for a in np.flatnonzero(axis_object == o):
+            m = m @ axis_rotation(origin[a], direction[a], angles[a])
+        m[:3, 3] += translations[o]
+        local.append(m)
+    world = [None] * len(father)
+    for o in range(len(father)):
+        chain = [o]
+        while father[chain[-1]] >= 0:
+            chain.append(father[chain[-1]])
+        w = np.eye(4)
+        for up in reversed(chain):
+            w = w @ local[up]
+        world[o] = w
+    world = np.array(world).reshape(-1, 4, 4)
+    points = np.einsum("nij,nj->ni", world[point_object][:, :3], np.c_[rest, np.ones(len(rest))])
+
+    def unit(v):
+        return v / max(math.sqrt(v @ v), 1e-300)
+
+    poly_normals = np.zeros((len(poly_start) - 1, 3))
+    sums = np.zeros_like(points)
+    for p in range(len(poly_start) - 1):
+        loop = list(poly_vertices[poly_start[p]:poly_start[p + 1]])
+        v, w = points[loop], points[loop[1:] + loop[:1]]
+        n = np.sum([(v[:, 1] - w[:, 1]) * (v[:, 2] + w[:, 2]), (v[:, 2] - w[:, 2]) * (v[:, 0] + w[:, 0]),
+                    (v[:, 0] - w[:, 0]) * (v[:, 1] + w[:, 1])], axis=1)
+        poly_normals[p] = unit(n)
+        for i in set(loop):
+            sums[i] += poly_normals[p]
+    normals = np.array([unit(v) for v in sums]).reshape(-1, 3)
+    return world, points, poly_normals, normals
+
+
+def assert_same_pose(pose, expected, rtol=1e-12):
+    """Equal to rtol of each array's largest entry: the sums run in another order."""
+    if not isinstance(expected, tuple):
+        expected = expected.world, expected.points, expected.poly_normals, expected.normals
+    for name, want in zip(("world", "points", "poly_normals", "normals"), expected):
+        got = getattr(pose, name)
+        assert got.shape == np.shape(want), name
+        scale = max(float(np.abs(want).max(initial=0.0)), 1.0)
+        np.testing.assert_allclose(got, want, rtol=rtol, atol=rtol * scale, err_msg=name)
+
+
+def model_and_reference(arrays, translations, angles):
+    model = PoseModel(**arrays)
+    args = [arrays[k] for k in ("rest_points", "point_object", "object_father", "axis_object",
+                                "axis_origin", "axis_direction", "poly_vertices", "poly_start")]
+    return model.pose(translations, angles), numpy_pose(*args, translations, angles)
+
+
+def torus_arrays(rings=48, sides=32):
+    """One object, a torus of rings × sides × 2 triangles, turning about the z
+    axis; a second object hangs from it by an axis of its own and shares the
+    torus's first ring in a fan of quadrilaterals."""
+    u = 2 * np.pi * np.arange(rings)[:, None] / rings
+    v = 2 * np.pi * np.arange(sides)[None, :] / sides
+    r = 3 + np.cos(v)
+    torus = np.stack([r * np.cos(u), r * np.sin(u), np.sin(v) + 0 * u], axis=-1).reshape(-1, 3)
+    i, j = np.meshgrid(np.arange(rings), np.arange(sides), indexing="ij")
+    a, b = i * sides + j, (i + 1) % rings * sides + j
+    c, d = (i + 1) % rings * sides + (j + 1) % sides, i * sides + (j + 1) % sides
+    triangles = np.stack([np.c_[a.ravel(), b.ravel(), c.ravel()], np.c_[a.ravel(), c.ravel(), d.ravel()]],
+                         axis=1).reshape(-1, 3)
+    n = len(torus)
+    handle = torus[:sides] * [1.2, 1.2, 1.0] + [0.0, 0.0, 2.0]
+    quads = [[j, (j + 1) % sides, n + (j + 1) % sides, n + j] for j in range(sides)]
+    loops = [list(t) for t in triangles] + quads
+    return dict(
+        rest_points=np.r_[torus, handle],
+        point_object=[0] * n + [1] * sides,
+        object_father=[-1, 0],
+        axis_object=[0, 1],
+        axis_origin=np.array([[0.0, 0, 0], [4.0, 0, 1]]),
+        axis_direction=np.array([[0.0, 0, 1], [0.0, 1, 0]]),
+        poly_vertices=np.concatenate(loops),
+        poly_start=np.r_[0, np.cumsum([len(x) for x in loops])],
+        poly_object=[0] * len(triangles) + [1] * sides,
+    )
+
+
+def test_the_c_pose_of_a_torus_is_the_numpy_pose():
+    arrays = torus_arrays()
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        translations, angles = rng.uniform(-2, 2, (2, 3)), rng.uniform(-360, 360, 2)
+        pose, expected = model_and_reference(arrays, translations, angles)
+        assert_same_pose(pose, expected)
+        assert_same_pose(pose, NumpyPoseModel(**arrays).pose(translations, angles))
+
+
+def test_the_c_pose_of_the_hand_is_the_numpy_pose():
+    scene = Scene()
+    scene.load_body("hand.body", handlike_body_text())
+    arrays = scene._model_arrays()
+    rng = np.random.default_rng(11)
+    for _ in range(3):
+        scene.translations[:] = rng.uniform(-1, 1, scene.translations.shape)
+        scene.axis_angles[:] = rng.uniform(-120, 120, scene.axis_angles.shape)
+        pose = scene.pose()
+        _, expected = model_and_reference(arrays, scene.translations, scene.axis_angles)
+        assert_same_pose(pose, expected)
+        assert_same_pose(pose, NumpyPoseModel(**arrays).pose(scene.translations, scene.axis_angles))
+
+
+def small_arrays(points, loops, **extra):
+    """One object with these rest points and polygons, and no axes."""
+    return dict(rest_points=np.array(points, dtype=float), point_object=[0] * len(points),
+                object_father=[-1], axis_object=[], axis_origin=np.zeros((0, 3)),
+                axis_direction=np.zeros((0, 3)), poly_vertices=np.concatenate(loops).astype(int),
+                poly_start=np.r_[0, np.cumsum([len(x) for x in loops])], poly_object=[0] * len(loops),
+                **extra)
+
+
+def test_a_polygon_that_lists_a_point_twice_counts_once_at_that_vertex():
+    # Polygon 0 goes round the unit square through point 1 twice (a spike out to
+    # point 4 and back); polygon 1 is a triangle standing up from the square's edge.
+    arrays = small_arrays([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [0.5, 0, 1]],
+                          [[0, 1, 4, 1, 2, 3], [0, 5, 1]])
+    pose, expected = model_and_reference(arrays, np.zeros((1, 3)), np.zeros(0))
+    assert_same_pose(pose, expected)
+    np.testing.assert_allclose(pose.poly_normals, [[0, 0, 1], [0, 1, 0]], atol=1e-15)
+    half = math.sqrt(0.5)
+    # Counted twice, point 1's normal would lean toward the square's: (0, 1, 2)/√5.
+    np.testing.assert_allclose(pose.normals[1], [0, half, half], atol=1e-15)
+    np.testing.assert_allclose(pose.normals[4], [0, 0, 1], atol=1e-15)
+
+
+def test_degenerate_polygons_and_points_in_no_polygon_have_zero_normals():
+    # Polygon 1 is three points on one line; polygon 2 a point listed three times;
+    # point 6 is in no polygon. Point 0 is in the good square and in polygon 1.
+    arrays = small_arrays([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [3, 0, 0], [5, 5, 5],
+                           [7, 7, 7]], [[0, 1, 2, 3], [0, 4, 5], [7, 7, 7]])
+    pose, expected = model_and_reference(arrays, np.zeros((1, 3)), np.zeros(0))
+    assert_same_pose(pose, expected)
+    assert pose.poly_normals[1:].tolist() == [[0.0, 0.0, 0.0]] * 2
+    assert pose.normals[[4, 5, 6, 7]].tolist() == [[0.0, 0.0, 0.0]] * 4
+    np.testing.assert_allclose(pose.normals[0], [0, 0, 1], atol=1e-15)
+
+
+def test_a_polygon_too_small_for_its_length_keeps_the_tiny_rule():
+    # Newell's normal of a triangle 1e-160 across is about 1e-320: its squared
+    # length underflows to zero, so it is divided by 1e-300 and stays far from
+    # unit length, exactly as numpy's `_normalised` left it.
+    arrays = small_arrays([[0, 0, 0], [1e-160, 0, 0], [0, 1e-160, 0]], [[0, 1, 2]])
+    pose, expected = model_and_reference(arrays, np.zeros((1, 3)), np.zeros(0))
+    np.testing.assert_allclose(pose.poly_normals, expected[2], rtol=1e-6)
+    assert 0 < pose.poly_normals[0, 2] < 1e-15
+
+
+def test_an_object_with_several_axes_composes_them_in_order():
+    rng = np.random.default_rng(5)
+    points = rng.uniform(-1, 1, (12, 3))
+    directions = rng.normal(size=(4, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    # The axes of object 1 are listed between and after object 0's.
+    arrays = dict(rest_points=points, point_object=[0] * 6 + [1] * 6, object_father=[-1, 0],
+                  axis_object=[0, 1, 0, 1], axis_origin=rng.uniform(-1, 1, (4, 3)),
+                  axis_direction=directions, poly_vertices=[0, 1, 2, 3, 6, 7, 8, 0, 9, 10, 11],
+                  poly_start=[0, 4, 8, 11], poly_object=[0, 1, 1])
+    for _ in range(4):
+        translations, angles = rng.uniform(-2, 2, (2, 3)), rng.uniform(-180, 180, 4)
+        pose, expected = model_and_reference(arrays, translations, angles)
+        assert_same_pose(pose, expected)
+        r = [axis_rotation(arrays["axis_origin"][a], directions[a], angles[a]) for a in range(4)]
+        local0, local1 = r[0] @ r[2], r[1] @ r[3]
+        local0[:3, 3] += translations[0]
+        local1[:3, 3] += translations[1]
+        np.testing.assert_allclose(pose.world[1], local0 @ local1, atol=1e-12)
+
+
+@pytest.mark.parametrize("shape", ["chain", "branches"])
+def test_deep_trees_pose_from_the_root_down(shape):
+    """200 objects in a tree up to 200 levels deep, numbered so that many a child
+    comes before its father: C still composes every father first."""
+    rng = np.random.default_rng(9)
+    n = 200
+    numbering = rng.permutation(n)          # tree position -> object number
+    father = np.full(n, -1)
+    for k in range(1, n):
+        up = k - 1 if shape == "chain" else int(rng.integers(max(0, k - 3), k))
+        father[numbering[k]] = numbering[up]
+    points = rng.uniform(-1, 1, (3 * n, 3))
+    loops = [[3 * o, 3 * o + 1, 3 * o + 2] for o in range(n)]
+    loops += [[3 * o, 3 * father[o] + 1, 3 * o + 2, 3 * father[o]] for o in range(n) if father[o] >= 0]
+    arrays = dict(rest_points=points, point_object=np.repeat(np.arange(n), 3), object_father=father,
+                  axis_object=np.arange(n), axis_origin=points[::3],
+                  axis_direction=np.tile([0.0, 0.6, 0.8], (n, 1)), poly_vertices=np.concatenate(loops),
+                  poly_start=np.r_[0, np.cumsum([len(x) for x in loops])], poly_object=[0] * len(loops))
+    # Small angles, so that 200 levels of turns keep the points within a few units.
+    translations, angles = rng.uniform(-0.01, 0.01, (n, 3)), rng.uniform(-3, 3, n)
+    pose, expected = model_and_reference(arrays, translations, angles)
+    assert_same_pose(pose, expected, rtol=1e-10)
+
+
+def test_a_kept_pose_does_not_change_when_the_scene_moves_on(flaps):
+    first = flaps.pose()
+    kept = first.points.copy(), first.normals.copy(), first.world.copy(), first.poly_normals.copy()
+    flaps.rotate("FLAP2", 1, 45)
+    second = flaps.pose()
+    assert second is not first and not np.array_equal(second.points, kept[0])
+    for array, copy in zip((first.points, first.normals, first.world, first.poly_normals), kept):
+        np.testing.assert_array_equal(array, copy)
+
+
+@pytest.mark.parametrize("change, message", [
+    (dict(point_object=[0, 0, 1]), "no object"),
+    (dict(poly_vertices=[0, 1, 3]), "not a point"),
+    (dict(poly_start=[0, 2]), "rise from 0"),
+    (dict(poly_start=[0, 3, 2], poly_object=[0, 0]), "rise from 0"),
+    (dict(object_father=[1]), "not an object"),
+    (dict(object_father=[-2]), "not an object"),
+    (dict(axis_object=[1], axis_origin=np.zeros((1, 3)), axis_direction=[[0.0, 0, 1]]), "no object"),
+    (dict(axis_object=[0]), "origins"),
+])
+def test_pose_model_refuses_inconsistent_input(change, message):
+    arrays = small_arrays([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
+    arrays.update(change)
+    with pytest.raises(ValueError, match=message):
+        PoseModel(**arrays)
+
+
+# ---------------------------------------------------------------- the C module itself
+
+def test_the_c_module_is_built_with_the_abi_of_its_wrapper():
+    from mop.runtime import _pose
+
+    assert _pose.lib.mop_pose_abi_version() == _pose.lib.MOP_POSE_ABI_VERSION == pose_module.ABI_VERSION
+
+
+def test_mop_pose_check_refuses_every_broken_table():
+    """The C check on its own, table by table: what it must refuse for
+    mop_pose() to stay inside its buffers."""
+    ffi, lib = pose_module.ffi, pose_module.lib
+    good = dict(slot_object=[1, 0], slot_father=[-1, 0], slot_axis_start=[0, 1, 1], slot_axes=[0],
+                axis_basis=[0.0] * 36, rest=[0.0] * 9, point_object=[0, 1, 1], poly_start=[0, 3],
+                poly_vertices=[0, 1, 2], vertex_start=[0, 1, 2, 3], vertex_polys=[0, 0, 0])
+    counts = dict(n_objects=2, n_axes=1, n_points=3, n_polys=1, n_corners=3, n_incidences=3)
+
+    def check(**change):
+        tables = {**good, **{k: v for k, v in change.items() if k in good}}
+        model = ffi.new("mop_pose_model *")
+        keep = []
+        for name, values in tables.items():
+            array = np.array(values, dtype=np.float64 if name in ("axis_basis", "rest") else np.int32)
+            keep.append(ffi.from_buffer("double[]" if array.dtype == np.float64 else "int32_t[]", array))
+            setattr(model, name, keep[-1])
+        for name, value in {**counts, **{k: v for k, v in change.items() if k in counts}}.items():
+            setattr(model, name, value)
+        return lib.mop_pose_check(model)
+
+    assert check() == lib.MOP_POSE_OK
+    assert lib.mop_pose_check(ffi.NULL) == lib.MOP_POSE_ERR_ARGUMENT
+    assert check(n_points=-1) == lib.MOP_POSE_ERR_ARGUMENT
+    assert check(slot_object=[2, 0]) == lib.MOP_POSE_ERR_TREE
+    assert check(slot_father=[-1, 1]) == lib.MOP_POSE_ERR_TREE
+    assert check(slot_father=[0, 0]) == lib.MOP_POSE_ERR_TREE
+    assert check(slot_axis_start=[0, 1, 0]) == lib.MOP_POSE_ERR_AXES
+    assert check(slot_axis_start=[1, 1, 1]) == lib.MOP_POSE_ERR_AXES
+    assert check(slot_axes=[1]) == lib.MOP_POSE_ERR_AXES
+    assert check(point_object=[0, 2, 1]) == lib.MOP_POSE_ERR_POINTS
+    assert check(poly_start=[0, 2]) == lib.MOP_POSE_ERR_POLYGON
+    assert check(poly_vertices=[0, 3, 2]) == lib.MOP_POSE_ERR_POLYGON
+    assert check(vertex_start=[0, 2, 1, 3]) == lib.MOP_POSE_ERR_INCIDENCE
+    assert check(vertex_polys=[0, -1, 0]) == lib.MOP_POSE_ERR_INCIDENCE

@@ -143,8 +143,18 @@ typedef struct {
     int32_t poly, closed;        /* closed: the right crossing came */
 } span_t;
 
+/* A closed surface's sums for the frame (see find_back_faces). */
+typedef struct {
+    double zref;            /* the depth of its first corner: volumes are summed relative to it */
+    double volume, scale;   /* six times its signed volume in screen space, and Σ|terms| */
+    uint32_t codes;         /* the outcodes of its corners, OR-ed */
+    int32_t seen;
+} solid_t;
+
 typedef struct {
     vertex_t *vertex;       /* n_points */
+    solid_t *solid;         /* n_solids */
+    uint8_t *back;          /* n_polys: nonzero for a back face to drop (find_back_faces) */
     edge_t *edge;           /* edge_cap */
     active_edge_t *ael;     /* edge_cap each: the active edge list, its merge target, */
     active_edge_t *ael_next;
@@ -203,14 +213,16 @@ static int reserve(size_t *offset, size_t count, size_t elem, size_t *at)
 /* Lays the workspace out from `base` (NULL: only measure); returns the bytes
  * needed, or 0 when a count is negative or the total overflows. */
 static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_t n_corners,
-                      int32_t n_polys, int32_t max_poly_corners, int32_t width, int32_t height)
+                      int32_t n_polys, int32_t max_poly_corners, int32_t n_solids, int32_t width,
+                      int32_t height)
 {
-    if (n_points < 0 || n_corners < 0 || n_polys < 0 || max_poly_corners < 0 || width < 0 || height < 0)
+    if (n_points < 0 || n_corners < 0 || n_polys < 0 || max_poly_corners < 0 || n_solids < 0 || width < 0 ||
+        height < 0)
         return 0;
     size_t edge_cap = (size_t)CLIP_GROWTH * (size_t)n_corners + (size_t)CLIP_SLACK * (size_t)n_polys;
     size_t span_cap = edge_cap; /* a span opens at a crossing at most */
     size_t ring_cap = (size_t)CLIP_GROWTH * (size_t)max_poly_corners + CLIP_SLACK;
-    size_t off = 0, at[22];
+    size_t off = 0, at[24];
     if (!reserve(&off, (size_t)n_points, sizeof(vertex_t), &at[0])) return 0;
     if (!reserve(&off, edge_cap, sizeof(edge_t), &at[1])) return 0;
     if (!reserve(&off, edge_cap, sizeof(active_edge_t), &at[2])) return 0;
@@ -234,6 +246,8 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
     if (!reserve(&off, (size_t)n_polys, sizeof(span_t), &at[20])) return 0;
     if (span_cap > SIZE_MAX - (size_t)n_polys) return 0;
     if (!reserve(&off, span_cap + (size_t)n_polys, sizeof(span_t), &at[21])) return 0;
+    if (!reserve(&off, (size_t)n_solids, sizeof(solid_t), &at[22])) return 0;
+    if (!reserve(&off, (size_t)n_polys, 1, &at[23])) return 0;
     if (off > SIZE_MAX - ALIGN) return 0;
     if (base != NULL) {
         /* The offsets are aligned relative to b, the first aligned byte of base;
@@ -261,6 +275,8 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
         L->mfresh = (mono_active_t *)(b + at[19]);
         L->mspan = (span_t *)(b + at[20]);
         L->aspan = (span_t *)(b + at[21]);
+        L->solid = (solid_t *)(b + at[22]);
+        L->back = (uint8_t *)(b + at[23]);
         L->edge_cap = edge_cap;
         L->ring_cap = ring_cap;
     }
@@ -270,9 +286,9 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
 int32_t mop_abi_version(void) { return MOP_RASTER_ABI_VERSION; }
 
 size_t mop_workspace_size(int32_t n_points, int32_t n_corners, int32_t n_polys,
-                          int32_t max_poly_corners, int32_t width, int32_t height)
+                          int32_t max_poly_corners, int32_t n_solids, int32_t width, int32_t height)
 {
-    return lay_out(NULL, NULL, n_points, n_corners, n_polys, max_poly_corners, width, height);
+    return lay_out(NULL, NULL, n_points, n_corners, n_polys, max_poly_corners, n_solids, width, height);
 }
 
 const char *mop_status_text(int status)
@@ -285,6 +301,7 @@ const char *mop_status_text(int status)
     case MOP_ERR_POLYGON: return "the polygon offsets do not start at 0, rise, and end at the corner count";
     case MOP_ERR_INDEX: return "a polygon refers to a point that does not exist";
     case MOP_ERR_WORKSPACE: return "the workspace is smaller than mop_workspace_size() asks for";
+    case MOP_ERR_SOLID: return "a polygon names a closed surface that does not exist";
     default: return "unknown status";
     }
 }
@@ -543,6 +560,86 @@ static int monotone_points(const vertex_t *vertex, const int32_t *index, int n)
 #undef POINT_Y
 }
 
+/* ---------------------------------------------------------------- back faces */
+
+/* Marks in L->back the back faces of the closed surfaces that may be dropped.
+ *
+ * Why it is exact: a closed surface that does not pass through itself, seen
+ * from outside, is crossed by every line of sight first where the line
+ * enters it, on a face turned toward the eye; its back faces always lie
+ * behind one of its front faces, so they never show.  Rendering works in
+ * screen space (x, y and NDC depth), where the lines of sight are parallel
+ * to the depth axis, every face keeps its straight edges, and the surface is
+ * still closed.  So the test is done there, for a surface only when all of
+ * its corners project (none behind the near plane, which would cut it open
+ * and let the eye look inside; none dropped as non-finite; none so far out
+ * that the guard band clips it).  Which way round "outward" is comes from the
+ * sign of the surface's volume, summed over fan triangles of its faces in the
+ * same coordinates, so a body listed inside-out is handled too; a volume too
+ * small to trust (a flat or two-sided sheet) drops nothing.  A face is
+ * dropped only when its projection is convex and winds once the back way
+ * round (every turn at a corner has that sign, or is straight; a triangle or
+ * quad then winds once, a longer ring must also be y-monotone), so every
+ * point of it faces away; anything else is drawn. */
+static void find_back_faces(const mop_mesh *mesh, const layout_t *L)
+{
+    const vertex_t *vertex = L->vertex;
+    solid_t *solid = L->solid;
+    uint8_t *back = L->back;
+    for (int32_t q = 0; q < mesh->n_solids; ++q) {
+        solid[q].zref = solid[q].volume = solid[q].scale = 0.0;
+        solid[q].codes = 0;
+        solid[q].seen = 0;
+    }
+    for (int32_t p = 0; p < mesh->n_polys; ++p) {
+        back[p] = 0;
+        int32_t q = mesh->poly_solid[p];
+        if (q < 0) continue;
+        solid_t *d = &solid[q];
+        int32_t s = mesh->poly_start[p], e = mesh->poly_start[p + 1];
+        int n = (int)(e - s);
+        const int32_t *index = mesh->poly_vertices + s;
+        uint32_t codes = 0;
+        for (int k = 0; k < n; ++k) codes |= vertex[index[k]].code;
+        d->codes |= codes | (n < 3 ? BAD : 0);
+        if (d->codes & (OUT_NEAR | NEEDS_GUARD | BAD)) continue;   /* it will draw every face */
+        const vertex_t *o = &vertex[index[0]];
+        if (!d->seen) {
+            d->zref = o->sz;
+            d->seen = 1;
+        }
+        double volume = 0.0;
+        for (int k = 1; k + 1 < n; ++k) {
+            const vertex_t *b = &vertex[index[k]], *c = &vertex[index[k + 1]];
+            double twice_area = (b->sx - o->sx) * (c->sy - o->sy) - (c->sx - o->sx) * (b->sy - o->sy);
+            volume += twice_area * ((o->sz - d->zref) + (b->sz - d->zref) + (c->sz - d->zref));
+        }
+        d->volume += volume;
+        d->scale += fabs(volume);
+        int left = 0, right = 0;
+        for (int k = 0; k < n; ++k) {
+            const vertex_t *a = &vertex[index[k > 0 ? k - 1 : n - 1]], *b = &vertex[index[k]],
+                           *c = &vertex[index[k + 1 < n ? k + 1 : 0]];
+            double turn = (b->sx - a->sx) * (c->sy - b->sy) - (b->sy - a->sy) * (c->sx - b->sx);
+            left |= turn > 0.0;
+            right |= turn < 0.0;
+        }
+        back[p] = (uint8_t)(left == right ? 0 : left ? 1 : 2);
+        if (back[p] && n > 4 && !monotone_points(vertex, index, n)) back[p] = 0;
+    }
+    for (int32_t p = 0; p < mesh->n_polys; ++p) {
+        int32_t q = mesh->poly_solid[p];
+        if (q < 0 || !back[p]) continue;
+        const solid_t *d = &solid[q];
+        /* V > 0: outward by the right-hand rule in (x, y, depth), so a face
+         * whose outward normal points away from the eye (toward larger depth)
+         * turns left (positive) on the screen; V < 0: the other way. */
+        int drop = !(d->codes & (OUT_NEAR | NEEDS_GUARD | BAD)) && isfinite(d->volume) &&
+                   fabs(d->volume) > 1e-9 * d->scale && back[p] == (d->volume > 0.0 ? 1 : 2);
+        back[p] = (uint8_t)drop;
+    }
+}
+
 /* A monotone ring (after clipping) as one record and its two chains.
  * unclipped: the corners' rows are their points' rows, which give each
  * edge's rows without a ceil (as in the counting pass). */
@@ -643,7 +740,7 @@ static int build_edges(const mop_mesh *mesh, const mop_view *view, const layout_
             all &= code;
             any |= code;
         }
-        if ((all & OUTSIDE) || (any & BAD)) continue;
+        if ((all & OUTSIDE) || (any & BAD) || L->back[p]) continue;
         if (T->counting && !(any & (OUT_NEAR | NEEDS_GUARD))) {
             /* Unclipped: its edges join the corners' screen positions, and
              * ceil is monotonic, so an edge's rows run from the smaller of
@@ -1435,6 +1532,10 @@ static int check_mesh(const mop_mesh *mesh, int shading, int32_t *max_corners)
     }
     for (int32_t k = 0; k < mesh->n_corners; ++k)
         if ((uint32_t)mesh->poly_vertices[k] >= (uint32_t)mesh->n_points) return MOP_ERR_INDEX;
+    if (mesh->n_solids < 0 || (mesh->n_solids > 0 && mesh->poly_solid == NULL)) return MOP_ERR_ARGUMENT;
+    if (mesh->poly_solid != NULL)
+        for (int32_t p = 0; p < mesh->n_polys; ++p)
+            if (mesh->poly_solid[p] < -1 || mesh->poly_solid[p] >= mesh->n_solids) return MOP_ERR_SOLID;
     *max_corners = most;
     return MOP_OK;
 }
@@ -1456,10 +1557,10 @@ int mop_render(mop_canvas canvas, const mop_mesh *mesh, const mop_view *view, mo
     if (status != MOP_OK) return status;
     layout_t L;
     size_t need = lay_out(NULL, NULL, mesh->n_points, mesh->n_corners, mesh->n_polys, max_corners,
-                          canvas.width, canvas.height);
+                          mesh->n_solids, canvas.width, canvas.height);
     if (need == 0 || workspace.size < need) return MOP_ERR_WORKSPACE;
     lay_out(&L, (unsigned char *)workspace.base, mesh->n_points, mesh->n_corners, mesh->n_polys, max_corners,
-            canvas.width, canvas.height);
+            mesh->n_solids, canvas.width, canvas.height);
 
     target_t t = {canvas.rgb, canvas.ids, canvas.width, canvas.height, canvas.stride,
                   {to_byte(view->background[0]), to_byte(view->background[1]), to_byte(view->background[2])},
@@ -1473,7 +1574,11 @@ int mop_render(mop_canvas canvas, const mop_mesh *mesh, const mop_view *view, mo
         draw_wire(&t, mesh, L.vertex);
         return MOP_OK;
     }
-    edge_table_t T = {L.edge, L.bucket, L.fill, 0, L.edge_cap, canvas.height, 1,
+    if (mesh->poly_solid != NULL)
+        find_back_faces(mesh, &L);
+    else
+        memset(L.back, 0, (size_t)mesh->n_polys);
+        edge_table_t T = {L.edge, L.bucket, L.fill, 0, L.edge_cap, canvas.height, 1,
                       L.mono, L.mono_bucket, L.mono_fill, 0, 0, 0};
     memset(L.bucket, 0, ((size_t)canvas.height + 2) * sizeof *L.bucket);
     memset(L.mono_bucket, 0, ((size_t)canvas.height + 2) * sizeof *L.mono_bucket);

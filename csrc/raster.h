@@ -43,7 +43,7 @@
  *   The caller owns every buffer: C allocates nothing.
  *
  *       size_t need = mop_workspace_size(n_points, n_corners, n_polys,
- *                                        max_poly_corners, width, height);
+ *                                        max_poly_corners, n_solids, width, height);
  *       mop_workspace ws = { malloc(need), need };
  *       mop_canvas canvas = { rgb, ids_or_NULL, width, height, width,
  *                             rgb_bytes, ids_count };
@@ -67,7 +67,7 @@
 
 /* Bumped whenever a struct or a signature below changes; runtime/raster.py
  * refuses to run against a module built from another version. */
-#define MOP_RASTER_ABI_VERSION 1
+#define MOP_RASTER_ABI_VERSION 2
 
 /* The largest width or height accepted. */
 #define MOP_MAX_SIZE 16384
@@ -79,7 +79,8 @@ enum mop_status {
     MOP_ERR_BUFFER = 3,     /* the rgb or id buffer is smaller than height × stride */
     MOP_ERR_POLYGON = 4,    /* poly_start is not 0, non-decreasing, ending at n_corners */
     MOP_ERR_INDEX = 5,      /* a polygon names a point outside 0..n_points−1 */
-    MOP_ERR_WORKSPACE = 6   /* the workspace is smaller than mop_workspace_size() */
+    MOP_ERR_WORKSPACE = 6,  /* the workspace is smaller than mop_workspace_size() */
+    MOP_ERR_SOLID = 7       /* poly_solid names a surface outside −1..n_solids−1 */
 };
 
 enum mop_shading { MOP_SMOOTH = 0, MOP_FLAT = 1, MOP_WIRE = 2 };
@@ -96,7 +97,17 @@ typedef struct mop_canvas {
 } mop_canvas;
 
 /* The posed scene, in world coordinates.  Polygon p's corners are the points
- * poly_vertices[poly_start[p]] .. poly_vertices[poly_start[p+1] − 1]. */
+ * poly_vertices[poly_start[p]] .. poly_vertices[poly_start[p+1] − 1].
+ *
+ * poly_solid (optional) names, for each polygon, the closed surface it belongs
+ * to (0..n_solids−1), or −1.  A closed surface is a set of polygons, each
+ * with three or more distinct corners, in which every edge a→b of one
+ * polygon is the edge b→a of exactly one other: closed and consistently
+ * oriented (either way round).  Its back faces are never seen, so they are
+ * not scanned (raster.c, find_back_faces) whenever the whole surface is in
+ * front of the near plane; the picture is the same as with every face drawn,
+ * as long as the surface does not pass through itself.  runtime/solids.py
+ * finds them; a wrong table gives a wrong picture, never a crash. */
 typedef struct mop_mesh {
     const double *points;         /* n_points × 3 */
     const double *normals;        /* n_points × 3 vertex normals; may be NULL unless MOP_SMOOTH */
@@ -104,6 +115,8 @@ typedef struct mop_mesh {
     const int32_t *poly_start;    /* n_polys + 1 offsets into poly_vertices */
     const double *poly_colors;    /* n_polys × 3, r g b */
     int32_t n_points, n_corners, n_polys;
+    const int32_t *poly_solid;    /* n_polys entries in −1..n_solids−1; may be NULL */
+    int32_t n_solids;
 } mop_mesh;
 
 /* How the frame is seen and lit. */
@@ -125,10 +138,10 @@ typedef struct mop_workspace {
 int32_t mop_abi_version(void);
 
 /* Bytes of workspace mop_render() needs for a scene of these counts
- * (max_poly_corners: the most corners of any one polygon); 0 when a count
- * is negative or the size does not fit in a size_t. */
+ * (max_poly_corners: the most corners of any one polygon; n_solids: the
+ * mesh's); 0 when a count is negative or the size does not fit in a size_t. */
 size_t mop_workspace_size(int32_t n_points, int32_t n_corners, int32_t n_polys,
-                          int32_t max_poly_corners, int32_t width, int32_t height);
+                          int32_t max_poly_corners, int32_t n_solids, int32_t width, int32_t height);
 
 /* Render one frame; returns MOP_OK or an enum mop_status code.  On an error
  * nothing has been written to the canvas. */

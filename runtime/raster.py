@@ -17,6 +17,7 @@ import numpy as np
 
 from .camera import Camera
 from .errors import MopError
+from .solids import closed_surfaces
 
 try:
     from ._raster import ffi, lib
@@ -25,7 +26,7 @@ except ImportError as exc:  # pragma: no cover - only when the build failed
                       "(`pip install -e .`), which compiles csrc/raster.c with cffi") from exc
 
 # The ABI this wrapper was written for; the module says which one it was built with.
-ABI_VERSION = 1
+ABI_VERSION = 2
 if lib.mop_abi_version() != ABI_VERSION or lib.MOP_RASTER_ABI_VERSION != ABI_VERSION:
     raise ImportError(f"mop.runtime._raster has ABI {lib.mop_abi_version()}, this wrapper needs "
                       f"{ABI_VERSION}: reinstall the project to rebuild it")
@@ -49,11 +50,13 @@ class Renderer:
         self._camera: Camera | None = None
         self._clip_from_world: list[float] = []
         self._headlight: list[float] = []
+        # The closed surfaces of the last polygon table seen: (verts, starts, n_points, poly_solid, n_solids).
+        self._solids: tuple | None = None
 
     def render(self, points, normals, poly_vertices, poly_start, poly_colors, camera: Camera, *,
                light: Sequence[float] | None = None, ambient: float = 0.2, intensity: float = 0.8,
                background: Sequence[float] = (0.0, 0.0, 0.0), shading: str = "SMOOTH",
-               ids: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+               ids: bool = False, cull: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
         """One frame: an (H, W, 3) uint8 RGB image, row 0 at the top, and when
         `ids` is true an (H, W) int32 array of the polygon visible at each
         pixel (−1: background; in WIRE, the polygon whose edge was drawn last).
@@ -64,7 +67,10 @@ class Renderer:
         poly_start: (P + 1,) offsets into poly_vertices, from 0 to its length;
         poly_colors: (P, 3) r g b. light: the direction toward the light, or
         None for a headlight from the centre of interest toward the eye.
-        background: r g b in 0..1 (clamped). Both returned arrays are new."""
+        background: r g b in 0..1 (clamped). cull: leave out the back faces of
+        closed surfaces (runtime/solids.py), which never show; the picture is
+        the same either way unless a surface passes through itself. Both
+        returned arrays are new."""
         mode = _shading(shading)
         width, height = _picture_size(camera)
         pts = _float_rows("points", points)
@@ -91,7 +97,9 @@ class Renderer:
         view.background = _triple("background", background)
         view.shading = mode
 
-        need = lib.mop_workspace_size(n_points, verts.shape[0], n_polys, max_corners, width, height)
+        solid, n_solids = self._closed_surfaces(verts, starts, n_points) if cull and mode != lib.MOP_WIRE \
+            else (None, 0)
+        need = lib.mop_workspace_size(n_points, verts.shape[0], n_polys, max_corners, n_solids, width, height)
         if need == 0:
             raise MopError("the scene is too large to render")
         workspace = self._grow_workspace(need)
@@ -103,14 +111,15 @@ class Renderer:
         # until the call returns.
         buffers = (ffi.from_buffer("double[]", pts), ffi.from_buffer("double[]", nrm) if nrm is not None else ffi.NULL,
                    ffi.from_buffer("int32_t[]", verts), ffi.from_buffer("int32_t[]", starts),
-                   ffi.from_buffer("double[]", colors))
+                   ffi.from_buffer("double[]", colors),
+                   ffi.from_buffer("int32_t[]", solid) if solid is not None else ffi.NULL)
         image = ffi.from_buffer("uint8_t[]", rgb, require_writable=True)
         id_cdata = ffi.from_buffer("int32_t[]", id_buffer, require_writable=True) if id_buffer is not None else ffi.NULL
         scratch = ffi.from_buffer(workspace, require_writable=True)
 
         mesh = self._mesh
-        mesh.points, mesh.normals, mesh.poly_vertices, mesh.poly_start, mesh.poly_colors = buffers
-        mesh.n_points, mesh.n_corners, mesh.n_polys = n_points, verts.shape[0], n_polys
+        mesh.points, mesh.normals, mesh.poly_vertices, mesh.poly_start, mesh.poly_colors, mesh.poly_solid = buffers
+        mesh.n_points, mesh.n_corners, mesh.n_polys, mesh.n_solids = n_points, verts.shape[0], n_polys, n_solids
         canvas = self._canvas
         canvas.rgb, canvas.rgb_size = image, rgb.nbytes
         canvas.ids, canvas.ids_size = id_cdata, id_buffer.size if id_buffer is not None else 0
@@ -123,10 +132,23 @@ class Renderer:
         # pointer to them behind.
         canvas.rgb = canvas.ids = ws.base = ffi.NULL
         mesh.points = mesh.normals = mesh.poly_vertices = mesh.poly_start = mesh.poly_colors = ffi.NULL
+        mesh.poly_solid = ffi.NULL
         del buffers, image, id_cdata, scratch
         if status != lib.MOP_OK:
             raise MopError("renderer: " + ffi.string(lib.mop_status_text(status)).decode())
         return rgb, id_buffer
+
+    def _closed_surfaces(self, verts: np.ndarray, starts: np.ndarray, n_points: int) -> tuple[np.ndarray, int]:
+        """The closed surfaces of this polygon table, worked out once while the
+        table stays the same: a movie renders one table frame after frame, and
+        comparing it costs far less than finding its surfaces again."""
+        cached = self._solids
+        if (cached is not None and cached[2] == n_points and np.array_equal(cached[0], verts)
+                and np.array_equal(cached[1], starts)):
+            return cached[3], cached[4]
+        solid, n_solids = closed_surfaces(verts, starts, n_points)
+        self._solids = (verts.copy(), starts.copy(), n_points, solid, n_solids)
+        return solid, n_solids
 
     def _set_camera(self, camera: Camera, view) -> None:
         if camera != self._camera:

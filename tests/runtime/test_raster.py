@@ -165,8 +165,9 @@ def test_the_compiled_module_imports_and_its_abi_matches():
 
 
 def test_workspace_size_rejects_negative_counts():
-    assert lib.mop_workspace_size(-1, 0, 0, 0, 1, 1) == 0
-    assert lib.mop_workspace_size(10, 40, 10, 4, 640, 480) > 0
+    assert lib.mop_workspace_size(-1, 0, 0, 0, 0, 1, 1) == 0
+    assert lib.mop_workspace_size(10, 40, 10, 4, -1, 640, 480) == 0
+    assert lib.mop_workspace_size(10, 40, 10, 4, 0, 640, 480) > 0
 
 
 # ---------------------------------------------------------------- exact small cases
@@ -764,9 +765,10 @@ class Direct:
         self.verts = np.array([0, 1, 2], dtype=np.int32)
         self.starts = np.array([0, 3], dtype=np.int32)
         self.colors = np.ones((1, 3))
+        self.solid, self.n_solids = np.array([0], dtype=np.int32), 1
         self.rgb = np.full((12, 16, 3), 7, dtype=np.uint8)
         self.ids = np.full((12, 16), 7, dtype=np.int32)
-        self.workspace = np.empty(lib.mop_workspace_size(3, 3, 1, 3, 16, 12), dtype=np.uint8)
+        self.workspace = np.empty(lib.mop_workspace_size(3, 3, 1, 3, 1, 16, 12), dtype=np.uint8)
         self.canvas = ffi.new("mop_canvas *")
         self.mesh = ffi.new("mop_mesh *")
         self.view = ffi.new("mop_view *")
@@ -789,6 +791,8 @@ class Direct:
         m.poly_vertices, m.poly_start = self.buffer("int32_t[]", self.verts), self.buffer("int32_t[]", self.starts)
         m.poly_colors = self.buffer("double[]", self.colors)
         m.n_points, m.n_corners, m.n_polys = len(self.points), len(self.verts), len(self.starts) - 1
+        m.poly_solid = self.buffer("int32_t[]", self.solid) if self.solid is not None else ffi.NULL
+        m.n_solids = self.n_solids
         c.rgb, c.ids = self.buffer("uint8_t[]", self.rgb), self.buffer("int32_t[]", self.ids)
         c.width, c.height, c.stride = 16, 12, 16
         c.rgb_size, c.ids_size = self.rgb.nbytes, self.ids.size
@@ -811,6 +815,10 @@ def test_a_direct_call_renders():
     (lambda d: setattr(d, "rgb", d.rgb[:11]), lib.MOP_ERR_BUFFER),
     (lambda d: setattr(d, "ids", d.ids[:11]), lib.MOP_ERR_BUFFER),
     (lambda d: setattr(d.view, "shading", 3), lib.MOP_ERR_ARGUMENT),
+    (lambda d: setattr(d, "solid", np.array([1], dtype=np.int32)), lib.MOP_ERR_SOLID),
+    (lambda d: setattr(d, "solid", np.array([-2], dtype=np.int32)), lib.MOP_ERR_SOLID),
+    (lambda d: setattr(d, "solid", None), lib.MOP_ERR_ARGUMENT),
+    (lambda d: setattr(d, "n_solids", -1), lib.MOP_ERR_ARGUMENT),
 ])
 def test_c_refuses_what_would_write_or_read_outside_a_buffer(breakage, status):
     d = Direct()

@@ -227,26 +227,29 @@ class PoseModel:
         `angles` (n_axes,) in degrees, axes in load order."""
         self._translations[...] = translations
         self._angles[...] = angles
-        # New arrays every frame, since a Pose may be kept; C writes straight into them.
-        points = np.empty((self.n_points, 3))
-        normals = np.empty((self.n_points, 3))
-        world = np.empty((self.n_objects, 4, 4))
-        poly_normals = np.empty((self.n_polygons, 3))
+        # A new block every frame, since a Pose may be kept; C writes straight
+        # into it, and one block costs one allocation and one buffer export
+        # where four arrays would cost four of each.
+        n_pts, n_obj, n_poly = self.n_points, self.n_objects, self.n_polygons
+        # The block is world | points | poly_normals | normals; a, b, c are where
+        # the last three start.
+        a = 16 * n_obj
+        b = a + 3 * n_pts
+        c = b + 3 * n_poly
+        block = np.empty(c + 3 * n_pts)
+        out = ffi.from_buffer("double[]", block, require_writable=True)
         frame = self._frame
-        # cffi keeps a buffer exported only while its cdata lives: hold them all
-        # until the call returns.
-        out = (ffi.from_buffer("double[]", world, require_writable=True),
-               ffi.from_buffer("double[]", points, require_writable=True),
-               ffi.from_buffer("double[]", poly_normals, require_writable=True),
-               ffi.from_buffer("double[]", normals, require_writable=True))
-        frame.world, frame.points, frame.poly_normals, frame.normals = out
+        frame.world, frame.points, frame.poly_normals, frame.normals = out, out + a, out + b, out + c
         lib.mop_pose(self._model, frame)
+        # cffi keeps the buffer exported while `out` lives: it must live until
+        # the call returns, and need not live longer.
         del out
+        block.flags.writeable = False  # and with it every view below
         return Pose(
-            points=_frozen(points),
-            normals=_frozen(normals),
-            world=_frozen(world),
-            poly_normals=_frozen(poly_normals),
+            points=block[a:b].reshape(n_pts, 3),
+            normals=block[c:].reshape(n_pts, 3),
+            world=block[:a].reshape(n_obj, 4, 4),
+            poly_normals=block[b:c].reshape(n_poly, 3),
             poly_vertices=self.poly_vertices,
             poly_start=self.poly_start,
             poly_object=self.poly_object,

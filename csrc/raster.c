@@ -302,6 +302,7 @@ const char *mop_status_text(int status)
     case MOP_ERR_INDEX: return "a polygon refers to a point that does not exist";
     case MOP_ERR_WORKSPACE: return "the workspace is smaller than mop_workspace_size() asks for";
     case MOP_ERR_SOLID: return "a polygon names a closed surface that does not exist";
+    case MOP_ERR_NONFINITE: return "a point, normal or polygon colour is not a finite number";
     default: return "unknown status";
     }
 }
@@ -1514,6 +1515,21 @@ static void draw_wire(const target_t *t, const mop_mesh *mesh, const vertex_t *v
 
 /* ---------------------------------------------------------------- entry */
 
+/* Whether none of the n doubles is an infinity or a NaN: their exponent bits
+ * are all ones.  Tested on the bits, so the loop has no branch and the
+ * compiler can vectorise it. */
+static int all_finite_doubles(const double *v, size_t n)
+{
+    const uint64_t exponent = 0x7ff0000000000000u;
+    uint64_t bad = 0;
+    for (size_t i = 0; i < n; ++i) {
+        uint64_t bits;
+        memcpy(&bits, &v[i], sizeof bits);
+        bad |= (uint64_t)((bits & exponent) == exponent);
+    }
+    return bad == 0;
+}
+
 static int check_mesh(const mop_mesh *mesh, int shading, int32_t *max_corners)
 {
     if (mesh->n_points < 0 || mesh->n_corners < 0 || mesh->n_polys < 0) return MOP_ERR_ARGUMENT;
@@ -1532,6 +1548,10 @@ static int check_mesh(const mop_mesh *mesh, int shading, int32_t *max_corners)
     }
     for (int32_t k = 0; k < mesh->n_corners; ++k)
         if ((uint32_t)mesh->poly_vertices[k] >= (uint32_t)mesh->n_points) return MOP_ERR_INDEX;
+    if (!all_finite_doubles(mesh->points, 3 * (size_t)mesh->n_points) ||
+        (mesh->normals != NULL && !all_finite_doubles(mesh->normals, 3 * (size_t)mesh->n_points)) ||
+        !all_finite_doubles(mesh->poly_colors, 3 * (size_t)mesh->n_polys))
+        return MOP_ERR_NONFINITE;
     if (mesh->n_solids < 0 || (mesh->n_solids > 0 && mesh->poly_solid == NULL)) return MOP_ERR_ARGUMENT;
     if (mesh->poly_solid != NULL)
         for (int32_t p = 0; p < mesh->n_polys; ++p)

@@ -53,11 +53,12 @@
  *   The workspace can be reused for every frame whose counts are no larger.
  *   Every pixel of the canvas (and of the id buffer) is written, so it need
  *   not be cleared.  mop_render() checks the polygon table (offsets and
- *   point indices) and every buffer length before it writes anything, and
- *   returns a status code instead of writing outside a buffer; non-finite
- *   results of the arithmetic (from absurd coordinates) drop the polygon.
- *   runtime/raster.py is the Python wrapper that validates the input and
- *   turns status codes into MopError.
+ *   point indices), that every number given is finite, and every buffer
+ *   length before it writes anything, and returns a status code instead of
+ *   writing outside a buffer; non-finite results of the arithmetic (from
+ *   absurd but finite coordinates) drop the polygon.  runtime/raster.py is
+ *   the Python wrapper: it leaves those checks to C on every frame and, when
+ *   C refuses one, finds the exact fault for its MopError.
  */
 #ifndef MOP_RASTER_H
 #define MOP_RASTER_H
@@ -80,7 +81,8 @@ enum mop_status {
     MOP_ERR_POLYGON = 4,    /* poly_start is not 0, non-decreasing, ending at n_corners */
     MOP_ERR_INDEX = 5,      /* a polygon names a point outside 0..n_points−1 */
     MOP_ERR_WORKSPACE = 6,  /* the workspace is smaller than mop_workspace_size() */
-    MOP_ERR_SOLID = 7       /* poly_solid names a surface outside −1..n_solids−1 */
+    MOP_ERR_SOLID = 7,      /* poly_solid names a surface outside −1..n_solids−1 */
+    MOP_ERR_NONFINITE = 8   /* a point, normal or colour is an infinity or a NaN */
 };
 
 enum mop_shading { MOP_SMOOTH = 0, MOP_FLAT = 1, MOP_WIRE = 2 };

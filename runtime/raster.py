@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -50,8 +51,7 @@ class Renderer:
         self._camera: Camera | None = None
         self._clip_from_world: list[float] = []
         self._headlight: list[float] = []
-        # The closed surfaces of the last polygon table seen: (verts, starts, n_points, poly_solid, n_solids).
-        self._solids: tuple | None = None
+        self._table: _Table | None = None   # the last polygon table, checked
 
     def render(self, points, normals, poly_vertices, poly_start, poly_colors, camera: Camera, *,
                light: Sequence[float] | None = None, ambient: float = 0.2, intensity: float = 0.8,
@@ -73,6 +73,8 @@ class Renderer:
         returned arrays are new."""
         mode = _shading(shading)
         width, height = _picture_size(camera)
+        # Finiteness is checked by C as it reads the numbers (MOP_ERR_NONFINITE),
+        # the polygon table once while it stays the same (_topology).
         pts = _float_rows("points", points)
         n_points = pts.shape[0]
         if normals is None:
@@ -83,7 +85,8 @@ class Renderer:
             nrm = _float_rows("normals", normals)
             if nrm.shape[0] != n_points:
                 raise MopError(f"there are {n_points} points but {nrm.shape[0]} normals")
-        verts, starts, max_corners = _polygon_table(poly_vertices, poly_start, n_points)
+        verts, starts, max_corners, solid, n_solids = self._topology(poly_vertices, poly_start, n_points,
+                                                                     cull and mode != lib.MOP_WIRE)
         n_polys = starts.shape[0] - 1
         colors = _float_rows("poly_colors", poly_colors)
         if colors.shape[0] != n_polys:
@@ -97,8 +100,6 @@ class Renderer:
         view.background = _triple("background", background)
         view.shading = mode
 
-        solid, n_solids = self._closed_surfaces(verts, starts, n_points) if cull and mode != lib.MOP_WIRE \
-            else (None, 0)
         need = lib.mop_workspace_size(n_points, verts.shape[0], n_polys, max_corners, n_solids, width, height)
         if need == 0:
             raise MopError("the scene is too large to render")
@@ -135,20 +136,32 @@ class Renderer:
         mesh.poly_solid = ffi.NULL
         del buffers, image, id_cdata, scratch
         if status != lib.MOP_OK:
+            if status == lib.MOP_ERR_NONFINITE:
+                for name, a in (("points", pts), ("normals", nrm), ("poly_colors", colors)):
+                    if a is not None:
+                        _check_finite(name, a)
             raise MopError("renderer: " + ffi.string(lib.mop_status_text(status)).decode())
         return rgb, id_buffer
 
-    def _closed_surfaces(self, verts: np.ndarray, starts: np.ndarray, n_points: int) -> tuple[np.ndarray, int]:
-        """The closed surfaces of this polygon table, worked out once while the
-        table stays the same: a movie renders one table frame after frame, and
-        comparing it costs far less than finding its surfaces again."""
-        cached = self._solids
-        if (cached is not None and cached[2] == n_points and np.array_equal(cached[0], verts)
-                and np.array_equal(cached[1], starts)):
-            return cached[3], cached[4]
-        solid, n_solids = closed_surfaces(verts, starts, n_points)
-        self._solids = (verts.copy(), starts.copy(), n_points, solid, n_solids)
-        return solid, n_solids
+    def _topology(self, poly_vertices, poly_start, n_points: int, solids: bool):
+        """The checked int32 polygon table, its most corners, and (when `solids`)
+        its closed surfaces, (poly_solid, n_solids), else (None, 0). A movie
+        renders one table frame after frame, so all of it is worked out once
+        and kept while the table stays the same: comparing costs far less
+        than checking it again, let alone finding its surfaces."""
+        verts = _int_vector("poly_vertices", poly_vertices)
+        starts = _int_vector("poly_start", poly_start)
+        t = self._table
+        if not (t is not None and t.n_points == n_points and np.array_equal(t.verts, verts)
+                and np.array_equal(t.starts, starts)):
+            checked_verts, checked_starts, max_corners = _polygon_table(verts, starts, n_points)
+            # Copies: the caller may change its arrays after this frame.
+            t = self._table = _Table(checked_verts.copy(), checked_starts.copy(), max_corners, n_points)
+        if not solids:
+            return t.verts, t.starts, t.max_corners, None, 0
+        if t.solid is None:
+            t.solid, t.n_solids = closed_surfaces(t.verts, t.starts, n_points)
+        return t.verts, t.starts, t.max_corners, t.solid, t.n_solids
 
     def _set_camera(self, camera: Camera, view) -> None:
         if camera != self._camera:
@@ -170,6 +183,16 @@ class Renderer:
                 raise MopError(f"the scene needs {need} bytes of renderer workspace, "
                                "more than this machine can give") from None
         return self._workspace
+
+
+@dataclass
+class _Table:
+    verts: np.ndarray
+    starts: np.ndarray
+    max_corners: int
+    n_points: int
+    solid: np.ndarray | None = None
+    n_solids: int = 0
 
 
 def _shading(shading: str) -> int:
@@ -243,7 +266,7 @@ def _triple(name: str, value) -> list[float]:
 
 
 def _float_rows(name: str, value) -> np.ndarray:
-    """A C-contiguous (n, 3) float64 array with only finite numbers."""
+    """A C-contiguous (n, 3) float64 array; C checks that its numbers are finite."""
     try:
         a = np.asarray(value)
     except (TypeError, ValueError) as exc:
@@ -256,12 +279,14 @@ def _float_rows(name: str, value) -> np.ndarray:
         raise MopError(f"{name} must have shape (n, 3), not {a.shape}")
     if a.shape[0] > _INT32_MAX:
         raise MopError(f"{name} has too many rows ({a.shape[0]})")
-    a = np.ascontiguousarray(a, dtype=np.float64)
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def _check_finite(name: str, a: np.ndarray) -> None:
     finite = np.isfinite(a)
     if not finite.all():
         row = int(np.flatnonzero(~finite.all(axis=1))[0])
         raise MopError(f"{name} row {row} is not finite: {a[row].tolist()}")
-    return a
 
 
 def _int_vector(name: str, value) -> np.ndarray:

@@ -599,6 +599,21 @@ def test_a_renderer_grows_its_workspace_and_still_agrees():
         np.testing.assert_array_equal(got[1], want[1])
 
 
+def test_a_renderer_checks_a_polygon_table_again_when_it_changes_in_place():
+    cam = screen_camera(16, 12)
+    points = np.array([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (1.0, 1.0, 0.0), (0.0, 1.0, 0.0)])
+    verts, starts = np.array([0, 1, 2], dtype=np.int32), np.array([0, 3], dtype=np.int32)
+    renderer = Renderer()
+    first = render(points, verts, starts, cam, renderer=renderer)[1]
+    verts[2] = 3
+    second = render(points, verts, starts, cam, renderer=renderer)[1]
+    np.testing.assert_array_equal(second, render(points, verts, starts, cam)[1])
+    assert not np.array_equal(first, second)
+    verts[2] = 4
+    with pytest.raises(MopError, match="polygon 0 refers to point 4"):
+        render(points, verts, starts, cam, normals=np.tile((0.0, 0.0, 1.0), (4, 1)), renderer=renderer)
+
+
 def test_shading_names_are_case_insensitive_and_normals_are_optional_when_not_smooth():
     cam = screen_camera(16, 12)
     quad = square(cam, 2, 2, 14, 10, 0.4)
@@ -819,6 +834,10 @@ def test_a_direct_call_renders():
     (lambda d: setattr(d, "solid", np.array([-2], dtype=np.int32)), lib.MOP_ERR_SOLID),
     (lambda d: setattr(d, "solid", None), lib.MOP_ERR_ARGUMENT),
     (lambda d: setattr(d, "n_solids", -1), lib.MOP_ERR_ARGUMENT),
+    (lambda d: d.points.__setitem__((1, 0), np.nan), lib.MOP_ERR_NONFINITE),
+    (lambda d: d.points.__setitem__((2, 2), -np.inf), lib.MOP_ERR_NONFINITE),
+    (lambda d: d.normals.__setitem__((0, 1), np.inf), lib.MOP_ERR_NONFINITE),
+    (lambda d: d.colors.__setitem__((0, 2), np.nan), lib.MOP_ERR_NONFINITE),
 ])
 def test_c_refuses_what_would_write_or_read_outside_a_buffer(breakage, status):
     d = Direct()

@@ -1,15 +1,24 @@
-"""How fast the scene poses a hand-sized body: points and vertex normals for a
-frame whose angles all changed since the last one, on one core.
+"""How fast the scene poses a frame whose angles all changed since the last one:
+world transforms, points, polygon and vertex normals, on one core — the C pose
+(csrc/pose.c, one call a frame) against the numpy pose it replaced, measured
+side by side in the same run.
 
 A movie poses the scene once a frame, so this per-frame cost bounds every tool
-that shows pictures. The body is `handlike.py`'s (16 objects, 271 points, 354
-polygons, 16 axes). Each frame sets new angles for every axis and asks the scene
-for its pose (world transforms, posed points, polygon and vertex normals); the
-figure is the best of several runs, since this machine's speed swings between
-runs. The second figure sends the same new angles through `Scene.rotate`, one
-call per axis, as the VM does for a frame of ROTATE instructions.
+that shows pictures. Two scenes: the body of `handlike.py` (16 objects, 271
+points, 354 polygons, 16 axes) and the renderer benchmark's torus (one object,
+10,003 points, 20,000 triangles, one axis). Each frame sets new angles for every
+axis and poses. Figures are the best of several runs, since this machine's speed
+swings between runs; the C and numpy runs alternate, so both see the same swings.
 
-    .venv/bin/python benchmarks/pose_bench.py [--frames 2000] [--runs 7]
+For each scene: `pose (C)` (`PoseModel.pose`, the C call and its wrapper),
+`numpy pose (before C)` (the same frames through `numpy_pose.py`, the model
+before C) and `Scene.pose` (new angles written into the scene, then
+`Scene.pose()`). For the hand also `rotate x16 + Scene.pose`, the same angles
+sent through `Scene.rotate`, one call per axis as the VM does for a frame of
+ROTATE instructions, and the object-loop baseline: the pose written the plain
+way.
+
+    .venv/bin/python benchmarks/pose_bench.py [--frames 2000] [--torus-frames 200] [--runs 7]
 """
 
 from __future__ import annotations
@@ -30,11 +39,14 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from handlike import handlike_body_text  # noqa: E402
+from numpy_pose import NumpyPoseModel  # noqa: E402
+from render_bench import torus_body_text  # noqa: E402
 
 from mop.runtime.pose import axis_rotation  # noqa: E402
 from mop.runtime.scene import Scene  # noqa: E402
 
-TARGET_FPS = 5000.0
+# Seconds a frame, at most, for PoseModel.pose.
+TARGETS = {"hand": 20e-6, "torus": 400e-6}
 
 
 def _angle_frames(scene: Scene, frames: int) -> np.ndarray:
@@ -53,6 +65,14 @@ def bench_pose(scene: Scene, angles: np.ndarray) -> float:
     return time.perf_counter() - start
 
 
+def bench_model(model, translations: np.ndarray, angles: np.ndarray) -> float:
+    """Seconds for len(angles) frames of `model.pose`, the C model's or numpy's."""
+    start = time.perf_counter()
+    for row in angles:
+        model.pose(translations, row)
+    return time.perf_counter() - start
+
+
 def bench_rotate(scene: Scene, angles: np.ndarray) -> float:
     """Seconds for len(angles) frames driven through Scene.rotate."""
     joints = [(o.name, a.number, a.slot) for o in scene.objects for a in o.axes]
@@ -68,8 +88,8 @@ def bench_rotate(scene: Scene, angles: np.ndarray) -> float:
 def _straightforward_pose(scene: Scene, pose) -> tuple[np.ndarray, np.ndarray]:
     """The baseline: the pose mathematics written the plain way — one object at
     a time in tree order, one 4×4 matrix product per axis, then numpy for the
-    normals, summed onto vertices with np.add.at. What posing costs without the
-    precomputed, level-by-level model."""
+    normals, summed onto vertices with np.add.at. What posing costs without a
+    precomputed model."""
     world = {}
     points = np.empty_like(pose.points)
     rest = scene._rest
@@ -113,41 +133,74 @@ def _blas() -> str:
                      f"threads={i.get('num_threads')}" for i in threadpool_info()) or "none"
 
 
+def _best(fn, runs: int) -> float:
+    return min(fn() for _ in range(runs))
+
+
+def _line(label: str, seconds: float, frames: int, runs: int) -> None:
+    print(f"  {label:26s} {frames / seconds:9.0f} frames/s  {1e6 * seconds / frames:8.1f} µs/frame "
+          f"(best of {runs} × {frames} frames)")
+
+
+def run_scene(name: str, text: str, frames: int, runs: int) -> float:
+    """Prints the figures of one scene; returns the seconds a frame of PoseModel.pose."""
+    scene = Scene()
+    scene.load_body(f"{name}.body", text)
+    pose = scene.pose()
+    angles = _angle_frames(scene, frames)
+    print(f"\n{name}: {len(scene.objects)} objects, {len(pose.points)} points, "
+          f"{len(pose.poly_object)} polygons, {len(scene.axis_angles)} axes")
+    model, numpy_model = scene._model, NumpyPoseModel(**scene._model_arrays())
+    translations = scene.translations
+    # The two models agree before they are timed against each other.
+    a, b = model.pose(translations, angles[0]), numpy_model.pose(translations, angles[0])
+    for field in ("world", "points", "poly_normals", "normals"):
+        assert np.allclose(getattr(a, field), getattr(b, field), rtol=0, atol=1e-11), field
+
+    warm = angles[: min(200, len(angles))]
+    bench_model(model, translations, warm)
+    bench_model(numpy_model, translations, warm)
+    c_best = numpy_best = float("inf")
+    for _ in range(runs):  # alternating, so that both see the machine's swings
+        c_best = min(c_best, bench_model(model, translations, angles))
+        numpy_best = min(numpy_best, bench_model(numpy_model, translations, angles))
+    _line("pose (C)", c_best, frames, runs)
+    _line("numpy pose (before C)", numpy_best, frames, runs)
+    print(f"  C is {numpy_best / c_best:.1f}x the numpy pose, measured side by side in this run")
+    bench_pose(scene, warm)
+    _line("Scene.pose", _best(lambda: bench_pose(scene, angles), runs), frames, runs)
+    if name == "hand":
+        bench_rotate(scene, warm)
+        _line("rotate x16 + Scene.pose", _best(lambda: bench_rotate(scene, angles), runs), frames, runs)
+        scene.axis_angles[:] = angles[0]
+        points, normals = _straightforward_pose(scene, scene.pose())
+        assert np.allclose(points, scene.pose().points) and np.allclose(normals, scene.pose().normals, atol=1e-9)
+        bench_baseline(scene, warm)
+        _line("baseline (object loop)", _best(lambda: bench_baseline(scene, angles), runs), frames, runs)
+    return c_best / frames
+
+
 def main() -> int:
-    parser = argparse.ArgumentParser(description="pose a hand-sized body, frame after frame")
-    parser.add_argument("--frames", type=int, default=2000)
+    parser = argparse.ArgumentParser(description="pose the hand and the torus, frame after frame")
+    parser.add_argument("--frames", type=int, default=2000, help="frames a run, for the hand")
+    parser.add_argument("--torus-frames", type=int, default=200, help="frames a run, for the torus")
     parser.add_argument("--runs", type=int, default=7)
     args = parser.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
 
-    scene = Scene()
-    scene.load_body("handlike.body", handlike_body_text())
-    pose = scene.pose()
-    angles = _angle_frames(scene, args.frames)
-
-    print(f"body: {len(scene.objects)} objects, {len(pose.points)} points, "
-          f"{len(pose.poly_object)} polygons, {len(scene.axis_angles)} axes")
     print(f"python {platform.python_version()}, numpy {np.__version__}, BLAS: {_blas()}")
     print(f"OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '(unset)')} "
           f"OPENBLAS_L2_SIZE={os.environ.get('OPENBLAS_L2_SIZE', '(unset)')}")
-    results = {}
-    # The baseline agrees with the scene's pose before it is timed against it.
-    scene.axis_angles[:] = angles[0]
-    points, normals = _straightforward_pose(scene, scene.pose())
-    assert np.allclose(points, scene.pose().points) and np.allclose(normals, scene.pose().normals, atol=1e-9)
-    for label, fn in (("pose + normals", bench_pose), ("rotate x16 + pose + normals", bench_rotate),
-                      ("baseline (object loop)", bench_baseline)):
-        fn(scene, angles[: min(200, len(angles))])  # warm up
-        best = min(fn(scene, angles) for _ in range(args.runs))
-        fps = args.frames / best
-        results[label] = fps
-        print(f"{label:30s} {fps:9.0f} frames/s  {1e6 * best / args.frames:7.1f} µs/frame "
-              f"(best of {args.runs} × {args.frames} frames)")
-    print(f"pose + normals is {results['pose + normals'] / results['baseline (object loop)']:.1f}x "
-          "the object-loop baseline, measured side by side in this run")
-    met = results["pose + normals"] >= TARGET_FPS
-    print(f"target {TARGET_FPS:.0f} frames/s: {'met' if met else 'NOT met'}")
+    seconds = {"hand": run_scene("hand", handlike_body_text(), args.frames, args.runs),
+               "torus": run_scene("torus", torus_body_text(), args.torus_frames, args.runs)}
+    print()
+    met = True
+    for name, target in TARGETS.items():
+        ok = seconds[name] <= target
+        met = met and ok
+        print(f"target for the {name}: {1e6 * target:.0f} µs a pose: {'met' if ok else 'NOT met'} "
+              f"({1e6 * seconds[name]:.1f} µs)")
     return 0 if met else 1
 
 

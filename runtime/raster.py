@@ -48,9 +48,12 @@ class Renderer:
         self._mesh = ffi.new("mop_mesh *")
         self._view = ffi.new("mop_view *")
         self._workspace_struct = ffi.new("mop_workspace *")
+        self._workspace_cdata = ffi.NULL
         self._camera: Camera | None = None
-        self._clip_from_world: list[float] = []
         self._headlight: list[float] = []
+        self._lighting: tuple | None = None     # the arguments that set the view's lighting
+        self._lighting_headlight: list[float] | None = None
+        self._counts: tuple | None = None       # the counts the workspace was last sized for
         self._table: _Table | None = None   # the last polygon table, checked
 
     def render(self, points, normals, poly_vertices, poly_start, poly_colors, camera: Camera, *,
@@ -94,47 +97,55 @@ class Renderer:
 
         view = self._view
         self._set_camera(camera, view)
-        view.light = self._headlight if light is None else _unit("light direction", _triple("light direction", light))
-        view.ambient = _finite("ambient", ambient)
-        view.intensity = _finite("intensity", intensity)
-        view.background = _triple("background", background)
+        # The view struct keeps the lighting of the last frame: a movie seldom changes it.
+        lighting = (light if light is None else tuple(light), ambient, intensity, tuple(background))
+        if lighting != self._lighting or self._lighting_headlight is not self._headlight:
+            # All checked before any is set, so a refused frame leaves the struct as it was.
+            direction = self._headlight if light is None else _unit("light direction",
+                                                                    _triple("light direction", light))
+            values = (_finite("ambient", ambient), _finite("intensity", intensity), _triple("background", background))
+            view.light = direction
+            view.ambient, view.intensity, view.background = values
+            self._lighting, self._lighting_headlight = lighting, self._headlight
         view.shading = mode
 
-        need = lib.mop_workspace_size(n_points, verts.shape[0], n_polys, max_corners, n_solids, width, height)
-        if need == 0:
-            raise MopError("the scene is too large to render")
-        workspace = self._grow_workspace(need)
+        counts = (n_points, verts.shape[0], n_polys, max_corners, n_solids, width, height)
+        if counts != self._counts:
+            need = lib.mop_workspace_size(*counts)
+            if need == 0:
+                raise MopError("the scene is too large to render")
+            self._grow_workspace(need)
+            self._counts = counts
 
         rgb = np.empty((height, width, 3), dtype=np.uint8)
         id_buffer = np.empty((height, width), dtype=np.int32) if ids else None
 
         # cffi keeps a buffer exported only while its cdata lives: hold them all
         # until the call returns.
+        # The frame's own arrays (the table and the workspace are the
+        # Renderer's, with their cdata kept beside them).
         buffers = (ffi.from_buffer("double[]", pts), ffi.from_buffer("double[]", nrm) if nrm is not None else ffi.NULL,
-                   ffi.from_buffer("int32_t[]", verts), ffi.from_buffer("int32_t[]", starts),
-                   ffi.from_buffer("double[]", colors),
-                   ffi.from_buffer("int32_t[]", solid) if solid is not None else ffi.NULL)
+                   ffi.from_buffer("double[]", colors))
         image = ffi.from_buffer("uint8_t[]", rgb, require_writable=True)
         id_cdata = ffi.from_buffer("int32_t[]", id_buffer, require_writable=True) if id_buffer is not None else ffi.NULL
-        scratch = ffi.from_buffer(workspace, require_writable=True)
 
         mesh = self._mesh
-        mesh.points, mesh.normals, mesh.poly_vertices, mesh.poly_start, mesh.poly_colors, mesh.poly_solid = buffers
+        mesh.points, mesh.normals, mesh.poly_colors = buffers
+        table = self._table
+        mesh.poly_vertices, mesh.poly_start = table.verts_cdata, table.starts_cdata
+        mesh.poly_solid = table.solid_cdata if solid is not None else ffi.NULL
         mesh.n_points, mesh.n_corners, mesh.n_polys, mesh.n_solids = n_points, verts.shape[0], n_polys, n_solids
         canvas = self._canvas
         canvas.rgb, canvas.rgb_size = image, rgb.nbytes
         canvas.ids, canvas.ids_size = id_cdata, id_buffer.size if id_buffer is not None else 0
         canvas.width, canvas.height, canvas.stride = width, height, width
-        ws = self._workspace_struct
-        ws.base, ws.size = scratch, workspace.nbytes
 
-        status = lib.mop_render(canvas[0], mesh, view, ws[0])
-        # The structs outlive this call but the arrays need not: leave no raw
-        # pointer to them behind.
-        canvas.rgb = canvas.ids = ws.base = ffi.NULL
-        mesh.points = mesh.normals = mesh.poly_vertices = mesh.poly_start = mesh.poly_colors = ffi.NULL
-        mesh.poly_solid = ffi.NULL
-        del buffers, image, id_cdata, scratch
+        status = lib.mop_render(canvas[0], mesh, view, self._workspace_struct[0])
+        # The structs outlive this call but the frame's arrays need not: leave
+        # no raw pointer to them behind.
+        canvas.rgb = canvas.ids = ffi.NULL
+        mesh.points = mesh.normals = mesh.poly_colors = ffi.NULL
+        del buffers, image, id_cdata
         if status != lib.MOP_OK:
             if status == lib.MOP_ERR_NONFINITE:
                 for name, a in (("points", pts), ("normals", nrm), ("poly_colors", colors)):
@@ -157,21 +168,24 @@ class Renderer:
             checked_verts, checked_starts, max_corners = _polygon_table(verts, starts, n_points)
             # Copies: the caller may change its arrays after this frame.
             t = self._table = _Table(checked_verts.copy(), checked_starts.copy(), max_corners, n_points)
+            t.verts_cdata, t.starts_cdata = ffi.from_buffer("int32_t[]", t.verts), ffi.from_buffer("int32_t[]", t.starts)
         if not solids:
             return t.verts, t.starts, t.max_corners, None, 0
         if t.solid is None:
             t.solid, t.n_solids = closed_surfaces(t.verts, t.starts, n_points)
+            t.solid_cdata = ffi.from_buffer("int32_t[]", t.solid)
         return t.verts, t.starts, t.max_corners, t.solid, t.n_solids
 
     def _set_camera(self, camera: Camera, view) -> None:
+        """The camera into the view struct, which keeps it while it stays the same."""
         if camera != self._camera:
-            self._clip_from_world = _clip_from_world(camera)
+            clip_from_world = _clip_from_world(camera)
             # The headlight: from the centre of interest toward the eye.
             eye, center = _triple("camera eye", camera.eye), _triple("centre of interest", camera.center)
             self._headlight = _unit("headlight direction", [e - c for e, c in zip(eye, center)])
+            view.clip_from_world = clip_from_world
+            view.eye = eye
             self._camera = camera
-        view.clip_from_world = self._clip_from_world
-        view.eye = _triple("camera eye", camera.eye)
 
     def _grow_workspace(self, need: int) -> np.ndarray:
         if self._workspace.nbytes < need:
@@ -182,7 +196,10 @@ class Renderer:
             except MemoryError:
                 raise MopError(f"the scene needs {need} bytes of renderer workspace, "
                                "more than this machine can give") from None
-        return self._workspace
+            # The workspace is the Renderer's own: its pointer may stay in the struct.
+            self._workspace_cdata = ffi.from_buffer(self._workspace, require_writable=True)
+            self._workspace_struct.base = self._workspace_cdata
+            self._workspace_struct.size = self._workspace.nbytes
 
 
 @dataclass
@@ -193,6 +210,10 @@ class _Table:
     n_points: int
     solid: np.ndarray | None = None
     n_solids: int = 0
+    # cffi views of the arrays above, made once.
+    verts_cdata: object = None
+    starts_cdata: object = None
+    solid_cdata: object = None
 
 
 def _shading(shading: str) -> int:

@@ -878,3 +878,36 @@ def test_c_checks_the_mesh_pointers_and_counts():
     d.patch = patch
     assert d.run() == (lib.MOP_ERR_ARGUMENT, lib.MOP_OK, lib.MOP_ERR_ARGUMENT)
     assert lib.mop_render(d.canvas[0], ffi.NULL, d.view, d.ws[0]) == lib.MOP_ERR_ARGUMENT
+
+
+def test_a_refused_frame_leaves_a_renderer_as_it_was():
+    cam = screen_camera(16, 12)
+    points = np.array([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (1.0, 1.0, 0.0)])
+    verts, starts = np.array([0, 1, 2], dtype=np.int32), np.array([0, 3], dtype=np.int32)
+    renderer = Renderer()
+    kw = dict(light=(0.0, 1.0, 1.0), ambient=0.1, background=(0.2, 0.3, 0.4))
+    want = render(points, verts, starts, cam, renderer=renderer, **kw)
+    with pytest.raises(MopError, match="ambient"):
+        render(points, verts, starts, cam, renderer=renderer, light=(1.0, 0.0, 0.0), ambient="dim")
+    with pytest.raises(MopError, match="field of view"):
+        render(points, verts, starts, screen_camera(16, 12, fov=0.0), renderer=renderer)
+    got = render(points, verts, starts, cam, renderer=renderer, **kw)
+    np.testing.assert_array_equal(got[0], want[0])
+    np.testing.assert_array_equal(got[0], render(points, verts, starts, cam, **kw)[0])
+
+
+def test_a_renderer_follows_every_change_of_camera_and_lighting_between_frames():
+    points = np.array([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (1.0, 1.0, 0.0), (0.0, 1.0, 0.3)])
+    verts, starts = np.array([0, 1, 2, 0, 2, 3], dtype=np.int32), np.array([0, 3, 6], dtype=np.int32)
+    frames = [dict(cam=screen_camera(16, 12)), dict(cam=screen_camera(16, 12), light=(1.0, 0.0, 1.0)),
+              dict(cam=screen_camera(16, 12, eye=(1.0, 0.5, 4.0)), light=(1.0, 0.0, 1.0)),
+              dict(cam=screen_camera(16, 12, eye=(1.0, 0.5, 4.0)), ambient=0.5, intensity=0.3),
+              dict(cam=screen_camera(16, 12), background=(1.0, 0.0, 0.0)), dict(cam=screen_camera(16, 12))]
+    renderer = Renderer()
+    for f in frames:
+        kw = dict(f)
+        cam = kw.pop("cam")
+        got = render(points, verts, starts, cam, renderer=renderer, **kw)
+        want = render(points, verts, starts, cam, **kw)
+        np.testing.assert_array_equal(got[0], want[0])
+        np.testing.assert_array_equal(got[1], want[1])

@@ -13,8 +13,14 @@ every frame, the picture read back into a numpy array):
   libegl-mesa0 and libgl1-mesa-dri and `pip install 'mop-lang[bench]'`; if it
   cannot run, the script says so plainly and goes on.
 
-Scenes: the hand-sized body of handlike.py (~350 polygons) and a 20,000-polygon
-torus, each posed anew every frame.
+Scenes, each posed anew every frame: the paper's hand (examples/hand.body,
+297 points, 367 polygons, one closed surface), on which the hand targets are
+judged; handlike.py's body of the same size, which is open where its fingers
+meet the palm, so MOP's renderer can leave out the back faces of only a few of
+its polygons (runtime/solids.py); and a 20,000-polygon torus. llvmpipe draws
+every face, as the targets were set against; the same run also times it with
+OpenGL's back-face culling on, which is what a GL program would switch on for
+a closed body, and prints that ratio too.
 
     .venv/bin/python benchmarks/render_bench.py [--seconds 2]
 """
@@ -33,6 +39,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from handlike import handlike_body_text  # noqa: E402
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 from mop.runtime.camera import resolve_camera  # noqa: E402
 from mop.runtime.raster import Renderer  # noqa: E402
@@ -66,10 +74,15 @@ def torus_body_text(rings: int = 100, sides: int = 100) -> str:
     return "\n".join(lines) + "\n"
 
 
+SCENES = ("hand", "handlike", "torus")
+
+
 def make_scene(name: str) -> Scene:
     scene = Scene()
-    text = handlike_body_text() if name == "hand" else torus_body_text()
-    scene.load_body(f"{name}.body", text)
+    if name == "hand":
+        scene.load_body(EXAMPLES / "hand.body")
+    else:
+        scene.load_body(f"{name}.body", handlike_body_text() if name == "handlike" else torus_body_text())
     return scene
 
 
@@ -198,7 +211,18 @@ void main() { f_color = vec4(v_color, 1.0); }
 """
 
 
-def llvmpipe_child(scene_name: str, seconds: float) -> dict:
+def signed_volume(pose) -> float:
+    """Six times the volume the polygons enclose, > 0 when they are listed
+    counter-clockwise seen from outside (what OpenGL calls front faces)."""
+    total = 0.0
+    for p in range(len(pose.poly_start) - 1):
+        ring = pose.points[pose.poly_vertices[pose.poly_start[p]:pose.poly_start[p + 1]]]
+        for k in range(1, len(ring) - 1):
+            total += float(np.dot(ring[0], np.cross(ring[k], ring[k + 1])))
+    return total
+
+
+def llvmpipe_child(scene_name: str, seconds: float, cull: bool) -> dict:
     """Runs in a subprocess whose environment chose llvmpipe's threads."""
     import moderngl
 
@@ -208,6 +232,9 @@ def llvmpipe_child(scene_name: str, seconds: float) -> dict:
     ctx = moderngl.create_context(standalone=True, backend="egl")
     renderer_name = ctx.info["GL_RENDERER"]
     ctx.enable(moderngl.DEPTH_TEST)
+    if cull:
+        ctx.enable(moderngl.CULL_FACE)
+        ctx.front_face = "ccw" if signed_volume(poses[0]) > 0 else "cw"
     fbo = ctx.simple_framebuffer((WIDTH, HEIGHT), components=3)
     fbo.use()
     prog = ctx.program(vertex_shader=VERTEX_SHADER, fragment_shader=FRAGMENT_SHADER)
@@ -239,11 +266,13 @@ def llvmpipe_child(scene_name: str, seconds: float) -> dict:
     return {"fps": timed(frame, seconds), "renderer": renderer_name}
 
 
-def bench_llvmpipe(scene_name: str, seconds: float, threads: int | None) -> dict:
+def bench_llvmpipe(scene_name: str, seconds: float, threads: int | None, cull: bool = False) -> dict:
     env = dict(os.environ, EGL_PLATFORM="surfaceless")
     if threads is not None:
         env["LP_NUM_THREADS"] = str(threads)
     cmd = [sys.executable, __file__, "--llvmpipe-child", scene_name, "--seconds", str(seconds)]
+    if cull:
+        cmd.append("--cull")
     r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
     if r.returncode != 0:
         last = (r.stderr.strip().splitlines() or ["no message"])[-1]
@@ -254,25 +283,28 @@ def bench_llvmpipe(scene_name: str, seconds: float, threads: int | None) -> dict
 def main() -> int:
     parser = argparse.ArgumentParser(description="render frames with MOP, a numpy z-buffer and llvmpipe")
     parser.add_argument("--seconds", type=float, default=2.0, help="how long each measurement runs")
+    parser.add_argument("--scenes", nargs="+", choices=SCENES, default=list(SCENES), help="which scenes")
     parser.add_argument("--llvmpipe-child", metavar="SCENE", help=argparse.SUPPRESS)
+    parser.add_argument("--cull", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.llvmpipe_child:
-        print(json.dumps(llvmpipe_child(args.llvmpipe_child, args.seconds)))
+        print(json.dumps(llvmpipe_child(args.llvmpipe_child, args.seconds, args.cull)))
         return 0
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core for our own figures
     print(f"{WIDTH}x{HEIGHT}, smooth shaded, new vertex positions every frame, picture read back")
     met = True
-    for name in ("hand", "torus"):
+    for name in args.scenes:
         scene = make_scene(name)
         poses = poses_of(scene, POSES)
         pose = poses[0]
         print(f"\n{name}: {len(pose.points)} points, {len(pose.poly_start) - 1} polygons")
         results = bench_mop(scene, poses, args.seconds)
-        results.update(bench_zbuffer(scene, poses, args.seconds if name == "hand" else 1.0))
+        results.update(bench_zbuffer(scene, poses, args.seconds if name != "torus" else 1.0))
         lp = {}
-        for threads, label in ((1, "llvmpipe, 1 thread"), (None, "llvmpipe, default threads")):
-            out = bench_llvmpipe(name, args.seconds, threads)
+        for threads, cull, label in ((1, False, "llvmpipe, 1 thread"), (None, False, "llvmpipe, default threads"),
+                                     (1, True, "llvmpipe, 1 thread, culling")):
+            out = bench_llvmpipe(name, args.seconds, threads, cull)
             lp[label] = out
             if "fps" in out:
                 results[label] = out["fps"]
@@ -282,7 +314,8 @@ def main() -> int:
             if "error" in out:
                 print(f"  {label:28s} could not run: {out['error']}")
         ours = results["C scan-line pass"]
-        for other in ("numpy z-buffer", "llvmpipe, 1 thread", "llvmpipe, default threads"):
+        for other in ("numpy z-buffer", "llvmpipe, 1 thread", "llvmpipe, default threads",
+                      "llvmpipe, 1 thread, culling"):
             if other in results:
                 print(f"  C pass / {other}: {ours / results[other]:.1f}x;  "
                       f"full frame / {other}: {results['full frame'] / results[other]:.1f}x")

@@ -1598,7 +1598,7 @@ int mop_render(mop_canvas canvas, const mop_mesh *mesh, const mop_view *view, mo
         find_back_faces(mesh, &L);
     else
         memset(L.back, 0, (size_t)mesh->n_polys);
-        edge_table_t T = {L.edge, L.bucket, L.fill, 0, L.edge_cap, canvas.height, 1,
+    edge_table_t T = {L.edge, L.bucket, L.fill, 0, L.edge_cap, canvas.height, 1,
                       L.mono, L.mono_bucket, L.mono_fill, 0, 0, 0};
     memset(L.bucket, 0, ((size_t)canvas.height + 2) * sizeof *L.bucket);
     memset(L.mono_bucket, 0, ((size_t)canvas.height + 2) * sizeof *L.mono_bucket);

@@ -185,6 +185,7 @@ typedef struct {
     int32_t *ids;
     int32_t width, height, stride;
     uint8_t bg[3];
+    int bg_grey;            /* the three bytes of bg are equal */
     int smooth;
 } target_t;
 
@@ -863,10 +864,30 @@ static void fill_ids(int32_t *dst, int n, int32_t id)
     for (int k = 0; k < n; ++k) dst[k] = id;
 }
 
+#if defined(__SSE2__)
+/* Sixteen pixels from the lanes of pixels 0–3 (see paint_span). */
+static MOP_ALWAYS_INLINE void store_block(uint8_t *dst, __m128i c0, __m128i c1, __m128i c2, __m128i four0,
+                                          __m128i four1, __m128i four2)
+{
+    __m128i c3 = _mm_add_epi32(c0, four0), c4 = _mm_add_epi32(c1, four1), c5 = _mm_add_epi32(c2, four2);
+    __m128i c6 = _mm_add_epi32(c3, four0), c7 = _mm_add_epi32(c4, four1), c8 = _mm_add_epi32(c5, four2);
+    __m128i c9 = _mm_add_epi32(c6, four0), c10 = _mm_add_epi32(c7, four1), c11 = _mm_add_epi32(c8, four2);
+#define MOP_PACK4(a, b, c, d)                                                                  \
+    _mm_packus_epi16(_mm_packs_epi32(_mm_srli_epi32(a, 16), _mm_srli_epi32(b, 16)),          \
+                     _mm_packs_epi32(_mm_srli_epi32(c, 16), _mm_srli_epi32(d, 16)))
+    _mm_storeu_si128((__m128i *)dst, MOP_PACK4(c0, c1, c2, c3));
+    _mm_storeu_si128((__m128i *)(dst + 16), MOP_PACK4(c4, c5, c6, c7));
+    _mm_storeu_si128((__m128i *)(dst + 32), MOP_PACK4(c8, c9, c10, c11));
+#undef MOP_PACK4
+}
+#endif
+
 /* A colour in 0..255 as 16.16 fixed point, rounded (the + ½). */
 static int32_t fixed(double c)
 {
-    c = c > 0.0 ? (c < 255.0 ? c : 255.0) : 0.0;
+    /* Two selects that compile to maxsd and minsd, with no branch; NaN → 0. */
+    c = c > 0.0 ? c : 0.0;
+    c = c < 255.0 ? c : 255.0;
     return (int32_t)(c * 65536.0 + 32768.0);
 }
 
@@ -913,62 +934,57 @@ static void paint_span(const target_t *t, int32_t row, int a, int b, const span_
         fill_rgb(dst, n, (uint8_t)(r >> 16), (uint8_t)(g >> 16), (uint8_t)(bl >> 16));
     } else {
 #if defined(__SSE2__)
-        const int32_t r0 = r, g0 = g, b0 = bl;
+        /* Sixteen pixels at a time: the 48 bytes they fill, one 32-bit lane
+         * each (byte j is channel j mod 3 of pixel j / 3), in twelve
+         * registers that shift, pack and store as three 16-byte words.  The
+         * lanes add 16 steps a block, so every byte gets exactly the
+         * c + i·step of the pixel loop below, and the same saturating packs.
+         * Pixels 0–3 fill lanes 0–11, and lane q + 3 holds the same channels
+         * four pixels on as lane q.  Only pixels 0–3 are carried from block
+         * to block; the other nine lanes are derived each time, which keeps
+         * everything in registers. */
+        const __m128i p0 = _mm_setr_epi32(sr, sg, sb, sr), p1 = _mm_setr_epi32(sg, sb, sr, sg),
+                      p2 = _mm_setr_epi32(sb, sr, sg, sb);
+        const __m128i four0 = _mm_slli_epi32(p0, 2), four1 = _mm_slli_epi32(p1, 2), four2 = _mm_slli_epi32(p2, 2);
+        const __m128i inc0 = _mm_slli_epi32(p0, 4), inc1 = _mm_slli_epi32(p1, 4), inc2 = _mm_slli_epi32(p2, 4);
+        __m128i c0 = _mm_setr_epi32(r, g, bl, r + sr);
+        __m128i c1 = _mm_setr_epi32(g + sg, bl + sb, r + 2 * sr, g + 2 * sg);
+        __m128i c2 = _mm_setr_epi32(bl + 2 * sb, r + 3 * sr, g + 3 * sg, bl + 3 * sb);
         int i = 0;
-        if (n > PAINT_BLOCK) {
-            /* Sixteen pixels at a time: the 48 bytes they fill, one 32-bit
-             * lane each (byte j is channel j mod 3 of pixel j / 3), in twelve
-             * registers that shift, pack and store as three 16-byte words.
-             * The lanes add 16 steps a block, so every byte gets exactly the
-             * c + i·step of the pixel loop below, and the same saturating
-             * packs; a block ends before the run's last pixel.  Pixels 0–3
-             * fill lanes 0–11, and lane q + 3 holds the same channels four
-             * pixels on as lane q. */
-            const __m128i p0 = _mm_setr_epi32(sr, sg, sb, sr), p1 = _mm_setr_epi32(sg, sb, sr, sg),
-                          p2 = _mm_setr_epi32(sb, sr, sg, sb);
-            const __m128i four0 = _mm_slli_epi32(p0, 2), four1 = _mm_slli_epi32(p1, 2), four2 = _mm_slli_epi32(p2, 2);
-            const __m128i inc0 = _mm_slli_epi32(p0, 4), inc1 = _mm_slli_epi32(p1, 4), inc2 = _mm_slli_epi32(p2, 4);
-            /* Only pixels 0–3 are carried from block to block; the other
-             * nine lanes are derived each time, which keeps everything in
-             * registers (twelve lanes and their steps would not fit). */
-            __m128i c0 = _mm_setr_epi32(r, g, bl, r + sr);
-            __m128i c1 = _mm_setr_epi32(g + sg, bl + sb, r + 2 * sr, g + 2 * sg);
-            __m128i c2 = _mm_setr_epi32(bl + 2 * sb, r + 3 * sr, g + 3 * sg, bl + 3 * sb);
-            for (; i + PAINT_BLOCK < n; i += PAINT_BLOCK, dst += 3 * PAINT_BLOCK) {
-                __m128i c3 = _mm_add_epi32(c0, four0), c4 = _mm_add_epi32(c1, four1), c5 = _mm_add_epi32(c2, four2);
-                __m128i c6 = _mm_add_epi32(c3, four0), c7 = _mm_add_epi32(c4, four1), c8 = _mm_add_epi32(c5, four2);
-                __m128i c9 = _mm_add_epi32(c6, four0), c10 = _mm_add_epi32(c7, four1), c11 = _mm_add_epi32(c8, four2);
-#define MOP_PACK4(a, b, c, d)                                                                  \
-    _mm_packus_epi16(_mm_packs_epi32(_mm_srli_epi32(a, 16), _mm_srli_epi32(b, 16)),          \
-                     _mm_packs_epi32(_mm_srli_epi32(c, 16), _mm_srli_epi32(d, 16)))
-                _mm_storeu_si128((__m128i *)dst, MOP_PACK4(c0, c1, c2, c3));
-                _mm_storeu_si128((__m128i *)(dst + 16), MOP_PACK4(c4, c5, c6, c7));
-                _mm_storeu_si128((__m128i *)(dst + 32), MOP_PACK4(c8, c9, c10, c11));
-#undef MOP_PACK4
-                c0 = _mm_add_epi32(c0, inc0);
-                c1 = _mm_add_epi32(c1, inc1);
-                c2 = _mm_add_epi32(c2, inc2);
+        for (; i + PAINT_BLOCK < n; i += PAINT_BLOCK, dst += 3 * PAINT_BLOCK) {
+            store_block(dst, c0, c1, c2, four0, four1, four2);
+            c0 = _mm_add_epi32(c0, inc0);
+            c1 = _mm_add_epi32(c1, inc1);
+            c2 = _mm_add_epi32(c2, inc2);
+        }
+        /* 1 to 16 pixels are left.  The line is painted from left to right,
+         * so a whole block may run past the end of the run when it stays in
+         * the row: what it writes beyond is painted over next.  Most runs
+         * are short, and this spares them a loop whose length no branch
+         * predictor guesses. */
+        if (a + i + PAINT_BLOCK <= t->width) {
+            store_block(dst, c0, c1, c2, four0, four1, four2);
+        } else {
+            /* At the right edge, one pixel at a time: r, g, b in three lanes,
+             * stored as 4 bytes whose fourth the next pixel overwrites; the
+             * last pixel is stored as 3 bytes, so nothing is written past
+             * the row. */
+            const int32_t r0 = r, g0 = g, b0 = bl;
+            __m128i v = _mm_setr_epi32(r + i * sr, g + i * sg, bl + i * sb, 0), step = _mm_setr_epi32(sr, sg, sb, 0);
+            for (; i < n - 1; ++i) {
+                __m128i w = _mm_srli_epi32(v, 16);
+                w = _mm_packs_epi32(w, w);
+                w = _mm_packus_epi16(w, w);
+                uint32_t px = (uint32_t)_mm_cvtsi128_si32(w);
+                memcpy(dst, &px, 4);
+                dst += 3;
+                v = _mm_add_epi32(v, step);
             }
-            r += i * sr; g += i * sg; bl += i * sb;
+            r = r0 + (n - 1) * sr; g = g0 + (n - 1) * sg; bl = b0 + (n - 1) * sb;
+            dst[0] = (uint8_t)(r >> 16);
+            dst[1] = (uint8_t)(g >> 16);
+            dst[2] = (uint8_t)(bl >> 16);
         }
-        /* The rest, one pixel at a time: r, g, b in three lanes, one add,
-         * shift and pack a pixel, stored as 4 bytes whose fourth the next
-         * pixel overwrites; the last pixel is stored as 3 bytes, so nothing
-         * is written past the run. */
-        __m128i v = _mm_setr_epi32(r, g, bl, 0), step = _mm_setr_epi32(sr, sg, sb, 0);
-        for (; i < n - 1; ++i) {
-            __m128i w = _mm_srli_epi32(v, 16);
-            w = _mm_packs_epi32(w, w);
-            w = _mm_packus_epi16(w, w);
-            uint32_t px = (uint32_t)_mm_cvtsi128_si32(w);
-            memcpy(dst, &px, 4);
-            dst += 3;
-            v = _mm_add_epi32(v, step);
-        }
-        r = r0 + (n - 1) * sr; g = g0 + (n - 1) * sg; bl = b0 + (n - 1) * sb;
-        dst[0] = (uint8_t)(r >> 16);
-        dst[1] = (uint8_t)(g >> 16);
-        dst[2] = (uint8_t)(bl >> 16);
 #else
         for (int i = 0; i < n; ++i) {
             dst[0] = (uint8_t)(r >> 16);
@@ -984,8 +1000,11 @@ static void paint_span(const target_t *t, int32_t row, int a, int b, const span_
 
 static void paint_background(const target_t *t, const uint8_t *bg_row, int32_t row, int a, int b)
 {
-    memcpy(t->rgb + ((size_t)row * (size_t)t->stride + (size_t)a) * 3, bg_row + (size_t)a * 3,
-           (size_t)(b - a) * 3);
+    uint8_t *dst = t->rgb + ((size_t)row * (size_t)t->stride + (size_t)a) * 3;
+    if (t->bg_grey)   /* black, white or grey: only stores, no reads */
+        memset(dst, t->bg[0], (size_t)(b - a) * 3);
+    else
+        memcpy(dst, bg_row + (size_t)a * 3, (size_t)(b - a) * 3);
     if (t->ids) fill_ids(t->ids + (size_t)row * (size_t)t->stride + (size_t)a, b - a, -1);
 }
 
@@ -1056,11 +1075,10 @@ static int overtakes(double diff, double dz_s, double dz_t, int lo, int hi)
  * where the visible span changes, and every pixel is written once.  Ties in
  * depth go to the polygon listed first, as in a z-buffer that draws in
  * polygon order. */
-static void sweep(const target_t *t, const uint8_t *bg_row, int32_t row, const span_t *span, int n_spans,
-                  int32_t *active, double *depth)
+static void sweep_cluster(const target_t *t, const uint8_t *bg_row, int32_t row, const span_t *span,
+                          int n_spans, int a, int width, int32_t *active, double *depth)
 {
-    int a = 0, next = 0, n_active = 0;
-    const int width = t->width;
+    int next = 0, n_active = 0;
     const span_t *run = NULL;     /* the span painting [run_start, a) */
     int run_start = 0;
     while (a < width) {
@@ -1125,6 +1143,36 @@ static void sweep(const target_t *t, const uint8_t *bg_row, int32_t row, const s
         a = end;
     }
     if (run) paint_span(t, row, run_start, width, run);
+}
+
+/* Stage 4 for a whole line: its spans (sorted by i0) fall into clusters,
+ * runs of spans that overlap one another, separated by background or
+ * abutting.  A cluster of one span (most of them, once back faces are gone)
+ * is painted straight away; only where spans overlap does sweep_cluster
+ * weigh depths.  The cuts, the runs and so every pixel are those of one
+ * sweep over the whole line: a span never reaches into another cluster. */
+static void sweep(const target_t *t, const uint8_t *bg_row, int32_t row, const span_t *span, int n_spans,
+                  int32_t *active, double *depth)
+{
+    int x = 0, k = 0;             /* the line is painted up to x */
+    while (k < n_spans) {
+        const span_t *s = &span[k];
+        if (s->i1 <= s->i0) {     /* an empty span */
+            k++;
+            continue;
+        }
+        int end = s->i1, j = k + 1;
+        for (; j < n_spans && span[j].i0 < end; ++j)
+            end = span[j].i1 > end ? span[j].i1 : end;
+        if (x < s->i0) paint_background(t, bg_row, row, x, s->i0);
+        if (j == k + 1)
+            paint_span(t, row, s->i0, s->i1, s);
+        else
+            sweep_cluster(t, bg_row, row, s, j - k, s->i0, end, active, depth);
+        x = end;
+        k = j;
+    }
+    if (x < t->width) paint_background(t, bg_row, row, x, t->width);
 }
 
 /* A stable sort by a key, with `tmp` (n entries) as scratch.  The entries
@@ -1520,14 +1568,16 @@ static void draw_wire(const target_t *t, const mop_mesh *mesh, const vertex_t *v
  * compiler can vectorise it. */
 static int all_finite_doubles(const double *v, size_t n)
 {
-    const uint64_t exponent = 0x7ff0000000000000u;
+    /* The exponent field plus one overflows into the top bit exactly when
+     * it is all ones. */
+    const uint64_t exponent = 0x7ff0000000000000u, one = 0x0010000000000000u;
     uint64_t bad = 0;
     for (size_t i = 0; i < n; ++i) {
         uint64_t bits;
         memcpy(&bits, &v[i], sizeof bits);
-        bad |= (uint64_t)((bits & exponent) == exponent);
+        bad |= (bits & exponent) + one;
     }
-    return bad == 0;
+    return (bad >> 63) == 0;
 }
 
 static int check_mesh(const mop_mesh *mesh, int shading, int32_t *max_corners)
@@ -1584,7 +1634,8 @@ int mop_render(mop_canvas canvas, const mop_mesh *mesh, const mop_view *view, mo
 
     target_t t = {canvas.rgb, canvas.ids, canvas.width, canvas.height, canvas.stride,
                   {to_byte(view->background[0]), to_byte(view->background[1]), to_byte(view->background[2])},
-                  view->shading == MOP_SMOOTH};
+                  0, view->shading == MOP_SMOOTH};
+    t.bg_grey = t.bg[0] == t.bg[1] && t.bg[1] == t.bg[2];
     fill_rgb(L.bg_row, canvas.width, t.bg[0], t.bg[1], t.bg[2]);
     const double width = (double)canvas.width, height = (double)canvas.height;
     transform_points(mesh, view, L.vertex, width, height);

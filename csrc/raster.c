@@ -610,16 +610,17 @@ static void find_back_faces(const mop_mesh *mesh, const layout_t *L)
             d->zref = o->sz;
             d->seen = 1;
         }
-        double volume = 0.0;
+        double volume = 0.0, twice_area = 0.0;
         for (int k = 1; k + 1 < n; ++k) {
             const vertex_t *b = &vertex[index[k]], *c = &vertex[index[k + 1]];
-            double twice_area = (b->sx - o->sx) * (c->sy - o->sy) - (c->sx - o->sx) * (b->sy - o->sy);
+            twice_area = (b->sx - o->sx) * (c->sy - o->sy) - (c->sx - o->sx) * (b->sy - o->sy);
             volume += twice_area * ((o->sz - d->zref) + (b->sz - d->zref) + (c->sz - d->zref));
         }
         d->volume += volume;
         d->scale += fabs(volume);
-        int left = 0, right = 0;
-        for (int k = 0; k < n; ++k) {
+        /* A triangle turns the way its area goes, at every corner. */
+        int left = n == 3 && twice_area > 0.0, right = n == 3 && twice_area < 0.0;
+        for (int k = 0; k < (n == 3 ? 0 : n); ++k) {
             const vertex_t *a = &vertex[index[k > 0 ? k - 1 : n - 1]], *b = &vertex[index[k]],
                            *c = &vertex[index[k + 1 < n ? k + 1 : 0]];
             double turn = (b->sx - a->sx) * (c->sy - b->sy) - (b->sy - a->sy) * (c->sx - b->sx);
@@ -1331,6 +1332,34 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
             f->row_last = mp->row_last;
         }
         sort_mono(mfresh, mact_next, n_mf);
+        /* Each polygon's span is made as it joins the new list, so the spans
+         * come out in order of xl, hence of i0, except where a polygon had
+         * to move back in the list or the far plane moved a left end: each
+         * new span steps back past any with a larger i0 (rarely more than
+         * one compare).  Empty ones are left out (the sweep would skip them). */
+        int n_ms = 0;
+#define MONO_SPAN(V)                                                                         \
+    do {                                                                                     \
+        const mono_active_t *v_ = (V);                                                       \
+        if (v_->xa != v_->xb) {                                                              \
+            int a_left = v_->xa < v_->xb;                                                    \
+            const edge_t *el = &edge[a_left ? v_->ea : v_->eb], *er = &edge[a_left ? v_->eb : v_->ea]; \
+            span_t *sp = &mspan[n_ms];                                                       \
+            span_end(sp, 0, el, a_left ? v_->xa : v_->xb, yc);                               \
+            span_end(sp, 1, er, a_left ? v_->xb : v_->xa, yc);                               \
+            sp->poly = el->poly;                                                             \
+            sp->closed = 1;                                                                  \
+            close_span(sp, width);                                                           \
+            if (sp->i0 < sp->i1) {                                                           \
+                int at_ = n_ms++;                                                            \
+                if (at_ > 0 && mspan[at_ - 1].i0 > sp->i0) {                                 \
+                    span_t moved_ = *sp;                                                     \
+                    for (; at_ > 0 && mspan[at_ - 1].i0 > moved_.i0; --at_) mspan[at_] = mspan[at_ - 1]; \
+                    mspan[at_] = moved_;                                                     \
+                }                                                                            \
+            }                                                                                \
+        }                                                                                    \
+    } while (0)
         m = 0;
         j = 0;
         last = -HUGE_VAL;
@@ -1356,8 +1385,10 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
             v.xl = v.xa < v.xb ? v.xa : v.xb;
             while (j < n_mf && mfresh[j].xl < v.xl) {
                 last = mfresh[j].xl;
+                MONO_SPAN(&mfresh[j]);
                 mact_next[m++] = mfresh[j++];
             }
+            MONO_SPAN(&v);
             if (!(last > v.xl)) {
                 last = v.xl;
                 mact_next[m++] = v;
@@ -1370,7 +1401,11 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
             }
             mact_next[i] = v;
         }
-        while (j < n_mf) mact_next[m++] = mfresh[j++];
+        for (; j < n_mf; ++j) {
+            MONO_SPAN(&mfresh[j]);
+            mact_next[m++] = mfresh[j];
+        }
+#undef MONO_SPAN
         {
             mono_active_t *ms = mact;
             mact = mact_next;
@@ -1382,23 +1417,6 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
             continue;
         }
 
-        /* One span for each monotone polygon, between its two crossings;
-         * empty ones are left out (the sweep would skip them). */
-        int n_ms = 0, mono_cut = 0;
-        for (size_t k = 0; k < n_mact; ++k) {
-            const mono_active_t *v = &mact[k];
-            if (!(v->xa != v->xb)) continue;
-            int a_left = v->xa < v->xb;
-            const edge_t *el = &edge[a_left ? v->ea : v->eb], *er = &edge[a_left ? v->eb : v->ea];
-            span_t *sp = &mspan[n_ms];
-            span_end(sp, 0, el, a_left ? v->xa : v->xb, yc);
-            span_end(sp, 1, er, a_left ? v->xb : v->xa, yc);
-            sp->poly = el->poly;
-            sp->closed = 1;
-            mono_cut |= close_span(sp, width);
-            n_ms += sp->i0 < sp->i1;
-        }
-        if (mono_cut) sort_spans_by_i0(mspan, n_ms);
         /* Pair each polygon's crossings even-odd.  A span takes its slot when
          * it opens, so the slots come out sorted by their left ends.  Whether
          * a crossing opens or closes its polygon's span follows how the
@@ -1572,7 +1590,17 @@ static int all_finite_doubles(const double *v, size_t n)
      * it is all ones. */
     const uint64_t exponent = 0x7ff0000000000000u, one = 0x0010000000000000u;
     uint64_t bad = 0;
-    for (size_t i = 0; i < n; ++i) {
+    size_t i = 0;
+#if defined(__SSE2__)
+    const __m128i e2 = _mm_set1_epi64x((long long)exponent), o2 = _mm_set1_epi64x((long long)one);
+    __m128i acc = _mm_setzero_si128();
+    for (; i + 2 <= n; i += 2)
+        acc = _mm_or_si128(acc, _mm_add_epi64(_mm_and_si128(_mm_loadu_si128((const __m128i *)(v + i)), e2), o2));
+    uint64_t lanes[2];
+    _mm_storeu_si128((__m128i *)lanes, acc);
+    bad = lanes[0] | lanes[1];
+#endif
+    for (; i < n; ++i) {
         uint64_t bits;
         memcpy(&bits, &v[i], sizeof bits);
         bad |= (bits & exponent) + one;

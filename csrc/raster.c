@@ -883,14 +883,15 @@ static MOP_ALWAYS_INLINE void store_block(uint8_t *dst, __m128i c0, __m128i c1, 
 }
 #endif
 
-/* A colour in 0..255 as 16.16 fixed point, rounded (the + ½). */
+#if !defined(__SSE2__)
+/* A colour in 0..255 as 16.16 fixed point, rounded (the + ½); NaN → 0. */
 static int32_t fixed(double c)
 {
-    /* Two selects that compile to maxsd and minsd, with no branch; NaN → 0. */
     c = c > 0.0 ? c : 0.0;
     c = c < 255.0 ? c : 255.0;
     return (int32_t)(c * 65536.0 + 32768.0);
 }
+#endif
 
 /* Pixels [a, b) of row `row`, painted by span s: the colour at a, then a
  * fixed-point step.  Two pixel centres inside a span put its crossings more
@@ -903,11 +904,102 @@ static void paint_span(const target_t *t, int32_t row, int a, int b, const span_
 {
     uint8_t *dst = t->rgb + ((size_t)row * (size_t)t->stride + (size_t)a) * 3;
     int n = b - a;
-    /* The colours at the two crossings, worked out only now: most spans are
+    /* The colours at the two crossings, worked out only now: many spans are
      * never painted.  The same expressions as for the depth, so a seam's
      * colours are the same in both of its polygons. */
-    double l[3], rt[3];
     const edge_t *el = s->edge[0], *er = s->edge[1];
+#if defined(__SSE2__)
+    /* The arithmetic of the scalar version below, channel for channel (r and
+     * g in one register, b in another), so every byte is the same; it only
+     * spares the moves between scalar and vector registers. */
+    __m128d l01 = _mm_loadu_pd(el->c0), l2 = _mm_load_sd(el->c0 + 2);
+    __m128d r01 = _mm_loadu_pd(er->c0), r2 = _mm_load_sd(er->c0 + 2);
+    if (t->smooth) {
+        const double yc = (double)row + 0.5;
+        const __m128d dyl = _mm_set1_pd(yc - el->y0), dyr = _mm_set1_pd(yc - er->y0);
+        l01 = _mm_add_pd(l01, _mm_mul_pd(dyl, _mm_loadu_pd(el->dcdy)));
+        l2 = _mm_add_pd(l2, _mm_mul_pd(dyl, _mm_load_sd(el->dcdy + 2)));
+        r01 = _mm_add_pd(r01, _mm_mul_pd(dyr, _mm_loadu_pd(er->dcdy)));
+        r2 = _mm_add_pd(r2, _mm_mul_pd(dyr, _mm_load_sd(er->dcdy + 2)));
+    }
+    const __m128d inv = _mm_set1_pd(s->inv_dx), k = _mm_set1_pd((double)a + 0.5 - s->end[0][END_X]);
+    const __m128d scale = _mm_set1_pd(65536.0);
+    const __m128d d01 = _mm_mul_pd(_mm_sub_pd(r01, l01), inv), d2 = _mm_mul_pd(_mm_sub_pd(r2, l2), inv);
+    /* fixed(): max with 0 first (MAXPD gives its second operand for a NaN),
+     * then min with 255, then to 16.16 rounded. */
+    __m128d v01 = _mm_add_pd(l01, _mm_mul_pd(k, d01)), v2 = _mm_add_pd(l2, _mm_mul_pd(k, d2));
+    const __m128d zero = _mm_setzero_pd(), top = _mm_set1_pd(255.0), half = _mm_set1_pd(32768.0);
+    v01 = _mm_min_pd(_mm_max_pd(v01, zero), top);
+    v2 = _mm_min_pd(_mm_max_pd(v2, zero), top);
+    const __m128i rgb = _mm_unpacklo_epi64(_mm_cvttpd_epi32(_mm_add_pd(_mm_mul_pd(v01, scale), half)),
+                                           _mm_cvttpd_epi32(_mm_add_pd(_mm_mul_pd(v2, scale), half)));
+    /* The steps (lane 3 is 0: b's upper lane holds zeros); none for a single pixel. */
+    __m128i st = _mm_unpacklo_epi64(_mm_cvttpd_epi32(_mm_mul_pd(d01, scale)),
+                                    _mm_cvttpd_epi32(_mm_mul_pd(d2, scale)));
+    st = _mm_and_si128(st, _mm_set1_epi32(-(int32_t)(n >= 2)));
+    if (_mm_movemask_epi8(_mm_cmpeq_epi32(st, _mm_setzero_si128())) == 0xFFFF) {
+        fill_rgb(dst, n, (uint8_t)(_mm_cvtsi128_si32(rgb) >> 16),
+                 (uint8_t)(_mm_cvtsi128_si32(_mm_shuffle_epi32(rgb, 1)) >> 16),
+                 (uint8_t)(_mm_cvtsi128_si32(_mm_shuffle_epi32(rgb, 2)) >> 16));
+    } else {
+        /* Sixteen pixels at a time: the 48 bytes they fill, one 32-bit lane
+         * each (byte j is channel j mod 3 of pixel j / 3), in twelve
+         * registers that shift, pack and store as three 16-byte words.  The
+         * lanes add 16 steps a block, so every byte gets exactly c + i·step
+         * and the same saturating packs as one pixel at a time.  Pixels 0–3
+         * fill lanes 0–11: c0 = (r, g, b, r + sr), c1 = (g + sg, b + sb,
+         * r + 2sr, g + 2sg), c2 = (b + 2sb, r + 3sr, g + 3sg, b + 3sb); lane
+         * q + 3 holds the same channels four pixels on as lane q.  Only
+         * pixels 0–3 are carried from block to block; the other nine lanes
+         * are derived each time, which keeps everything in registers. */
+        const __m128i p0 = _mm_shuffle_epi32(st, _MM_SHUFFLE(0, 2, 1, 0));
+        const __m128i p1 = _mm_shuffle_epi32(st, _MM_SHUFFLE(1, 0, 2, 1));
+        const __m128i p2 = _mm_shuffle_epi32(st, _MM_SHUFFLE(2, 1, 0, 2));
+        const __m128i four0 = _mm_slli_epi32(p0, 2), four1 = _mm_slli_epi32(p1, 2), four2 = _mm_slli_epi32(p2, 2);
+        const __m128i inc0 = _mm_slli_epi32(p0, 4), inc1 = _mm_slli_epi32(p1, 4), inc2 = _mm_slli_epi32(p2, 4);
+        __m128i c0 = _mm_add_epi32(_mm_shuffle_epi32(rgb, _MM_SHUFFLE(0, 2, 1, 0)),
+                                   _mm_and_si128(p0, _mm_setr_epi32(0, 0, 0, -1)));
+        __m128i c1 = _mm_add_epi32(_mm_add_epi32(_mm_shuffle_epi32(rgb, _MM_SHUFFLE(1, 0, 2, 1)), p1),
+                                   _mm_and_si128(p1, _mm_setr_epi32(0, 0, -1, -1)));
+        __m128i c2 = _mm_add_epi32(_mm_add_epi32(_mm_shuffle_epi32(rgb, _MM_SHUFFLE(2, 1, 0, 2)), _mm_slli_epi32(p2, 1)),
+                                   _mm_and_si128(p2, _mm_setr_epi32(0, -1, -1, -1)));
+        int i = 0;
+        for (; i + PAINT_BLOCK < n; i += PAINT_BLOCK, dst += 3 * PAINT_BLOCK) {
+            store_block(dst, c0, c1, c2, four0, four1, four2);
+            c0 = _mm_add_epi32(c0, inc0);
+            c1 = _mm_add_epi32(c1, inc1);
+            c2 = _mm_add_epi32(c2, inc2);
+        }
+        /* 1 to 16 pixels are left.  The line is painted from left to right,
+         * so a whole block may run past the end of the run when it stays in
+         * the row: what it writes beyond is painted over next.  Most runs
+         * are short, and this spares them a loop whose length no branch
+         * predictor guesses. */
+        if (a + i + PAINT_BLOCK <= t->width) {
+            store_block(dst, c0, c1, c2, four0, four1, four2);
+        } else {
+            /* At the right edge, one pixel at a time, stored as 4 bytes whose
+             * fourth the next pixel overwrites; the last pixel as 3 bytes,
+             * so nothing is written past the row. */
+            __m128i v = _mm_and_si128(c0, _mm_setr_epi32(-1, -1, -1, 0));
+            const __m128i step = _mm_and_si128(p0, _mm_setr_epi32(-1, -1, -1, 0));
+            for (; i < n - 1; ++i) {
+                __m128i w = _mm_srli_epi32(v, 16);
+                w = _mm_packs_epi32(w, w);
+                w = _mm_packus_epi16(w, w);
+                uint32_t px = (uint32_t)_mm_cvtsi128_si32(w);
+                memcpy(dst, &px, 4);
+                dst += 3;
+                v = _mm_add_epi32(v, step);
+            }
+            __m128i w = _mm_srli_epi32(v, 16);
+            dst[0] = (uint8_t)_mm_cvtsi128_si32(w);
+            dst[1] = (uint8_t)_mm_cvtsi128_si32(_mm_shuffle_epi32(w, 1));
+            dst[2] = (uint8_t)_mm_cvtsi128_si32(_mm_shuffle_epi32(w, 2));
+        }
+    }
+#else
+    double l[3], rt[3];
     if (t->smooth) {
         const double yc = (double)row + 0.5;
         double dyl = yc - el->y0, dyr = yc - er->y0;
@@ -934,59 +1026,6 @@ static void paint_span(const target_t *t, int32_t row, int a, int b, const span_
     if ((sr | sg | sb) == 0) {
         fill_rgb(dst, n, (uint8_t)(r >> 16), (uint8_t)(g >> 16), (uint8_t)(bl >> 16));
     } else {
-#if defined(__SSE2__)
-        /* Sixteen pixels at a time: the 48 bytes they fill, one 32-bit lane
-         * each (byte j is channel j mod 3 of pixel j / 3), in twelve
-         * registers that shift, pack and store as three 16-byte words.  The
-         * lanes add 16 steps a block, so every byte gets exactly the
-         * c + i·step of the pixel loop below, and the same saturating packs.
-         * Pixels 0–3 fill lanes 0–11, and lane q + 3 holds the same channels
-         * four pixels on as lane q.  Only pixels 0–3 are carried from block
-         * to block; the other nine lanes are derived each time, which keeps
-         * everything in registers. */
-        const __m128i p0 = _mm_setr_epi32(sr, sg, sb, sr), p1 = _mm_setr_epi32(sg, sb, sr, sg),
-                      p2 = _mm_setr_epi32(sb, sr, sg, sb);
-        const __m128i four0 = _mm_slli_epi32(p0, 2), four1 = _mm_slli_epi32(p1, 2), four2 = _mm_slli_epi32(p2, 2);
-        const __m128i inc0 = _mm_slli_epi32(p0, 4), inc1 = _mm_slli_epi32(p1, 4), inc2 = _mm_slli_epi32(p2, 4);
-        __m128i c0 = _mm_setr_epi32(r, g, bl, r + sr);
-        __m128i c1 = _mm_setr_epi32(g + sg, bl + sb, r + 2 * sr, g + 2 * sg);
-        __m128i c2 = _mm_setr_epi32(bl + 2 * sb, r + 3 * sr, g + 3 * sg, bl + 3 * sb);
-        int i = 0;
-        for (; i + PAINT_BLOCK < n; i += PAINT_BLOCK, dst += 3 * PAINT_BLOCK) {
-            store_block(dst, c0, c1, c2, four0, four1, four2);
-            c0 = _mm_add_epi32(c0, inc0);
-            c1 = _mm_add_epi32(c1, inc1);
-            c2 = _mm_add_epi32(c2, inc2);
-        }
-        /* 1 to 16 pixels are left.  The line is painted from left to right,
-         * so a whole block may run past the end of the run when it stays in
-         * the row: what it writes beyond is painted over next.  Most runs
-         * are short, and this spares them a loop whose length no branch
-         * predictor guesses. */
-        if (a + i + PAINT_BLOCK <= t->width) {
-            store_block(dst, c0, c1, c2, four0, four1, four2);
-        } else {
-            /* At the right edge, one pixel at a time: r, g, b in three lanes,
-             * stored as 4 bytes whose fourth the next pixel overwrites; the
-             * last pixel is stored as 3 bytes, so nothing is written past
-             * the row. */
-            const int32_t r0 = r, g0 = g, b0 = bl;
-            __m128i v = _mm_setr_epi32(r + i * sr, g + i * sg, bl + i * sb, 0), step = _mm_setr_epi32(sr, sg, sb, 0);
-            for (; i < n - 1; ++i) {
-                __m128i w = _mm_srli_epi32(v, 16);
-                w = _mm_packs_epi32(w, w);
-                w = _mm_packus_epi16(w, w);
-                uint32_t px = (uint32_t)_mm_cvtsi128_si32(w);
-                memcpy(dst, &px, 4);
-                dst += 3;
-                v = _mm_add_epi32(v, step);
-            }
-            r = r0 + (n - 1) * sr; g = g0 + (n - 1) * sg; bl = b0 + (n - 1) * sb;
-            dst[0] = (uint8_t)(r >> 16);
-            dst[1] = (uint8_t)(g >> 16);
-            dst[2] = (uint8_t)(bl >> 16);
-        }
-#else
         for (int i = 0; i < n; ++i) {
             dst[0] = (uint8_t)(r >> 16);
             dst[1] = (uint8_t)(g >> 16);
@@ -994,8 +1033,8 @@ static void paint_span(const target_t *t, int32_t row, int a, int b, const span_
             dst += 3;
             r += sr; g += sg; bl += sb;
         }
-#endif
     }
+#endif
     if (t->ids) fill_ids(t->ids + (size_t)row * (size_t)t->stride + (size_t)a, n, s->poly);
 }
 

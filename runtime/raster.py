@@ -162,12 +162,14 @@ class Renderer:
         than checking it again, let alone finding its surfaces."""
         verts = _int_vector("poly_vertices", poly_vertices)
         starts = _int_vector("poly_start", poly_start)
+        # The table as given, as bytes: comparing those is several times
+        # quicker than comparing arrays, and a copy, so the caller may change
+        # its arrays after this frame.
+        key = (n_points, verts.dtype.str, verts.shape, verts.tobytes(), starts.dtype.str, starts.tobytes())
         t = self._table
-        if not (t is not None and t.n_points == n_points and np.array_equal(t.verts, verts)
-                and np.array_equal(t.starts, starts)):
+        if t is None or t.key != key:
             checked_verts, checked_starts, max_corners = _polygon_table(verts, starts, n_points)
-            # Copies: the caller may change its arrays after this frame.
-            t = self._table = _Table(checked_verts.copy(), checked_starts.copy(), max_corners, n_points)
+            t = self._table = _Table(key, checked_verts.copy(), checked_starts.copy(), max_corners, n_points)
             t.verts_cdata, t.starts_cdata = ffi.from_buffer("int32_t[]", t.verts), ffi.from_buffer("int32_t[]", t.starts)
         if not solids:
             return t.verts, t.starts, t.max_corners, None, 0
@@ -204,6 +206,7 @@ class Renderer:
 
 @dataclass
 class _Table:
+    key: tuple
     verts: np.ndarray
     starts: np.ndarray
     max_corners: int

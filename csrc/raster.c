@@ -1059,7 +1059,21 @@ static MOP_ALWAYS_INLINE int close_span(span_t *s, double width)
     int moved = 0;
     const double xl = s->end[0][END_X], zl = s->end[0][END_Z];
     const double xr = s->end[1][END_X], zr = s->end[1][END_Z];
-    double a = ceil_bounded(xl - 0.5), b = ceil_bounded(xr - 0.5);
+    double a, b;
+#if defined(__SSE2__)
+    {
+        /* ceil_bounded() of both ends at once; the crossings lie within the
+         * guard band, so 32-bit integers hold them exactly. */
+        const __m128d x = _mm_sub_pd(_mm_setr_pd(xl, xr), _mm_set1_pd(0.5));
+        const __m128d t = _mm_cvtepi32_pd(_mm_cvttpd_epi32(x));
+        const __m128d c = _mm_add_pd(t, _mm_and_pd(_mm_cmplt_pd(t, x), _mm_set1_pd(1.0)));
+        a = _mm_cvtsd_f64(c);
+        b = _mm_cvtsd_f64(_mm_unpackhi_pd(c, c));
+    }
+#else
+    a = ceil_bounded(xl - 0.5);
+    b = ceil_bounded(xr - 0.5);
+#endif
     if (a < 0.0) a = 0.0;
     if (b > width) b = width;
     s->i0 = s->i1 = 0;

@@ -124,7 +124,7 @@ typedef struct {
     double xl;
     double xa, dxa, xb, dxb;
     int32_t ea, enda, eb, endb;
-    int32_t row_last, pad;
+    int32_t row_last, poly;
 } mono_active_t;
 
 /* A span of one polygon on the current line: its two crossings (x, depth
@@ -1383,6 +1383,7 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
             f->endb = eb->row_end;
             f->xl = f->xa < f->xb ? f->xa : f->xb;
             f->row_last = mp->row_last;
+            f->poly = ea->poly;
         }
         sort_mono(mfresh, mact_next, n_mf);
         /* Each polygon's span is made as it joins the new list, so the spans
@@ -1400,8 +1401,7 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
             span_t *sp = &mspan[n_ms];                                                       \
             span_end(sp, 0, el, a_left ? v_->xa : v_->xb, yc);                               \
             span_end(sp, 1, er, a_left ? v_->xb : v_->xa, yc);                               \
-            sp->poly = el->poly;                                                             \
-            sp->closed = 1;                                                                  \
+            sp->poly = v_->poly;                                                             \
             close_span(sp, width);                                                           \
             if (sp->i0 < sp->i1) {                                                           \
                 int at_ = n_ms++;                                                            \
@@ -1416,6 +1416,9 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
         m = 0;
         j = 0;
         last = -HUGE_VAL;
+        /* The xl of the next polygon to merge in, or +inf: one compare a
+         * polygon on the many rows where none or no more start. */
+        double next_fresh = n_mf > 0 ? mfresh[0].xl : HUGE_VAL;
         for (size_t k = 0; k < n_mact; ++k) {
             if (mact[k].row_last <= row) continue;
             mono_active_t v = mact[k];
@@ -1436,10 +1439,11 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
                 v.xb += v.dxb;
             }
             v.xl = v.xa < v.xb ? v.xa : v.xb;
-            while (j < n_mf && mfresh[j].xl < v.xl) {
-                last = mfresh[j].xl;
+            while (next_fresh < v.xl) {
+                last = next_fresh;
                 MONO_SPAN(&mfresh[j]);
                 mact_next[m++] = mfresh[j++];
+                next_fresh = j < n_mf ? mfresh[j].xl : HUGE_VAL;
             }
             MONO_SPAN(&v);
             if (!(last > v.xl)) {

@@ -319,7 +319,10 @@ static double clamp01(double v)
  * non-finite normal gets the ambient term only. */
 static double lit(const mop_view *view, double nx, double ny, double nz, const double *p)
 {
-    double m = fmax(fabs(nx), fmax(fabs(ny), fabs(nz)));
+    /* Selects, not fmax(), which is a library call; the normals are finite. */
+    double ax = fabs(nx), ay = fabs(ny), az = fabs(nz);
+    double m = ay > az ? ay : az;
+    m = ax > m ? ax : m;
     double d = 0.0;
     if (m > 0.0 && isfinite(m)) {
         nx /= m; ny /= m; nz /= m;
@@ -1675,23 +1678,34 @@ static int check_mesh(const mop_mesh *mesh, int shading, int32_t *max_corners)
         (mesh->n_polys > 0 && mesh->poly_colors == NULL))
         return MOP_ERR_ARGUMENT;
     if (mesh->poly_start[0] != 0 || mesh->poly_start[mesh->n_polys] != mesh->n_corners) return MOP_ERR_POLYGON;
-    int32_t most = 0;
+    /* Each check is a reduction with no branch inside, which the compiler
+     * vectorises: a table of 60,000 corners is checked in microseconds. */
+    int64_t most = 0;
+    uint32_t falls = 0;
     for (int32_t p = 0; p < mesh->n_polys; ++p) {
-        if (mesh->poly_start[p + 1] < mesh->poly_start[p]) return MOP_ERR_POLYGON;
-        int32_t n = mesh->poly_start[p + 1] - mesh->poly_start[p]; /* both in 0..n_corners */
-        if (n > most) most = n;
+        int64_t n = (int64_t)mesh->poly_start[p + 1] - mesh->poly_start[p];   /* no overflow in 64 bits */
+        falls |= (uint32_t)(n < 0);
+        most = n > most ? n : most;
     }
+    if (falls) return MOP_ERR_POLYGON;
+    /* start[0] = 0, start[n_polys] = n_corners and no fall: every offset, and
+     * so every difference above, lies in 0..n_corners. */
+    uint32_t outside = 0;
     for (int32_t k = 0; k < mesh->n_corners; ++k)
-        if ((uint32_t)mesh->poly_vertices[k] >= (uint32_t)mesh->n_points) return MOP_ERR_INDEX;
+        outside |= (uint32_t)((uint32_t)mesh->poly_vertices[k] >= (uint32_t)mesh->n_points);
+    if (outside) return MOP_ERR_INDEX;
     if (!all_finite_doubles(mesh->points, 3 * (size_t)mesh->n_points) ||
         (mesh->normals != NULL && !all_finite_doubles(mesh->normals, 3 * (size_t)mesh->n_points)) ||
         !all_finite_doubles(mesh->poly_colors, 3 * (size_t)mesh->n_polys))
         return MOP_ERR_NONFINITE;
     if (mesh->n_solids < 0 || (mesh->n_solids > 0 && mesh->poly_solid == NULL)) return MOP_ERR_ARGUMENT;
-    if (mesh->poly_solid != NULL)
-        for (int32_t p = 0; p < mesh->n_polys; ++p)
-            if (mesh->poly_solid[p] < -1 || mesh->poly_solid[p] >= mesh->n_solids) return MOP_ERR_SOLID;
-    *max_corners = most;
+    if (mesh->poly_solid != NULL) {
+        uint32_t wrong = 0;
+        for (int32_t p = 0; p < mesh->n_polys; ++p)   /* −1..n_solids−1, as one unsigned compare */
+            wrong |= (uint32_t)((uint32_t)mesh->poly_solid[p] + 1u > (uint32_t)mesh->n_solids);
+        if (wrong) return MOP_ERR_SOLID;
+    }
+    *max_corners = (int32_t)most;
     return MOP_OK;
 }
 

@@ -54,7 +54,7 @@ asan:
 	cd $(ASAN_VENV) && LD_PRELOAD="$$($${CC:-gcc} -print-file-name=libasan.so)" \
 	  ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  bin/pytest -q -p no:cacheprovider --import-mode=importlib --rootdir=$(CURDIR) \
-	  $(CURDIR)/tests/runtime/test_raster.py $(CURDIR)/tests/runtime/test_pose.py
+	  $(CURDIR)/tests/runtime/test_raster.py $(CURDIR)/tests/runtime/test_solids.py $(CURDIR)/tests/runtime/test_pose.py
 
 # The VS Code extension: its grammar tests, then mop.vsix (Node 20 and npm).
 vscode:

@@ -261,3 +261,36 @@ def direct_call(points, normals, verts, starts, cam, solid):
     kept_canvas = _Kept(canvas, image, id_cdata, rgb)
     kept_canvas.ids = ids
     return kept_canvas, _Kept(mesh, *keep), view, _Kept(ws, scratch)
+
+
+def bumpy_sphere(rng: np.random.Generator, rings: int, sides: int, bump: float):
+    """A closed UV sphere of quads (triangles at the poles) with every point
+    pushed in or out at random: non-planar quads, still a surface that does
+    not pass through itself."""
+    points = [(0.0, 0.0, 1.0)]
+    for i in range(1, rings):
+        t = math.pi * i / rings
+        for j in range(sides):
+            u = 2 * math.pi * j / sides
+            points.append((math.sin(t) * math.cos(u), math.sin(t) * math.sin(u), math.cos(t)))
+    points.append((0.0, 0.0, -1.0))
+    points = np.array(points) * (1.0 + bump * rng.uniform(-1, 1, (len(points), 1)))
+    ring = lambda i, j: 1 + (i - 1) * sides + j % sides   # noqa: E731
+    faces = [[0, ring(1, j), ring(1, j + 1)] for j in range(sides)]
+    for i in range(1, rings - 1):
+        faces += [[ring(i, j), ring(i + 1, j), ring(i + 1, j + 1), ring(i, j + 1)] for j in range(sides)]
+    south = len(points) - 1
+    faces += [[south, ring(rings - 1, j + 1), ring(rings - 1, j)] for j in range(sides)]
+    return points, faces
+
+
+@settings(max_examples=40)
+@given(st.integers(0, 2**32 - 1), st.floats(1.2, 8.0), st.floats(-180, 180), st.floats(-80, 80))
+def test_bumpy_spheres_from_near_and_far_are_the_same_with_back_faces_left_out(seed, distance, yaw, pitch):
+    rng = np.random.default_rng(seed)
+    points, faces = bumpy_sphere(rng, 10, 14, 0.08)
+    y, p = math.radians(yaw), math.radians(pitch)
+    eye = distance * np.array([math.cos(p) * math.cos(y), math.cos(p) * math.sin(y), math.sin(p)])
+    verts, starts = table(faces)
+    assert closed_surfaces(verts, starts, len(points))[1] == 1
+    assert_same_pictures(points, faces, camera(eye=tuple(eye), near=0.3))

@@ -1051,6 +1051,20 @@ static void paint_background(const target_t *t, const uint8_t *bg_row, int32_t r
     if (t->ids) fill_ids(t->ids + (size_t)row * (size_t)t->stride + (size_t)a, b - a, -1);
 }
 
+/* Rows [first, last) wholly background: one stretch of memory when the rows
+ * lie end to end, as they do in every picture Python asks for. */
+static void paint_background_rows(const target_t *t, const uint8_t *bg_row, int32_t first, int32_t last)
+{
+    if (first >= last) return;
+    if (t->stride == t->width && t->bg_grey) {
+        size_t pixels = (size_t)(last - first) * (size_t)t->width;
+        memset(t->rgb + (size_t)first * (size_t)t->width * 3, t->bg[0], pixels * 3);
+        if (t->ids) memset(t->ids + (size_t)first * (size_t)t->width, 0xff, pixels * sizeof *t->ids);
+        return;
+    }
+    for (int32_t row = first; row < last; ++row) paint_background(t, bg_row, row, 0, t->width);
+}
+
 /* ---------------------------------------------------------------- spans */
 
 /* Closes span s, both of whose crossings are in: pixel columns whose
@@ -1319,6 +1333,7 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
     const double width = (double)t->width;
     size_t n_ael = 0;
     for (int32_t p = 0; p < n_polys; ++p) open[p] = -1;
+    int32_t blank_from = -1;   /* the first of the background rows not yet painted */
 
     for (int32_t row = 0; row < t->height; ++row) {
         const double yc = (double)row + 0.5;
@@ -1473,8 +1488,12 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
         }
         n_mact = m;
         if (n_ael == 0 && n_mact == 0) {
-            paint_background(t, L->bg_row, row, 0, t->width);
+            if (blank_from < 0) blank_from = row;
             continue;
+        }
+        if (blank_from >= 0) {
+            paint_background_rows(t, L->bg_row, blank_from, row);
+            blank_from = -1;
         }
 
         /* Pair each polygon's crossings even-odd.  A span takes its slot when
@@ -1528,6 +1547,7 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
         }
         sweep(t, L->bg_row, row, line, n_line, L->active, L->depth);
     }
+    if (blank_from >= 0) paint_background_rows(t, L->bg_row, blank_from, t->height);
 }
 
 /* ---------------------------------------------------------------- wire */

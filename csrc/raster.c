@@ -1069,8 +1069,11 @@ static void paint_background_rows(const target_t *t, const uint8_t *bg_row, int3
 
 /* Closes span s, both of whose crossings are in: pixel columns whose
  * centres lie in [xl, xr), clamped once to the image and to the far plane.
- * An empty span gets i0 = i1 = 0.  Returns 1 when the far plane moved the
- * left end, which may break the order of the spans by i0. */
+ * An empty span gets i0 = i1 = 0.  Returns SPAN_KEPT unless it is empty,
+ * plus SPAN_MOVED when the far plane moved the left end, which may break the
+ * order of the spans by i0 (from local values: testing the stored i0 < i1
+ * would wait on the stores). */
+enum { SPAN_KEPT = 1, SPAN_MOVED = 2 };
 static MOP_ALWAYS_INLINE int close_span(span_t *s, double width)
 {
     int moved = 0;
@@ -1095,6 +1098,7 @@ static MOP_ALWAYS_INLINE int close_span(span_t *s, double width)
     if (b > width) b = width;
     s->i0 = s->i1 = 0;
     if (!(a < b)) return 0;
+    int kept = SPAN_KEPT;
     double inv_dx = 1.0 / (xr - xl);
     double dz = (zr - zl) * inv_dx;
     double za = zl + (a + 0.5 - xl) * dz;
@@ -1105,7 +1109,7 @@ static MOP_ALWAYS_INLINE int close_span(span_t *s, double width)
             double skip = ceil((za - 1.0) / -dz);
             if (!(skip < b - a)) return 0;
             a += skip;
-            moved = 1;
+            moved = SPAN_MOVED;
         } else {                 /* dz > 0: it cuts the right end */
             double keep = floor((1.0 - za) / dz) + 1.0;
             if (keep < b - a) b = a + keep;
@@ -1118,7 +1122,7 @@ static MOP_ALWAYS_INLINE int close_span(span_t *s, double width)
     s->z = za;
     s->dz = dz;
     s->inv_dx = inv_dx;
-    return moved;
+    return moved | kept;
 }
 
 static double depth_at(const span_t *s, double x) { return s->z + (x - s->first) * s->dz; }
@@ -1420,8 +1424,7 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
             span_end(sp, 0, el, a_left ? v_->xa : v_->xb, yc);                               \
             span_end(sp, 1, er, a_left ? v_->xb : v_->xa, yc);                               \
             sp->poly = v_->poly;                                                             \
-            close_span(sp, width);                                                           \
-            if (sp->i0 < sp->i1) {                                                           \
+            if (close_span(sp, width) & SPAN_KEPT) {                                         \
                 int at_ = n_ms++;                                                            \
                 if (at_ > 0 && mspan[at_ - 1].i0 > sp->i0) {                                 \
                     span_t moved_ = *sp;                                                     \
@@ -1520,7 +1523,7 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
         }
         for (int k = 0; k < n_spans; ++k) {
             if (span[k].closed) {
-                far_cut |= close_span(&span[k], width);
+                far_cut |= close_span(&span[k], width) & SPAN_MOVED;
             } else {
                 /* An odd crossing count cannot happen for closed rings; stay safe. */
                 span[k].i0 = span[k].i1 = 0;

@@ -3,8 +3,10 @@
 Renderers, on the same frames (640×480, smooth shaded, new vertex positions
 every frame, the picture read back into a numpy array):
 
-* MOP's Watkins scan-line renderer in C — the C pass alone (posed points
-  given), and the full frame (pose, project, clip, render);
+* MOP's Watkins scan-line renderer in C — the C scan-line pass alone (one
+  `mop_render` call on posed points, through cffi, as the target names it),
+  `Renderer.render` (the same with the Python wrapper's checks and buffers),
+  and the full frame (pose, project, clip, render, through the wrapper);
 * a straightforward z-buffer written in numpy (the baseline any Python
   programmer would write first);
 * Mesa's llvmpipe through moderngl on a headless EGL context, with one thread
@@ -43,8 +45,10 @@ from handlike import handlike_body_text  # noqa: E402
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 from mop.runtime.camera import resolve_camera  # noqa: E402
+from mop.runtime._raster import ffi, lib  # noqa: E402
 from mop.runtime.raster import Renderer  # noqa: E402
 from mop.runtime.scene import Scene  # noqa: E402
+from mop.runtime.solids import closed_surfaces  # noqa: E402
 
 WIDTH, HEIGHT = 640, 480
 AMBIENT, INTENSITY = 0.2, 0.8
@@ -117,11 +121,54 @@ def timed(step, seconds: float, least: int = 3) -> float:
 
 # ------------------------------------------------------------------ MOP
 
+def bare_c_call(scene: Scene, poses, colors, camera):
+    """step(i) calling mop_render alone on pose i: the structs, the closed
+    surfaces and the workspace made once, a new picture array each frame as
+    Renderer.render makes, and nothing checked in Python."""
+    first = poses[0]
+    verts = np.ascontiguousarray(first.poly_vertices, dtype=np.int32)
+    starts = np.ascontiguousarray(first.poly_start, dtype=np.int32)
+    solid, n_solids = closed_surfaces(verts, starts, len(first.points))
+    colors = np.ascontiguousarray(colors, dtype=np.float64)
+    points = [ffi.from_buffer("double[]", np.ascontiguousarray(p.points)) for p in poses]
+    normals = [ffi.from_buffer("double[]", np.ascontiguousarray(p.normals)) for p in poses]
+    keep = [ffi.from_buffer("int32_t[]", verts), ffi.from_buffer("int32_t[]", starts),
+            ffi.from_buffer("double[]", colors), ffi.from_buffer("int32_t[]", solid)]
+    mesh = ffi.new("mop_mesh *")
+    mesh.poly_vertices, mesh.poly_start, mesh.poly_colors, mesh.poly_solid = keep
+    mesh.n_points, mesh.n_corners, mesh.n_polys, mesh.n_solids = len(first.points), len(verts), len(starts) - 1, n_solids
+    view = ffi.new("mop_view *")
+    view.clip_from_world = list((camera.projection_matrix() @ camera.view_matrix()).ravel())
+    view.eye = list(camera.eye)
+    light = np.subtract(camera.eye, camera.center)
+    view.light = list(light / np.linalg.norm(light))
+    view.ambient, view.intensity, view.shading = AMBIENT, INTENSITY, lib.MOP_SMOOTH
+    most = int(np.diff(starts).max())
+    size = lib.mop_workspace_size(mesh.n_points, mesh.n_corners, mesh.n_polys, most, n_solids, WIDTH, HEIGHT)
+    scratch = np.empty(size, dtype=np.uint8)
+    ws = ffi.new("mop_workspace *")
+    ws.base, ws.size = ffi.from_buffer(scratch, require_writable=True), size
+    canvas = ffi.new("mop_canvas *")
+    canvas.width, canvas.height, canvas.stride = WIDTH, HEIGHT, WIDTH
+    canvas.rgb_size, canvas.ids, canvas.ids_size = WIDTH * HEIGHT * 3, ffi.NULL, 0
+
+    def step(i):
+        rgb = np.empty((HEIGHT, WIDTH, 3), dtype=np.uint8)
+        canvas.rgb = ffi.from_buffer("uint8_t[]", rgb, require_writable=True)
+        mesh.points, mesh.normals = points[i % len(points)], normals[i % len(normals)]
+        if lib.mop_render(canvas[0], mesh, view, ws[0]) != lib.MOP_OK:
+            raise RuntimeError("mop_render refused the benchmark frame")
+
+    step.keep = (keep, scratch, points, normals)
+    return step
+
+
 def bench_mop(scene: Scene, poses, seconds: float) -> dict:
     renderer = Renderer()
     camera = camera_for(scene)
     colors = colors_of(scene, poses[0])
     first = poses[0]
+    c_alone = bare_c_call(scene, poses, colors, camera)
 
     def c_pass(i):
         p = poses[i % len(poses)]
@@ -135,7 +182,8 @@ def bench_mop(scene: Scene, poses, seconds: float) -> dict:
         p = scene.pose()
         renderer.render(p.points, p.normals, p.poly_vertices, p.poly_start, colors, camera)
 
-    return {"C scan-line pass": timed(c_pass, seconds), "full frame": timed(full, seconds)}
+    return {"C scan-line pass": timed(c_alone, seconds), "Renderer.render": timed(c_pass, seconds),
+            "full frame": timed(full, seconds)}
 
 
 # ------------------------------------------------------------- numpy z-buffer
@@ -293,7 +341,7 @@ def main() -> int:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core for our own figures
     print(f"{WIDTH}x{HEIGHT}, smooth shaded, new vertex positions every frame, picture read back")
-    met = True
+    verdicts = []
     for name in args.scenes:
         scene = make_scene(name)
         poses = poses_of(scene, POSES)
@@ -319,13 +367,22 @@ def main() -> int:
             if other in results:
                 print(f"  C pass / {other}: {ours / results[other]:.1f}x;  "
                       f"full frame / {other}: {results['full frame'] / results[other]:.1f}x")
+        lp1 = results.get("llvmpipe, 1 thread")
         if name == "hand":
-            met &= ours >= 5000 and results["full frame"] >= 1500
-            if "llvmpipe, 1 thread" in results:
-                met &= results["full frame"] >= 3 * results["llvmpipe, 1 thread"]
-        elif "llvmpipe, 1 thread" in results:
-            met &= results["full frame"] >= 2 * results["llvmpipe, 1 thread"]
-    print("\ntargets:", "met" if met else "NOT met")
+            verdicts.append(("hand: C scan-line pass >= 5,000 frames/s", ours, ours >= 5000))
+            verdicts.append(("hand: full frame >= 1,500 frames/s", results["full frame"],
+                             results["full frame"] >= 1500))
+            if lp1:
+                ratio = results["full frame"] / lp1
+                verdicts.append(("hand: full frame >= 3x llvmpipe, 1 thread", ratio, ratio >= 3))
+        elif name == "torus" and lp1:
+            ratio = results["full frame"] / lp1
+            verdicts.append(("torus: full frame >= 2x llvmpipe, 1 thread", ratio, ratio >= 2))
+    print("\ntargets:")
+    for label, value, ok in verdicts:
+        print(f"  {label:44s} {value:10.1f}  {'met' if ok else 'NOT met'}")
+    met = all(ok for _, _, ok in verdicts)
+    print("all targets:", "met" if met else "NOT met")
     return 0 if met else 1
 
 

@@ -111,18 +111,27 @@ def colors_of(scene: Scene, pose) -> np.ndarray:
 
 def timed(step, seconds: float, least: int = 3, windows: int = 5) -> float:
     """Frames a second of step(i): the best of `windows` runs that together
-    last about `seconds`. This machine's speed swings by a quarter or more
-    from one second to the next; the best window is the figure least
-    disturbed by the rest of the machine, for every renderer alike."""
-    step(0)
-    best, frame = 0.0, 0
-    for _ in range(windows):
-        count, start = 0, time.perf_counter()
-        while count < least or time.perf_counter() - start < seconds / windows:
-            step(frame)
-            frame += 1
-            count += 1
-        best = max(best, count / (time.perf_counter() - start))
+    last about `seconds`, after a warm-up as long as one."""
+    return timed_together({"step": step}, seconds, least, windows)["step"]
+
+
+def timed_together(steps: dict, seconds: float, least: int = 3, windows: int = 5) -> dict:
+    """Frames a second of each step(i), best of `windows` windows each, the
+    steps taking turns window by window. This machine's speed swings by a
+    quarter or more from one second to the next: taking turns lets a slow
+    spell fall on every step alike, and the best window is the figure least
+    disturbed by the rest of the machine."""
+    frames = dict.fromkeys(steps, 0)
+    best = dict.fromkeys(steps, 0.0)
+    for window in range(windows + 1):   # the first round warms up: pages, caches
+        for name, step in steps.items():
+            count, start = 0, time.perf_counter()
+            while count < least or time.perf_counter() - start < seconds / windows:
+                step(frames[name])
+                frames[name] += 1
+                count += 1
+            if window:
+                best[name] = max(best[name], count / (time.perf_counter() - start))
     return best
 
 
@@ -189,8 +198,7 @@ def bench_mop(scene: Scene, poses, seconds: float) -> dict:
         p = scene.pose()
         renderer.render(p.points, p.normals, p.poly_vertices, p.poly_start, colors, camera)
 
-    return {"C scan-line pass": timed(c_alone, seconds), "Renderer.render": timed(c_pass, seconds),
-            "full frame": timed(full, seconds)}
+    return timed_together({"C scan-line pass": c_alone, "Renderer.render": c_pass, "full frame": full}, seconds)
 
 
 # ------------------------------------------------------------- numpy z-buffer

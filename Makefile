@@ -40,8 +40,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/render_bench.py
 
 # The tests of the C modules, the renderer's and the pose's, against a build
-# with AddressSanitizer and UBSan (MOP_ASAN=1, read by csrc/build_raster.py and
-# csrc/build_pose.py). It gets a venv of its own under build/, so .venv keeps
+# with AddressSanitizer and UBSan (MOP_ASAN=1, read by csrc/build_c.py). It gets a venv of its own under build/, so .venv keeps
 # its normal build; Python itself is not instrumented, hence the preloaded
 # libasan.
 ASAN_VENV := build/venv-asan

@@ -10,5 +10,5 @@ setup(
     packages=packages,
     package_dir={"mop": "mop", "mop.runtime": "runtime", "mop.grammar": "grammar"},
     package_data={"mop.grammar": ["*.lark"]},
-    cffi_modules=["csrc/build_raster.py:ffibuilder", "csrc/build_pose.py:ffibuilder"],
+    cffi_modules=["csrc/build_c.py:raster", "csrc/build_c.py:pose"],
 )

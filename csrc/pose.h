@@ -22,7 +22,7 @@
  *
  * HOW IT IS BUILT
  *   By cffi, from `pip install .` (or `pip install -e .`): setup.py names
- *   csrc/build_pose.py:ffibuilder in cffi_modules, which compiles pose.c
+ *   csrc/build_c.py:pose in cffi_modules, which compiles pose.c
  *   into the extension mop.runtime._pose with -O2.  The declarations cffi
  *   sees are in pose.cdef (kept in step with this header; cffi checks every
  *   struct and constant against it at compile time).  MOP_ASAN=1 in the

@@ -32,7 +32,7 @@
  * that share an edge get bit-identical crossings; clipped vertices are
  * always interpolated from the inside endpoint, so they are identical too;
  * spans are half-open on the right and edges half-open at the bottom.
- * build_raster.py turns off fused multiply-add contraction so that the same
+ * build_c.py turns off fused multiply-add contraction so that the same
  * expression compiles the same way everywhere. */
 
 #include "raster.h"

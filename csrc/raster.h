@@ -32,7 +32,7 @@
  *
  * HOW IT IS BUILT
  *   By cffi, from `pip install .` (or `pip install -e .`): setup.py names
- *   csrc/build_raster.py:ffibuilder in cffi_modules, which compiles this
+ *   csrc/build_c.py:raster in cffi_modules, which compiles this
  *   file's raster.c into the extension mop.runtime._raster with -O2.  The
  *   declarations cffi sees are in raster.cdef (kept in step with this
  *   header; cffi checks every struct and constant against it at compile

@@ -32,17 +32,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-try:
-    from ._pose import ffi, lib
-except ImportError as exc:  # pragma: no cover - only when the build failed
-    raise ImportError("the C pose mop.runtime._pose is not built; reinstall the project "
-                      "(`pip install -e .`), which compiles csrc/pose.c with cffi") from exc
+from .cmodules import load
 
 # The ABI this wrapper was written for; the module says which one it was built with.
 ABI_VERSION = 1
-if lib.mop_pose_abi_version() != ABI_VERSION or lib.MOP_POSE_ABI_VERSION != ABI_VERSION:
-    raise ImportError(f"mop.runtime._pose has ABI {lib.mop_pose_abi_version()}, this wrapper needs "
-                      f"{ABI_VERSION}: reinstall the project to rebuild it")
+ffi, lib = load("_pose", "pose", "csrc/pose.c", ABI_VERSION, "mop_pose_abi_version", "MOP_POSE_ABI_VERSION")
 
 # Three points closer to one line than this (relative to the lengths of the two
 # edges at p2) define no axis: the direction would be noise.

@@ -17,20 +17,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .camera import Camera
+from .cmodules import load
 from .errors import MopError
 from .solids import closed_surfaces
 
-try:
-    from ._raster import ffi, lib
-except ImportError as exc:  # pragma: no cover - only when the build failed
-    raise ImportError("the C renderer mop.runtime._raster is not built; reinstall the project "
-                      "(`pip install -e .`), which compiles csrc/raster.c with cffi") from exc
-
 # The ABI this wrapper was written for; the module says which one it was built with.
 ABI_VERSION = 2
-if lib.mop_abi_version() != ABI_VERSION or lib.MOP_RASTER_ABI_VERSION != ABI_VERSION:
-    raise ImportError(f"mop.runtime._raster has ABI {lib.mop_abi_version()}, this wrapper needs "
-                      f"{ABI_VERSION}: reinstall the project to rebuild it")
+ffi, lib = load("_raster", "renderer", "csrc/raster.c", ABI_VERSION, "mop_abi_version", "MOP_RASTER_ABI_VERSION")
 
 MAX_SIZE = int(lib.MOP_MAX_SIZE)
 SHADINGS = {"SMOOTH": lib.MOP_SMOOTH, "FLAT": lib.MOP_FLAT, "WIRE": lib.MOP_WIRE}

@@ -164,6 +164,15 @@ def test_the_compiled_module_imports_and_its_abi_matches():
     assert ffi.string(lib.mop_status_text(lib.MOP_ERR_INDEX)) == b"a polygon refers to a point that does not exist"
 
 
+def test_a_module_built_from_another_header_is_refused():
+    from mop.runtime.cmodules import load
+
+    with pytest.raises(ImportError, match="has ABI 2, this wrapper needs 99: reinstall the project"):
+        load("_raster", "renderer", "csrc/raster.c", 99, "mop_abi_version", "MOP_RASTER_ABI_VERSION")
+    with pytest.raises(ImportError, match="mop.runtime._nothing is not built; reinstall the project"):
+        load("_nothing", "nothing", "csrc/nothing.c", 1, "f", "C")
+
+
 def test_workspace_size_rejects_negative_counts():
     assert lib.mop_workspace_size(-1, 0, 0, 0, 0, 1, 1) == 0
     assert lib.mop_workspace_size(10, 40, 10, 4, -1, 640, 480) == 0

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mop.runtime.pose import Pose, _cross_matrix
+from mop.runtime.pose import Pose, axis_basis
 
 _DEGREE = np.pi / 180.0
 # Dividing a zero vector by this leaves it zero; any real length is far larger.
@@ -69,18 +69,8 @@ class NumpyPoseModel:
         self._levels = [(int(lo), int(hi), slot[father[order[lo:hi]]])
                         for lo, hi in zip(bounds[1:-1], bounds[2:]) if hi > lo]
 
-        # -- axes: each frame an axis transform is coef · basis, coef = (1, sin θ, 1 − cos θ),
-        # basis rows [I | 0], [K | −K p], [K² | −K² p] (Rodrigues about the line through p).
-        basis = np.zeros((n_ax, 3, 12))
-        for a in range(n_ax):
-            k = _cross_matrix(direction[a])
-            k2 = k @ k
-            for row, m in enumerate((np.eye(3), k, k2)):
-                block = np.zeros((3, 4))
-                block[:, :3] = m
-                block[:, 3] = -(m @ origin[a]) if row else 0.0
-                basis[a, row] = block.ravel()
-        self._basis = basis
+        # -- axes: each frame an axis transform is coef · basis, coef = (1, sin θ, 1 − cos θ).
+        self._basis = axis_basis(origin, direction)
         self._coef = np.zeros((n_ax, 3))
         self._coef[:, 0] = 1.0
         self._theta = np.zeros(n_ax)

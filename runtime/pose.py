@@ -85,6 +85,22 @@ def axis_rotation(origin, direction, degrees: float) -> np.ndarray:
     return m
 
 
+def axis_basis(origin: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """(n_axes, 3, 12): for each axis the top three rows of B0, B1, B2, where
+    its transform at angle θ is B0 + sin θ·B1 + (1 − cos θ)·B2, rows
+    [I | 0], [K | −K p], [K² | −K² p] (Rodrigues about the line through p)."""
+    basis = np.zeros((len(direction), 3, 12))
+    for a in range(len(direction)):
+        k = _cross_matrix(direction[a])
+        k2 = k @ k
+        for row, m in enumerate((np.eye(3), k, k2)):
+            block = np.zeros((3, 4))
+            block[:, :3] = m
+            block[:, 3] = -(m @ origin[a]) if row else 0.0
+            basis[a, row] = block.ravel()
+    return basis
+
+
 def _cross_matrix(k: np.ndarray) -> np.ndarray:
     """K with K @ v == k × v."""
     return np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
@@ -158,17 +174,8 @@ class PoseModel:
         fathers = father[order]
         slot_father = np.where(fathers >= 0, slot[np.maximum(fathers, 0)], -1)
 
-        # -- axes: each frame an axis transform is B0 + sin θ·B1 + (1 − cos θ)·B2,
-        # rows [I | 0], [K | −K p], [K² | −K² p] (Rodrigues about the line through p).
-        basis = np.zeros((n_ax, 3, 12))
-        for a in range(n_ax):
-            k = _cross_matrix(direction[a])
-            k2 = k @ k
-            for row, m in enumerate((np.eye(3), k, k2)):
-                block = np.zeros((3, 4))
-                block[:, :3] = m
-                block[:, 3] = -(m @ origin[a]) if row else 0.0
-                basis[a, row] = block.ravel()
+        # -- axes: each frame an axis transform is B0 + sin θ·B1 + (1 − cos θ)·B2.
+        basis = axis_basis(origin, direction)
         # Each object's axes in load order, the objects by slot: L = A1 · A2 · … · Ak.
         by_slot = np.argsort(slot[axis_object], kind="stable")
         axis_start = np.concatenate([[0], np.cumsum(np.bincount(slot[axis_object], minlength=n_obj))])

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mop.runtime.pose import Pose, axis_basis
+from mop.runtime.pose import Pose, axis_basis, tree_depths
 
 _DEGREE = np.pi / 180.0
 # Dividing a zero vector by this leaves it zero; any real length is far larger.
@@ -51,14 +51,7 @@ class NumpyPoseModel:
         self.n_polygons = n_poly = len(self.poly_object)
 
         # -- the tree, by depth level
-        depth = np.zeros(n_obj, dtype=np.intp)
-        for obj in range(n_obj):
-            d, up = 0, father[obj]
-            while up >= 0:
-                d, up = d + 1, father[up]
-                if d > n_obj:
-                    raise ValueError("the fathers of the objects form a cycle")
-            depth[obj] = d
+        depth = tree_depths(father)
         order = np.argsort(depth, kind="stable")      # internal slot -> object
         slot = np.empty(n_obj, dtype=np.intp)          # object -> internal slot
         slot[order] = np.arange(n_obj)

@@ -85,6 +85,21 @@ def axis_rotation(origin, direction, degrees: float) -> np.ndarray:
     return m
 
 
+def tree_depths(father: np.ndarray) -> np.ndarray:
+    """Each object's depth in the tree (0 for a root); a cycle of fathers is a
+    ValueError."""
+    n_obj = len(father)
+    depth = np.zeros(n_obj, dtype=np.intp)
+    for obj in range(n_obj):
+        d, up = 0, father[obj]
+        while up >= 0:
+            d, up = d + 1, father[up]
+            if d > n_obj:
+                raise ValueError("the fathers of the objects form a cycle")
+        depth[obj] = d
+    return depth
+
+
 def axis_basis(origin: np.ndarray, direction: np.ndarray) -> np.ndarray:
     """(n_axes, 3, 12): for each axis the top three rows of B0, B1, B2, where
     its transform at angle θ is B0 + sin θ·B1 + (1 − cos θ)·B2, rows
@@ -160,14 +175,7 @@ class PoseModel:
                            self.poly_vertices, self.poly_start, self.poly_object)
 
         # -- the tree, by depth level
-        depth = np.zeros(n_obj, dtype=np.intp)
-        for obj in range(n_obj):
-            d, up = 0, father[obj]
-            while up >= 0:
-                d, up = d + 1, father[up]
-                if d > n_obj:
-                    raise ValueError("the fathers of the objects form a cycle")
-            depth[obj] = d
+        depth = tree_depths(father)
         order = np.argsort(depth, kind="stable")      # slot -> object
         slot = np.empty(n_obj, dtype=np.intp)          # object -> slot
         slot[order] = np.arange(n_obj)

@@ -940,7 +940,8 @@ static void paint_span(const target_t *t, int32_t row, int a, int b, const span_
     __m128i st = _mm_unpacklo_epi64(_mm_cvttpd_epi32(_mm_mul_pd(d01, scale)),
                                     _mm_cvttpd_epi32(_mm_mul_pd(d2, scale)));
     st = _mm_and_si128(st, _mm_set1_epi32(-(int32_t)(n >= 2)));
-    if (_mm_movemask_epi8(_mm_cmpeq_epi32(st, _mm_setzero_si128())) == 0xFFFF) {
+    /* One colour (a single pixel, or FLAT): blocks too, unless the run is long. */
+    if (n > PAINT_BLOCK && _mm_movemask_epi8(_mm_cmpeq_epi32(st, _mm_setzero_si128())) == 0xFFFF) {
         fill_rgb(dst, n, (uint8_t)(_mm_cvtsi128_si32(rgb) >> 16),
                  (uint8_t)(_mm_cvtsi128_si32(_mm_shuffle_epi32(rgb, 1)) >> 16),
                  (uint8_t)(_mm_cvtsi128_si32(_mm_shuffle_epi32(rgb, 2)) >> 16));

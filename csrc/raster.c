@@ -1045,7 +1045,12 @@ static void paint_span(const target_t *t, int32_t row, int a, int b, const span_
 static void paint_background(const target_t *t, const uint8_t *bg_row, int32_t row, int a, int b)
 {
     uint8_t *dst = t->rgb + ((size_t)row * (size_t)t->stride + (size_t)a) * 3;
-    if (t->bg_grey)   /* black, white or grey: only stores, no reads */
+    if (b - a <= 16 && a + 16 <= t->width)
+        /* A gap between spans: sixteen pixels in three moves rather than a
+         * call; the line is painted left to right, so the pixels past b are
+         * painted over next (as paint_span's last block is). */
+        memcpy(dst, bg_row + (size_t)a * 3, 48);
+    else if (t->bg_grey)   /* black, white or grey: only stores, no reads */
         memset(dst, t->bg[0], (size_t)(b - a) * 3);
     else
         memcpy(dst, bg_row + (size_t)a * 3, (size_t)(b - a) * 3);

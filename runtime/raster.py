@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -45,7 +44,6 @@ class Renderer:
         self._camera: Camera | None = None
         self._headlight: list[float] = []
         self._lighting: tuple | None = None     # the arguments that set the view's lighting
-        self._lighting_headlight: list[float] | None = None
         self._counts: tuple | None = None       # the counts the workspace was last sized for
         self._table: _Table | None = None   # the last polygon table, checked
 
@@ -81,28 +79,32 @@ class Renderer:
             nrm = _float_rows("normals", normals)
             if nrm.shape[0] != n_points:
                 raise MopError(f"there are {n_points} points but {nrm.shape[0]} normals")
-        verts, starts, max_corners, solid, n_solids = self._topology(poly_vertices, poly_start, n_points,
-                                                                     cull and mode != lib.MOP_WIRE)
-        n_polys = starts.shape[0] - 1
+        table = self._topology(poly_vertices, poly_start, n_points)
+        n_polys = len(table.starts) - 1
         colors = _float_rows("poly_colors", poly_colors)
         if colors.shape[0] != n_polys:
             raise MopError(f"there are {n_polys} polygons but {colors.shape[0]} polygon colours")
 
         view = self._view
         self._set_camera(camera, view)
-        # The view struct keeps the lighting of the last frame: a movie seldom changes it.
+        # The view struct keeps the lighting of the last frame (a movie seldom
+        # changes it); a new camera brings a new headlight, so it forgets it.
         lighting = (light if light is None else tuple(light), ambient, intensity, tuple(background))
-        if lighting != self._lighting or self._lighting_headlight is not self._headlight:
+        if lighting != self._lighting:
             # All checked before any is set, so a refused frame leaves the struct as it was.
             direction = self._headlight if light is None else _unit("light direction",
                                                                     _triple("light direction", light))
             values = (_finite("ambient", ambient), _finite("intensity", intensity), _triple("background", background))
             view.light = direction
             view.ambient, view.intensity, view.background = values
-            self._lighting, self._lighting_headlight = lighting, self._headlight
+            self._lighting = lighting
         view.shading = mode
 
-        counts = (n_points, verts.shape[0], n_polys, max_corners, n_solids, width, height)
+        cull = cull and mode != lib.MOP_WIRE
+        if cull:
+            table.find_closed_surfaces()
+        n_solids = table.n_solids if cull else 0
+        counts = (n_points, len(table.verts), n_polys, table.max_corners, n_solids, width, height)
         if counts != self._counts:
             need = lib.mop_workspace_size(*counts)
             if need == 0:
@@ -113,10 +115,9 @@ class Renderer:
         rgb = np.empty((height, width, 3), dtype=np.uint8)
         id_buffer = np.empty((height, width), dtype=np.int32) if ids else None
 
-        # cffi keeps a buffer exported only while its cdata lives: hold them all
-        # until the call returns.
-        # The frame's own arrays (the table and the workspace are the
-        # Renderer's, with their cdata kept beside them).
+        # cffi keeps a buffer exported only while its cdata lives: hold the
+        # frame's own arrays until the call returns (the table's and the
+        # workspace's cdata live beside them in the Renderer).
         buffers = (ffi.from_buffer("double[]", pts), ffi.from_buffer("double[]", nrm) if nrm is not None else ffi.NULL,
                    ffi.from_buffer("double[]", colors))
         image = ffi.from_buffer("uint8_t[]", rgb, require_writable=True)
@@ -124,10 +125,9 @@ class Renderer:
 
         mesh = self._mesh
         mesh.points, mesh.normals, mesh.poly_colors = buffers
-        table = self._table
         mesh.poly_vertices, mesh.poly_start = table.verts_cdata, table.starts_cdata
-        mesh.poly_solid = table.solid_cdata if solid is not None else ffi.NULL
-        mesh.n_points, mesh.n_corners, mesh.n_polys, mesh.n_solids = n_points, verts.shape[0], n_polys, n_solids
+        mesh.poly_solid = table.solid_cdata if cull else ffi.NULL
+        mesh.n_points, mesh.n_corners, mesh.n_polys, mesh.n_solids = n_points, len(table.verts), n_polys, n_solids
         canvas = self._canvas
         canvas.rgb, canvas.rgb_size = image, rgb.nbytes
         canvas.ids, canvas.ids_size = id_cdata, id_buffer.size if id_buffer is not None else 0
@@ -147,12 +147,11 @@ class Renderer:
             raise MopError("renderer: " + ffi.string(lib.mop_status_text(status)).decode())
         return rgb, id_buffer
 
-    def _topology(self, poly_vertices, poly_start, n_points: int, solids: bool):
-        """The checked int32 polygon table, its most corners, and (when `solids`)
-        its closed surfaces, (poly_solid, n_solids), else (None, 0). A movie
-        renders one table frame after frame, so all of it is worked out once
-        and kept while the table stays the same: comparing costs far less
-        than checking it again, let alone finding its surfaces."""
+    def _topology(self, poly_vertices, poly_start, n_points: int) -> _Table:
+        """The polygon table, checked. A movie renders one table frame after
+        frame, so it is checked once (and its closed surfaces found once) and
+        kept while it stays the same: comparing costs far less than checking
+        it again, let alone finding its surfaces."""
         verts = _int_vector("poly_vertices", poly_vertices)
         starts = _int_vector("poly_start", poly_start)
         # The table as given, as bytes: comparing those is several times
@@ -163,13 +162,7 @@ class Renderer:
         if t is None or t.key != key:
             checked_verts, checked_starts, max_corners = _polygon_table(verts, starts, n_points)
             t = self._table = _Table(key, checked_verts.copy(), checked_starts.copy(), max_corners, n_points)
-            t.verts_cdata, t.starts_cdata = ffi.from_buffer("int32_t[]", t.verts), ffi.from_buffer("int32_t[]", t.starts)
-        if not solids:
-            return t.verts, t.starts, t.max_corners, None, 0
-        if t.solid is None:
-            t.solid, t.n_solids = closed_surfaces(t.verts, t.starts, n_points)
-            t.solid_cdata = ffi.from_buffer("int32_t[]", t.solid)
-        return t.verts, t.starts, t.max_corners, t.solid, t.n_solids
+        return t
 
     def _set_camera(self, camera: Camera, view) -> None:
         """The camera into the view struct, which keeps it while it stays the same."""
@@ -181,8 +174,9 @@ class Renderer:
             view.clip_from_world = clip_from_world
             view.eye = eye
             self._camera = camera
+            self._lighting = None
 
-    def _grow_workspace(self, need: int) -> np.ndarray:
+    def _grow_workspace(self, need: int) -> None:
         if self._workspace.nbytes < need:
             try:
                 # Half as much again, so a scene that grows a little each frame
@@ -197,19 +191,21 @@ class Renderer:
             self._workspace_struct.size = self._workspace.nbytes
 
 
-@dataclass
 class _Table:
-    key: tuple
-    verts: np.ndarray
-    starts: np.ndarray
-    max_corners: int
-    n_points: int
-    solid: np.ndarray | None = None
-    n_solids: int = 0
-    # cffi views of the arrays above, made once.
-    verts_cdata: object = None
-    starts_cdata: object = None
-    solid_cdata: object = None
+    """A checked polygon table (int32 copies) with its cffi views, made once;
+    its closed surfaces when first asked for."""
+
+    def __init__(self, key: tuple, verts: np.ndarray, starts: np.ndarray, max_corners: int, n_points: int):
+        self.key, self.verts, self.starts, self.max_corners = key, verts, starts, max_corners
+        self.n_points = n_points
+        self.verts_cdata, self.starts_cdata = ffi.from_buffer("int32_t[]", verts), ffi.from_buffer("int32_t[]", starts)
+        self.n_solids, self.solid_cdata = 0, None
+        self._solid: np.ndarray | None = None
+
+    def find_closed_surfaces(self) -> None:
+        if self._solid is None:
+            self._solid, self.n_solids = closed_surfaces(self.verts, self.starts, self.n_points)
+            self.solid_cdata = ffi.from_buffer("int32_t[]", self._solid)
 
 
 def _shading(shading: str) -> int:

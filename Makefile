@@ -4,6 +4,8 @@ PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+BUILT  := $(VENV)/.built-c
+CSRC   := $(wildcard csrc/*)
 
 .PHONY: test demo bench asan vscode clean
 
@@ -11,19 +13,25 @@ $(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev]'
-	touch $(STAMP)
+	touch $(STAMP) $(BUILT)
+
+# The editable install compiles the C modules; an edit under csrc/ rebuilds
+# them (through pip, as the install does, never by running the build script).
+$(BUILT): $(STAMP) $(CSRC)
+	$(PY) -m pip install --quiet --no-deps -e .
+	touch $(BUILT)
 
 # The whole suite, then the tests of the C modules (renderer and pose) again on
 # a build with AddressSanitizer and UBSan, then the VS Code extension: its npm
 # dependencies, its grammar tests and its .vsix.
-test: $(STAMP)
+test: $(BUILT)
 	$(PY) -m pytest -q
 	$(MAKE) asan
 	$(MAKE) vscode
 
 # The sample movie: the paper's one-minute film of the hand, its Figure 2 and
 # the film's action map (its Figure 6).
-demo: $(STAMP)
+demo: $(BUILT)
 	mkdir -p out
 	$(VENV)/bin/mopc run examples/hand-minute.mop --size 640x480 -o out/hand-minute.mp4 --timings
 	$(VENV)/bin/mopc contact examples/figure2.mop --frames 11 -o out/figure2.png
@@ -33,7 +41,7 @@ demo: $(STAMP)
 	@echo "Figure 2:          out/figure2.png"
 	@echo "the action map:    out/hand-minute-map.svg"
 
-bench: $(STAMP)
+bench: $(BUILT)
 	$(PY) benchmarks/pose_bench.py
 	$(PY) benchmarks/bytecode_bench.py
 	$(PY) benchmarks/compile_bench.py

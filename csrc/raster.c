@@ -731,6 +731,52 @@ static int all_finite(const corner_t *ring, int n)
     return 1;
 }
 
+/* Whether a ring of screen positions (x[k], y[k]) has an area that rounding
+ * cannot make or unmake: Σ|2A| > E·(2⁻²⁴·E + 2⁻⁴⁰·S), the sum over the fan
+ * triangles from its first corner (so a twisted quad, whose signed area may
+ * cancel, still counts; the sum is 0 only when every corner lies on one
+ * line through the first), E the larger side of
+ * its bounding box, S = max(1, its largest |coordinate|).  The second term
+ * is far above what rounding the projection can give a polygon that is flat
+ * on the screen (about E·S·2⁻⁵⁰), and the first drops only polygons thinner
+ * than one part in 16 million of their length, which cannot cover a pixel
+ * centre except by exact alignment; so a zero-area polygon and a copy
+ * nudged by rounding (or by 1e−12) both cover nothing, on every CPU. */
+#define RESOLVABLE_AREA(X, Y)                                                       \
+    do {                                                                            \
+        double x0 = X(0), y0 = Y(0), twice = 0.0;                                   \
+        double xlo = x0, xhi = x0, ylo = y0, yhi = y0;                              \
+        for (int k = 1; k < n; ++k) {                                               \
+            double x = X(k), y = Y(k);                                              \
+            xlo = x < xlo ? x : xlo; xhi = x > xhi ? x : xhi;                       \
+            ylo = y < ylo ? y : ylo; yhi = y > yhi ? y : yhi;                       \
+            if (k + 1 < n) twice += fabs((x - x0) * (Y(k + 1) - y0) - (X(k + 1) - x0) * (y - y0)); \
+        }                                                                           \
+        double extent = xhi - xlo > yhi - ylo ? xhi - xlo : yhi - ylo;              \
+        double size = fmax(fmax(fabs(xlo), fabs(xhi)), fmax(fabs(ylo), fabs(yhi))); \
+        size = size > 1.0 ? size : 1.0;                                             \
+        return twice > extent * (0x1p-24 * extent + 0x1p-40 * size);               \
+    } while (0)
+
+static int resolvable_ring(const corner_t *ring, int n)
+{
+#define RING_X(k) ring[k].x
+#define RING_Y(k) ring[k].y
+    RESOLVABLE_AREA(RING_X, RING_Y);
+#undef RING_X
+#undef RING_Y
+}
+
+static int resolvable_points(const vertex_t *vertex, const int32_t *index, int n)
+{
+#define POINT_X(k) vertex[index[k]].sx
+#define POINT_Y(k) vertex[index[k]].sy
+    RESOLVABLE_AREA(POINT_X, POINT_Y);
+#undef POINT_X
+#undef POINT_Y
+}
+#undef RESOLVABLE_AREA
+
 /* Stage 2: every polygon's edges into the edge table. */
 static int build_edges(const mop_mesh *mesh, const mop_view *view, const layout_t *L,
                        edge_table_t *T, double width, double height)
@@ -747,6 +793,8 @@ static int build_edges(const mop_mesh *mesh, const mop_view *view, const layout_
             any |= code;
         }
         if ((all & OUTSIDE) || (any & BAD) || L->back[p]) continue;
+        /* Unclipped, the test sees the same points in both passes; clipped, the ring below. */
+        if (!(any & (OUT_NEAR | NEEDS_GUARD)) && !resolvable_points(vertex, mesh->poly_vertices + s, n)) continue;
         if (T->counting && !(any & (OUT_NEAR | NEEDS_GUARD))) {
             /* Unclipped: its edges join the corners' screen positions, and
              * ceil is monotonic, so an edge's rows run from the smaller of
@@ -828,6 +876,7 @@ static int build_edges(const mop_mesh *mesh, const mop_view *view, const layout_
             }
             if (!all_finite(ring, n)) continue;
         }
+        if ((any & (OUT_NEAR | NEEDS_GUARD)) && (n < 3 || !resolvable_ring(ring, n))) continue;
         if (n >= 3 && monotone_ring(ring, n)) {
             if (!add_mono(T, ring, n, p, !(any & (OUT_NEAR | NEEDS_GUARD)))) return MOP_ERR_WORKSPACE;
         } else if (!add_ring(T, ring, n, p)) {

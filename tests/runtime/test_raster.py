@@ -700,20 +700,56 @@ def test_an_empty_scene_is_the_background():
     assert (rgb == 255).all() and (ids == -1).all()
 
 
+def degenerate_scene():
+    """Exactly degenerate polygons, built from dyadic world points rather than
+    through a solve whose last bits differ from CPU to CPU. The camera's odd
+    size puts a pixel centre at the middle of the picture, where the line
+    through points 0, 1 and 2 passes (point 1 is the origin)."""
+    cam = screen_camera(15, 11)
+    points = np.array([(-0.5, -0.25, -1.0), (0.0, 0.0, 0.0), (0.75, 0.375, 1.5),  # on one line
+                       (0.25, 0.5, 0.0), (0.25, 0.5, 0.0), (0.25, 0.5, 0.0),         # one point thrice
+                       (-3.0, 1.0, 0.0), (3.0, 1.0, 0.0)])
+    polygons = [[0, 1, 2], [3, 4, 5], [6, 7], [6], [], [0, 0, 0, 0], [1, 1, 2, 2], [0, 1, 2, 1]]
+    return cam, points, polygons
+
+
 @pytest.mark.parametrize("shading", ["SMOOTH", "FLAT", "WIRE"])
 def test_degenerate_polygons_are_well_defined(shading):
-    cam = screen_camera(16, 12)
-    points = np.array([unproject(cam, x, y, 0.4) for x, y in
-                       ((3, 3), (8, 6), (13, 9), (5.5, 5.5), (5.5, 5.5), (5.5, 5.5), (2, 10), (12, 2))])
-    polygons = [[0, 1, 2], [3, 4, 5], [6, 7], [6], [], [0, 0, 0, 0], [1, 1, 2, 2]]
+    cam, points, polygons = degenerate_scene()
     rgb, ids = render(points, *table(polygons), cam, shading=shading,
-                      normals=np.tile((0.0, 0.0, 1.0), (8, 1)))
+                      normals=np.tile((0.0, 0.0, 1.0), (len(points), 1)))
     if shading == "WIRE":
-        assert set(np.unique(ids)) <= {-1, 0, 1, 2, 5, 6}
+        assert set(np.unique(ids)) <= {-1, 0, 1, 2, 5, 6, 7}
         assert (ids == 2).sum() >= 8     # a two-corner polygon is a line
     else:
         assert (ids == -1).all(), "zero-area polygons cover nothing"
         assert (rgb == 0).all()
+
+
+@pytest.mark.parametrize("shading", ["SMOOTH", "FLAT"])
+def test_a_degenerate_polygon_nudged_by_1e_12_gives_the_same_picture(shading):
+    # Rounding gives a polygon that is flat on the screen an area of either
+    # sign; the rule in docs/renderer.md ("Polygons without area") makes every
+    # such copy cover nothing, so the picture cannot depend on the CPU.
+    cam, points, polygons = degenerate_scene()
+    normals = np.tile((0.0, 0.0, 1.0), (len(points), 1))
+    expected = render(points, *table(polygons), cam, shading=shading, normals=normals)
+    for corner in (0, 1, 2):
+        for step in ((1, 0, 0), (0, 1, 0), (0, 0, 1), (-1, 1, 0), (1, -1, 1)):
+            nudged = points.copy()
+            nudged[corner] += 1e-12 * np.array(step, dtype=float)
+            rgb, ids = render(nudged, *table(polygons), cam, shading=shading, normals=normals)
+            assert (ids == expected[1]).all() and (rgb == expected[0]).all(), (corner, step)
+
+
+def test_a_thin_polygon_with_real_area_is_drawn():
+    # The rule drops only what rounding could have made: a sliver a few
+    # hundredths of a pixel tall that holds the middle pixel centre is drawn.
+    cam = screen_camera(15, 11)
+    points = np.array([(-1.0, -0.0078125, 0.0), (1.0, -0.0078125, 0.0), (0.0, 0.015625, 0.0)])
+    _, ids = render(points, *table([[0, 1, 2]]), cam, normals=np.tile((0.0, 0.0, 1.0), (3, 1)))
+    assert ids[5, 7] == 0
+    assert (ids[:5] == -1).all() and (ids[6:] == -1).all()
 
 
 @pytest.mark.parametrize("scale", [1e30, 1e100, 1e300, 1.7e308])

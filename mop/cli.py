@@ -105,7 +105,20 @@ def _parser() -> argparse.ArgumentParser:
     how.add_argument("-i", "--in-place", action="store_true", help="rewrite the file in place")
     fmt.set_defaults(handler=cmd_fmt)
 
-    lsp = sub.add_parser("lsp", help="the language server, on standard input and output")
+    # The transports are the flags LSP clients append to the server's command
+    # line (vscode-languageclient adds --stdio): rejecting them once kept the
+    # server from ever starting in VS Code.
+    lsp = sub.add_parser("lsp", help="the language server, on standard input and output",
+                         description="The MOP language server. LSP on standard input and output unless told "
+                                     "otherwise; with --socket or --pipe it connects to the editor, which listens.")
+    transport = lsp.add_mutually_exclusive_group()
+    transport.add_argument("--stdio", action="store_true", help="standard input and output (the default)")
+    transport.add_argument("--socket", type=int, metavar="PORT", help="connect to the editor on 127.0.0.1:PORT")
+    transport.add_argument("--pipe", metavar="NAME", help="connect to the editor's named pipe (a Unix socket path)")
+    transport.add_argument("--node-ipc", action="store_true",
+                           help="not supported: Node's IPC channel joins two Node.js processes")
+    lsp.add_argument("--clientProcessId", type=int, metavar="PID",
+                     help="the editor's process; accepted and not needed (the server ends when the connection closes)")
     lsp.set_defaults(handler=cmd_lsp)
     return p
 
@@ -288,9 +301,26 @@ def cmd_fmt(args) -> int:
 
 
 def cmd_lsp(args) -> int:
-    from .lsp.server import main as serve
+    from .lsp import server
 
-    serve()
+    if args.node_ipc:
+        print("mopc lsp: --node-ipc is not supported: Node's IPC channel needs a Node.js server; "
+              "use --stdio, --socket=PORT or --pipe=NAME", file=sys.stderr)
+        return 1
+    if args.socket is None and args.pipe is None:
+        server.main()
+        return 0
+    flag = f"--socket={args.socket}" if args.socket is not None else f"--pipe={args.pipe}"
+    if args.socket is not None and not 1 <= args.socket <= 65535:
+        print(f"mopc lsp: {flag}: a port is a number from 1 to 65535", file=sys.stderr)
+        return 1
+    try:
+        sock = server.connect_socket(args.socket) if args.socket is not None else server.connect_pipe(args.pipe)
+    except OSError as err:
+        where = f"127.0.0.1:{args.socket}" if args.socket is not None else args.pipe
+        print(f"mopc lsp: {flag}: cannot connect to the editor at {where} ({err.strerror or err})", file=sys.stderr)
+        return 1
+    server.serve_connection(sock)
     return 0
 
 

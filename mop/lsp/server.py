@@ -11,6 +11,7 @@ server goes on answering the next."""
 from __future__ import annotations
 
 import functools
+import socket
 import traceback
 from pathlib import Path
 
@@ -361,4 +362,33 @@ def formatting(ls: MopLanguageServer, params: types.DocumentFormattingParams):
 
 
 def main() -> None:
+    """LSP on standard input and output (`mopc lsp`, `mopc lsp --stdio`)."""
     server.start_io()
+
+
+def connect_socket(port: int) -> socket.socket:
+    """The connection to an editor listening on 127.0.0.1:PORT
+    (`--socket=PORT`): with that transport the client listens and the server
+    connects, so the port is the editor's, not ours. Raises OSError."""
+    return socket.create_connection(("127.0.0.1", port))
+
+
+def connect_pipe(name: str) -> socket.socket:
+    """The connection to an editor listening on a named pipe (`--pipe=NAME`),
+    which outside Windows is a Unix socket at the path NAME. Raises OSError."""
+    if not hasattr(socket, "AF_UNIX"):
+        raise OSError("named pipes are Unix sockets here, and this system has none")
+    sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    try:
+        sock.connect(name)
+    except OSError:
+        sock.close()
+        raise
+    return sock
+
+
+def serve_connection(sock: socket.socket) -> None:
+    """LSP over a connection made by `connect_socket` or `connect_pipe`,
+    until the client sends exit or closes it."""
+    with sock, sock.makefile("rb") as reader, sock.makefile("wb") as writer:
+        server.start_io(reader, writer)

@@ -38,6 +38,8 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+# The reference bodies and the numpy pose live with the tests, which check against them.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "reference"))
 from handlike import handlike_body_text  # noqa: E402
 from numpy_pose import NumpyPoseModel  # noqa: E402
 from render_bench import torus_body_text  # noqa: E402

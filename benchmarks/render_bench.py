@@ -40,6 +40,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+# The reference bodies and the numpy pose live with the tests, which check against them.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "reference"))
 from handlike import handlike_body_text  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"

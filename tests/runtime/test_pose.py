@@ -21,7 +21,7 @@ from mop.runtime.pose import PoseModel, axis_direction, axis_rotation
 from mop.runtime.scene import Scene
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "reference"))
 from handlike import handlike_body_text  # noqa: E402
 from numpy_pose import NumpyPoseModel  # noqa: E402
 

@@ -1,6 +1,6 @@
 """The pose in numpy, as `mop.runtime.pose.PoseModel` computed it before the
 per-frame work moved into C (csrc/pose.c): the baseline that
-`pose_bench.py` times side by side with the C pose, and a second opinion the
+`benchmarks/pose_bench.py` times side by side with the C pose, and a second opinion the
 tests compare the C pose against. Same constructor, same `pose` method, same
 `Pose`; only the speed differs.
 

@@ -23,14 +23,14 @@ from pathlib import Path
 import numpy as np
 
 from . import ast
-from .check import INSTRUCTIONS, MAX_FRAMES, Definitions, suggest, type_message
+from .check import INSTRUCTIONS, MAX_FRAMES, Definitions, type_message
 from .expr import Poisoned, evaluate, uses_query, variables
 from .rates import LINEAR, Rate
 from .runtime import opcodes as oc
 from .runtime.camera import CameraSpec, resolve_camera
 from .runtime.errors import MopError
 from .runtime.opcodes import Instruction, SourceLoc
-from .runtime.scene import SceneState
+from .runtime.scene import SceneState, unknown_object
 
 MAX_DEPTH = 100_000  # calls within calls: a walk may call itself once a step, for as long as the film
 _REPEAT_WINDOW = 64  # how many enclosing calls are searched for one with the same routine and frames
@@ -417,7 +417,7 @@ class _Scheduler:
 
     def _object(self, name: str, node) -> int:
         if name not in self.object_index:
-            raise self.fail(f"unknown object '{name}'" + suggest(name, self.object_names), node)
+            raise self.fail(unknown_object(name, self.object_names), node)
         return self.object_index[name]
 
     def _axis_slot(self, name: str, k: float, node_obj, node_axis) -> int:

@@ -407,6 +407,17 @@ def _did_you_mean(name: str, candidates) -> str:
     return f"; did you mean '{close[0]}'?" if close else ""
 
 
+def unknown_object(name: str, names) -> str:
+    """What to say of an object name that no loaded body has: the nearest
+    name, or, when nothing is loaded at all, that the LOAD is missing (a
+    program without its LOAD line would otherwise get one puzzling error for
+    every object it names)."""
+    names = list(names)
+    if not names:
+        return f"unknown object '{name}': no body is loaded; LOAD \"FILE.body\" loads one"
+    return f"unknown object '{name}'{_did_you_mean(name, names)}"
+
+
 # ---------------------------------------------------------------- the scene's objects
 
 @dataclass(slots=True)
@@ -836,7 +847,7 @@ class Scene:
     def get(self, name: str) -> SceneObject:
         obj = self._by_name.get(name)
         if obj is None:
-            raise MopError(f"unknown object '{name}'{_did_you_mean(name, self._by_name)}")
+            raise MopError(unknown_object(name, self._by_name))
         return obj
 
     def _axis(self, name: str, axis: int) -> Axis:

@@ -4,14 +4,14 @@ world transforms, points, polygon and vertex normals, on one core — the C pose
 side by side in the same run.
 
 A movie poses the scene once a frame, so this per-frame cost bounds every tool
-that shows pictures. Two scenes: the body of `handlike.py` (16 objects, 271
+that shows pictures. Two scenes: the body of `tests/reference/handlike.py` (16 objects, 271
 points, 354 polygons, 16 axes) and the renderer benchmark's torus (one object,
 10,003 points, 20,000 triangles, one axis). Each frame sets new angles for every
 axis and poses. Figures are the best of several runs, since this machine's speed
 swings between runs; the C and numpy runs alternate, so both see the same swings.
 
 For each scene: `pose (C)` (`PoseModel.pose`, the C call and its wrapper),
-`numpy pose (before C)` (the same frames through `numpy_pose.py`, the model
+`numpy pose (before C)` (the same frames through `tests/reference/numpy_pose.py`, the model
 before C) and `Scene.pose` (new angles written into the scene, then
 `Scene.pose()`). For the hand also `rotate x16 + Scene.pose`, the same angles
 sent through `Scene.rotate`, one call per axis as the VM does for a frame of

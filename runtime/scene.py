@@ -1,410 +1,25 @@
-"""Bodies and the scene: reading `*.body` files (DESIGN §2) into one scene of
-objects, and keeping the state that MOTION changes (DESIGN §3).
+"""The scene (DESIGN §3): every object of the bodies loaded so far, and the
+state that MOTION changes — a translation per object, an angle per axis.
 
-A body file is parsed by `grammar/body.lark` into a small AST (one node a line),
-then checked as a whole — names, the father tree, every point reference, every
-axis — so that all its problems are reported together, each at the token that
-caused it. Only a body with no problems joins the scene: a failed load leaves
-the scene exactly as it was.
-
-The scene keeps its state in numpy arrays (a translation per object, an angle
-per axis) and its static structure in a `PoseModel`, so that posing a frame is
-one call into C (`pose.py`). Lookups by name raise `MopError` with no
-span; the caller (the VM, the REPL) knows which instruction asked and attaches
-its span.
+Loading a body file is `body.py`'s work up to the last check; the scene only
+commits what the checker passed, so nothing here fails on a user's file. The
+state lives in numpy arrays and the static structure in a `PoseModel`, so that
+posing a frame is one call into C (`pose.py`). Lookups by name raise
+`MopError` with no span; the caller (the VM, the compiler, the REPL) knows
+which instruction asked and attaches its span.
 """
 
 from __future__ import annotations
 
-import difflib
 import math
 import os
 from dataclasses import dataclass, field
-from functools import cache
-from pathlib import Path
 
 import numpy as np
-from lark import Lark, Token, Transformer
-from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 
-from .errors import MopError, MopErrors, Span
-from .source import read_source
+from .body import Draft, Ref, check_body, did_you_mean, parse_body, read_body_text
+from .errors import MopError, Span
 from .pose import Pose, PoseModel, axis_direction
-
-# A file with more syntax errors than this is probably not a body file at all.
-MAX_SYNTAX_ERRORS = 25
-
-
-# ---------------------------------------------------------------- the AST: one node a line
-
-@dataclass(frozen=True, slots=True)
-class NameLine:
-    name: str
-    name_span: Span
-    span: Span
-
-
-@dataclass(frozen=True, slots=True)
-class FatherLine:
-    name: str
-    name_span: Span
-    span: Span
-
-
-@dataclass(frozen=True, slots=True)
-class BrotherLine:
-    name: str
-    name_span: Span
-    span: Span
-
-
-@dataclass(frozen=True, slots=True)
-class ColorLine:
-    values: tuple[float, ...]
-    value_spans: tuple[Span, ...]
-    span: Span
-
-
-@dataclass(frozen=True, slots=True)
-class EndLine:
-    name: str
-    name_span: Span
-    span: Span
-
-
-@dataclass(frozen=True, slots=True)
-class PointLine:
-    number: int
-    number_span: Span
-    xyz: tuple[float, float, float]
-    span: Span
-
-
-@dataclass(frozen=True, slots=True)
-class Points:
-    lines: tuple[PointLine, ...]
-    span: Span  # the POINTS keyword
-
-
-@dataclass(frozen=True, slots=True)
-class Ref:
-    """A point reference: `own` n, `father` ↑n (^n, +n) or `brother` -n."""
-
-    kind: str
-    number: int
-    text: str
-    span: Span
-
-
-@dataclass(frozen=True, slots=True)
-class PolygonLine:
-    refs: tuple[Ref, ...]
-    span: Span
-
-
-@dataclass(frozen=True, slots=True)
-class Polygons:
-    lines: tuple[PolygonLine, ...]
-    span: Span  # the POLYGONS keyword
-
-
-@dataclass(frozen=True, slots=True)
-class AxisLine:
-    number: int
-    number_span: Span
-    refs: tuple[Ref, Ref, Ref]
-    span: Span
-
-
-@dataclass(frozen=True, slots=True)
-class PositionLine:
-    name: str
-    name_span: Span
-    degrees: float
-    span: Span
-
-
-Statement = (NameLine | FatherLine | BrotherLine | ColorLine | EndLine | Points | Polygons
-             | AxisLine | PositionLine)
-
-
-def _token_span(file: str, tok: Token) -> Span:
-    return Span(file, tok.line, tok.column, tok.end_line, tok.end_column)
-
-
-class _BodyTransformer(Transformer):
-    """Tree → AST and nothing else; each node keeps the span of its tokens."""
-
-    def __init__(self, file: str):
-        super().__init__()
-        self.file = file
-
-    def _span(self, tok: Token) -> Span:
-        return _token_span(self.file, tok)
-
-    def _line(self, c) -> Span:
-        """From a line's first token to its last. (Not the rule's `meta`: that takes
-        in the line break, which swallows the blank lines after it.)"""
-        start = c[0].span if isinstance(c[0], Ref) else self._span(c[0])
-        end = c[-1].span if isinstance(c[-1], Ref) else self._span(c[-1])
-        return Span(self.file, start.line, start.col, end.end_line, end.end_col)
-
-    def start(self, children):
-        return children
-
-    def name_line(self, c):
-        return NameLine(str(c[1]), self._span(c[1]), self._line(c))
-
-    def father_line(self, c):
-        return FatherLine(str(c[1]), self._span(c[1]), self._line(c))
-
-    def brother_line(self, c):
-        return BrotherLine(str(c[1]), self._span(c[1]), self._line(c))
-
-    def color_line(self, c):
-        return ColorLine(tuple(float(t) for t in c[1:]), tuple(self._span(t) for t in c[1:]),
-                         self._line(c))
-
-    def end_line(self, c):
-        return EndLine(str(c[1]), self._span(c[1]), self._line(c))
-
-    def point_line(self, c):
-        return PointLine(int(c[0]), self._span(c[0]), (float(c[1]), float(c[2]), float(c[3])),
-                         self._line(c))
-
-    def points(self, c):
-        return Points(tuple(c[1:]), self._span(c[0]))
-
-    def ref(self, c):
-        tok = c[0]
-        kind = {"INT": "own", "FATHER_REF": "father", "BROTHER_REF": "brother"}[tok.type]
-        number = int(tok) if kind == "own" else int(tok[1:])
-        return Ref(kind, number, str(tok), self._span(tok))
-
-    def polygon_line(self, c):
-        return PolygonLine(tuple(c), self._line(c))
-
-    def polygons(self, c):
-        return Polygons(tuple(c[1:]), self._span(c[0]))
-
-    def axis_line(self, c):
-        return AxisLine(int(c[1]), self._span(c[1]), (c[2], c[3], c[4]), self._line(c))
-
-    def position_line(self, c):
-        return PositionLine(str(c[0]), self._span(c[0]), float(c[1]), self._line(c))
-
-
-# ---------------------------------------------------------------- parsing and syntax errors
-
-@cache
-def _parser() -> Lark:
-    return Lark.open_from_package("mop.grammar", "body.lark", parser="lalr",
-                                  propagate_positions=True)
-
-
-# Malformed lines, by the friendly message for the parser state they fail in
-# (`UnexpectedInput.match_examples`). The parser states are LALR's, so each
-# example stands for every line that goes wrong at the same place.
-_POINT = "expected a point number and three coordinates"
-_SYNTAX_EXAMPLES: dict[str, list[str]] = {
-    _POINT: [
-        "NAME=A\nPOINTS\n1\n", "NAME=A\nPOINTS\n1 0\n", "NAME=A\nPOINTS\n1 0 0\n",
-        "NAME=A\nPOINTS\n1 0 0 0 0\n", "NAME=A\nPOINTS\n-1 0 0 0\n",
-        "NAME=A\nPOINTS\n1 0 0 0\n-1 0 0 0\n", "NAME=A\nPOINTS\n1 0 0 0\n1 0 0\n",
-        "NAME=A\nPOINTS\n1 0 0 0\n1 0\n", "NAME=A\nPOINTS\n1 0 0 0\n1\n",
-        "NAME=A\nPOINTS\n1 0 0 0\n1 0 0 0 0\n",
-    ],
-    "expected point numbers: n for the object's own point, ↑n (or ^n, +n) for the "
-    "father's, -n for the brother's": [
-        "NAME=A\nPOLYGONS\n1.5\n", "NAME=A\nPOLYGONS\n1 2.5\n",
-        "NAME=A\nPOLYGONS\n1 2 3\n1 2.5\n", "NAME=A\nPOLYGONS\n1 2 3\n1.5\n",
-    ],
-    "expected AXIS, the axis number and three point references": [
-        "NAME=A\nAXIS\n", "NAME=A\nAXIS 1\n", "NAME=A\nAXIS 1 1\n", "NAME=A\nAXIS 1 1 2\n",
-        "NAME=A\nAXIS 1 1 2 3 4\n", "NAME=A\nAXIS 1.5 1 2 3\n",
-    ],
-    "expected NAME=the object's name (one word)": [
-        "NAME\n", "NAME=\n", "NAME=A B\n",
-    ],
-    "expected FATHER=the father's name (one word)": [
-        "NAME=A\nFATHER\n", "NAME=A\nFATHER=\n", "NAME=A\nFATHER=A B\n",
-    ],
-    "expected BROTHER=the brother's name (one word)": [
-        "NAME=A\nBROTHER\n", "NAME=A\nBROTHER=\n", "NAME=A\nBROTHER=A B\n",
-    ],
-    "expected COLOR=r g b (each 0 to 1) or COLOR=w (one whiteness value)": [
-        "NAME=A\nCOLOR\n", "NAME=A\nCOLOR=\n", "NAME=A\nCOLOR=1 1\n", "NAME=A\nCOLOR=1 1 1 1\n",
-    ],
-    "expected END and the object's name": [
-        "NAME=A\nEND\n", "NAME=A\nEND A B\n",
-    ],
-    "POINTS stands alone on its line; the points follow it, one a line": [
-        "NAME=A\nPOINTS 1\n",
-    ],
-    "POLYGONS stands alone on its line; the polygons follow it, one a line": [
-        "NAME=A\nPOLYGONS 1\n",
-    ],
-    "a named position is NAME=degrees, on a line of its own": [
-        "NAME=A\nAXIS 1 1 2 3\nOPEN 0\n", "NAME=A\nAXIS 1 1 2 3\nOPEN=\n",
-        "NAME=A\nAXIS 1 1 2 3\nOPEN=0 1\n",
-    ],
-    "a line of numbers must follow POINTS (points) or POLYGONS (polygons)": [
-        "1 0 0 0\n", "NAME=A\n1 0 0 0\n", "NAME=A\nAXIS 1 1 2 3\n1 0 0 0\n",
-    ],
-}
-
-
-
-def _in_every_context(examples: dict[str, list[str]]) -> dict[str, list[str]]:
-    """Each example also as the file's first statement and as a later one: LALR
-    states match only at the same stack depth, and the first statement of a file
-    sits one level shallower than the rest."""
-    out = {}
-    for label, texts in examples.items():
-        variants = []
-        for t in texts:
-            for v in (t, t.removeprefix("NAME=A\n"), "NAME=Q\n" + t):
-                if v and v not in variants:
-                    variants.append(v)
-        out[label] = variants
-    return out
-
-
-_SYNTAX_EXAMPLES = _in_every_context(_SYNTAX_EXAMPLES)
-
-
-
-@cache
-def _keywords() -> tuple[str, ...]:
-    """The keywords, as the grammar defines them (case-insensitive strings)."""
-    return tuple(t.name for t in _parser().terminals
-                 if t.pattern.type == "str" and "i" in t.pattern.flags)
-
-
-# Terminals in words; a keyword is its own word.
-_TOKEN_WORDS = {
-    "_NL": "the end of the line", "$END": "the end of the file", "EQUAL": "'='",
-    "INT": "a whole number", "NUMBER": "a number", "IDENT": "a name",
-    "FATHER_REF": "a father's point", "BROTHER_REF": "a brother's point", "_COLON": "':'",
-}
-
-
-def _found(tok: Token) -> str:
-    if tok.type in ("_NL", "$END"):
-        return _TOKEN_WORDS[tok.type]
-    return f"'{tok}'"
-
-
-def _syntax_error(file: str, e: UnexpectedInput, text: str, lines: list[str]) -> MopError:
-    """A lark error as a MopError at the bad token, in words a user reads."""
-    span = _syntax_span(file, e, lines)
-    if isinstance(e, UnexpectedToken):
-        # A word alone on its line, where only '=' could follow: a misspelt keyword.
-        word = _previous_word(e)
-        if e.token.type in ("_NL", "$END") and e.expected == {"EQUAL"} and word is not None:
-            hint = _did_you_mean(word.upper(), _keywords())
-            return MopError(f"unknown keyword '{word}'{hint}", _token_span(file, word), text=text)
-        keyword = _keyword_before_equals(e)
-        if keyword is not None and e.token.type in ("NUMBER", "INT"):
-            return MopError(f"{keyword.upper()} is a keyword, so it cannot name a position; "
-                            f"{keyword.upper()}= takes a name", span, text=text)
-        found = _found(e.token)
-    elif isinstance(e, UnexpectedCharacters):
-        found = f"the character {e.char!r}"
-    else:
-        found = "the end of the file"
-    label = e.match_examples(_parser().parse, _SYNTAX_EXAMPLES, use_accepts=True)
-    if label is not None:
-        return MopError(f"{label}; found {found}", span, text=text)
-    expected = sorted(_TOKEN_WORDS.get(t, t) for t in getattr(e, "expected", ()) or ())
-    # "the end of the line" comes too soon; a token is unexpected.
-    message = f"{found} comes too soon" if found.startswith("the end") else f"unexpected {found}"
-    if expected:
-        message += f"; expected {', '.join(expected)}"
-    return MopError(message, span, text=text)
-
-
-def _previous_word(e: UnexpectedToken) -> Token | None:
-    stack = e.state.value_stack if e.state is not None else []
-    if stack and isinstance(stack[-1], Token) and stack[-1].type == "IDENT":
-        return stack[-1]
-    return None
-
-
-def _keyword_before_equals(e: UnexpectedToken) -> Token | None:
-    stack = e.state.value_stack if e.state is not None else []
-    if (len(stack) >= 2 and isinstance(stack[-1], Token) and stack[-1].type == "EQUAL"
-            and isinstance(stack[-2], Token) and stack[-2].type in ("NAME", "FATHER", "BROTHER")):
-        return stack[-2]
-    return None
-
-
-def _syntax_span(file: str, e: UnexpectedInput, lines: list[str]) -> Span:
-    if isinstance(e, UnexpectedToken) and e.token.type != "$END":
-        tok = e.token
-        if tok.type == "_NL":
-            # A line break token starts where its line ends: point just past the text.
-            return Span(file, tok.line, tok.column, tok.line, tok.column + 1)
-        return _token_span(file, tok)
-    line = getattr(e, "line", -1)
-    col = getattr(e, "column", -1)
-    if line is None or line < 1:
-        line = max(len(lines), 1)
-        col = len(lines[line - 1]) + 1 if lines else 1
-    return Span(file, line, col, line, col + 1)
-
-
-def _blank_line(text: str, line: int) -> str:
-    """The text with line `line` emptied, so that the parse can go on past it.
-    A section keyword is kept, or every line of its section would fail too."""
-    lines = text.split("\n")
-    if not 1 <= line <= len(lines):
-        return text
-    words = lines[line - 1].split()
-    keep = words[0] if words and words[0].upper() in ("POINTS", "POLYGONS") else ""
-    lines[line - 1] = keep
-    return "\n".join(lines)
-
-
-def parse_body(text: str, file: str) -> list[Statement]:
-    """The statements of a body file, or `MopErrors` with every syntax error.
-
-    After an error the offending line is blanked and the text parsed again, so
-    each bad line is reported once and the lines after it still are checked."""
-    source_lines = [line.rstrip("\r") for line in text.split("\n")]
-    work = text if text.endswith("\n") else text + "\n"
-    errors: list[MopError] = []
-    while True:
-        try:
-            tree = _parser().parse(work)
-        except UnexpectedInput as e:
-            error = _syntax_error(file, e, text, source_lines)
-            errors.append(error)
-            if len(errors) >= MAX_SYNTAX_ERRORS:
-                errors.append(MopError(f"too many syntax errors; stopped after {len(errors)}",
-                                       None, text=text))
-                raise MopErrors(errors) from None
-            blanked = _blank_line(work, error.span.line)
-            if blanked == work:
-                raise MopErrors(errors) from None
-            work = blanked
-            continue
-        if errors:
-            raise MopErrors(errors)
-        return _BodyTransformer(file).transform(tree)
-
-
-def read_body_text(path: str | os.PathLike) -> str:
-    """The text of a body file; `MopErrors` if it cannot be read or is not UTF-8."""
-    try:
-        return read_source(path, "body file")
-    except MopError as e:
-        raise MopErrors([e]) from None
-
-
-def _did_you_mean(name: str, candidates) -> str:
-    close = difflib.get_close_matches(name, list(candidates), n=1)
-    return f"; did you mean '{close[0]}'?" if close else ""
 
 
 def unknown_object(name: str, names) -> str:
@@ -415,7 +30,7 @@ def unknown_object(name: str, names) -> str:
     names = list(names)
     if not names:
         return f"unknown object '{name}': no body is loaded; LOAD \"FILE.body\" loads one"
-    return f"unknown object '{name}'{_did_you_mean(name, names)}"
+    return f"unknown object '{name}'{did_you_mean(name, names)}"
 
 
 # ---------------------------------------------------------------- the scene's objects
@@ -465,267 +80,6 @@ class SceneState:
     axis_angles: np.ndarray
 
 
-# ---------------------------------------------------------------- checking a body
-
-@dataclass(slots=True)
-class _DraftAxis:
-    line: AxisLine
-    positions: dict[str, PositionLine] = field(default_factory=dict)
-
-
-@dataclass(slots=True, eq=False)
-class _Draft:
-    """An object as its lines describe it, before its references are resolved."""
-
-    line: NameLine
-    father: FatherLine | None = None
-    brother: BrotherLine | None = None
-    color: ColorLine | None = None
-    points: dict[int, PointLine] = field(default_factory=dict)
-    polygons: list[PolygonLine] = field(default_factory=list)
-    axes: list[_DraftAxis] = field(default_factory=list)
-
-    @property
-    def name(self) -> str:
-        return self.line.name
-
-
-def _describe(st: Statement) -> str:
-    if isinstance(st, NameLine):
-        return f"NAME={st.name}"
-    if isinstance(st, FatherLine):
-        return "FATHER="
-    if isinstance(st, BrotherLine):
-        return "BROTHER="
-    if isinstance(st, ColorLine):
-        return "COLOR="
-    if isinstance(st, EndLine):
-        return f"END {st.name}"
-    if isinstance(st, Points):
-        return "POINTS"
-    if isinstance(st, Polygons):
-        return "POLYGONS"
-    if isinstance(st, AxisLine):
-        return f"AXIS {st.number}"
-    return f"the named position {st.name}"
-
-
-class _BodyChecker:
-    """Turns a body's statements into drafts, then checks everything that spans
-    lines or objects. Collects every problem instead of stopping at the first."""
-
-    def __init__(self, file: str, text: str, scene: Scene):
-        self.file = file
-        self.text = text
-        self.scene = scene
-        self.errors: list[MopError] = []
-
-    def error(self, message: str, span: Span) -> None:
-        self.errors.append(MopError(message, span, text=self.text))
-
-    # -- pass 1: lines into objects
-
-    def collect(self, statements: list[Statement]) -> list[_Draft]:
-        drafts: list[_Draft] = []
-        current: _Draft | None = None
-        axis: _DraftAxis | None = None  # the axis that named positions now belong to
-        for st in statements:
-            if isinstance(st, NameLine):
-                if current is not None:
-                    self.error(f"'{current.name}' has no END before NAME={st.name}; "
-                               f"end it with END {current.name}", st.span)
-                current = _Draft(st)
-                drafts.append(current)
-                axis = None
-                continue
-            if current is None:
-                self.error(f"{_describe(st)} is outside an object; an object begins "
-                           "with NAME= and ends with END", st.span)
-                continue
-            if isinstance(st, PositionLine):
-                self._position(current, axis, st)
-                continue
-            axis = None
-            if isinstance(st, FatherLine | BrotherLine | ColorLine):
-                self._header(current, st)
-            elif isinstance(st, Points):
-                for p in st.lines:
-                    first = current.points.get(p.number)
-                    if first is not None:
-                        self.error(f"point {p.number} of '{current.name}' is defined twice "
-                                   f"(first on line {first.span.line})", p.number_span)
-                    else:
-                        current.points[p.number] = p
-            elif isinstance(st, Polygons):
-                current.polygons.extend(st.lines)
-            elif isinstance(st, AxisLine):
-                expected = len(current.axes) + 1
-                if st.number != expected:
-                    self.error(f"axis {st.number} of '{current.name}' is out of order: axes "
-                               f"are numbered 1, 2, 3… and the next one is {expected}",
-                               st.number_span)
-                axis = _DraftAxis(st)
-                current.axes.append(axis)
-            elif isinstance(st, EndLine):
-                if st.name != current.name:
-                    self.error(f"END {st.name} does not match NAME={current.name} "
-                               f"(line {current.line.span.line})", st.name_span)
-                current = None
-        if current is not None:
-            self.error(f"missing END {current.name} at the end of the file "
-                       f"('{current.name}' begins on line {current.line.span.line})",
-                       self._end_of_file())
-        return drafts
-
-    def _header(self, draft: _Draft, st: FatherLine | BrotherLine | ColorLine) -> None:
-        attr = {FatherLine: "father", BrotherLine: "brother", ColorLine: "color"}[type(st)]
-        first = getattr(draft, attr)
-        if first is not None:
-            self.error(f"{_describe(st)} is given twice for '{draft.name}' "
-                       f"(first on line {first.span.line})", st.span)
-            return
-        if isinstance(st, ColorLine):
-            for value, span in zip(st.values, st.value_spans):
-                if not 0.0 <= value <= 1.0:
-                    self.error("colour components lie between 0 and 1", span)
-        setattr(draft, attr, st)
-
-    def _position(self, draft: _Draft, axis: _DraftAxis | None, st: PositionLine) -> None:
-        if axis is None:
-            self.error(f"the named position {st.name} is outside an AXIS; named positions "
-                       "follow the AXIS line they belong to", st.name_span)
-            return
-        first = axis.positions.get(st.name)
-        if first is not None:
-            self.error(f"axis {axis.line.number} of '{draft.name}' already has a named "
-                       f"position {st.name} (line {first.span.line})", st.name_span)
-            return
-        if not math.isfinite(st.degrees):
-            self.error("a named position must be a finite number of degrees", st.span)
-            return
-        axis.positions[st.name] = st
-
-    def _end_of_file(self) -> Span:
-        lines = self.text.split("\n")  # numbered as the parser numbers them
-        for number in range(len(lines), 0, -1):
-            if lines[number - 1].strip():
-                col = len(lines[number - 1].rstrip()) + 1
-                return Span(self.file, number, col, number, col + 1)
-        return Span(self.file, 1, 1, 1, 2)
-
-    # -- pass 2: names, the tree, references
-
-    def resolve(self, drafts: list[_Draft]) -> dict[str, _Draft]:
-        """Check names and references; returns the drafts by name."""
-        by_name: dict[str, _Draft] = {}
-        for d in drafts:
-            earlier = self.scene._by_name.get(d.name)
-            if earlier is not None:
-                where = f" (from {earlier.span})" if earlier.span else ""
-                self.error(f"an object named '{d.name}' is already in the scene{where}",
-                           d.line.name_span)
-            elif d.name in by_name:
-                self.error(f"duplicate object name '{d.name}' (first on line "
-                           f"{by_name[d.name].line.span.line})", d.line.name_span)
-            else:
-                by_name[d.name] = d
-        known = list(by_name) + [o.name for o in self.scene.objects]
-
-        fathers: dict[str, object] = {}   # draft name -> _Draft | SceneObject
-        brothers: dict[str, object] = {}
-        for d in drafts:
-            for line, table, word in ((d.father, fathers, "father"), (d.brother, brothers, "brother")):
-                if line is None:
-                    continue
-                target = by_name.get(line.name) or self.scene._by_name.get(line.name)
-                if target is None:
-                    self.error(f"unknown {word} '{line.name}'{_did_you_mean(line.name, known)}",
-                               line.name_span)
-                elif word == "brother" and target is d:
-                    self.error(f"'{d.name}' cannot be its own brother", line.name_span)
-                elif by_name.get(d.name) is d:
-                    table[d.name] = target
-
-        self._check_cycles(drafts, fathers)
-        for d in drafts:
-            if by_name.get(d.name) is not d:
-                continue
-            self._check_references(d, fathers.get(d.name), brothers.get(d.name))
-        return by_name
-
-    def _check_cycles(self, drafts: list[_Draft], fathers: dict[str, object]) -> None:
-        reported: set[str] = set()
-        for d in drafts:
-            chain = [d.name]
-            up = fathers.get(d.name)
-            while isinstance(up, _Draft) and up.name not in chain:
-                chain.append(up.name)
-                up = fathers.get(up.name)
-            if isinstance(up, _Draft) and up.name == d.name and d.name not in reported:
-                reported.update(chain)
-                path = " → ".join(f"'{n}'" for n in chain + [d.name])
-                self.error(f"father cycle: {path}", d.father.name_span)
-        for name in reported:
-            fathers.pop(name, None)
-
-    def _check_references(self, d: _Draft, father, brother) -> None:
-        for poly in d.polygons:
-            keys = [self._point(d, father, brother, ref) for ref in poly.refs]
-            if all(k is not None for k in keys):
-                distinct = len(set(keys))
-            else:
-                distinct = len({(r.kind, r.number) for r in poly.refs})
-            if distinct < 3:
-                self.error(f"a polygon needs at least 3 distinct points; this one has {distinct}",
-                           poly.span)
-        for axis in d.axes:
-            keys = [self._point(d, father, brother, ref) for ref in axis.line.refs]
-            if all(k is not None for k in keys):
-                coords = [self._coordinates(k) for k in keys]
-                if axis_direction(*coords) is None:
-                    self.error(f"the three points of axis {axis.line.number} of '{d.name}' lie "
-                               "on one line, so they define no axis", axis.line.span)
-
-    def _point(self, d: _Draft, father, brother, ref: Ref):
-        """(owner, number) for a reference that resolves, else None (reported)."""
-        if ref.kind == "own":
-            owner = d
-        elif ref.kind == "father":
-            if d.father is None:
-                self.error(f"{ref.text} refers to the father, but '{d.name}' has no FATHER=",
-                           ref.span)
-                return None
-            owner = father
-        else:
-            if d.brother is None:
-                self.error(f"{ref.text} refers to the brother, but '{d.name}' has no BROTHER=",
-                           ref.span)
-                return None
-            owner = brother
-        if owner is None:
-            return None  # an unknown father or brother, reported already
-        numbers = owner.points if isinstance(owner, _Draft) else owner.point_index
-        if ref.number not in numbers:
-            whose = {"own": f"'{d.name}'", "father": f"the father '{owner.name}'",
-                     "brother": f"the brother '{owner.name}'"}[ref.kind]
-            self.error(f"{whose} has no point {ref.number}", ref.span)
-            return None
-        return (owner, ref.number)
-
-    def _coordinates(self, key) -> tuple[float, float, float]:
-        owner, number = key
-        if isinstance(owner, _Draft):
-            return owner.points[number].xyz
-        return tuple(self.scene._rest[owner.point_index[number]])
-
-    def check(self, statements: list[Statement]) -> list[_Draft]:
-        drafts = self.collect(statements)
-        self.resolve(drafts)
-        if self.errors:
-            self.errors.sort(key=lambda e: (e.span.line, e.span.col) if e.span else (0, 0))
-            raise MopErrors(self.errors)
-        return drafts
-
 
 # ---------------------------------------------------------------- the scene
 
@@ -759,35 +113,41 @@ class Scene:
         if text is None:
             text = read_body_text(file)
         statements = parse_body(text, file)
-        drafts = _BodyChecker(file, text, self).check(statements)
+        drafts = check_body(statements, file, text, self)
         return self._add(drafts, file)
 
-    def _add(self, drafts: list[_Draft], file: str) -> list[SceneObject]:
+    def _add(self, drafts: list[Draft], file: str) -> list[SceneObject]:
         """Commit checked drafts; nothing here can fail on user input."""
-        n_obj = len(self.objects)
-        n_pts = len(self._rest)
-        n_poly = len(self._poly_object)
-        n_ax = len(self.axis_angles)
-        by_name = dict(self._by_name)
+        new, rest = self._new_objects(drafts, file)
+        by_name = {**self._by_name, **{o.name: o for o in new}}
+        all_rest = np.concatenate([self._rest, np.array(rest, dtype=np.float64).reshape(-1, 3)])
+        polygons = self._join(drafts, new, by_name, all_rest)
+        self._commit(new, by_name, all_rest, *polygons)
+        return new
 
+    def _new_objects(self, drafts: list[Draft], file: str) -> tuple[list[SceneObject], list]:
+        """An object for each draft, its points numbered after the scene's,
+        and the rest positions of those points."""
+        n_obj, n_pts = len(self.objects), len(self._rest)
         new: list[SceneObject] = []
-        rest, poly_vertices, poly_counts, poly_object = [], [], [], []
+        rest = []
         for i, d in enumerate(drafts):
             numbers = list(d.points)
-            color = (1.0, 1.0, 1.0)
-            if d.color is not None:
-                v = d.color.values
-                color = (v[0], v[0], v[0]) if len(v) == 1 else (v[0], v[1], v[2])
-            obj = SceneObject(name=d.name, index=n_obj + i, father=None, brother=None,
-                              color=color, point_numbers=numbers, first=n_pts, count=len(numbers),
-                              axes=[], polygons=slice(0, 0), file=file, span=d.line.name_span,
-                              point_index={n: n_pts + j for j, n in enumerate(numbers)})
+            new.append(SceneObject(name=d.name, index=n_obj + i, father=None, brother=None,
+                                   color=_color(d), point_numbers=numbers, first=n_pts,
+                                   count=len(numbers), axes=[], polygons=slice(0, 0), file=file,
+                                   span=d.line.name_span,
+                                   point_index={n: n_pts + j for j, n in enumerate(numbers)}))
             n_pts += len(numbers)
             rest.extend(d.points[n].xyz for n in numbers)
-            by_name[d.name] = obj
-            new.append(obj)
+        return new, rest
 
-        all_rest = np.concatenate([self._rest, np.array(rest, dtype=np.float64).reshape(-1, 3)])
+    def _join(self, drafts: list[Draft], new: list[SceneObject], by_name: dict[str, SceneObject],
+              all_rest: np.ndarray) -> tuple[list[int], list[int], list[int]]:
+        """Give the new objects their fathers, brothers, axes and polygons;
+        returns the polygons' vertices, vertex counts and objects."""
+        n_poly, n_ax = len(self._poly_object), len(self.axis_angles)
+        poly_vertices, poly_counts, poly_object = [], [], []
         for d, obj in zip(drafts, new):
             obj.father = by_name[d.father.name] if d.father else None
             obj.brother = by_name[d.brother.name] if d.brother else None
@@ -804,12 +164,16 @@ class Scene:
                                      positions={k: v.degrees for k, v in a.positions.items()},
                                      slot=n_ax, span=a.line.span))
                 n_ax += 1
+        return poly_vertices, poly_counts, poly_object
 
+    def _commit(self, new: list[SceneObject], by_name: dict[str, SceneObject], all_rest: np.ndarray,
+                poly_vertices: list[int], poly_counts: list[int], poly_object: list[int]) -> None:
+        """The scene's arrays, longer by the new objects; their state starts at zero."""
         self.objects.extend(new)
         self._by_name = by_name
         self._rest = all_rest
         self.translations = np.concatenate([self.translations, np.zeros((len(new), 3))])
-        self.axis_angles = np.concatenate([self.axis_angles, np.zeros(n_ax - len(self.axis_angles))])
+        self.axis_angles = np.concatenate([self.axis_angles, np.zeros(sum(len(o.axes) for o in new))])
         self._poly_vertices = np.concatenate([self._poly_vertices,
                                               np.array(poly_vertices, dtype=np.int32)])
         starts = self._poly_start[-1] + np.cumsum(poly_counts, dtype=np.int64)
@@ -817,7 +181,6 @@ class Scene:
         self._poly_object = np.concatenate([self._poly_object, np.array(poly_object, dtype=np.int32)])
         self._model = self._build_model()
         self._pose = None
-        return new
 
     @staticmethod
     def _global_index(obj: SceneObject, ref: Ref) -> int:
@@ -844,6 +207,15 @@ class Scene:
 
     # -- lookups
 
+    def find(self, name: str) -> SceneObject | None:
+        """The object called `name`, or None."""
+        return self._by_name.get(name)
+
+    def rest_point(self, obj: SceneObject, number: int) -> tuple[float, float, float]:
+        """Point `number` of `obj` where its body file puts it."""
+        x, y, z = self._rest[obj.point_index[number]]
+        return (float(x), float(y), float(z))
+
     def get(self, name: str) -> SceneObject:
         obj = self._by_name.get(name)
         if obj is None:
@@ -860,7 +232,7 @@ class Scene:
         a = self._axis(name, axis)
         value = a.positions.get(position)
         if value is None:
-            hint = _did_you_mean(position, a.positions)
+            hint = did_you_mean(position, a.positions)
             if not hint:
                 hint = (f" (it has {', '.join(a.positions)})" if a.positions
                         else " (it has no named positions)")
@@ -932,3 +304,11 @@ def _finite(value: float) -> float:
     if not math.isfinite(value):
         raise MopError("numbers must be finite")
     return value
+
+
+def _color(d: Draft) -> tuple[float, float, float]:
+    """COLOR=r g b, or COLOR=w for a grey; white without a COLOR= line."""
+    if d.color is None:
+        return (1.0, 1.0, 1.0)
+    v = d.color.values
+    return (v[0], v[0], v[0]) if len(v) == 1 else (v[0], v[1], v[2])

@@ -36,8 +36,8 @@ from ..parse import _CONTINUES, _nest_groups, _parse_statements, _classify, _spl
 from ..rates import BUILTIN
 from ..runtime import opcodes as oc
 from ..runtime.errors import MopError, MopErrors, Span
-from ..runtime.scene import (AxisLine, NameLine, PositionLine, Scene, SceneObject, parse_body,
-                             read_body_text)
+from ..runtime.body import AxisLine, NameLine, PositionLine, parse_body, read_body_text
+from ..runtime.scene import Scene, SceneObject
 from ..schedule import Instance, schedule
 
 NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")

@@ -11,7 +11,7 @@ from pathlib import Path
 from mop.check import FRAME_NAMES, RESERVED
 from mop.expr import ARITY, CONSTANTS
 from mop.rates import BUILTIN
-from mop.runtime.scene import _keywords
+from mop.runtime.body import keywords
 
 EXTENSION = Path(__file__).resolve().parents[2] / "editors" / "vscode"
 
@@ -46,7 +46,7 @@ def test_the_body_grammar_knows_the_body_keywords():
     found = set()
     for key in ("header", "sections", "axis", "end"):
         found |= words(repo[key]["match"])
-    assert found == set(_keywords())
+    assert found == set(keywords())
 
 
 def test_the_extension_contributes_both_languages():

@@ -475,6 +475,6 @@ def _check_names(d: Definitions, st: ast.Statement, word: str, errors: list[MopE
             return
         if word == "POSITION" and isinstance(st.args[2], ast.String):
             try:
-                d.scene._named(obj.value, int(k), st.args[2].value)
+                d.scene.named_position(obj.value, int(k), st.args[2].value)
             except MopError as err:
                 errors.append(MopError(err.message, st.args[2].span, text=d.text))

@@ -294,8 +294,8 @@ class _Scheduler:
         if isinstance(axis, str) or axis != int(axis):
             raise self.fail(f"{name} needs a whole axis number second", node)
         try:
-            slot = self.scene._axis(obj, int(axis)).slot
-            target = self.scene._named(obj, int(axis), args[2]) if name == "TOGO" else 0.0
+            slot = self.scene.axis(obj, int(axis)).slot
+            target = self.scene.named_position(obj, int(axis), args[2]) if name == "TOGO" else 0.0
         except MopError as err:
             raise self.fail(err.message, node) from None
         now = self.angles_before(slot)
@@ -435,7 +435,7 @@ class _Scheduler:
         if word == "POSITION":
             slot = self._axis_slot(args[0], args[1], a[0], a[1])
             try:
-                target = self.scene._named(args[0], int(args[1]), args[2])
+                target = self.scene.named_position(args[0], int(args[1]), args[2])
             except MopError as err:
                 raise self.fail(err.message, a[2]) from None
             return ("R", slot, target - self.angles_before(slot))

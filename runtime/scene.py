@@ -222,14 +222,16 @@ class Scene:
             raise MopError(unknown_object(name, self._by_name))
         return obj
 
-    def _axis(self, name: str, axis: int) -> Axis:
+    def axis(self, name: str, axis: int) -> Axis:
+        """Axis number `axis` (from 1) of the object called `name`."""
         obj = self.get(name)
         if not 1 <= axis <= len(obj.axes):
             raise MopError(f"object '{name}' has no axis {axis}")
         return obj.axes[axis - 1]
 
-    def _named(self, name: str, axis: int, position: str) -> float:
-        a = self._axis(name, axis)
+    def named_position(self, name: str, axis: int, position: str) -> float:
+        """The angle, in degrees, that a named position of an axis stands for."""
+        a = self.axis(name, axis)
         value = a.positions.get(position)
         if value is None:
             hint = did_you_mean(position, a.positions)
@@ -242,7 +244,7 @@ class Scene:
     # -- what MOTION changes
 
     def rotate(self, name: str, axis: int, degrees: float) -> None:
-        slot = self._axis(name, axis).slot
+        slot = self.axis(name, axis).slot
         self.axis_angles[slot] += _finite(degrees)
 
     def move(self, name: str, dx: float, dy: float, dz: float) -> None:
@@ -250,16 +252,16 @@ class Scene:
         self.translations[index] += (_finite(dx), _finite(dy), _finite(dz))
 
     def position(self, name: str, axis: int, position: str) -> None:
-        value = self._named(name, axis, position)
-        self.axis_angles[self._axis(name, axis).slot] = value
+        value = self.named_position(name, axis, position)
+        self.axis_angles[self.axis(name, axis).slot] = value
 
     # -- queries
 
     def angle(self, name: str, axis: int) -> float:
-        return float(self.axis_angles[self._axis(name, axis).slot])
+        return float(self.axis_angles[self.axis(name, axis).slot])
 
     def togo(self, name: str, axis: int, position: str) -> float:
-        return self._named(name, axis, position) - self.angle(name, axis)
+        return self.named_position(name, axis, position) - self.angle(name, axis)
 
     def translation(self, name: str) -> tuple[float, float, float]:
         x, y, z = self.translations[self.get(name).index]

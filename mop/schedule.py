@@ -38,8 +38,6 @@ MAX_INSTANCES = 1_000_000
 
 _OP = {m: oc.BY_MNEMONIC[m] for m in oc.MNEMONICS}
 _ROTATE, _MOVE, _DISPLAY, _CAMERA10 = _OP["ROTATE"][0], _OP["MOVE"][0], _OP["DISPLAY"][0], _OP["CAMERA"][2]
-# The settings a statement applies at the first frame of its period (or at set-up).
-_SETTINGS = ("RESOLUTION", "BACKGROUND", "INTENSITY", "AMBIENT", "LIGHT", "CLIP", "SHADING", "COLOR")
 
 
 @dataclass

@@ -138,7 +138,6 @@ MNEMONICS: tuple[str, ...] = tuple(BY_MNEMONIC)
 # The opcode of each single-opcode mnemonic, for code that names one directly.
 LOAD, READ, ROTATE, MOVE, POSITION, DISPLAY, ANGLE, TOGO, WHERE = (
     BY_MNEMONIC[m][0] for m in ("LOAD", "READ", "ROTATE", "MOVE", "POSITION", "DISPLAY", "ANGLE", "TOGO", "WHERE"))
-QUERIES = frozenset({ANGLE.code, TOGO.code, WHERE.code})
 
 
 @dataclass(frozen=True, slots=True)

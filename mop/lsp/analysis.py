@@ -36,7 +36,8 @@ from ..parse import _CONTINUES, _nest_groups, _parse_statements, _classify, _spl
 from ..rates import BUILTIN
 from ..runtime import opcodes as oc
 from ..runtime.errors import MopError, MopErrors, Span
-from ..runtime.body import AxisLine, NameLine, PositionLine, parse_body, read_body_text
+from ..runtime.body import (AxisLine, EndLine, NameLine, Points, Polygons, PositionLine, parse_body,
+                            read_body_text)
 from ..runtime.scene import Scene, SceneObject
 from ..schedule import Instance, schedule
 
@@ -112,6 +113,76 @@ class Lines:
         if span.end_line is None or span.end_col is None:
             return start, (start[0], start[1] + 1)
         return start, self.to_lsp(span.end_line, span.end_col)
+
+    def text_of(self, span: Span) -> str:
+        """The text a span covers (one character for a span with no end)."""
+        end_line = span.end_line if span.end_line is not None else span.line
+        end_col = span.end_col if span.end_col is not None else span.col + 1
+        if end_line == span.line:
+            return self._line(span.line)[span.col - 1:end_col - 1]
+        rows = [self._line(span.line)[span.col - 1:]]
+        rows += [self._line(n) for n in range(span.line + 1, end_line)]
+        rows.append(self._line(end_line)[:end_col - 1])
+        return "\n".join(rows)
+
+
+# ================================================================ quick fixes
+
+# The compiler's suggestion, which ends every message that has one (check.suggest,
+# the body checker's): the name it would have taken is the last one quoted before it.
+_SUGGESTION = re.compile(r"; did you mean '([^'\n]*)'\?")
+_QUOTED = re.compile(r"'([^'\n]*)'")
+_CALLED_AT = re.compile(r"\(in \S+ called at line (\d+)\)")
+
+
+@dataclass(frozen=True, slots=True)
+class Fix:
+    """An edit that takes a diagnostic's suggestion: `new_text` replaces `span`."""
+
+    title: str
+    span: Span
+    new_text: str
+
+
+def suggestion(message: str) -> tuple[str, str] | None:
+    """(the name written, the name suggested) of a "did you mean" message."""
+    m = _SUGGESTION.search(message)
+    if m is None:
+        return None
+    written = _QUOTED.findall(message, 0, m.start())
+    return (written[-1], m[1]) if written else None
+
+
+def _inner(span: Span, text: str, start: int, end: int) -> Span:
+    """The span of text[start:end], where `text` is what `span` covers."""
+    def place(at: int) -> tuple[int, int]:
+        lines_before = text.count("\n", 0, at)
+        if lines_before == 0:
+            return span.line, span.col + at
+        return span.line + lines_before, at - text.rfind("\n", 0, at)
+    (l0, c0), (l1, c1) = place(start), place(end)
+    return Span(span.file, l0, c0, l1, c1)
+
+
+def direct_fix(error: MopError, lines: Lines) -> Fix | None:
+    """The fix of a "did you mean" diagnostic whose span holds the name
+    written: the name itself, its string, or a call such as ANGLE("PALMM", 1)
+    with the string inside. None when the span holds no such name."""
+    found = suggestion(error.message)
+    if found is None or error.span is None:
+        return None
+    written, suggested = found
+    text = lines.text_of(error.span)
+    title = f"Change '{written}' to '{suggested}'"
+    strings = [m.start() + 1 for m in re.finditer(re.escape(f'"{written}"'), text)]
+    if strings:
+        # A named position comes after its object in POSITION, TOGO and their calls.
+        at = strings[-1] if "named position" in error.message else strings[0]
+        return Fix(title, _inner(error.span, text, at, at + len(written)), suggested)
+    word = re.search(rf"(?<![A-Za-z0-9_]){re.escape(written)}(?![A-Za-z0-9_])", text)
+    if word is not None:
+        return Fix(title, _inner(error.span, text, word.start(), word.end()), suggested)
+    return None
 
 
 # ================================================================ incremental parse
@@ -370,6 +441,15 @@ class Hint:
 
 
 @dataclass(frozen=True, slots=True)
+class Fold:
+    """Lines that fold away under the first: first to last, both included."""
+
+    first: int
+    last: int
+    kind: str = "region"  # region, comment
+
+
+@dataclass(frozen=True, slots=True)
 class SemanticToken:
     line: int
     col: int
@@ -466,6 +546,57 @@ class Analysis:
             out.setdefault(e.span.file if e.span else self.file, []).append(e)
         return out
 
+    def quick_fixes(self, error: MopError) -> list[Fix]:
+        """The edits that take a "did you mean" suggestion of this program's:
+        at the name itself, or — for a value a routine was given, reported
+        where the routine uses it — at the string of each call that gave it,
+        followed through the calls and globals that passed it on."""
+        found = suggestion(error.message)
+        if found is None or error.span is None or error.span.file != self.file:
+            return []
+        fix = direct_fix(error, self.lines)
+        if fix is not None:
+            return [fix]
+        written, suggested = found
+        r = self._refs_at.get((error.span.line, error.span.col))
+        if r is None:
+            return []
+        called_at = _CALLED_AT.search(error.message)
+        given = self._strings_given(r, written, int(called_at[1]) if called_at else None)
+        return [Fix(f"Change '{written}' to '{suggested}' at line {g.span.line}", _string_inner(g.span), suggested)
+                for g in given]
+
+    def _strings_given(self, r: Ref, value: str, call_line: int | None) -> list[ast.String]:
+        """The strings equal to `value` that reach the parameter or global
+        `r`: a call's argument, the value of a global, or what the caller's
+        own caller gave (only the call at `call_line`, when one is named)."""
+        d = self.definitions
+        out: list[ast.String] = []
+        seen: set[tuple[str | None, str]] = set()
+
+        def follow(x: Ref, only_line: int | None = None) -> None:
+            key = (x.scope if x.kind == "param" else None, x.name)
+            if key in seen:
+                return
+            seen.add(key)
+            if x.kind == "global" and x.name in d.global_items:
+                given(d.global_items[x.name].value)
+            elif x.kind == "param" and x.scope in d.labels and x.name in d.labels[x.scope].params:
+                i = d.labels[x.scope].params.index(x.name)
+                for call in self._callers(x.scope):
+                    if (only_line is None or call.span.line == only_line) and i < len(call.args):
+                        given(call.args[i])
+
+        def given(e) -> None:
+            if isinstance(e, ast.String):
+                if e.value == value and e not in out:
+                    out.append(e)
+            elif isinstance(e, ast.Var) and (x := self._refs_at.get((e.span.line, e.span.col))) is not None:
+                follow(x)
+
+        follow(r, call_line)
+        return out
+
     # ------------------------------------------------------------ the symbol table
 
     @cached_property
@@ -543,12 +674,52 @@ class Analysis:
             for i, a in enumerate(it.args):
                 if isinstance(a, ast.String) and ((word in OBJECT_FIRST and i == 0) or (word == "POSITION" and i == 2)):
                     string(a, "object" if i == 0 else "position", it, _position_of(it.args) if i else ())
+                elif isinstance(a, ast.String) and word == "LOAD" and i == 0:
+                    string(a, "file", it, (str(self.base / a.value),))
+                elif isinstance(a, ast.String) and word not in RESERVED and (given := self._argument(it, i)):
+                    string(a, given[0], it, given[1])
                 else:
                     expr(a, scopes, word == "RATE", it)
 
         for top in self.program.items:
             item(top, ())
         return refs
+
+    @cached_property
+    def _slots(self) -> dict[tuple[str, int], tuple]:
+        """What each routine parameter stands for where the routine passes it
+        on, by (routine, parameter index): ("object",), or ("position",
+        object, axis) with the object a name, ("param", k) — the call's
+        argument k — or None. Followed through calls to a fixed point, so
+        FAN's WHERE is a named position because FINGER's is."""
+        routines = [r for r in self.definitions.labels.values() if r.is_routine and r.params]
+        slots: dict[tuple[str, int], tuple] = {}
+        grew = True
+        while grew:
+            grew = False
+            for r in routines:
+                for st in statements_of(r.item):
+                    for key, slot in _slots_of(st, r, slots):
+                        if key not in slots:
+                            slots[key] = slot
+                            grew = True
+        return slots
+
+    def _argument(self, call: ast.Statement, i: int) -> tuple[str, tuple] | None:
+        """The kind of ref (object, position) and its extra for the string
+        argument i of a call: from what the routine does with it, or, when
+        the routine does not tell, an object when the string names one."""
+        slot = self._slots.get((call.instruction.text, i))
+        if slot is None:
+            a = call.args[i]
+            return ("object", ()) if isinstance(a, ast.String) and self._object(a.value) is not None else None
+        if slot[0] == "object":
+            return "object", ()
+        obj = slot[1]
+        if isinstance(obj, tuple):
+            k = obj[1]
+            obj = call.args[k].value if k < len(call.args) and isinstance(call.args[k], ast.String) else None
+        return "position", (obj, slot[2])
 
     @cached_property
     def _refs_by_line(self) -> dict[int, list[Ref]]:
@@ -609,6 +780,8 @@ class Analysis:
             return self._hover_object(r.name)
         if r.kind == "position":
             return self._hover_position(r)
+        if r.kind == "file":
+            return self._hover_file(r)
         if r.kind == "global":
             item = d.global_items.get(r.name)
             value = d.globals.get(r.name)
@@ -704,6 +877,18 @@ class Analysis:
             lines.append("- no axes")
         return "\n\n".join(lines[:2]) + "\n\n" + "\n".join(lines[2:])
 
+    def _hover_file(self, r: Ref) -> str:
+        path = Path(r.extra[0])
+        if not path.is_file():
+            return f"**{r.name}** — body file, not found (looked for {path})"
+        try:
+            names = [o.name for o in self.scene.objects if Path(o.file).resolve() == path.resolve()]
+        except OSError:
+            names = []
+        objects = (f"{len(names)} object{'s' if len(names) != 1 else ''}: {', '.join(names)}" if names
+                   else "no objects loaded from it (see the diagnostics)")
+        return f"**{r.name}** — body file ({path.resolve()})\n\n{objects}"
+
     def _hover_position(self, r: Ref) -> str:
         obj_name, axis = r.extra or (None, None)
         try:
@@ -741,6 +926,9 @@ class Analysis:
         if r.kind == "position":
             found = self._position_line(r)
             return [found] if found else []
+        if r.kind == "file":
+            path = Path(r.extra[0])
+            return [Location(str(path), Span(str(path), 1, 1, 1, 1))] if path.is_file() else []
         return []
 
     def _object(self, name: str) -> SceneObject | None:
@@ -863,6 +1051,24 @@ class Analysis:
                                                                item.instruction.text), children)
 
         return [s for s in (of(i) for i in self.program.items) if s is not None]
+
+    # ------------------------------------------------------------ links and folding
+
+    def document_links(self) -> list[tuple[Span, str]]:
+        """The path of each LOAD (inside its quotes) and the body file it names."""
+        return [(_string_inner(r.span), str(Path(r.extra[0]).resolve()))
+                for r in self.refs if r.kind == "file" and Path(r.extra[0]).is_file()]
+
+    def folding_ranges(self) -> list[Fold]:
+        """Each BEGIN … END group, its END left in sight, and each run of
+        comment lines."""
+        folds = []
+        for item in walk(self.program.items):
+            if isinstance(item, ast.Group):
+                last = (item.span.end_line or item.span.line) - 1
+                if last > item.span.line:
+                    folds.append(Fold(item.span.line, last))
+        return sorted(folds + _comment_folds(self.lines.lines), key=lambda f: (f.first, f.last))
 
     # ------------------------------------------------------------ semantic tokens
 
@@ -1065,6 +1271,74 @@ class Analysis:
         return [_sorted(c, first) for c in out]
 
 
+def _string_inner(span: Span) -> Span:
+    """The span of a string literal's text, without its quotes."""
+    return Span(span.file, span.line, span.col + 1, span.end_line or span.line, (span.end_col or span.col + 2) - 1)
+
+
+def _comment_folds(lines: list[str]) -> list[Fold]:
+    folds, first = [], None
+    for n, text in enumerate([*lines, ""], start=1):
+        if text.lstrip().startswith("#"):
+            first = n if first is None else first
+            continue
+        if first is not None and n - 1 > first:
+            folds.append(Fold(first, n - 1, "comment"))
+        first = None
+    return folds
+
+
+def _queries(e):
+    """The ANGLE and TOGO calls inside an expression."""
+    if isinstance(e, ast.Func):
+        if e.name in ("ANGLE", "TOGO"):
+            yield e
+        for a in e.args:
+            yield from _queries(a)
+    elif isinstance(e, ast.Unary):
+        yield from _queries(e.operand)
+    elif isinstance(e, ast.Binary):
+        yield from _queries(e.left)
+        yield from _queries(e.right)
+
+
+def _slots_of(st: ast.Statement, r: Routine, slots: dict) -> list[tuple[tuple[str, int], tuple]]:
+    """The parameters of `r` that `st` passes where an object or a named
+    position goes: straight to an instruction, to ANGLE or TOGO, or to a
+    routine whose slot is known."""
+    def param(e) -> int | None:
+        return r.params.index(e.name) if isinstance(e, ast.Var) and e.name in r.params else None
+
+    def obj(e):
+        if isinstance(e, ast.String):
+            return e.value
+        k = param(e)
+        return None if k is None else ("param", k)
+
+    def axis(e) -> int | None:
+        return int(e.value) if isinstance(e, ast.Number) and e.value == int(e.value) else None
+
+    word, args = st.instruction.text.upper(), st.args
+    out = []
+    uses = [(word, args)] if word in OBJECT_FIRST else []
+    uses += [(f.name, f.args) for a in args for f in _queries(a)]
+    for name, a in uses:
+        if a and param(a[0]) is not None:
+            out.append(((r.name, param(a[0])), ("object",)))
+        if name in ("POSITION", "TOGO") and len(a) > 2 and param(a[2]) is not None:
+            out.append(((r.name, param(a[2])), ("position", obj(a[0]), axis(a[1]))))
+    if word not in RESERVED:
+        for j, a in enumerate(args):
+            k, slot = param(a), slots.get((st.instruction.text, j))
+            if k is None or slot is None:
+                continue
+            if slot[0] == "position" and isinstance(slot[1], tuple):
+                m = slot[1][1]
+                slot = ("position", obj(args[m]) if m < len(args) else None, slot[2])
+            out.append(((r.name, k), slot))
+    return out
+
+
 def _sorted(c: Completion, first: tuple[str, ...]) -> Completion:
     return Completion(c.label, c.kind, c.detail, c.documentation, "0" if c.kind in first else "5")
 
@@ -1247,6 +1521,10 @@ class BodyAnalysis:
     def lines(self) -> Lines:
         return Lines(self.text, self.encoding)
 
+    def folding_ranges(self) -> list[Fold]:
+        return sorted(_body_folds(self.statements) + _comment_folds(self.lines.lines),
+                      key=lambda f: (f.first, f.last))
+
     def symbols(self) -> list[Symbol]:
         """The objects of the body, each with its axes."""
         out: list[Symbol] = []
@@ -1261,6 +1539,25 @@ class BodyAnalysis:
                 current.span = Span(current.span.file, current.span.line, current.span.col,
                                     st.span.end_line or st.span.line, st.span.end_col or st.span.col)
         return out
+
+
+def _body_folds(statements: list) -> list[Fold]:
+    """Each object from its NAME line, its END left in sight, and each POINTS
+    and POLYGONS block."""
+    folds: list[Fold] = []
+    start = None
+    for st in statements:
+        if isinstance(st, NameLine):
+            start = st.span.line
+        elif isinstance(st, EndLine) and start is not None:
+            if st.span.line - 1 > start:
+                folds.append(Fold(start, st.span.line - 1))
+            start = None
+        if isinstance(st, (Points, Polygons)) and st.lines:
+            last = st.lines[-1].span.end_line or st.lines[-1].span.line
+            if last > st.span.line:
+                folds.append(Fold(st.span.line, last))
+    return folds
 
 
 def analyse_body(text: str, file: str, encoding: str = "utf-16") -> BodyAnalysis:

@@ -22,8 +22,8 @@ from pygls.uris import from_fs_path, to_fs_path
 
 from .. import __version__
 from ..runtime.errors import MopError, Span
-from .analysis import (TOKEN_MODIFIERS, TOKEN_TYPES, Analysis, BodyAnalysis, Lines, Parser, RenameError,
-                       Symbol, analyse, analyse_body)
+from .analysis import (TOKEN_MODIFIERS, TOKEN_TYPES, Analysis, BodyAnalysis, Fix, Lines, Parser, RenameError,
+                       Symbol, analyse, analyse_body, direct_fix)
 
 _REQUEST_FAILED = -32803  # LSP's RequestFailed
 
@@ -49,6 +49,9 @@ class MopLanguageServer(LanguageServer):
         self.analyses: dict[str, tuple[str, Analysis | BodyAnalysis]] = {}
         # body URI → program URI → the diagnostics that program's LOAD found in it
         self.body_reports: dict[str, dict[str, list[types.Diagnostic]]] = {}
+        # URI → (range, message) of a published diagnostic → its quick fixes, for
+        # a client that does not send a diagnostic's data back with codeAction
+        self.fixes: dict[str, dict[tuple, list[dict]]] = {}
 
     # -- documents
 
@@ -98,10 +101,12 @@ class MopLanguageServer(LanguageServer):
             self.publish_body(uri)
             return
         found = a.diagnostics()
-        own = [diagnostic(e, a.lines) for e in found.pop(a.file, [])]
-        self.text_document_publish_diagnostics(
-            types.PublishDiagnosticsParams(uri=uri, version=doc.version, diagnostics=own))
-        bodies = {uri_of(f): [diagnostic(e, self.lines_of(f, a)) for e in errs] for f, errs in found.items()}
+        own = [diagnostic(e, a.lines, a.quick_fixes(e)) for e in found.pop(a.file, [])]
+        self.send_diagnostics(uri, doc.version, own)
+        bodies = {}
+        for f, errs in found.items():
+            lines = self.lines_of(f, a)
+            bodies[uri_of(f)] = [diagnostic(e, lines, [x for x in (direct_fix(e, lines),) if x]) for e in errs]
         for body_uri in set(bodies) | {b for b, by in self.body_reports.items() if uri in by}:
             reports = self.body_reports.setdefault(body_uri, {})
             if body_uri in bodies:
@@ -116,7 +121,7 @@ class MopLanguageServer(LanguageServer):
         if uri in self.workspace.text_documents and is_body(uri, self.workspace.get_text_document(uri).language_id):
             doc = self.workspace.get_text_document(uri)
             a = self.analysis(uri)
-            diagnostics = [diagnostic(e, a.lines) for e in a.errors]
+            diagnostics = [diagnostic(e, a.lines, [x for x in (direct_fix(e, a.lines),) if x]) for e in a.errors]
             version = doc.version
         else:
             seen, diagnostics = set(), []
@@ -127,12 +132,17 @@ class MopLanguageServer(LanguageServer):
                         seen.add(key)
                         diagnostics.append(d)
             version = None
+        self.send_diagnostics(uri, version, diagnostics)
+
+    def send_diagnostics(self, uri: str, version: int | None, diagnostics: list[types.Diagnostic]) -> None:
+        self.fixes[uri] = {_key(d): d.data["fixes"] for d in diagnostics if d.data}
         self.text_document_publish_diagnostics(
             types.PublishDiagnosticsParams(uri=uri, version=version, diagnostics=diagnostics))
 
     def forget(self, uri: str) -> None:
         self.analyses.pop(uri, None)
         self.parsers.pop(uri, None)
+        self.fixes.pop(uri, None)
         for body_uri, by in list(self.body_reports.items()):
             if by.pop(uri, None) is not None:
                 self.publish_body(body_uri)
@@ -150,9 +160,28 @@ def uri_of(file: str) -> str:
         return file
 
 
-def diagnostic(e: MopError, lines: Lines) -> types.Diagnostic:
+def diagnostic(e: MopError, lines: Lines, fixes: list[Fix] = ()) -> types.Diagnostic:
+    """An error as the protocol has it; the edits of its quick fixes, if it
+    has any, ride in its data, which the client sends back with codeAction."""
+    data = {"fixes": [{"title": f.title, "range": _range_json(lsp_range(f.span, lines)), "newText": f.new_text}
+                      for f in fixes]} if fixes else None
     return types.Diagnostic(range=lsp_range(e.span, lines), message=e.message,
-                            severity=types.DiagnosticSeverity.Error, source="mop")
+                            severity=types.DiagnosticSeverity.Error, source="mop", data=data)
+
+
+def _range_json(r: types.Range) -> dict:
+    return {"start": {"line": r.start.line, "character": r.start.character},
+            "end": {"line": r.end.line, "character": r.end.character}}
+
+
+def _range_of(j: dict) -> types.Range:
+    return types.Range(start=types.Position(line=j["start"]["line"], character=j["start"]["character"]),
+                       end=types.Position(line=j["end"]["line"], character=j["end"]["character"]))
+
+
+def _key(d: types.Diagnostic) -> tuple:
+    r = d.range
+    return (r.start.line, r.start.character, r.end.line, r.end.character, d.message)
 
 
 def lsp_range(span: Span | None, lines: Lines) -> types.Range:
@@ -340,6 +369,50 @@ def inlay_hint(ls: MopLanguageServer, params: types.InlayHintParams):
                                    kind=types.InlayHintKind.Parameter if parameter else None,
                                    padding_right=parameter, padding_left=not parameter))
     return out
+
+
+@server.feature(types.TEXT_DOCUMENT_CODE_ACTION,
+                types.CodeActionOptions(code_action_kinds=[types.CodeActionKind.QuickFix]))
+@guarded()
+def code_action(ls: MopLanguageServer, params: types.CodeActionParams):
+    """A quick fix for each "did you mean" diagnostic in the range."""
+    quick = types.CodeActionKind.QuickFix.value
+    only = [str(getattr(k, "value", k)) for k in params.context.only or ()]
+    if only and not any(quick == k or quick.startswith(k + ".") for k in only):
+        return []
+    uri = params.text_document.uri
+    actions = []
+    for d in params.context.diagnostics:
+        data = d.data if isinstance(d.data, dict) else {}
+        fixes = data.get("fixes") or ls.fixes.get(uri, {}).get(_key(d), [])
+        for fix in fixes:
+            actions.append(types.CodeAction(
+                title=fix["title"], kind=types.CodeActionKind.QuickFix, diagnostics=[d], is_preferred=len(fixes) == 1,
+                edit=types.WorkspaceEdit(changes={uri: [types.TextEdit(range=_range_of(fix["range"]),
+                                                                       new_text=fix["newText"])]})))
+    return actions
+
+
+@server.feature(types.TEXT_DOCUMENT_FOLDING_RANGE)
+@guarded()
+def folding_range(ls: MopLanguageServer, params: types.FoldingRangeParams):
+    """BEGIN … END groups and runs of comments; a body's objects and their
+    POINTS and POLYGONS."""
+    a = ls.analysis(params.text_document.uri)
+    return [types.FoldingRange(start_line=f.first - 1, end_line=f.last - 1,
+                               kind=types.FoldingRangeKind.Comment if f.kind == "comment" else None)
+            for f in a.folding_ranges()]
+
+
+@server.feature(types.TEXT_DOCUMENT_DOCUMENT_LINK)
+@guarded()
+def document_link(ls: MopLanguageServer, params: types.DocumentLinkParams):
+    """The path of each LOAD, a link to the body file."""
+    a = _program(ls, params.text_document.uri)
+    if a is None:
+        return None
+    return [types.DocumentLink(range=lsp_range(span, a.lines), target=uri_of(path), tooltip="the body file")
+            for span, path in a.document_links()]
 
 
 @server.feature(types.TEXT_DOCUMENT_FORMATTING)

@@ -288,3 +288,13 @@ def test_a_compiler_failure_is_kept_to_the_analysis(monkeypatch, work):
     assert a.internal_error == "RuntimeError: boom"
     assert [s.name for s in a.symbols()] == ["B", "N", "ROTFIN"]
     assert "frames" not in a.hover(*place(HAND, "ROTATE", 2))
+
+
+def test_the_quick_fixes_read_the_suggestion_the_checker_writes():
+    from mop.check import suggest
+    from mop.lsp.analysis import suggestion
+
+    assert suggestion("unknown object 'PALMM'" + suggest("PALMM", ["PALM", "F1"])) == ("PALMM", "PALM")
+    assert suggestion("axis 2 of 'PALM' has no named position 'TURNEDD'" + suggest("TURNEDD", ["TURNED"])
+                      + " (in TOPOS called at line 3)") == ("TURNEDD", "TURNED")
+    assert suggestion("unknown object 'XYZ'" + suggest("XYZ", ["PALM"])) is None

@@ -42,6 +42,10 @@ def ask_everything(a, rng: random.Random) -> None:
     a.semantic_tokens()
     a.encoded_semantic_tokens()
     a.inlay_hints()
+    a.folding_ranges()
+    a.document_links()
+    for e in a.compiled.errors:
+        a.quick_fixes(e)
     lines = a.text.split("\n")
     for _ in range(4):
         line = rng.randrange(len(lines)) + 1
@@ -129,4 +133,9 @@ async def test_the_server_answers_after_every_random_edit(client):
         await client.text_document_completion_async(types.CompletionParams(text_document=doc, position=at))
         await client.text_document_document_symbol_async(types.DocumentSymbolParams(text_document=doc))
         await client.text_document_semantic_tokens_full_async(types.SemanticTokensParams(text_document=doc))
+        await client.text_document_folding_range_async(types.FoldingRangeParams(text_document=doc))
+        await client.text_document_document_link_async(types.DocumentLinkParams(text_document=doc))
+        await client.text_document_code_action_async(types.CodeActionParams(
+            text_document=doc, range=types.Range(start=at, end=at),
+            context=types.CodeActionContext(diagnostics=list(params.diagnostics))))
     assert not [m for m in client.log_messages if m.type == types.MessageType.Error]

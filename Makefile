@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 BUILT  := $(VENV)/.built-c
 CSRC   := $(wildcard csrc/*)
 
-.PHONY: test demo bench asan vscode clean
+.PHONY: test demo bench asan scalar vscode clean
 
 $(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -22,11 +22,13 @@ $(BUILT): $(STAMP) $(CSRC)
 	touch $(BUILT)
 
 # The whole suite, then the tests of the C modules (renderer and pose) again on
-# a build with AddressSanitizer and UBSan, then the VS Code extension: its npm
-# dependencies, its grammar tests and its .vsix.
+# a build with AddressSanitizer and UBSan, the renderer's and the picture tests
+# on its scalar build, then the VS Code extension: its npm dependencies, its
+# grammar tests and its .vsix.
 test: $(BUILT)
 	$(PY) -m pytest -q
 	$(MAKE) asan
+	$(MAKE) scalar
 	$(MAKE) vscode
 
 # The sample movie: the paper's one-minute film of the hand, its Figure 2 and
@@ -62,6 +64,24 @@ asan:
 	  ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  bin/pytest -q -p no:cacheprovider --import-mode=importlib --rootdir=$(CURDIR) \
 	  $(CURDIR)/tests/runtime/test_raster.py $(CURDIR)/tests/runtime/test_solids.py $(CURDIR)/tests/runtime/test_pose.py
+
+# The renderer's tests and the picture tests against its scalar build, the C
+# that CPUs without SSE2 get (MOP_NO_SIMD=1, read by csrc/build_c.py), in a venv
+# of its own under build/ as for asan. test_raster_builds.py renders a set of
+# frames with this build and with .venv's (SSE2 on x86-64) and holds them to
+# the same bytes.
+SCALAR_VENV := build/venv-scalar
+SCALAR_TESTS := runtime/test_raster.py runtime/test_solids.py runtime/test_raster_builds.py \
+  test_pictures.py test_hand.py
+
+scalar: $(BUILT)
+	$(PYTHON) -m venv $(SCALAR_VENV)
+	$(SCALAR_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(SCALAR_VENV)/bin/python -m pip install --quiet '.[dev]'
+	MOP_NO_SIMD=1 $(SCALAR_VENV)/bin/python -m pip install --quiet --no-deps --force-reinstall .
+	cd $(SCALAR_VENV) && MOP_REFERENCE_PYTHON=$(abspath $(PY)) \
+	  bin/pytest -q -p no:cacheprovider --import-mode=importlib --rootdir=$(CURDIR) \
+	  $(addprefix $(CURDIR)/tests/,$(SCALAR_TESTS))
 
 # The VS Code extension: its grammar tests, then mop.vsix (Node 20 and npm).
 vscode:

@@ -5,8 +5,10 @@ csrc/pose.c into `mop.runtime._pose`. Never run it by hand.
 
 The declarations cffi sees are in raster.cdef and pose.cdef, beside the
 headers that document them. `MOP_ASAN=1` in the environment builds with
-AddressSanitizer and UBSan (`make asan`); the flavour is written into the
-generated source, so switching it always recompiles."""
+AddressSanitizer and UBSan (`make asan`); `MOP_NO_SIMD=1` builds the
+renderer's scalar code, which CPUs without SSE2 get, on any CPU (`make
+scalar`). The flavour is written into the generated source, so switching it
+always recompiles."""
 
 from __future__ import annotations
 
@@ -20,6 +22,8 @@ HERE = Path(__file__).resolve().parent
 SOURCE_DIR = os.path.relpath(HERE, Path.cwd()) if HERE.is_relative_to(Path.cwd()) else str(HERE)
 
 ASAN = os.environ.get("MOP_ASAN", "") not in ("", "0")
+NO_SIMD = os.environ.get("MOP_NO_SIMD", "") not in ("", "0")
+FLAVOUR = ("asan" if ASAN else "release") + (", no SIMD" if NO_SIMD else "")
 
 # -O2 without -march=native: the wheel must run on any x86-64 (or arm64) CPU.
 # Contraction into fused multiply-adds is off so that every product is
@@ -40,10 +44,11 @@ def extension(module: str, stem: str) -> FFI:
     builder.cdef((HERE / f"{stem}.cdef").read_text(encoding="utf-8"))
     builder.set_source(
         module,
-        f'/* build flavour: {"asan" if ASAN else "release"} */\n#include "{stem}.h"\n',
+        f'/* build flavour: {FLAVOUR} */\n#include "{stem}.h"\n',
         sources=[os.path.join(SOURCE_DIR, f"{stem}.c")],
         include_dirs=[SOURCE_DIR],
         depends=[os.path.join(SOURCE_DIR, f"{stem}.h")],
+        define_macros=[("MOP_NO_SIMD", "1")] if NO_SIMD else [],
         extra_compile_args=COMPILE_ARGS,
         extra_link_args=LINK_ARGS,
     )

@@ -40,8 +40,14 @@
 #include <math.h>
 #include <string.h>
 
-#if defined(__SSE2__)
+/* SSE2, which every x86-64 CPU has, unless the build asks for the scalar
+ * code that other CPUs get (MOP_NO_SIMD, `make scalar`): both give the same
+ * bytes. */
+#if defined(__SSE2__) && !defined(MOP_NO_SIMD)
+#define MOP_SSE2 1
 #include <emmintrin.h>
+#else
+#define MOP_SSE2 0
 #endif
 
 /* Outcodes of a point in clip space.  A polygon whose points share a bit
@@ -917,7 +923,7 @@ static void fill_ids(int32_t *dst, int n, int32_t id)
     for (int k = 0; k < n; ++k) dst[k] = id;
 }
 
-#if defined(__SSE2__)
+#if MOP_SSE2
 /* Sixteen pixels from the lanes of pixels 0–3 (see paint_span). */
 static MOP_ALWAYS_INLINE void store_block(uint8_t *dst, __m128i c0, __m128i c1, __m128i c2, __m128i four0,
                                           __m128i four1, __m128i four2)
@@ -935,7 +941,7 @@ static MOP_ALWAYS_INLINE void store_block(uint8_t *dst, __m128i c0, __m128i c1, 
 }
 #endif
 
-#if !defined(__SSE2__)
+#if !MOP_SSE2
 /* A colour in 0..255 as 16.16 fixed point, rounded (the + ½); NaN → 0. */
 static int32_t fixed(double c)
 {
@@ -960,7 +966,7 @@ static void paint_span(const target_t *t, int32_t row, int a, int b, const span_
      * never painted.  The same expressions as for the depth, so a seam's
      * colours are the same in both of its polygons. */
     const edge_t *el = s->edge[0], *er = s->edge[1];
-#if defined(__SSE2__)
+#if MOP_SSE2
     /* The arithmetic of the scalar version below, channel for channel (r and
      * g in one register, b in another), so every byte is the same; it only
      * spares the moves between scalar and vector registers. */
@@ -1135,7 +1141,7 @@ static MOP_ALWAYS_INLINE int close_span(span_t *s, double width)
     const double xl = s->end[0][END_X], zl = s->end[0][END_Z];
     const double xr = s->end[1][END_X], zr = s->end[1][END_Z];
     double a, b;
-#if defined(__SSE2__)
+#if MOP_SSE2
     {
         /* ceil_bounded() of both ends at once; the crossings lie within the
          * guard band, so 32-bit integers hold them exactly. */
@@ -1729,7 +1735,7 @@ static int all_finite_doubles(const double *v, size_t n)
     const uint64_t exponent = 0x7ff0000000000000u, one = 0x0010000000000000u;
     uint64_t bad = 0;
     size_t i = 0;
-#if defined(__SSE2__)
+#if MOP_SSE2
     const __m128i e2 = _mm_set1_epi64x((long long)exponent), o2 = _mm_set1_epi64x((long long)one);
     __m128i acc = _mm_setzero_si128();
     for (; i + 2 <= n; i += 2)

@@ -37,7 +37,9 @@
  *   declarations cffi sees are in raster.cdef (kept in step with this
  *   header; cffi checks every struct and constant against it at compile
  *   time).  MOP_ASAN=1 in the environment adds AddressSanitizer and UBSan
- *   (`make asan`).  Never build it by hand.
+ *   (`make asan`); MOP_NO_SIMD=1 builds the scalar code that CPUs without
+ *   SSE2 get, which paints the same bytes (`make scalar`).  Never build it
+ *   by hand.
  *
  * HOW TO USE IT
  *   The caller owns every buffer: C allocates nothing.

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 from pathlib import Path
@@ -58,7 +59,8 @@ def _parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a program (.mop, .motion or .mob)")
     run.add_argument("input", type=Path)
-    run.add_argument("-o", "--output", type=Path, help="pictures or a movie (OUT.mp4, OUT.gif, DIR/)")
+    # A string, not a Path: a trailing / says "a folder" and a Path would drop it.
+    run.add_argument("-o", "--output", help="pictures or a movie (OUT.mp4, OUT.gif, DIR/, still.png)")
     run.add_argument("--frames", type=_frames, default=(None, None), metavar="A:B", help="only frames A to B")
     run.add_argument("--size", type=_size, metavar="WxH", help="picture size, overriding RESOLUTION")
     run.add_argument("--dump-state", type=Path, metavar="FILE.jsonl", help="write every frame's state as JSON lines")
@@ -86,7 +88,11 @@ def _parser() -> argparse.ArgumentParser:
 
     repl = sub.add_parser("repl", help="the teletype: MOTION instructions one line at a time")
     repl.add_argument("bodies", type=Path, nargs="*", metavar="BODY.body", help="bodies to load first")
-    repl.add_argument("--log", type=Path, metavar="FILE.motion", help="journal every accepted instruction")
+    repl.add_argument("--log", type=Path, metavar="FILE.motion",
+                      help="journal every accepted instruction; an existing journal is replayed and appended to")
+    repl.add_argument("--overwrite", action="store_true",
+                      help="name pictures by frame number, replacing display_NNNN.png of earlier sessions "
+                           "(by default they are numbered on after the highest)")
     repl.set_defaults(handler=cmd_repl)
 
     asm = sub.add_parser("asm", help="assemble MOTION text into bytecode")
@@ -141,11 +147,66 @@ def _frames_shown(instructions: list, first: int | None, last: int | None) -> in
     return max(0, hi - lo + 1)
 
 
+def _count(n: int, what: str) -> str:
+    return f"{n:,} {what}{'' if n == 1 else 's'}"
+
+
+def _wrote(path, what: str, folder: bool = False) -> None:
+    """Say where a command wrote: on standard error, which keeps standard
+    output for what programs read (answers, `dis`, `-o -`)."""
+    shown = os.fspath(path)
+    if folder and not shown.endswith(("/", os.sep)):
+        shown += "/"
+    print(f"wrote {shown} ({what})", file=sys.stderr)
+
+
+def _program_inputs(path: Path, instructions) -> list[tuple[str, Path]]:
+    """What running a program reads: the program, the bodies it LOADs and the
+    MOTION files it READs (and theirs), as far as they can be read now; the
+    run reports those that cannot."""
+    from .runtime.vm import load_instructions
+
+    found = [("the program", path)]
+    seen = {os.path.realpath(path)}
+
+    def visit(instructions, base: Path) -> None:
+        for ins in instructions:
+            if ins.op.mnemonic == "LOAD":
+                found.append(("a body the program loads", base / ins.args[0]))
+            elif ins.op.mnemonic == "READ":
+                named = base / ins.args[0]
+                found.append(("a file the program READs", named))
+                if os.path.realpath(named) not in seen:
+                    seen.add(os.path.realpath(named))
+                    try:
+                        visit(load_instructions(named), named.parent)
+                    except MopError:
+                        pass
+
+    visit(instructions, path.parent)
+    return found
+
+
+def _body_inputs(compiled) -> list[tuple[str, Path]]:
+    """The body files a compiled MOP program loaded."""
+    files = dict.fromkeys(o.file for o in compiled.definitions.scene.objects)
+    return [("a body the program loads", Path(f)) for f in files]
+
+
+def _nothing_to_draw(option: str, target, frames: int, first: int | None, last: int | None) -> MopError:
+    if frames == 0:
+        return MopError(f"the film has no frames (no DISPLAY): nothing to write to {option} '{target}'")
+    return MopError(f"--frames {first or ''}:{last or ''} is past the film's last frame ({frames:,}): "
+                    f"nothing to write to {option} '{target}'")
+
+
 def cmd_run(args) -> int:
     from contextlib import ExitStack
     from time import perf_counter
 
-    from .runtime.sinks import Fanout, FrameRange, IdFrames, Pictures, SinglePng, StateDump, picture_writer
+    from .runtime.atomic import refuse_overwrites
+    from .runtime.sinks import (Fanout, FrameRange, IdFrames, Pictures, SinglePng, StateDump, names_a_folder,
+                                picture_writer)
     from .runtime.vm import VM
 
     started = perf_counter()
@@ -153,11 +214,17 @@ def cmd_run(args) -> int:
     overrides = {"width": args.size[0], "height": args.size[1]} if args.size else {}
     instructions = _instructions(args.input)
     compiled = perf_counter()
-    pictures = None
+    to_folder = args.output is not None and names_a_folder(args.output)
+    refuse_overwrites(_program_inputs(args.input, instructions),
+                      [("-o", args.output, to_folder), ("--ids", args.ids, True),
+                       ("--dump-state", args.dump_state, False)])
+    pictures = dump = None
+    vm = VM(overrides=overrides)
     with ExitStack() as stack:
         sinks = []
         if args.dump_state is not None:
-            sinks.append(stack.enter_context(StateDump(args.dump_state)))
+            dump = stack.enter_context(StateDump(args.dump_state))
+            sinks.append(dump)
         if args.output is not None or args.ids is not None:
             shown = _frames_shown(instructions, first, last)
             writer = picture_writer(args.output, args.fps) if args.output else None
@@ -171,10 +238,23 @@ def cmd_run(args) -> int:
             shading = args.shading.upper() if args.shading else None
             pictures = Pictures(writer, ids, shading=shading, progress=progress)
             sinks.append(pictures)
-        sink = FrameRange(Fanout(*sinks), first, last) if sinks else None
-        VM(sink=sink, overrides=overrides).run_program(instructions, args.input)
+        vm.sink = FrameRange(Fanout(*sinks), first, last) if sinks else None
+        vm.run_program(instructions, args.input)
+        if pictures is not None and pictures.count == 0:
+            # Leaving the block with an error writes none of the outputs.
+            option, target = ("-o", args.output) if args.output is not None else ("--ids", args.ids)
+            raise _nothing_to_draw(option, target, vm.frame_number, first, last)
         ran = perf_counter()
     finished = perf_counter()  # the writers have finished their files
+    if args.output is not None:
+        _wrote(args.output, _count(pictures.count, "frame"), folder=to_folder)
+    else:
+        print(f"{args.input}: {_count(vm.frame_number, 'frame')}, {_count(len(instructions), 'instruction')}; "
+              "nothing drawn (give -o FILM.mp4)", file=sys.stderr)
+    if args.ids is not None:
+        _wrote(args.ids, _count(pictures.count, "id buffer"), folder=True)
+    if dump is not None:
+        _wrote(args.dump_state, _count(dump.count, "frame"))
     if args.timings:
         spent = dict(pictures.seconds) if pictures else {"posing": 0.0, "rendering": 0.0, "encoding": 0.0}
         spent["encoding"] += finished - ran
@@ -195,6 +275,7 @@ def _progress(total: int):
 
 
 def cmd_contact(args) -> int:
+    from .runtime.atomic import refuse_overwrites
     from .runtime.contact import ContactSheet, spaced_frames
     from .runtime.vm import VM
 
@@ -203,39 +284,53 @@ def cmd_contact(args) -> int:
     if args.columns is not None and args.columns < 1:
         raise MopError("--columns must be at least 1")
     instructions = _instructions(args.input)
-    numbers = spaced_frames(_frames_shown(instructions, None, None), args.frames)
+    refuse_overwrites(_program_inputs(args.input, instructions), [("-o", args.output, False)])
+    total = _frames_shown(instructions, None, None)
+    numbers = spaced_frames(total, args.frames)
     overrides = {"width": args.size[0], "height": args.size[1]} if args.size else {}
     sheet = ContactSheet(args.output, numbers, columns=args.columns,
                          shading=args.shading.upper() if args.shading else None)
     VM(sink=sheet, overrides=overrides, teletype=lambda line: None).run_program(instructions, args.input)
     sheet.save()
+    _wrote(args.output, f"{_count(len(numbers), 'frame')} of {total:,}, {sheet.columns} to a row")
     return 0
 
 
 def cmd_timeline(args) -> int:
     from .compile import compile_file
+    from .runtime.atomic import refuse_overwrites
     from .timeline import write
 
-    write(compile_file(args.input), args.output)
+    refuse_overwrites([("the program", args.input)], [("-o", args.output, False)])
+    compiled = compile_file(args.input)
+    refuse_overwrites(_body_inputs(compiled), [("-o", args.output, False)])
+    write(compiled, args.output)
+    sched = compiled.schedule
+    _wrote(args.output, f"{_count(len(sched.instances), 'statement instance')} over {_count(sched.frames, 'frame')}")
     return 0
 
 
 def cmd_repl(args) -> int:
     from .repl import run
 
-    return run(args.bodies, args.log)
+    return run(args.bodies, args.log, overwrite=args.overwrite)
 
 
 def cmd_compile(args) -> int:
     from .compile import compile_file
-    from .runtime.atomic import atomic_output
+    from .runtime.atomic import atomic_output, refuse_overwrites
+    from .runtime.bytecode import decode
     from .runtime.dis import disassemble
 
     out = args.output or args.input.with_suffix(".mob" if args.emit == "bytecode" else ".motion")
     to_stdout = str(out) == "-"
+    if not to_stdout:
+        refuse_overwrites([("the program", args.input)], [("-o", out, False)])
     # Bodies are named relative to where the output will be read from.
     folder = Path.cwd() if to_stdout else (out.parent if str(out.parent) else Path("."))
     compiled = compile_file(args.input, relative_to=folder.resolve())
+    if not to_stdout:
+        refuse_overwrites(_body_inputs(compiled), [("-o", out, False)])
     if args.emit == "bytecode":
         data = compiled.bytecode(origins=args.source_map)
         if to_stdout:
@@ -243,13 +338,17 @@ def cmd_compile(args) -> int:
             return 0
         with atomic_output(out) as f:
             f.write(data)
+        count = len(decode(data, str(out)))
     else:
-        text = disassemble(compiled.instructions(origins=args.source_map))
+        instructions = compiled.instructions(origins=args.source_map)
+        text = disassemble(instructions)
         if to_stdout:
             sys.stdout.write(text)
             return 0
         with atomic_output(out, "w") as f:
             f.write(text)
+        count = len(instructions)
+    _wrote(out, f"{_count(compiled.schedule.frames, 'frame')}, {_count(count, 'instruction')}")
     return 0
 
 
@@ -261,13 +360,19 @@ def cmd_check(args) -> int:
 
 
 def cmd_asm(args) -> int:
-    from .runtime.atomic import atomic_output
+    from .runtime.atomic import atomic_output, refuse_overwrites
     from .runtime.bytecode import encode
     from .runtime.motion import read_motion_file
 
-    data = encode(read_motion_file(args.input))
-    with atomic_output(args.output or args.input.with_suffix(".mob")) as f:
+    out = args.output or args.input.with_suffix(".mob")
+    instructions = read_motion_file(args.input)
+    # asm reads none of the files the program names, but a run of it will.
+    refuse_overwrites(_program_inputs(args.input, instructions), [("-o", out, False)])
+    data = encode(instructions)
+    with atomic_output(out) as f:
         f.write(data)
+    frames = sum(1 for ins in instructions if ins.op.mnemonic == "DISPLAY")
+    _wrote(out, f"{_count(frames, 'frame')}, {_count(len(instructions), 'instruction')}")
     return 0
 
 
@@ -292,9 +397,12 @@ def cmd_fmt(args) -> int:
             return 1
         return 0
     if args.in_place:
-        if formatted != text:
-            with atomic_output(args.input, "w") as f:
-                f.write(formatted)
+        if formatted == text:
+            print(f"{args.input}: already formatted; left as it was", file=sys.stderr)
+            return 0
+        with atomic_output(args.input, "w") as f:
+            f.write(formatted)
+        _wrote(args.input, "formatted")
         return 0
     sys.stdout.write(formatted)
     return 0

@@ -6,21 +6,28 @@ object names and named positions (prompt_toolkit). From a pipe it reads lines
 with no prompts, so a script of instructions just runs. Queries print their
 answers; DISPLAY draws the current state into display_NNNN.png and, on a
 terminal with 24-bit colour, inline in half-block characters. A bad line
-prints its error and the session goes on, its state untouched. With a log,
-every accepted instruction is journalled, so `mopc run LOG.motion` replays the
-session frame for frame."""
+prints its error and the session goes on, its state untouched.
+
+Nothing of an earlier session is lost. Pictures are numbered on after the
+highest display_NNNN.png in the folder (`--overwrite` names them by frame
+number instead). With a log, every accepted instruction is journalled; a
+session that finds its journal goes on from where the journal left off, so
+the journal stays one MOTION program and `mopc run LOG.motion` replays all
+its sessions frame for frame."""
 
 from __future__ import annotations
 
 import os
+import re
 import sys
+from datetime import datetime
 from pathlib import Path
 from typing import IO, Iterable, Iterator
 
 from .runtime import opcodes as oc
 from .runtime.dis import format_instruction
 from .runtime.errors import MopError
-from .runtime.motion import parse_motion_line
+from .runtime.motion import parse_motion_line, read_motion_file
 from .runtime.opcodes import Instruction
 from .runtime.vm import VM, Frame
 
@@ -54,25 +61,36 @@ def truecolor(stream: IO) -> bool:
     return stream.isatty() and os.environ.get("COLORTERM", "").lower() in ("truecolor", "24bit")
 
 
-class Display:
-    """The teletype's DISPLAY: a PNG a frame in `folder`, and the terminal picture."""
+PICTURE = re.compile(r"display_(\d+)\.png")
 
-    def __init__(self, folder: Path, out: IO, inline: bool):
+
+def highest_picture(folder: Path) -> int:
+    """The highest NNNN of the display_NNNN.png in `folder` (0 if none)."""
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return 0
+    return max((int(m[1]) for m in map(PICTURE.fullmatch, names) if m), default=0)
+
+
+class Display:
+    """The teletype's DISPLAY: a PNG a frame in `folder`, and the terminal
+    picture. A picture never replaces an earlier one: it takes the number
+    after the highest display_NNNN.png already there, unless `overwrite` asks
+    for pictures named by frame number."""
+
+    def __init__(self, folder: Path, out: IO, inline: bool, overwrite: bool = False):
         from .runtime.raster import Renderer
 
-        self.folder, self.out, self.inline = folder, out, inline
+        self.folder, self.out, self.inline, self.overwrite = folder, out, inline, overwrite
         self.renderer = Renderer()
+        self.next = highest_picture(folder) + 1
 
     def frame(self, frame: Frame) -> None:
-        from PIL import Image
-
-        from .runtime.atomic import atomic_output
         from .runtime.picture import render
 
         rgb, _ = render(frame, self.renderer)
-        path = self.folder / f"display_{frame.number:04d}.png"
-        with atomic_output(path) as f:
-            Image.fromarray(rgb).save(f, format="PNG")
+        path = self._save(frame.number, _png(rgb))
         if self.inline:
             width = os.get_terminal_size(self.out.fileno()).columns if self.out.isatty() else 80
             self.out.write(half_blocks(rgb, min(width - 1, 100)))
@@ -80,27 +98,98 @@ class Display:
         self.out.write(f"frame {frame.number}: {shown}\n")
         self.out.flush()
 
+    def _save(self, number: int, data: bytes) -> Path:
+        from .runtime.atomic import atomic_output
+
+        if self.overwrite:
+            path = self.folder / f"display_{number:04d}.png"
+            with atomic_output(path) as f:
+                f.write(data)
+            return path
+        while True:
+            # Another session may take a number at the same time: then the next.
+            path = self.folder / f"display_{self.next:04d}.png"
+            self.next += 1
+            try:
+                with atomic_output(path, replace=False) as f:
+                    f.write(data)
+                return path
+            except FileExistsError:
+                continue
+
+
+def _png(rgb) -> bytes:
+    from io import BytesIO
+
+    from PIL import Image
+
+    buffer = BytesIO()
+    Image.fromarray(rgb).save(buffer, format="PNG")
+    return buffer.getvalue()
+
 
 class Journal:
     """`--log FILE.motion`: the accepted instructions, in canonical form, flushed
     line by line so that a session that ends badly keeps what it did. Paths in
-    LOAD and READ are rewritten to be relative to the log's folder."""
+    LOAD and READ are rewritten to be relative to the log's folder.
+
+    The journal is appended to, never truncated: each session's lines follow a
+    `# session <ISO time>` comment. A session that finds the journal first
+    replays it (`resume`), quietly and without pictures, and goes on from the
+    scene it leaves: so the whole journal is one MOTION program whose replay
+    shows every session's frames, numbered on, as they were shown."""
+
+    MARK = "# session "
 
     def __init__(self, path: Path | None):
         self.path = path
+        self.file: IO | None = None
+        self.written = 0
+        self.earlier = 0  # sessions already in the journal
+        if path is not None and path.suffix.lower() != ".motion":
+            raise MopError(f"the log is MOTION text: name it FILE.motion, not '{path}'")
+
+    def resume(self, vm: VM) -> tuple[int, int] | None:
+        """Replay the journal's earlier sessions into `vm`; returns how many
+        sessions and frames it held, or None for a new (or empty) journal."""
+        if self.path is None or not self.path.exists() or self.path.stat().st_size == 0:
+            return None
+        instructions = read_motion_file(self.path)
+        sink, teletype = vm.sink, vm.teletype
+        vm.sink, vm.teletype = None, lambda answer: None
         try:
-            self.file = open(path, "w", encoding="utf-8") if path else None
+            vm.run_program(instructions, self.path)
+        finally:
+            vm.sink, vm.teletype = sink, teletype
+        text = self.path.read_text(encoding="utf-8")
+        marks = sum(1 for line in text.splitlines() if line.startswith(self.MARK))
+        self.earlier = max(marks, 1 if instructions else 0)
+        return self.earlier, vm.frame_number
+
+    def _open(self) -> None:
+        try:
+            ends_a_line = True
+            if self.path.exists() and self.path.stat().st_size:
+                with open(self.path, "rb") as f:
+                    f.seek(-1, os.SEEK_END)
+                    ends_a_line = f.read(1) == b"\n"
+            self.file = open(self.path, "a", encoding="utf-8")
         except OSError as err:
-            raise MopError(f"cannot write the log '{path}': {err.strerror or err}") from None
+            raise MopError(f"cannot write the log '{self.path}': {err.strerror or err}") from None
+        stamp = datetime.now().astimezone().isoformat(timespec="seconds")
+        self.file.write(("" if ends_a_line else "\n") + f"{self.MARK}{stamp}\n")
 
     def write(self, ins: Instruction) -> None:
-        if self.file is None:
+        if self.path is None:
             return
+        if self.file is None:
+            self._open()  # a session that journals nothing leaves no mark
         if ins.op.operands == "P":
             target = os.path.relpath(Path.cwd() / ins.args[0], self.path.resolve().parent)
             ins = Instruction(ins.op, (Path(target).as_posix(),))
         self.file.write(format_instruction(ins) + "\n")
         self.file.flush()
+        self.written += 1
 
     def close(self) -> None:
         if self.file is not None:
@@ -182,20 +271,44 @@ def _help() -> str:
 
 
 def run(bodies: Iterable[Path], log: Path | None, lines: Iterable[str] | None = None,
-        out: IO = sys.stdout, err: IO = sys.stderr, folder: Path | None = None) -> int:
+        out: IO = sys.stdout, err: IO = sys.stderr, folder: Path | None = None,
+        overwrite: bool = False) -> int:
     """Run a session. `lines` defaults to the terminal (when standard input is
     one) or to standard input's lines. Returns the exit status: 0, or 1 when a
     piped script had errors."""
+    from .runtime.atomic import refuse_overwrites
+
+    bodies = list(bodies)
     folder = folder or Path.cwd()
     vm = VM(teletype=lambda answer: (out.write(answer + "\n"), out.flush()))
-    vm.sink = Display(folder, out, inline=truecolor(out))
-    journal = Journal(log)
+    try:
+        refuse_overwrites([("a body on the command line", body) for body in bodies], [("--log", log, False)])
+        journal = Journal(log)
+    except MopError as e:
+        err.write(e.format() + "\n")
+        return 1
+    try:
+        resumed = journal.resume(vm)
+    except MopError as e:
+        err.write(e.format() + "\n")
+        err.write(f"error: the journal '{log}' does not replay, so this session cannot go on from it: "
+                  "mend it, or give another --log\n")
+        return 1
+    if resumed:
+        sessions, frames = resumed
+        err.write(f"{log}: going on from {sessions} earlier session{'s' if sessions != 1 else ''} "
+                  f"({frames} frame{'s' if frames != 1 else ''}); new lines are appended\n")
+    vm.sink = Display(folder, out, inline=truecolor(out), overwrite=overwrite)
     interactive = lines is None and sys.stdin.isatty() and out.isatty()
     if lines is None:
         lines = _terminal_lines(vm) if interactive else (line.rstrip("\n") for line in sys.stdin)
+    loaded = {os.path.realpath(o.file) for o in vm.scene.objects}
     failed = False
     try:
         for body in bodies:
+            if os.path.realpath(body) in loaded:
+                err.write(f"{body}: already loaded by the journal\n")
+                continue
             ins = Instruction(oc.LOAD, (os.fspath(body),))
             try:
                 vm.step(ins)
@@ -225,4 +338,8 @@ def run(bodies: Iterable[Path], log: Path | None, lines: Iterable[str] | None = 
             journal.write(ins)
     finally:
         journal.close()
+        if journal.written:
+            count = f"{journal.written} instruction{'s' if journal.written != 1 else ''}"
+            err.write(f"wrote {log} ({count} appended as session {journal.earlier + 1})\n" if journal.earlier
+                      else f"wrote {log} ({count})\n")
     return 1 if failed and not interactive else 0

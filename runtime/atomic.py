@@ -1,15 +1,28 @@
-"""Outputs are written whole or not at all: into a temporary file beside the
-target, renamed over it only when everything has been written."""
+"""Outputs are written whole or not at all, and never over the user's work.
+
+A file is written into a temporary name beside its target and renamed over it
+only when everything has been written. A folder of frames is filled beside its
+target and swapped into its place at the end, so that it holds exactly the
+frames of the last run; a folder that mopc did not make is never replaced
+(docs/cli.md). `refuse_overwrites` checks, before anything is written, that no
+output of a command is one of its inputs, or another of its outputs."""
 
 from __future__ import annotations
 
 import os
+import shutil
+import sys
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-from typing import IO, Iterator
+from typing import IO, Iterable, Iterator
 
 from .errors import MopError
+
+# The file that marks a folder as made by mopc, listing the files it wrote.
+MARKER = ".mopc-frames"
+MARKER_HEADER = ("# mopc wrote this folder. The next run that writes here replaces it whole,\n"
+                 "# so it refuses to when the folder holds a file not listed below.\n")
 
 
 def _umask() -> int:
@@ -18,14 +31,18 @@ def _umask() -> int:
     return mask
 
 
+def _folder_of(path: Path) -> Path:
+    return path.parent if str(path.parent) else Path(".")
+
+
 @contextmanager
-def atomic_output(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO]:
+def atomic_output(path: str | os.PathLike, mode: str = "wb", *, replace: bool = True) -> Iterator[IO]:
     """Open a temporary file for writing; on success it becomes `path`, on any
-    exception it is removed and `path` is left as it was."""
+    exception it is removed and `path` is left as it was. With `replace=False`
+    an existing `path` is never replaced: FileExistsError instead."""
     path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=folder)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=_folder_of(path))
     except OSError as err:
         raise MopError(f"cannot write '{path}': {err.strerror or err}") from None
     try:
@@ -33,7 +50,10 @@ def atomic_output(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO]:
             yield f
         # mkstemp makes the file private; the output is an ordinary file.
         os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
+        if replace:
+            os.replace(tmp, path)
+        else:
+            _link_new(tmp, path)
     except BaseException:
         try:
             os.unlink(tmp)
@@ -42,30 +62,182 @@ def atomic_output(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO]:
         raise
 
 
+def _link_new(tmp: str, path: Path) -> None:
+    """Give `tmp` the name `path` only if no file has it: a hard link fails
+    rather than replace, even against another process taking the same name."""
+    try:
+        os.link(tmp, path)
+    except FileExistsError:
+        raise
+    except OSError:
+        # A file system without hard links: the check and the rename are two steps.
+        if os.path.lexists(path):
+            raise FileExistsError(path) from None
+        os.replace(tmp, path)
+        return
+    os.unlink(tmp)
+
+
+# ------------------------------------------------------------------ frame folders
+
+
+def _listed(folder: Path) -> set[str] | None:
+    """The files mopc wrote into `folder`, from its marker; None without one."""
+    try:
+        text = (folder / MARKER).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return None
+    return {line for line in text.splitlines() if line and not line.startswith("#")}
+
+
+def _shown(path: str | os.PathLike) -> str:
+    text = os.fspath(path)
+    return text if text.endswith(("/", os.sep)) else text + "/"
+
+
+def check_replaceable(path: str | os.PathLike) -> None:
+    """Refuse a folder that replacing would lose work in: a file where the
+    folder should be, a non-empty folder mopc did not make, or one that holds
+    files it did not write."""
+    path = Path(path)
+    if not os.path.lexists(path):
+        return
+    if not path.is_dir():
+        raise MopError(f"cannot write frames into '{path}': it is a file, not a folder")
+    try:
+        entries = set(os.listdir(path))
+    except OSError as err:
+        raise MopError(f"cannot write frames into '{_shown(path)}': {err.strerror or err}") from None
+    if not entries:
+        return
+    listed = _listed(path)
+    if listed is None:
+        raise MopError(f"'{_shown(path)}' is not empty and mopc did not make it (it holds {_some(entries)}): "
+                       "a folder of frames is replaced whole, so write into a new or empty folder, or one mopc made")
+    foreign = entries - listed - {MARKER}
+    if foreign:
+        raise MopError(f"'{_shown(path)}' holds {_some(foreign)}, which mopc did not write there: a folder of "
+                       "frames is replaced whole, so move it out first or write into another folder")
+
+
+def _some(names: set[str]) -> str:
+    first, *rest = sorted(names)
+    return f"'{first}'" + (f" and {len(rest)} more" if rest else "")
+
+
 @contextmanager
 def atomic_directory(path: str | os.PathLike) -> Iterator[Path]:
-    """A temporary folder beside `path` to fill; on success its files land in
-    `path` (made if need be), on any exception it is removed and `path` is
-    left as it was."""
-    import shutil
-
-    path = Path(path)
-    parent = path.parent if str(path.parent) else Path(".")
+    """A temporary folder beside `path` to fill; on success it takes the place
+    of `path` (which then holds exactly the new files and the marker), on any
+    exception it is removed and `path` is left as it was. A `path` that
+    `check_replaceable` refuses is refused before anything is written."""
+    shown = path
+    check_replaceable(path)
+    # Through a symbolic link to the folder the link stays, and its target is replaced.
+    path = Path(os.path.realpath(path))
     try:
-        tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".part", dir=parent))
+        tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".part", dir=_folder_of(path)))
     except OSError as err:
-        raise MopError(f"cannot write '{path}': {err.strerror or err}") from None
+        raise MopError(f"cannot write '{_shown(shown)}': {err.strerror or err}") from None
     try:
         yield tmp
-        if path.exists() and not path.is_dir():
-            raise MopError(f"cannot write frames into '{path}': it is a file, not a folder")
-        if not path.exists():
-            os.chmod(tmp, 0o777 & ~_umask())
-            os.rename(tmp, path)
-            return
-        for item in sorted(tmp.iterdir()):
-            os.replace(item, path / item.name)
-        tmp.rmdir()
+        written = sorted(p.name for p in tmp.iterdir())
+        (tmp / MARKER).write_text(MARKER_HEADER + "".join(f"{name}\n" for name in written), encoding="utf-8")
+        os.chmod(tmp, 0o777 & ~_umask())
+        # A file may have been put into the folder while the frames were drawn.
+        check_replaceable(shown)
+        _swap_in(tmp, path)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+def _swap_in(new: Path, path: Path) -> None:
+    """Put folder `new` in the place of `path`; `new` is gone afterwards."""
+    if not os.path.lexists(path):
+        os.rename(new, path)
+        return
+    if _exchange(new, path):
+        shutil.rmtree(new)  # it holds the old frames now
+        return
+    # No atomic exchange here: move the old folder aside, the new one in, and
+    # the old one back should the second rename fail.
+    aside = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent))
+    os.rename(path, aside / path.name)
+    try:
+        os.rename(new, path)
+    except BaseException:
+        os.rename(aside / path.name, path)
+        raise
+    finally:
+        shutil.rmtree(aside, ignore_errors=True)
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two paths in one step where the system can (Linux renameat2,
+    macOS renamex_np); False where it cannot, having changed nothing."""
+    import ctypes
+    import ctypes.util
+
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or None, use_errno=True)
+        if sys.platform.startswith("linux") and hasattr(libc, "renameat2"):
+            at_fdcwd, rename_exchange = -100, 2
+            status = libc.renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange)
+        elif sys.platform == "darwin" and hasattr(libc, "renamex_np"):
+            rename_swap = 2
+            status = libc.renamex_np(os.fsencode(a), os.fsencode(b), rename_swap)
+        else:
+            return False
+    except OSError:
+        return False
+    return status == 0
+
+
+# ------------------------------------------------------------------ inputs and outputs
+
+
+def _same(a: Path, b: Path) -> bool:
+    """The same file: by identity where both exist (a hard link or a symbolic
+    link to a file is that file), else by resolved path."""
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return os.path.realpath(a) == os.path.realpath(b)
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    real, top = Path(os.path.realpath(path)), Path(os.path.realpath(folder))
+    return real != top and top in real.parents
+
+
+def refuse_overwrites(inputs: Iterable[tuple[str, str | os.PathLike]],
+                      outputs: Iterable[tuple[str, str | os.PathLike | None, bool]]) -> None:
+    """Raise before anything is written if an output would replace an input or
+    another output. `inputs` are (what it is, path): ("the program", "film.mop");
+    `outputs` are (option, path or None, whether it is a folder replaced whole)."""
+    inputs = [(what, Path(p)) for what, p in inputs]
+    outputs = [(option, p, folder) for option, p, folder in outputs if p is not None and os.fspath(p) != "-"]
+    for option, out, folder in outputs:
+        target = Path(out)
+        shown = _shown(out) if folder else os.fspath(out)
+        for what, path in inputs:
+            if _same(target, path):
+                if os.path.abspath(target) == os.path.abspath(path):
+                    said = f"{option} '{shown}' is {what}"
+                else:
+                    said = f"{option} '{shown}' is the same file as {what}, '{path}'"
+                raise MopError(f"{said}: mopc never writes over an input; name another output")
+            if folder and _inside(path, target):
+                raise MopError(f"{option} '{shown}' holds {what}, '{path}': a folder of frames is replaced "
+                               "whole; write the frames into another folder")
+    for i, (option, out, folder) in enumerate(outputs):
+        for other, out2, folder2 in outputs[i + 1:]:
+            if _same(Path(out), Path(out2)):
+                raise MopError(f"{option} and {other} both name '{os.fspath(out)}': give each output its own name")
+            for (o1, p1, f1), (o2, p2, f2) in (((option, out, folder), (other, out2, folder2)),
+                                               ((other, out2, folder2), (option, out, folder))):
+                if f1 and _inside(Path(p2), Path(p1)):
+                    inner = _shown(p2) if f2 else os.fspath(p2)
+                    raise MopError(f"{o2} '{inner}' is inside {o1} '{_shown(p1)}', a folder of frames that is "
+                                   "replaced whole: put it elsewhere")

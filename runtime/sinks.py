@@ -1,7 +1,8 @@
 """Frame sinks: where the VM's DISPLAYs go — the state dump, pictures as PNG
 frames, a GIF or an H.264 MP4, polygon-id buffers. Each sink takes frames one
 at a time and, used as a context manager, writes its output whole when the run
-completes, or nothing at all when it fails."""
+completes, or nothing at all when it fails. A folder of frames is replaced
+whole, so that it holds exactly the frames of the last run (runtime/atomic.py)."""
 
 from __future__ import annotations
 
@@ -46,6 +47,7 @@ class StateDump:
 
     def __init__(self, path: str | os.PathLike):
         self.path = path
+        self.count = 0
         self._out = None
         self._file: IO | None = None
 
@@ -60,10 +62,13 @@ class StateDump:
 
     def frame(self, frame: Frame) -> None:
         self._file.write(json.dumps(frame.to_json(), separators=(",", ":")) + "\n")
+        self.count += 1
 
 
 class PngFrames:
-    """`-o DIR/`: one PNG a frame, `frame_0001.png`…, named by frame number."""
+    """`-o DIR/`: one PNG a frame, `frame_0001.png`…, named by frame number.
+    The folder is replaced whole at the end; one that mopc did not make, and
+    that is not empty, is refused on entry, before any frame is drawn."""
 
     def __init__(self, folder: str | os.PathLike, prefix: str = "frame_", suffix: str = ".png"):
         self.folder, self.prefix, self.suffix = Path(folder), prefix, suffix
@@ -193,12 +198,19 @@ class Mp4:
         return bool(self._stack.__exit__(exc_type, exc, tb))
 
 
+def names_a_folder(path: str | os.PathLike) -> bool:
+    """Whether `-o` names a folder of frames: a trailing /, an existing
+    folder, or a name without a suffix."""
+    text = os.fspath(path)
+    return text.endswith(("/", os.sep)) or Path(text).is_dir() or Path(text).suffix == ""
+
+
 def picture_writer(path: str | os.PathLike, fps: float):
-    """The writer `-o` asks for: a folder for PNG frames (a trailing / or an
-    existing folder), .png for a still, .gif or .mp4."""
+    """The writer `-o` asks for: a folder for PNG frames (see names_a_folder),
+    .png for a still, .gif or .mp4."""
     text = os.fspath(path)
     suffix = Path(text).suffix.lower()
-    if text.endswith(("/", os.sep)) or Path(text).is_dir() or suffix == "":
+    if names_a_folder(text):
         return PngFrames(text)
     if suffix == ".mp4":
         return Mp4(text, fps)
@@ -219,6 +231,7 @@ class Pictures:
 
         self.writer, self.ids, self.shading, self.progress = writer, ids, shading, progress
         self.renderer = Renderer()
+        self.count = 0  # frames drawn
         self.seconds = {"posing": 0.0, "rendering": 0.0, "encoding": 0.0}
 
     def frame(self, frame: Frame) -> None:
@@ -240,5 +253,6 @@ class Pictures:
         s["posing"] += t1 - t0
         s["rendering"] += t2 - t1
         s["encoding"] += t3 - t2
+        self.count += 1
         if self.progress is not None:
             self.progress.update(1)

@@ -29,7 +29,8 @@ def test_png_frames_in_a_folder(work):
     r = run_mopc("run", "flaps.motion", "-o", "out/", cwd=work)
     assert r.returncode == 0, r.stderr
     names = sorted(p.name for p in (work / "out").iterdir())
-    assert names == ["frame_0001.png", "frame_0002.png", "frame_0003.png"]
+    assert names == [".mopc-frames", "frame_0001.png", "frame_0002.png", "frame_0003.png"]  # and mopc's mark
+    assert r.stderr == "wrote out/ (3 frames)\n"
     first = np.asarray(Image.open(work / "out" / "frame_0001.png"))
     assert first.shape == (48, 64, 3)
     assert covered(first) > 100  # the flaps are in the picture
@@ -40,7 +41,7 @@ def test_png_frames_in_a_folder(work):
 def test_frames_and_size_select_what_is_drawn(work):
     r = run_mopc("run", "flaps.motion", "-o", "out/", "--frames", "2:3", "--size", "40x30", cwd=work)
     assert r.returncode == 0, r.stderr
-    assert sorted(p.name for p in (work / "out").iterdir()) == ["frame_0002.png", "frame_0003.png"]
+    assert sorted(p.name for p in (work / "out").glob("frame_*")) == ["frame_0002.png", "frame_0003.png"]
     assert Image.open(work / "out" / "frame_0002.png").size == (40, 30)
 
 
@@ -105,7 +106,7 @@ def test_a_failing_run_writes_no_movie(work):
 
 def test_progress_bar_stays_off_a_pipe(work):
     r = run_mopc("run", "flaps.motion", "-o", "film.gif", cwd=work)
-    assert r.returncode == 0 and r.stderr == ""
+    assert r.returncode == 0 and r.stderr == "wrote film.gif (3 frames)\n"
 
 
 def test_unknown_output_kind(work):
@@ -144,7 +145,9 @@ def test_contact_sheet_of_too_many_frames(work):
 def test_timings_say_where_the_time_went(work):
     r = run_mopc("run", "flaps.motion", "-o", "out/", "--timings", cwd=work)
     assert r.returncode == 0, r.stderr
-    names = [line.rsplit(None, 2)[0] for line in r.stderr.splitlines()]
+    wrote, *rows = r.stderr.splitlines()
+    assert wrote == "wrote out/ (3 frames)"
+    names = [line.rsplit(None, 2)[0] for line in rows]
     assert names == ["read", "posing", "rendering", "encoding", "the VM and the rest", "total"]
     total = float(r.stderr.splitlines()[-1].split()[-2])
     assert total >= 0

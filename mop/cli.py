@@ -157,7 +157,12 @@ def _wrote(path, what: str, folder: bool = False) -> None:
     shown = os.fspath(path)
     if folder and not shown.endswith(("/", os.sep)):
         shown += "/"
-    print(f"wrote {shown} ({what})", file=sys.stderr)
+    _say(f"wrote {shown} ({what})")
+
+
+def _say(line: str) -> None:
+    sys.stdout.flush()  # after the answers already printed, when both streams go to one place
+    print(line, file=sys.stderr)
 
 
 def _program_inputs(path: Path, instructions) -> list[tuple[str, Path]]:
@@ -249,8 +254,8 @@ def cmd_run(args) -> int:
     if args.output is not None:
         _wrote(args.output, _count(pictures.count, "frame"), folder=to_folder)
     else:
-        print(f"{args.input}: {_count(vm.frame_number, 'frame')}, {_count(len(instructions), 'instruction')}; "
-              "nothing drawn (give -o FILM.mp4)", file=sys.stderr)
+        _say(f"{args.input}: {_count(vm.frame_number, 'frame')}, {_count(len(instructions), 'instruction')}; "
+             "nothing drawn (give -o FILM.mp4)")
     if args.ids is not None:
         _wrote(args.ids, _count(pictures.count, "id buffer"), folder=True)
     if dump is not None:
@@ -292,7 +297,7 @@ def cmd_contact(args) -> int:
                          shading=args.shading.upper() if args.shading else None)
     VM(sink=sheet, overrides=overrides, teletype=lambda line: None).run_program(instructions, args.input)
     sheet.save()
-    _wrote(args.output, f"{_count(len(numbers), 'frame')} of {total:,}, {sheet.columns} to a row")
+    _wrote(args.output, f"frame{'s' if len(numbers) > 1 else ''} {', '.join(map(str, numbers))}")
     return 0
 
 

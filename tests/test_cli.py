@@ -286,7 +286,7 @@ def test_every_command_that_writes_says_where(hand):
         "wrote s.jsonl (2 frames)",
     ]
     assert said("contact", "first.mop", "--frames", "3", "-o", "sheet.png") == \
-        "wrote sheet.png (3 frames of 24, 3 to a row)\n"
+        "wrote sheet.png (frames 1, 13, 24)\n"
     assert said("timeline", "first.mop", "-o", "map.svg") == "wrote map.svg (2 statement instances over 24 frames)\n"
     (hand / "messy.mop").write_text('LOAD   "hand.body"\n')
     assert said("fmt", "-i", "messy.mop") == "wrote messy.mop (formatted)\n"

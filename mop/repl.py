@@ -146,6 +146,8 @@ class Journal:
         self.file: IO | None = None
         self.written = 0
         self.earlier = 0  # sessions already in the journal
+        self.began = datetime.now().astimezone().isoformat(timespec="seconds")
+        self._mark = ""  # written before this session's first line, so that an idle session adds none
         if path is not None and path.suffix.lower() != ".motion":
             raise MopError(f"the log is MOTION text: name it FILE.motion, not '{path}'")
 
@@ -166,7 +168,11 @@ class Journal:
         self.earlier = max(marks, 1 if instructions else 0)
         return self.earlier, vm.frame_number
 
-    def _open(self) -> None:
+    def open(self) -> None:
+        """Open the journal for appending, before the session starts, so that
+        a log that cannot be written is said at once."""
+        if self.path is None:
+            return
         try:
             ends_a_line = True
             if self.path.exists() and self.path.stat().st_size:
@@ -176,19 +182,17 @@ class Journal:
             self.file = open(self.path, "a", encoding="utf-8")
         except OSError as err:
             raise MopError(f"cannot write the log '{self.path}': {err.strerror or err}") from None
-        stamp = datetime.now().astimezone().isoformat(timespec="seconds")
-        self.file.write(("" if ends_a_line else "\n") + f"{self.MARK}{stamp}\n")
+        self._mark = ("" if ends_a_line else "\n") + f"{self.MARK}{self.began}\n"
 
     def write(self, ins: Instruction) -> None:
-        if self.path is None:
-            return
         if self.file is None:
-            self._open()  # a session that journals nothing leaves no mark
+            return
         if ins.op.operands == "P":
             target = os.path.relpath(Path.cwd() / ins.args[0], self.path.resolve().parent)
             ins = Instruction(ins.op, (Path(target).as_posix(),))
-        self.file.write(format_instruction(ins) + "\n")
+        self.file.write(self._mark + format_instruction(ins) + "\n")
         self.file.flush()
+        self._mark = ""
         self.written += 1
 
     def close(self) -> None:
@@ -293,6 +297,11 @@ def run(bodies: Iterable[Path], log: Path | None, lines: Iterable[str] | None = 
         err.write(e.format() + "\n")
         err.write(f"error: the journal '{log}' does not replay, so this session cannot go on from it: "
                   "mend it, or give another --log\n")
+        return 1
+    try:
+        journal.open()
+    except MopError as e:
+        err.write(e.format() + "\n")
         return 1
     if resumed:
         sessions, frames = resumed

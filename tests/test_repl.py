@@ -211,3 +211,19 @@ def test_a_journal_without_a_last_newline(work):
     lines = (work / "hand.motion").read_text().splitlines()
     assert lines[:2] == ['LOAD "flaps.body"', "ROTATE FLAP2 1 5"]
     assert lines[2].startswith("# session ") and lines[3:] == ["ANGLE FLAP2 1"]
+
+
+def test_a_log_that_cannot_be_written_is_said_at_once(work):
+    r = run_mopc("repl", "flaps.body", "--log", "no/such/folder/j.motion", cwd=work, stdin="DISPLAY\n")
+    assert r.returncode == 1
+    assert r.stderr == "error: cannot write the log 'no/such/folder/j.motion': No such file or directory\n"
+    assert r.stdout == "" and not list(work.glob("display_*"))
+
+
+def test_a_session_that_journals_nothing_adds_no_mark(work):
+    assert run_mopc("repl", "--log", "j.motion", cwd=work, stdin="ROTAT FLAP2 1 1\n").returncode == 1
+    assert (work / "j.motion").read_text() == ""
+    r = run_mopc("repl", "flaps.body", "--log", "j.motion", cwd=work, stdin="DISPLAY\n")
+    assert r.returncode == 0 and "going on" not in r.stderr  # an empty journal is a new one
+    assert [line.startswith("# session ") for line in (work / "j.motion").read_text().splitlines()] == \
+        [True, False, False]

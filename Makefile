@@ -83,8 +83,10 @@ scalar: $(BUILT)
 	  bin/pytest -q -p no:cacheprovider --import-mode=importlib --rootdir=$(CURDIR) \
 	  $(addprefix $(CURDIR)/tests/,$(SCALAR_TESTS))
 
-# The VS Code extension: its grammar tests, then mop.vsix (Node 20 and npm).
-vscode:
+# The VS Code extension: its grammar tests, its tests of the built extension
+# (the one end to end starts the server from .venv, hence $(BUILT)), then
+# mop.vsix (Node 20 and npm).
+vscode: $(BUILT)
 	cd editors/vscode && npm install --no-audit --no-fund && npm test && npm run package
 
 clean:

@@ -55,6 +55,9 @@ def test_the_extension_contributes_both_languages():
     assert languages == {"mop": [".mop"], "mop-body": [".body"]}
     grammars = {g["language"]: g["scopeName"] for g in package["contributes"]["grammars"]}
     assert grammars == {"mop": "source.mop", "mop-body": "source.mop-body"}
-    setting = package["contributes"]["configuration"]["properties"]["mop.server.command"]
-    assert setting["default"] == ["mopc", "lsp"]
+    settings = package["contributes"]["configuration"]["properties"]
+    # Empty: the extension looks in the workspace's .venv, then on PATH.
+    assert settings["mop.server.command"]["default"] == []
+    assert settings["mop.trace.server"]["enum"] == ["messages", "verbose"]
+    assert package["icon"].endswith(".png") and (EXTENSION / package["icon"]).is_file()
     assert package["engines"]["vscode"] == "^1.91.0"

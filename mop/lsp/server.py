@@ -4,6 +4,9 @@ places and the answers into LSP types, keeps one analysis per open document,
 and publishes diagnostics — a program's own, and those of the bodies it loads
 under the body file's URI.
 
+It speaks on standard input and output, or over a connection it makes to
+an editor that listens (`mopc lsp --socket=PORT`, `--pipe=NAME`).
+
 Each handler stands alone: an exception in one is logged to the client
 (window/logMessage) and becomes the error answer of that request, and the
 server goes on answering the next."""
@@ -13,6 +16,7 @@ from __future__ import annotations
 import functools
 import socket
 import traceback
+from collections.abc import Sequence
 from pathlib import Path
 
 from lsprotocol import types
@@ -160,7 +164,7 @@ def uri_of(file: str) -> str:
         return file
 
 
-def diagnostic(e: MopError, lines: Lines, fixes: list[Fix] = ()) -> types.Diagnostic:
+def diagnostic(e: MopError, lines: Lines, fixes: Sequence[Fix] = ()) -> types.Diagnostic:
     """An error as the protocol has it; the edits of its quick fixes, if it
     has any, ride in its data, which the client sends back with codeAction."""
     data = {"fixes": [{"title": f.title, "range": _range_json(lsp_range(f.span, lines)), "newText": f.new_text}

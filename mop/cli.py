@@ -251,15 +251,7 @@ def cmd_run(args) -> int:
             raise _nothing_to_draw(option, target, vm.frame_number, first, last)
         ran = perf_counter()
     finished = perf_counter()  # the writers have finished their files
-    if args.output is not None:
-        _wrote(args.output, _count(pictures.count, "frame"), folder=to_folder)
-    else:
-        _say(f"{args.input}: {_count(vm.frame_number, 'frame')}, {_count(len(instructions), 'instruction')}; "
-             "nothing drawn (give -o FILM.mp4)")
-    if args.ids is not None:
-        _wrote(args.ids, _count(pictures.count, "id buffer"), folder=True)
-    if dump is not None:
-        _wrote(args.dump_state, _count(dump.count, "frame"))
+    _say_what_ran(args, vm.frame_number, len(instructions), pictures, dump, to_folder)
     if args.timings:
         spent = dict(pictures.seconds) if pictures else {"posing": 0.0, "rendering": 0.0, "encoding": 0.0}
         spent["encoding"] += finished - ran
@@ -269,6 +261,19 @@ def cmd_run(args) -> int:
         for name, seconds in rows:
             print(f"{name:20s} {seconds:8.2f} s", file=sys.stderr)
     return 0
+
+
+def _say_what_ran(args, frames: int, instructions: int, pictures, dump, to_folder: bool) -> None:
+    """Where `run` wrote each output; without -o, what it did instead."""
+    if args.output is not None:
+        _wrote(args.output, _count(pictures.count, "frame"), folder=to_folder)
+    else:
+        _say(f"{args.input}: {_count(frames, 'frame')}, {_count(instructions, 'instruction')}; "
+             "nothing drawn (give -o FILM.mp4)")
+    if args.ids is not None:
+        _wrote(args.ids, _count(pictures.count, "id buffer"), folder=True)
+    if dump is not None:
+        _wrote(args.dump_state, _count(dump.count, "frame"))
 
 
 def _progress(total: int):

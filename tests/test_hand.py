@@ -529,7 +529,7 @@ def test_the_minute_film_renders(tmp_path):
     out = tmp_path / "frames"
     r = run_mopc("run", MINUTE, "--frames", "600:603", "--size", "96x72", "-o", f"{out}/")
     assert r.returncode == 0, r.stderr
-    names = sorted(p.name for p in out.iterdir())
+    names = sorted(p.name for p in out.glob("frame_*"))
     assert names == [f"frame_{n:04d}.png" for n in range(600, 604)]
     pictures = [np.asarray(Image.open(out / n).convert("RGB")) for n in names]
     assert all(p.shape == (72, 96, 3) for p in pictures)

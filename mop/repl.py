@@ -274,39 +274,48 @@ def _help() -> str:
     return "MOTION instructions:\n" + "\n".join(dict.fromkeys(rows)) + "\n  QUIT                             end the session\n"
 
 
-def run(bodies: Iterable[Path], log: Path | None, lines: Iterable[str] | None = None,
-        out: IO = sys.stdout, err: IO = sys.stderr, folder: Path | None = None,
-        overwrite: bool = False) -> int:
-    """Run a session. `lines` defaults to the terminal (when standard input is
-    one) or to standard input's lines. Returns the exit status: 0, or 1 when a
-    piped script had errors."""
+def _journal(vm: VM, bodies: list[Path], log: Path | None, err: IO) -> Journal | None:
+    """The session's journal, opened, with its earlier sessions replayed into
+    `vm`; None (the reason written to `err`) when the session cannot start."""
     from .runtime.atomic import refuse_overwrites
 
-    bodies = list(bodies)
-    folder = folder or Path.cwd()
-    vm = VM(teletype=lambda answer: (out.write(answer + "\n"), out.flush()))
     try:
         refuse_overwrites([("a body on the command line", body) for body in bodies], [("--log", log, False)])
         journal = Journal(log)
     except MopError as e:
         err.write(e.format() + "\n")
-        return 1
+        return None
     try:
         resumed = journal.resume(vm)
     except MopError as e:
         err.write(e.format() + "\n")
         err.write(f"error: the journal '{log}' does not replay, so this session cannot go on from it: "
                   "mend it, or give another --log\n")
-        return 1
+        return None
     try:
         journal.open()
     except MopError as e:
         err.write(e.format() + "\n")
-        return 1
+        return None
     if resumed:
         sessions, frames = resumed
         err.write(f"{log}: going on from {sessions} earlier session{'s' if sessions != 1 else ''} "
                   f"({frames} frame{'s' if frames != 1 else ''}); new lines are appended\n")
+    return journal
+
+
+def run(bodies: Iterable[Path], log: Path | None, lines: Iterable[str] | None = None,
+        out: IO = sys.stdout, err: IO = sys.stderr, folder: Path | None = None,
+        overwrite: bool = False) -> int:
+    """Run a session. `lines` defaults to the terminal (when standard input is
+    one) or to standard input's lines. Returns the exit status: 0, or 1 when a
+    piped script had errors."""
+    bodies = list(bodies)
+    folder = folder or Path.cwd()
+    vm = VM(teletype=lambda answer: (out.write(answer + "\n"), out.flush()))
+    journal = _journal(vm, bodies, log, err)
+    if journal is None:
+        return 1
     vm.sink = Display(folder, out, inline=truecolor(out), overwrite=overwrite)
     interactive = lines is None and sys.stdin.isatty() and out.isatty()
     if lines is None:

@@ -44,6 +44,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"mopc {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
+    new = sub.add_parser("new", help="make a folder to start in: the paper's flaps, the hand and programs that move it")
+    new.add_argument("folder", type=Path, metavar="DIR", help="the folder (made if need be; nothing in it is replaced)")
+    new.set_defaults(handler=cmd_new)
+
     comp = sub.add_parser("compile", help="compile a MOP program into MOTION bytecode or text")
     comp.add_argument("input", type=Path)
     comp.add_argument("-o", "--output", type=Path,
@@ -366,6 +370,30 @@ def cmd_check(args) -> int:
     from .compile import compile_file
 
     compile_file(args.input)
+    return 0
+
+
+def cmd_new(args) -> int:
+    """The starter files come from the package (mop.examples), not from a
+    checkout, so that a user who installed a wheel has them too."""
+    from importlib.resources import files
+
+    from .examples import STARTER
+
+    if args.folder.exists() and not args.folder.is_dir():
+        raise MopError(f"'{args.folder}' is not a folder")
+    targets = [args.folder / name for name in STARTER]
+    there = [t for t in targets if t.exists() or t.is_symlink()]
+    if there:
+        raise MopError(f"'{there[0]}' already exists: mopc new writes only files that are not there yet")
+    try:
+        args.folder.mkdir(parents=True, exist_ok=True)
+        for name, target in zip(STARTER, targets):
+            with open(target, "xb") as f:
+                f.write(files("mop.examples").joinpath(name).read_bytes())
+    except OSError as err:
+        raise MopError(f"cannot write '{err.filename or args.folder}': {err.strerror or err}") from None
+    _wrote(args.folder, ", ".join(STARTER), folder=True)
     return 0
 
 

@@ -27,7 +27,7 @@ from .check import INSTRUCTIONS, MAX_FRAMES, Definitions, type_message
 from .expr import Poisoned, evaluate, uses_query, variables
 from .rates import LINEAR, Rate
 from .runtime import opcodes as oc
-from .runtime.camera import CameraSpec, resolve_camera
+from .runtime.camera import DEFAULT_HEIGHT, DEFAULT_WIDTH, CameraSpec, resolve_camera
 from .runtime.errors import MopError
 from .runtime.opcodes import Instruction, SourceLoc
 from .runtime.scene import SceneState, unknown_object
@@ -499,9 +499,7 @@ class _Scheduler:
                 return
         current = self._first_camera(setup_settings, setup_rot, setup_mov, rot, mov, frames)
         for inst in done:
-            args = inst.total[2]
-            target = CameraSpec(tuple(args[0:3]), tuple(args[3:6]), *(args[6:7] or (current.fov,)),
-                                *((tuple(args[7:10]),) if len(args) == 10 else (current.up,)))
+            target = CameraSpec.from_operands(inst.total[2], like=current)
             start = np.array([*current.eye, *current.center, current.fov, *current.up])
             goal = np.array([*target.eye, *target.center, target.fov, *target.up])
             fractions = inst.rate.fractions(inst.frames)
@@ -517,10 +515,8 @@ class _Scheduler:
         """The camera of frame 1: a set-up CAMERA, or the default that frames
         the scene as it is at frame 1 (the VM makes the same one)."""
         if "CAMERA" in setup_settings:
-            a = setup_settings["CAMERA"][1]
-            return CameraSpec(tuple(a[0:3]), tuple(a[3:6]), *(a[6:7] or (30.0,)),
-                              *((tuple(a[7:10]),) if len(a) == 10 else ()))
-        res = setup_settings.get("RESOLUTION", (None, (640, 480)))[1]
+            return CameraSpec.from_operands(setup_settings["CAMERA"][1])
+        res = setup_settings.get("RESOLUTION", (None, (DEFAULT_WIDTH, DEFAULT_HEIGHT)))[1]
         scene = self.scene
         saved = scene.copy_state()
         try:

@@ -8,12 +8,15 @@ OpenGL renderer."""
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 DEFAULT_FOV = 30.0
 DEFAULT_UP = (0.0, 0.0, 1.0)
+# The picture's size with no RESOLUTION, and so the shape the default camera frames.
+DEFAULT_WIDTH, DEFAULT_HEIGHT = 640, 480
 # The default camera looks at the scene from in front, to the right and above,
 # so that a body lying in any of the coordinate planes is seen at a slant.
 DEFAULT_VIEW_FROM = (1.0, -2.0, 1.2)
@@ -30,6 +33,16 @@ class CameraSpec:
     center: tuple[float, float, float]
     fov: float = DEFAULT_FOV
     up: tuple[float, float, float] = DEFAULT_UP
+
+    @classmethod
+    def from_operands(cls, operands: Sequence[float], like: CameraSpec | None = None) -> CameraSpec:
+        """The camera of CAMERA's 6, 7 or 10 operands: eye, centre, then the
+        field of view, then the up vector. What they leave out is `like`'s
+        (the camera a move starts from), or the default."""
+        a = tuple(operands)
+        fov = a[6] if len(a) >= 7 else (like.fov if like is not None else DEFAULT_FOV)
+        up = tuple(a[7:10]) if len(a) == 10 else (like.up if like is not None else DEFAULT_UP)
+        return cls(tuple(a[0:3]), tuple(a[3:6]), fov, up)
 
 
 @dataclass(frozen=True, slots=True)

@@ -17,7 +17,7 @@ from typing import Callable, Iterable, Protocol
 import numpy as np
 
 from . import opcodes as oc
-from .camera import Camera, CameraSpec, resolve_camera
+from .camera import DEFAULT_HEIGHT, DEFAULT_WIDTH, Camera, CameraSpec, resolve_camera
 from .errors import MopError, Span
 from .opcodes import Instruction
 from .scene import Scene
@@ -28,8 +28,8 @@ from .pose import Pose
 class Settings:
     """The picture settings: the MOTION instructions that are not object changes."""
 
-    width: int = 640
-    height: int = 480
+    width: int = DEFAULT_WIDTH
+    height: int = DEFAULT_HEIGHT
     background: tuple[float, float, float] = (0.0, 0.0, 0.0)
     intensity: float = 0.8
     ambient: float = 0.2
@@ -219,13 +219,7 @@ class VM:
         self._set(light=tuple(ins.args))
 
     def _op_camera(self, ins: Instruction, base: Path) -> None:
-        a = ins.args
-        spec = CameraSpec(eye=tuple(a[0:3]), center=tuple(a[3:6]))
-        if len(a) >= 7:
-            spec = replace(spec, fov=a[6])
-        if len(a) == 10:
-            spec = replace(spec, up=tuple(a[7:10]))
-        self._set(camera=spec)
+        self._set(camera=CameraSpec.from_operands(ins.args))
 
     def _op_clip(self, ins: Instruction, base: Path) -> None:
         self._set(clip=tuple(ins.args))

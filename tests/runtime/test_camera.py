@@ -51,3 +51,13 @@ def test_given_camera_and_clip_are_kept():
     spec = CameraSpec(eye=(5.0, 5.0, 5.0), center=(0.0, 0.0, 0.0), fov=50.0, up=(0.0, 1.0, 0.0))
     c = resolve_camera(spec, (0.25, 9.0), 10, 10, np.zeros(3), np.ones(3))
     assert (c.eye, c.center, c.fov, c.up, c.near, c.far) == (spec.eye, spec.center, 50.0, (0.0, 1.0, 0.0), 0.25, 9.0)
+
+
+def test_camera_operands_leave_out_the_default_or_the_camera_a_move_starts_from():
+    eye, center = (1.0, 2.0, 3.0), (0.0, 0.0, 0.0)
+    assert CameraSpec.from_operands((*eye, *center)) == CameraSpec(eye, center, 30.0, (0.0, 0.0, 1.0))
+    assert CameraSpec.from_operands((*eye, *center, 45.0)) == CameraSpec(eye, center, 45.0, (0.0, 0.0, 1.0))
+    tilted = CameraSpec.from_operands((*eye, *center, 45.0, 0.0, 1.0, 0.0))
+    assert tilted == CameraSpec(eye, center, 45.0, (0.0, 1.0, 0.0))
+    # A CAMERA move that gives no field of view or up vector keeps the camera's.
+    assert CameraSpec.from_operands((*center, *eye), like=tilted) == CameraSpec(center, eye, 45.0, (0.0, 1.0, 0.0))

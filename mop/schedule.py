@@ -40,6 +40,18 @@ _OP = {m: oc.BY_MNEMONIC[m] for m in oc.MNEMONICS}
 _ROTATE, _MOVE, _DISPLAY, _CAMERA10 = _OP["ROTATE"][0], _OP["MOVE"][0], _OP["DISPLAY"][0], _OP["CAMERA"][2]
 
 
+@dataclass(frozen=True, slots=True)
+class Total:
+    """What an instance changes in all over its period, known once its
+    arguments are evaluated: the sweep adds it in, the source map, the hovers
+    and the action map show it."""
+
+    kind: str  # ROTATE: an axis turns (by ROTATE or POSITION); MOVE: an object moves; else SETTING
+    target: object  # (object, axis number) for ROTATE; the object for MOVE; a SETTING's opcode
+    value: object  # degrees; (dx, dy, dz) as an array; a SETTING's operands
+    index: int = -1  # the axis slot (ROTATE) or the object's index (MOVE) that the change goes to
+
+
 @dataclass
 class Instance:
     """One statement made to run: by being known, or by a call (the chain of
@@ -52,7 +64,7 @@ class Instance:
     rate: Rate
     chain: "_Call | None"  # the call that made it, and that call's caller…
     root: object = None  # the entry of the known list it came from: a statement or a group
-    total: object = None  # what it changes in all, once it has run (for hovers and the action map)
+    total: Total | None = None  # None until it has run, or when it could not
 
     @property
     def calls(self) -> tuple[ast.Statement, ...]:
@@ -120,14 +132,11 @@ class Schedule:
     def _origins(self) -> dict:
         """(kind, target, frame) → the statements whose instances changed it."""
         where: dict = {}
-        slot_of = {nk: s for s, nk in enumerate(self.slot_names)}
         for inst in self.instances:
-            if inst.start is None or not isinstance(inst.total, tuple):
-                continue
-            kind, target = inst.total[0], inst.total[1]
-            if kind not in ("R", "M"):
+            total = inst.total
+            if inst.start is None or total is None or total.kind == "SETTING":
                 continue  # settings carry their origin with them
-            key = ("R", slot_of[target]) if kind == "R" else ("M", self.object_names.index(target))
+            key = ("R" if total.kind == "ROTATE" else "M", total.index)
             loc = _loc(inst.statement)
             for f in range(inst.start, min(inst.end, self.frames) + 1):
                 where.setdefault((*key, f), []).append(loc)
@@ -325,13 +334,13 @@ class _Scheduler:
             c = self._activate(inst)
             if c is not None:
                 contributions.append((inst, c))
-        for inst, (kind, target, value) in sorted(contributions, key=lambda ic: _key(ic[0], ic[1])):
-            if kind == "R":
-                setup_rot[target] += value
-            elif kind == "M":
-                setup_mov[target] += value
+        for inst, c in sorted(contributions, key=lambda ic: _key(ic[0], ic[1])):
+            if c.kind == "ROTATE":
+                setup_rot[c.index] += c.value
+            elif c.kind == "MOVE":
+                setup_mov[c.index] += c.value
             else:
-                self._setting(setup_settings, kind, (target, value), inst, "at set-up")
+                self._setting(setup_settings, c, inst, "at set-up")
 
         # Timed instances: those that ask nothing of the pose first, then the
         # rest in order of their start, each group seeing the frames before it.
@@ -344,18 +353,18 @@ class _Scheduler:
                 c = self._activate(inst)
                 if c is not None:
                     done.append((inst, c))
-            for inst, (kind, target, value) in sorted(done, key=lambda ic: _key(ic[0], ic[1])):
-                if kind in ("R", "M"):
+            for inst, c in sorted(done, key=lambda ic: _key(ic[0], ic[1])):
+                if c.kind in ("ROTATE", "MOVE"):
                     n = inst.frames
                     stop = min(inst.end, frames)
                     cut = stop - inst.start + 1
-                    if kind == "R":
-                        rot[target, inst.start:stop + 1] += inst.rate.changes(value, n)[:cut]
+                    if c.kind == "ROTATE":
+                        rot[c.index, inst.start:stop + 1] += inst.rate.changes(c.value, n)[:cut]
                     else:
                         for axis in range(3):
-                            mov[target, inst.start:stop + 1, axis] += inst.rate.changes(value[axis], n)[:cut]
+                            mov[c.index, inst.start:stop + 1, axis] += inst.rate.changes(c.value[axis], n)[:cut]
                 else:
-                    self._setting(events.setdefault(inst.start, {}), kind, (target, value), inst, f"at frame {inst.start}")
+                    self._setting(events.setdefault(inst.start, {}), c, inst, f"at frame {inst.start}")
 
         apply(pure)
         i = 0
@@ -380,10 +389,9 @@ class _Scheduler:
             return True
         return any(uses_query(a) or any(callable(inst.env.get(v.name)) for v in variables(a)) for a in st.args)
 
-    def _activate(self, inst: Instance):
+    def _activate(self, inst: Instance) -> Total | None:
         """Evaluate an instance's arguments at the start of its period: what it
-        changes, as (kind, target, total) — kind "R" an axis slot, "M" an
-        object's translation, else a setting's word and its operands."""
+        changes in all, kept as `inst.total`; None when it cannot run."""
         st = inst.statement
         word = st.instruction.text.upper()
         env = dict(inst.env)
@@ -407,10 +415,6 @@ class _Scheduler:
             self.error(self._from_call(err, inst.chain))
             return None
         inst.total = result
-        if result[0] == "R":
-            inst.total = ("R", self.slot_names[result[1]], result[2])
-        elif result[0] == "M":
-            inst.total = ("M", self.object_names[result[1]], result[2])
         return result
 
     def _object(self, name: str, node) -> int:
@@ -426,19 +430,26 @@ class _Scheduler:
             raise self.fail(f"'{name}' has {have}; there is no axis {k:g}", node_axis)
         return axes[int(k) - 1]
 
-    def _change(self, word: str, args: list, st: ast.Statement, inst: Instance):
+    def _change(self, word: str, args: list, st: ast.Statement, inst: Instance) -> Total:
         a = st.args
         if word == "ROTATE":
-            return ("R", self._axis_slot(args[0], args[1], a[0], a[1]), float(args[2]))
+            slot = self._axis_slot(args[0], args[1], a[0], a[1])
+            return Total("ROTATE", self.slot_names[slot], float(args[2]), slot)
         if word == "POSITION":
             slot = self._axis_slot(args[0], args[1], a[0], a[1])
             try:
                 target = self.scene.named_position(args[0], int(args[1]), args[2])
             except MopError as err:
                 raise self.fail(err.message, a[2]) from None
-            return ("R", slot, target - self.angles_before(slot))
+            return Total("ROTATE", self.slot_names[slot], target - self.angles_before(slot), slot)
         if word == "MOVE":
-            return ("M", self._object(args[0], a[0]), np.array(args[1:4], dtype=float))
+            o = self._object(args[0], a[0])
+            return Total("MOVE", self.object_names[o], np.array(args[1:4], dtype=float), o)
+        return self._setting_change(word, args, st)
+
+    def _setting_change(self, word: str, args: list, st: ast.Statement) -> Total:
+        """A setting's opcode and operands, as MOTION will hold them."""
+        a = st.args
         if word == "COLOR":
             self._object(args[0], a[0])
         if word == "SHADING":
@@ -459,10 +470,11 @@ class _Scheduler:
         problem = oc.check_operands(op, args)
         if problem:
             raise self.fail(problem, st)
-        return (word, op, args)
+        return Total("SETTING", op, args)
 
-    def _setting(self, into: dict, word: str, value, inst: Instance, when: str) -> None:
-        op, args = value
+    def _setting(self, into: dict, total: Total, inst: Instance, when: str) -> None:
+        op, args = total.target, total.value
+        word = op.mnemonic
         key = (word, args[0]) if word == "COLOR" else word
         if key in into and into[key][1] != args:
             other = into[key][2]
@@ -499,7 +511,7 @@ class _Scheduler:
                 return
         current = self._first_camera(setup_settings, setup_rot, setup_mov, rot, mov, frames)
         for inst in done:
-            target = CameraSpec.from_operands(inst.total[2], like=current)
+            target = CameraSpec.from_operands(inst.total.value, like=current)
             start = np.array([*current.eye, *current.center, current.fov, *current.up])
             goal = np.array([*target.eye, *target.center, target.fov, *target.up])
             fractions = inst.rate.fractions(inst.frames)
@@ -529,14 +541,13 @@ class _Scheduler:
         return CameraSpec(cam.eye, cam.center, cam.fov, cam.up)
 
 
-def _key(inst: Instance, change) -> tuple:
+def _key(inst: Instance, total: Total) -> tuple:
     """The order contributions are added in: by what they are, never by where
     they were written, so that shuffling statements changes no bit."""
-    kind, target, value = change
-    if kind in ("R", "M"):
-        total = tuple(np.atleast_1d(value).tolist())
-        return (0, inst.start or 0, inst.end or 0, kind, target, inst.rate.name, total)
-    return (1, inst.start or 0, kind, str(value))
+    if total.kind == "SETTING":
+        return (1, inst.start or 0, total.target.mnemonic, str(total.value))
+    value = tuple(np.atleast_1d(total.value).tolist())
+    return (0, inst.start or 0, inst.end or 0, total.kind, total.index, inst.rate.name, value)
 
 
 def _ordered(settings: dict) -> list[Instruction]:

@@ -1441,19 +1441,18 @@ def _change(inst: Instance) -> str:
     st = inst.statement
     word = st.instruction.text.upper()
     total = inst.total
-    if not isinstance(total, tuple):
+    if total is None:
         return f"{word}: did not run (see the diagnostics)"
-    kind = total[0]
-    if kind == "R":
-        (obj, k), value = total[1], total[2]
+    if total.kind == "ROTATE":
+        (obj, k), value = total.target, total.value
         if word == "POSITION":
             target = st.args[2].value if len(st.args) > 2 and isinstance(st.args[2], ast.String) else "its position"
             return f"POSITION {obj} axis {k} to {target}: by {value:.6g}°"
         return f"ROTATE {obj} axis {k} by {value:.6g}°"
-    if kind == "M":
-        v = [float(x) for x in total[2]]
-        return f"MOVE {total[1]} by ({', '.join(f'{x:.6g}' for x in v)})"
-    args = list(total[2])
+    if total.kind == "MOVE":
+        v = [float(x) for x in total.value]
+        return f"MOVE {total.target} by ({', '.join(f'{x:.6g}' for x in v)})"
+    args = list(total.value)
     if word == "SHADING" and args:
         args = [oc.SHADING_MODES[int(args[0])]]
     shown = ", ".join(a if isinstance(a, str) else f"{a:.6g}" for a in args)

@@ -1,12 +1,11 @@
 """The scheduler: the paper's frame loop, run at compile time.
 
-It starts from the known list, expands calls into instances of routines
-(binding declared or implicit parameters and FIRST/LAST, members without a
-period taking the caller's period and rate, recursion bounded), and sweeps the
-instances by their frame intervals — never testing every statement on every
-frame. Each instance's arguments are evaluated at the start of its period
-against the compile-time pose, so POSITION and the ANGLE()/TOGO() queries see
-where the objects are then.
+It takes the instances that call expansion makes of the known list
+(`expand.py`) and sweeps them by their frame intervals — never testing every
+statement on every frame. Each instance's arguments are evaluated at the start
+of its period against the compile-time pose, so POSITION and the ANGLE()/TOGO()
+queries see where the objects are then. CAMERA over a period is a move from
+the camera of the frame before, written out frame by frame.
 
 What one frame changes is merged per (object, axis) and written in canonical
 order (object, then instruction, then axis), then DISPLAY. Nothing depends on
@@ -15,70 +14,24 @@ fixed by what they are, not where they were written."""
 
 from __future__ import annotations
 
-import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from . import ast
-from .check import INSTRUCTIONS, MAX_FRAMES, Definitions, type_message
+from .check import INSTRUCTIONS, Definitions, type_message
+from .expand import Instance, Total, expand, in_call
 from .expr import Poisoned, evaluate, uses_query, variables
-from .rates import LINEAR, Rate
 from .runtime import opcodes as oc
 from .runtime.camera import DEFAULT_HEIGHT, DEFAULT_WIDTH, CameraSpec, resolve_camera
 from .runtime.errors import MopError
 from .runtime.opcodes import Instruction, SourceLoc
 from .runtime.scene import SceneState, unknown_object
 
-MAX_DEPTH = 100_000  # calls within calls: a walk may call itself once a step, for as long as the film
-_REPEAT_WINDOW = 64  # how many enclosing calls are searched for one with the same routine and frames
-MAX_INSTANCES = 1_000_000
-
 _OP = {m: oc.BY_MNEMONIC[m] for m in oc.MNEMONICS}
 _ROTATE, _MOVE, _DISPLAY, _CAMERA10 = _OP["ROTATE"][0], _OP["MOVE"][0], _OP["DISPLAY"][0], _OP["CAMERA"][2]
-
-
-@dataclass(frozen=True, slots=True)
-class Total:
-    """What an instance changes in all over its period, known once its
-    arguments are evaluated: the sweep adds it in, the source map, the hovers
-    and the action map show it."""
-
-    kind: str  # ROTATE: an axis turns (by ROTATE or POSITION); MOVE: an object moves; else SETTING
-    target: object  # (object, axis number) for ROTATE; the object for MOVE; a SETTING's opcode
-    value: object  # degrees; (dx, dy, dz) as an array; a SETTING's operands
-    index: int = -1  # the axis slot (ROTATE) or the object's index (MOVE) that the change goes to
-
-
-@dataclass
-class Instance:
-    """One statement made to run: by being known, or by a call (the chain of
-    call statements that made it, outermost first)."""
-
-    statement: ast.Statement
-    env: dict
-    start: int | None  # None: set-up, before frame 1
-    end: int | None
-    rate: Rate
-    chain: "_Call | None"  # the call that made it, and that call's caller…
-    root: object = None  # the entry of the known list it came from: a statement or a group
-    total: Total | None = None  # None until it has run, or when it could not
-
-    @property
-    def calls(self) -> tuple[ast.Statement, ...]:
-        """The call statements that made this instance, outermost first."""
-        out = []
-        link = self.chain
-        while link is not None:
-            out.append(link.statement)
-            link = link.parent
-        return tuple(reversed(out))
-
-    @property
-    def frames(self) -> int:
-        return 0 if self.start is None else self.end - self.start + 1
 
 
 @dataclass
@@ -143,22 +96,6 @@ class Schedule:
         return {k: tuple(sorted(set(v), key=lambda l: (l.line, l.col))) for k, v in where.items()}
 
 
-@dataclass(frozen=True, slots=True)
-class _Call:
-    """A link of the chain of calls: shared by every instance below it, so a
-    deep recursion costs one link a level, not a copy of the whole chain."""
-
-    statement: ast.Statement
-    routine: str
-    period: tuple | None
-    parent: "_Call | None"
-    depth: int
-
-
-class _Reported(Exception):
-    """A problem the checker has already reported: the instance is dropped."""
-
-
 def _loc(st: ast.Statement) -> SourceLoc:
     return SourceLoc(st.span.file, st.span.line, st.span.col)
 
@@ -185,112 +122,8 @@ class _Scheduler:
             self.seen.add(key)
             self.errors.append(err)
 
-    def _from_call(self, err: MopError, chain: "_Call | None") -> MopError:
-        """Inside a routine, say which call gave the values that went wrong."""
-        if chain is None or err.span is None or err.span.line == chain.statement.span.line:
-            return err
-        call = chain.statement
-        return MopError(f"{err.message} (in {call.instruction.text} called at line {call.span.line})",
-                        err.span, text=err.text)
-
     def fail(self, message: str, node) -> MopError:
         return MopError(message, node.span, text=self.d.text)
-
-    # -- expansion of the known list into instances
-
-    def _period(self, period: ast.Period | None, env: dict, inherited):
-        if period is None:
-            return inherited
-        bounds = []
-        for e in (period.start, period.end):
-            v = evaluate(e, env, text=self.d.text)
-            if isinstance(v, str):
-                raise self.fail("a frame number is a number, not a string", e)
-            if abs(v - round(v)) > 1e-9:
-                raise self.fail(f"frame numbers are whole numbers, not {v:g}", e)
-            bounds.append(int(round(v)))
-        start, end = bounds
-        if start < 1 and end >= start:
-            raise self.fail(f"frames are counted from 1; this period starts at frame {start}", period.start)
-        if end > MAX_FRAMES:
-            raise self.fail(f"a film has at most {MAX_FRAMES} frames", period.end)
-        rate = self.d.rates.get(period.rate.text) if period.rate is not None else LINEAR
-        if rate is None:
-            raise _Reported()
-        return (start, end, rate)
-
-    def expand(self) -> list[Instance]:
-        instances: list[Instance] = []
-        work = [(item, dict(self.d.globals), None, None, item) for item in self.d.known]
-        while work:
-            item, env, inherited, calls, root = work.pop()
-            try:
-                period = self._period(item.period, env, inherited)
-            except (_Reported, Poisoned):
-                continue
-            except MopError as err:
-                self.error(self._from_call(err, calls))
-                continue
-            if period is not None and period[0] > period[1]:
-                continue  # an empty period: the instance is not made
-            if isinstance(item, ast.Group):
-                work.extend((m, env, period, calls, root) for m in reversed(item.members)
-                            if not isinstance(m, ast.Assign))
-                continue
-            word = item.instruction.text
-            if word.upper() in INSTRUCTIONS:
-                if word.upper() in ("TABLE", "RATE", "FRAMES", "LOAD"):
-                    continue  # definitions, done by the checker
-                start, end, rate = period if period else (None, None, LINEAR)
-                instances.append(Instance(item, env, start, end, rate, calls, root))
-                if len(instances) > MAX_INSTANCES:
-                    self.error(self.fail(f"the program makes more than {MAX_INSTANCES} instances; "
-                                         "is a routine calling itself without end?", item))
-                    break
-                continue
-            routine = self.d.labels.get(word)
-            if routine is None or len(item.args) != len(routine.params):
-                continue  # reported by the checker
-            depth = calls.depth + 1 if calls is not None else 1
-            if depth > MAX_DEPTH or self._repeats(calls, word, period):
-                self.error(self.fail(f"runaway recursion: {word} calls itself over the same frames again and "
-                                     "again; a routine that calls itself needs a frame period that runs out"
-                                     if depth <= MAX_DEPTH else
-                                     f"runaway recursion: calls of {word} nest more than {MAX_DEPTH} deep", item))
-                continue
-            callee = dict(self.d.globals)
-            try:
-                for name, arg in zip(routine.params, item.args):
-                    callee[name] = self._argument(arg, env)
-            except Poisoned:
-                continue
-            except MopError as err:
-                self.error(self._from_call(err, calls))
-                continue
-            if period is not None:
-                callee["FIRST"], callee["LAST"] = float(period[0]), float(period[1])
-            work.append((routine.item, callee, period, _Call(item, word, period, calls, depth), root))
-        return instances
-
-    @staticmethod
-    def _repeats(chain: "_Call | None", routine: str, period) -> bool:
-        """A call of a routine over the frames an enclosing call of it already
-        covers: with no conditionals in MOP, it would do so forever."""
-        key = period[:2] if period else None
-        for _ in range(_REPEAT_WINDOW):
-            if chain is None:
-                return False
-            if chain.routine == routine and (chain.period[:2] if chain.period else None) == key:
-                return True
-            chain = chain.parent
-        return False
-
-    def _argument(self, arg: ast.Expr, env: dict):
-        """A call's argument: its value now, or — when it asks where an object
-        is — a thunk evaluated where the routine uses it."""
-        if uses_query(arg) or any(callable(env.get(v.name)) for v in variables(arg)):
-            return lambda: evaluate(arg, env, self.query, text=self.d.text)
-        return evaluate(arg, env, text=self.d.text)
 
     # -- the compile-time pose
 
@@ -311,7 +144,7 @@ class _Scheduler:
     # -- the sweep
 
     def run(self) -> Schedule:
-        instances = self.expand()
+        instances = expand(self.d, self.error, self.query)
         last = max((i.end for i in instances if i.start is not None), default=0)
         frames = self.d.frames if self.d.frames is not None else last
         n_slots, n_obj = len(self.slot_names), len(self.object_names)
@@ -412,7 +245,7 @@ class _Scheduler:
         except Poisoned:
             return None
         except MopError as err:
-            self.error(self._from_call(err, inst.chain))
+            self.error(in_call(err, inst.chain))
             return None
         inst.total = result
         return result

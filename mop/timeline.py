@@ -17,7 +17,7 @@ from . import ast
 from .compile import Compiled
 from .runtime.atomic import atomic_output
 from .runtime.errors import MopError
-from .schedule import Instance
+from .expand import Instance
 
 ROW = 18
 HEADER = 22

@@ -39,7 +39,8 @@ from ..runtime.errors import MopError, MopErrors, Span
 from ..runtime.body import (AxisLine, EndLine, NameLine, Points, Polygons, PositionLine, parse_body,
                             read_body_text)
 from ..runtime.scene import Scene, SceneObject
-from ..schedule import Instance, schedule
+from ..expand import Instance
+from ..schedule import schedule
 
 NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 SPARK = "▁▂▃▄▅▆▇█"

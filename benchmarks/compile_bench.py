@@ -12,7 +12,7 @@ Three measurements, each the best of several runs in this one process:
    instructions, compiled in-process (interpreter start-up excluded).
 
 As a baseline, run side by side, the same film is written out instruction by
-instruction (`encode(schedule.instructions())`) instead of column by column.
+instruction (`encode(emit.instructions(schedule))`) instead of column by column.
 
     .venv/bin/python benchmarks/compile_bench.py [--runs 3]
 """

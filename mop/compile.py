@@ -9,7 +9,7 @@ from pathlib import Path
 
 from . import ast
 from .check import Definitions, check
-from .emit import columns
+from .emit import columns, instructions
 from .parse import parse
 from .runtime.bytecode import encode, pack
 from .runtime.source import read_source
@@ -30,7 +30,7 @@ class Compiled:
         statements that made it (the bytecode's source map)."""
         if self.errors:
             raise MopErrors(self.errors)
-        return self.schedule.instructions(origins)
+        return instructions(self.schedule, origins)
 
     def bytecode(self, origins: bool = False) -> bytes:
         """The `.mob` file. Without a source map it is written column by column
@@ -39,7 +39,7 @@ class Compiled:
         if self.errors:
             raise MopErrors(self.errors)
         if origins:
-            return encode(self.schedule.instructions(True))
+            return encode(instructions(self.schedule, True))
         return pack(*columns(self.schedule))
 
 

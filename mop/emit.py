@@ -1,26 +1,95 @@
-"""Writing a schedule out as MOTION bytecode columns, for the whole film at once.
+"""Writing a schedule out as MOTION: the two emitters, side by side because
+they must give the same bytes.
 
-A long film is millions of instructions; making an `Instruction` object for each
-costs more than compiling. Every frame's changes are already in two dense
-arrays (`Schedule.rot`, `Schedule.mov`), so the instruction stream is built
-with numpy: the entries of all frames are found, put in canonical order by one
-sort, and their operands scattered into the bytecode's columns. Only the few
-instructions that are not per-frame changes (set-up, settings, camera moves)
-are made one by one. The result is byte for byte what `encode` makes of
-`Schedule.instructions()`; a test checks that."""
+`instructions` makes the program one `Instruction` at a time, in canonical
+order — the set-up, then for each frame the changes of each object (its axes
+in order, then its move), the frame's settings and camera moves, DISPLAY —
+each naming the statements that made it when a source map is wanted. It is
+the reference: MOTION text, the disassembly and the source map come from it.
+
+`columns` makes the bytecode's columns for the whole film at once, for a
+`.mob` without a source map. A long film is millions of instructions, and
+making an `Instruction` object for each costs more than compiling. Every
+frame's changes are already in two dense arrays (`Schedule.rot`,
+`Schedule.mov`), so the instruction stream is built with numpy: the entries
+of all frames are found, put in canonical order by one sort, and their
+operands scattered into the bytecode's columns. Only the few instructions that
+are not per-frame changes (set-up, settings, camera moves) are made one by one.
+
+`pack(*columns(s))` is byte for byte `encode(instructions(s))`; a test checks
+that on every golden program (tests/test_compile.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from .runtime import opcodes as oc
-from .runtime.opcodes import NAME_KINDS, STREAM_OF_KIND, Instruction
-from .schedule import Schedule
+from .runtime.opcodes import NAME_KINDS, STREAM_OF_KIND, Instruction, SourceLoc
+from .schedule import Schedule, source_loc
 
 _ROTATE, _MOVE, _DISPLAY = oc.ROTATE, oc.MOVE, oc.DISPLAY
 # Entry kinds, in the order they stand within a frame's object.
 _ROT, _MOV, _EVT, _DISP = 0, 1, 2, 3
 
+
+# ---------------------------------------------------------------- one instruction at a time
+
+def instructions(schedule: Schedule, origins: bool = False) -> list[Instruction]:
+    """The MOTION program: set-up, then for each frame its changes and DISPLAY;
+    with `origins`, each instruction names the statements that made it."""
+    s = schedule
+    where = _origins(s) if origins else None
+    out = list(s.setup) if origins else _bare(s.setup)
+    rot, mov = s.rot, s.mov
+    # The frames and targets that change at all, found for all frames at once.
+    rot_frames = [np.flatnonzero(rot[:, f]).tolist() for f in range(s.frames + 1)] if rot.size else None
+    mov_any = np.any(mov != 0.0, axis=2) if mov.size else None
+    rot_l = rot.T.tolist() if rot.size else None
+    mov_l = mov.tolist() if mov.size else None
+    slot_obj = [s.object_names.index(n) for n, _ in s.slot_names]
+    for f in range(1, s.frames + 1):
+        changed = set(slot_obj[k] for k in rot_frames[f]) if rot_frames else set()
+        if mov_any is not None:
+            changed.update(np.flatnonzero(mov_any[:, f]).tolist())
+        for o in sorted(changed):
+            for slot in s.object_slots[o]:
+                delta = rot_l[f][slot]
+                if delta != 0.0:
+                    name, k = s.slot_names[slot]
+                    out.append(Instruction(_ROTATE, (name, k, delta),
+                                           where.get(("R", slot, f), ()) if where else ()))
+            if mov_l is not None:
+                d = mov_l[o][f]
+                if d[0] != 0.0 or d[1] != 0.0 or d[2] != 0.0:
+                    out.append(Instruction(_MOVE, (s.object_names[o], *d),
+                                           where.get(("M", o, f), ()) if where else ()))
+        ev = s.events.get(f, ())
+        out.extend(ev if origins else _bare(ev))
+        out.append(Instruction(_DISPLAY, ()))
+    if s.frames == 0:
+        out.append(Instruction(_DISPLAY, ()))
+    return out
+
+
+def _origins(s: Schedule) -> dict[tuple, tuple[SourceLoc, ...]]:
+    """(kind, target, frame) → the statements whose instances changed it."""
+    where: dict = {}
+    for inst in s.instances:
+        total = inst.total
+        if inst.start is None or total is None or total.kind == "SETTING":
+            continue  # settings carry their origin with them
+        key = ("R" if total.kind == "ROTATE" else "M", total.index)
+        loc = source_loc(inst.statement)
+        for f in range(inst.start, min(inst.end, s.frames) + 1):
+            where.setdefault((*key, f), []).append(loc)
+    return {k: tuple(sorted(set(v), key=lambda l: (l.line, l.col))) for k, v in where.items()}
+
+
+def _bare(instructions) -> list[Instruction]:
+    return [Instruction(i.op, i.args) for i in instructions]
+
+
+# ---------------------------------------------------------------- the whole film at once
 
 class _Columns:
     """Columns being filled, names kept as ids until the table is made canonical."""

@@ -31,12 +31,12 @@ from .runtime.opcodes import Instruction, SourceLoc
 from .runtime.scene import SceneState, unknown_object
 
 _OP = {m: oc.BY_MNEMONIC[m] for m in oc.MNEMONICS}
-_ROTATE, _MOVE, _DISPLAY, _CAMERA10 = _OP["ROTATE"][0], _OP["MOVE"][0], _OP["DISPLAY"][0], _OP["CAMERA"][2]
+_ROTATE, _MOVE, _CAMERA10 = _OP["ROTATE"][0], _OP["MOVE"][0], _OP["CAMERA"][2]
 
 
 @dataclass
 class Schedule:
-    """The compiled film, before it is written out as MOTION."""
+    """The compiled film, before it is written out as MOTION (`emit.py`)."""
 
     frames: int
     instances: list[Instance]
@@ -48,55 +48,9 @@ class Schedule:
     object_slots: list[list[int]]  # object index → its rotation slots, by axis number
     object_names: list[str]
 
-    def instructions(self, origins: bool = False) -> list[Instruction]:
-        """The MOTION program: set-up, then for each frame its changes and DISPLAY."""
-        where = self._origins() if origins else None
-        out = list(self.setup) if origins else _bare(self.setup)
-        rot, mov = self.rot, self.mov
-        # The frames and targets that change at all, found for all frames at once.
-        rot_frames = [np.flatnonzero(rot[:, f]).tolist() for f in range(self.frames + 1)] if rot.size else None
-        mov_any = np.any(mov != 0.0, axis=2) if mov.size else None
-        rot_l = rot.T.tolist() if rot.size else None
-        mov_l = mov.tolist() if mov.size else None
-        slot_obj = [self.object_names.index(n) for n, _ in self.slot_names]
-        for f in range(1, self.frames + 1):
-            changed = set(slot_obj[s] for s in rot_frames[f]) if rot_frames else set()
-            if mov_any is not None:
-                changed.update(np.flatnonzero(mov_any[:, f]).tolist())
-            for o in sorted(changed):
-                for s in self.object_slots[o]:
-                    delta = rot_l[f][s]
-                    if delta != 0.0:
-                        name, k = self.slot_names[s]
-                        out.append(Instruction(_ROTATE, (name, k, delta),
-                                               where.get(("R", s, f), ()) if where else ()))
-                if mov_l is not None:
-                    d = mov_l[o][f]
-                    if d[0] != 0.0 or d[1] != 0.0 or d[2] != 0.0:
-                        out.append(Instruction(_MOVE, (self.object_names[o], *d),
-                                               where.get(("M", o, f), ()) if where else ()))
-            ev = self.events.get(f, ())
-            out.extend(ev if origins else _bare(ev))
-            out.append(Instruction(_DISPLAY, ()))
-        if self.frames == 0:
-            out.append(Instruction(_DISPLAY, ()))
-        return out
 
-    def _origins(self) -> dict:
-        """(kind, target, frame) → the statements whose instances changed it."""
-        where: dict = {}
-        for inst in self.instances:
-            total = inst.total
-            if inst.start is None or total is None or total.kind == "SETTING":
-                continue  # settings carry their origin with them
-            key = ("R" if total.kind == "ROTATE" else "M", total.index)
-            loc = _loc(inst.statement)
-            for f in range(inst.start, min(inst.end, self.frames) + 1):
-                where.setdefault((*key, f), []).append(loc)
-        return {k: tuple(sorted(set(v), key=lambda l: (l.line, l.col))) for k, v in where.items()}
-
-
-def _loc(st: ast.Statement) -> SourceLoc:
+def source_loc(st: ast.Statement) -> SourceLoc:
+    """Where a statement stands, as the bytecode's source map names it."""
     return SourceLoc(st.span.file, st.span.line, st.span.col)
 
 
@@ -351,7 +305,7 @@ class _Scheduler:
             for i, f in enumerate(range(inst.start, min(inst.end, frames) + 1), start=1):
                 v = start + (goal - start) * fractions[i]
                 events.setdefault(f, []).append(Instruction(_CAMERA10, tuple(float(x) for x in v),
-                                                            (_loc(inst.statement),)))
+                                                            (source_loc(inst.statement),)))
             current = target
         for f in events:
             events[f].sort(key=lambda ins: ins.op.code)
@@ -384,12 +338,8 @@ def _key(inst: Instance, total: Total) -> tuple:
 
 
 def _ordered(settings: dict) -> list[Instruction]:
-    return [Instruction(op, args, (_loc(st),)) for op, args, st in
+    return [Instruction(op, args, (source_loc(st),)) for op, args, st in
             sorted(settings.values(), key=lambda v: (v[0].code, v[1]))]
-
-
-def _bare(instructions) -> list[Instruction]:
-    return [Instruction(i.op, i.args) for i in instructions]
 
 
 def schedule(d: Definitions, errors: list[MopError], relative_to: Path | None = None) -> Schedule:

@@ -10,7 +10,6 @@ reports what only shows when values are bound. The language server reuses both."
 
 from __future__ import annotations
 
-import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,7 +17,7 @@ from . import ast
 from .expr import CONSTANTS, Poisoned, evaluate, poisoned, uses_query, variables
 from .rates import BUILTIN, Rate, RateError, formula_rate, table_rate
 from .runtime import opcodes as oc
-from .runtime.errors import MopError, MopErrors
+from .runtime.errors import MopError, MopErrors, did_you_mean
 from .runtime.scene import Scene
 
 # The MOTION instructions a MOP statement may name, with the kind of each
@@ -105,11 +104,6 @@ def type_message(word: str, want: str, got) -> str:
     if want == "number":
         return f"{word} expects a number here, not the string \"{got}\""
     return f"{word} expects a string here (a name in quotes), not {got:g}"
-
-
-def suggest(name: str, choices) -> str:
-    close = difflib.get_close_matches(name, list(choices), n=1, cutoff=0.6)
-    return f"; did you mean '{close[0]}'?" if close else ""
 
 
 def walk(items):
@@ -218,7 +212,7 @@ def check(program: ast.Program, base: Path | None = None) -> tuple[Definitions, 
             for v in free:
                 if v.name not in params and v.name not in FRAME_NAMES:
                     error(f"'{v.name}' has no value: it is not a parameter of {r.name} nor a global"
-                          + suggest(v.name, [*params, *d.globals]), v.span)
+                          + did_you_mean(v.name, [*params, *d.globals]), v.span)
         else:
             r.params = tuple(n for n in r.free if n not in FRAME_NAMES)
 
@@ -257,7 +251,7 @@ def check(program: ast.Program, base: Path | None = None) -> tuple[Definitions, 
         elif _free_variables(item, bound):
             # Unlabelled and unbound: no call can ever give it values.
             for v in _free_variables(item, bound):
-                error(f"'{v.name}' has no value" + suggest(v.name, d.globals)
+                error(f"'{v.name}' has no value" + did_you_mean(v.name, d.globals)
                       + ("" if v.name not in FRAME_NAMES else
                          ": FIRST and LAST are bound only when a routine is called with a frame period"), v.span)
             continue
@@ -328,7 +322,7 @@ def _define_rate(d: Definitions, name: str, st: ast.Statement, errors: list[MopE
             for v in variables(formula):
                 if v.name != "T" and v.name not in d.globals and v.name not in CONSTANTS:
                     raise MopError(f"'{v.name}' has no value: a RATE formula may use T, globals and PI"
-                                   + suggest(v.name, ["T", *d.globals]), v.span, text=d.text)
+                                   + did_you_mean(v.name, ["T", *d.globals]), v.span, text=d.text)
             if uses_query(formula):
                 raise MopError("a RATE formula cannot ask ANGLE or TOGO", formula.span, text=d.text)
             env = dict(d.globals)
@@ -375,7 +369,7 @@ def load_bodies(d: Definitions, errors: list[MopError]) -> None:
 def _check_period(d: Definitions, period: ast.Period, errors: list[MopError]) -> None:
     if period.rate is not None and period.rate.text not in d.rates:
         errors.append(MopError(f"undefined rate '{period.rate.text}'"
-                               + suggest(period.rate.text, [*d.rates]), period.rate.span, text=d.text))
+                               + did_you_mean(period.rate.text, [*d.rates]), period.rate.span, text=d.text))
     for e in (period.start, period.end):
         if isinstance(e, ast.String):
             errors.append(MopError("a frame number is a number, not a string", e.span, text=d.text))
@@ -442,7 +436,7 @@ def _check_statement(d: Definitions, st: ast.Statement, errors: list[MopError]) 
             error(f"'{word}' is a variable, not a routine", st.instruction.span)
         else:
             error(f"undefined instruction or label '{word}'"
-                  + suggest(word, [*d.labels, *INSTRUCTIONS]), st.instruction.span)
+                  + did_you_mean(word, [*d.labels, *INSTRUCTIONS]), st.instruction.span)
         return
     routine.called = True
     if len(st.args) != len(routine.params):
@@ -461,7 +455,8 @@ def _check_names(d: Definitions, st: ast.Statement, word: str, errors: list[MopE
         return
     names = [o.name for o in d.scene.objects]
     if obj.value not in names:
-        errors.append(MopError(f"unknown object '{obj.value}'" + suggest(obj.value, names), obj.span, text=d.text))
+        errors.append(MopError(f"unknown object '{obj.value}'" + did_you_mean(obj.value, names), obj.span,
+                               text=d.text))
         return
     if word in ("ROTATE", "POSITION"):
         axis_arg = st.args[1]

@@ -13,7 +13,7 @@ from .emit import columns, instructions
 from .parse import parse
 from .runtime.bytecode import encode, pack
 from .runtime.source import read_source
-from .runtime.errors import MopError, MopErrors
+from .runtime.errors import MopError, MopErrors, in_order
 from .runtime.opcodes import Instruction
 from .schedule import Schedule, schedule
 
@@ -56,11 +56,13 @@ def analyse(text: str, file: str, base: Path | None = None, relative_to: Path | 
     # Without its bodies the film cannot be run: the loader's errors say why.
     result = schedule(definitions, errors, relative_to if relative_to is not None else base) \
         if definitions.bodies_ok else None
-    # The checker and the scheduler may each find the same problem: report it once.
-    unique = {(e.span, e.message): e for e in errors}
-    errors = sorted(unique.values(),
-                    key=lambda e: (e.span.file, e.span.line, e.span.col) if e.span else ("", 0, 0))
-    return Compiled(program, definitions, result, errors)
+    return Compiled(program, definitions, result, each_once(errors))
+
+
+def each_once(errors: list[MopError]) -> list[MopError]:
+    """A program's diagnostics as they are reported: each problem once (the
+    checker and the scheduler may each find it), in the order of their places."""
+    return in_order({(e.span, e.message): e for e in errors}.values())
 
 
 def read_program(path: str | os.PathLike) -> str:

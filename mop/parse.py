@@ -17,7 +17,7 @@ from lark.exceptions import UnexpectedInput, UnexpectedToken
 from lark.lexer import Lexer
 
 from . import ast
-from .runtime.errors import MopError, Span
+from .runtime.errors import MopError, Span, in_order
 from .transform import ToAst
 
 # A newline after one of these continues the statement on the next line.
@@ -59,8 +59,7 @@ def parse(text: str, file: str = "<program>") -> tuple[ast.Program, list[MopErro
             statements.append(classified)
     items = _parse_statements(statements, file, text, errors)
     items = _nest_groups(items, file, text, errors)
-    errors.sort(key=lambda e: (e.span.line, e.span.col) if e.span else (0, 0))
-    return ast.Program(file, tuple(items), text), errors
+    return ast.Program(file, tuple(items), text), in_order(errors)
 
 
 # ------------------------------------------------------------------ splitting

@@ -12,7 +12,6 @@ the objects of a body loaded before it as fathers and brothers."""
 
 from __future__ import annotations
 
-import difflib
 import math
 import os
 from dataclasses import dataclass, field
@@ -22,7 +21,7 @@ from typing import TYPE_CHECKING
 from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 
-from .errors import MopError, MopErrors, Span
+from .errors import MopError, MopErrors, Span, did_you_mean, in_order
 from .pose import axis_direction
 from .source import read_source
 
@@ -401,12 +400,6 @@ def read_body_text(path: str | os.PathLike) -> str:
         raise MopErrors([e]) from None
 
 
-def did_you_mean(name: str, candidates) -> str:
-    """"; did you mean 'X'?" for the candidate nearest a misspelt name, or nothing."""
-    close = difflib.get_close_matches(name, list(candidates), n=1)
-    return f"; did you mean '{close[0]}'?" if close else ""
-
-
 # ---------------------------------------------------------------- checking a body
 
 @dataclass(slots=True)
@@ -674,8 +667,7 @@ class _BodyChecker:
         drafts = self.collect(statements)
         self.resolve(drafts)
         if self.errors:
-            self.errors.sort(key=lambda e: (e.span.line, e.span.col) if e.span else (0, 0))
-            raise MopErrors(self.errors)
+            raise MopErrors(in_order(self.errors))
         return drafts
 
 

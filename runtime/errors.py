@@ -2,10 +2,16 @@
 
 Every tool (CLI, REPL, language server) reports a `MopError` the same way:
 `file:line:col: error: message`, then the offending line and a caret. Binary
-inputs have no lines, so their errors name a byte offset instead."""
+inputs have no lines, so their errors name a byte offset instead.
+
+The two things every report shares are here too, worded once: the order
+errors are listed in, and the "did you mean" that ends a message about a
+misspelt name."""
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -91,6 +97,19 @@ class BytecodeError(MopError):
 
     def format(self) -> str:
         return str(self)
+
+
+def in_order(errors: Iterable[MopError]) -> list[MopError]:
+    """Errors in the order of their places: by file, line and column, those
+    with no place first; errors at one place keep the order they were found in."""
+    return sorted(errors, key=lambda e: (e.span.file, e.span.line, e.span.col) if e.span else ("", 0, 0))
+
+
+def did_you_mean(name: str, candidates: Iterable[str]) -> str:
+    """"; did you mean 'X'?" for the candidate nearest a misspelt name, or
+    nothing. The language server's quick fixes read this wording back."""
+    close = difflib.get_close_matches(name, list(candidates), n=1)
+    return f"; did you mean '{close[0]}'?" if close else ""
 
 
 def _source_line(span: Span, text: str | None) -> str | None:

@@ -14,7 +14,6 @@ The REPL (the paper's teletype) reads one line at a time with
 
 from __future__ import annotations
 
-import difflib
 import functools
 import math
 import re
@@ -25,7 +24,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedInput
 
 # A name the bytecode could not store is refused here, where it can be pointed at.
 from .bytecode import MAX_LOCATION, MAX_NAME_BYTES, name_problem
-from .errors import MopError, MopErrors, Span
+from .errors import MopError, MopErrors, Span, did_you_mean, in_order
 from .source import read_source
 from .opcodes import (BY_MNEMONIC, KEYWORDS, KIND_NAMES, KIND_WORDS, MAX_PIXELS, MNEMONICS,
                       SHADING_MODES, Instruction, OpInfo, SourceLoc, check_operand)
@@ -132,7 +131,7 @@ def _assemble(text: str, file: str, offset: int = 0, source: str | None = None) 
     for line_offset, lines in _parse_chunks(text, file, assembler.errors, offset, source):
         assembler.add(lines, line_offset)
     if assembler.errors:
-        raise MopErrors(sorted(assembler.errors, key=lambda e: (e.span.line, e.span.col)))
+        raise MopErrors(in_order(assembler.errors))
     return assembler.instructions
 
 
@@ -325,9 +324,8 @@ class _Assembler:
                      offset: int) -> tuple[OpInfo, tuple, Span] | None:
         mnemonic = keyword(word.value)
         if mnemonic not in BY_MNEMONIC:
-            close = difflib.get_close_matches(word.value.upper(), MNEMONICS, n=1)
-            hint = f"; did you mean '{close[0]}'?" if close else ""
-            self._error(f"unknown instruction '{word}'{hint}", word, word, offset)
+            self._error(f"unknown instruction '{word}'{did_you_mean(word.value.upper(), MNEMONICS)}",
+                        word, word, offset)
             return None
         last = arguments[-1] if arguments else word
         op: OpInfo | None = _BY_ARITY.get((mnemonic, len(arguments)))

@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .body import Draft, Ref, check_body, did_you_mean, parse_body, read_body_text
-from .errors import MopError, Span
+from .body import Draft, Ref, check_body, parse_body, read_body_text
+from .errors import MopError, Span, did_you_mean
 from .pose import Pose, PoseModel, axis_direction
 
 

@@ -29,13 +29,13 @@ from lark import Token
 from .. import ast
 from ..check import (FRAME_NAMES, INSTRUCTIONS, NOT_IN_MOP, RESERVED, Definitions, Routine, check,
                      statements_of, walk)
-from ..compile import Compiled
+from ..compile import Compiled, each_once
 from ..expr import ARITY, CONSTANTS
 from ..format import Comment, _Printer, format_program, lex
 from ..parse import _CONTINUES, _nest_groups, _parse_statements, _classify, _split
 from ..rates import BUILTIN
 from ..runtime import opcodes as oc
-from ..runtime.errors import MopError, MopErrors, Span
+from ..runtime.errors import MopError, MopErrors, Span, in_order
 from ..runtime.body import (AxisLine, EndLine, NameLine, Points, Polygons, PositionLine, parse_body,
                             read_body_text)
 from ..runtime.scene import Scene, SceneObject
@@ -361,8 +361,7 @@ class Parser:
         for e in errors:
             e.text = text
         items = _nest_groups(items, file, text, errors)
-        errors.sort(key=lambda e: (e.span.line, e.span.col) if e.span else (0, 0))
-        return ast.Program(file, tuple(items), text), errors, units
+        return ast.Program(file, tuple(items), text), in_order(errors), units
 
 
 # ================================================================ analysis
@@ -385,10 +384,8 @@ def analyse(text: str, file: str, base: Path | None = None, parser: Parser | Non
         internal = f"{type(err).__name__}: {err}"
         if definitions is None:
             definitions = Definitions(file, text)
-    unique = {(e.span, e.message): e for e in errors}
-    errors = sorted(unique.values(),
-                    key=lambda e: (e.span.file, e.span.line, e.span.col) if e.span else ("", 0, 0))
-    return Analysis(text, file, base, Compiled(program, definitions, result, errors), units, internal, encoding)
+    return Analysis(text, file, base, Compiled(program, definitions, result, each_once(errors)), units, internal,
+                    encoding)
 
 
 @dataclass(frozen=True, slots=True)

@@ -291,7 +291,7 @@ def test_a_compiler_failure_is_kept_to_the_analysis(monkeypatch, work):
 
 
 def test_the_quick_fixes_read_the_suggestion_the_checker_writes():
-    from mop.check import suggest
+    from mop.runtime.errors import did_you_mean as suggest
     from mop.lsp.analysis import suggestion
 
     assert suggestion("unknown object 'PALMM'" + suggest("PALMM", ["PALM", "F1"])) == ("PALMM", "PALM")

@@ -25,13 +25,17 @@ from .runtime.scene import Scene
 _MOTION_WORDS = ("ROTATE", "MOVE", "POSITION", "CAMERA", "RESOLUTION", "BACKGROUND", "INTENSITY",
                  "AMBIENT", "LIGHT", "CLIP", "SHADING", "COLOR", "LOAD")
 _KIND = {k: ("string" if k in "OSPM" else "number") for k in oc.KIND_NAMES}
+# The instructions whose first operand is an object, and those whose second is one of its axes.
+OBJECT_FIRST = tuple(w for w in _MOTION_WORDS if oc.BY_MNEMONIC[w][0].operands[:1] == "O")
+AXIS_SECOND = tuple(w for w in OBJECT_FIRST if oc.BY_MNEMONIC[w][0].operands[1:2] == "A")
 
 
 @dataclass(frozen=True)
 class Signature:
     word: str
     shapes: tuple[tuple[str, ...], ...]  # the kinds of the arguments, one tuple per accepted count
-    doc: str  # "operands — what it does", as in the opcode table
+    names: tuple[str, ...]  # the arguments' names, as many as the most it takes
+    doc: str  # what it does
     setup_only: bool = False  # no frame period, at top level only
 
     @property
@@ -41,17 +45,24 @@ class Signature:
 
     @property
     def operands(self) -> str:
-        return self.doc.split("—")[0].strip()
+        """The arguments as messages name them: `object axis degrees`."""
+        return " ".join(self.names)
 
 
-INSTRUCTIONS: dict[str, Signature] = {
-    w: Signature(w, tuple(tuple(_KIND[k] for k in op.operands) for op in oc.BY_MNEMONIC[w]),
-                 oc.BY_MNEMONIC[w][-1].doc, setup_only=(w == "LOAD"))
-    for w in _MOTION_WORDS
-}
-INSTRUCTIONS["TABLE"] = Signature("TABLE", (), "v1, v2, … — a rate: samples at equal times, linear between")
-INSTRUCTIONS["RATE"] = Signature("RATE", (("number",),), "formula in T — a rate given by a formula, T from 0 to 1")
-INSTRUCTIONS["FRAMES"] = Signature("FRAMES", (("number",),), "n — the film has n frames", setup_only=True)
+def _motion_signature(word: str) -> Signature:
+    """A MOTION instruction's signature, from the opcode table: one shape for
+    each of its opcodes, whose docs (each adding to the one before) are read
+    as one."""
+    ops = oc.BY_MNEMONIC[word]
+    return Signature(word, tuple(tuple(_KIND[k] for k in op.operands) for op in ops),
+                     max((op.names for op in ops), key=len), ", ".join(op.doc for op in ops),
+                     setup_only=(word == "LOAD"))
+
+
+INSTRUCTIONS: dict[str, Signature] = {w: _motion_signature(w) for w in _MOTION_WORDS}
+INSTRUCTIONS["TABLE"] = Signature("TABLE", (), ("v1", "v2", "…"), "a rate: samples at equal times, linear between")
+INSTRUCTIONS["RATE"] = Signature("RATE", (("number",),), ("formula",), "a rate given by a formula, T from 0 to 1")
+INSTRUCTIONS["FRAMES"] = Signature("FRAMES", (("number",),), ("n",), "the film has n frames", setup_only=True)
 # The words that MOP itself provides (the frame loop) or that belong to the teletype.
 NOT_IN_MOP = {
     "DISPLAY": "the frame loop ends every frame with DISPLAY by itself",
@@ -448,7 +459,7 @@ def _check_statement(d: Definitions, st: ast.Statement, errors: list[MopError]) 
 def _check_names(d: Definitions, st: ast.Statement, word: str, errors: list[MopError]) -> None:
     """Object, axis and named-position literals against the loaded bodies."""
     # With no bodies (or bodies that failed to load), the names cannot be judged.
-    if not d.scene.objects or word not in ("ROTATE", "MOVE", "POSITION", "COLOR"):
+    if not d.scene.objects or word not in OBJECT_FIRST:
         return
     obj = st.args[0]
     if not isinstance(obj, ast.String):
@@ -458,7 +469,7 @@ def _check_names(d: Definitions, st: ast.Statement, word: str, errors: list[MopE
         errors.append(MopError(f"unknown object '{obj.value}'" + did_you_mean(obj.value, names), obj.span,
                                text=d.text))
         return
-    if word in ("ROTATE", "POSITION"):
+    if word in AXIS_SECOND:
         axis_arg = st.args[1]
         if not isinstance(axis_arg, ast.Number):
             return

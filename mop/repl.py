@@ -270,7 +270,7 @@ def _terminal_lines(vm: VM) -> Iterator[str]:
 
 
 def _help() -> str:
-    rows = [f"  {op.signature:32s} {op.doc.split('— ', 1)[-1]}" for op in oc.OPCODES]
+    rows = [f"  {op.signature:32s} {op.doc}" for op in oc.OPCODES]
     return "MOTION instructions:\n" + "\n".join(dict.fromkeys(rows)) + "\n  QUIT                             end the session\n"
 
 

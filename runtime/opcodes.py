@@ -32,6 +32,7 @@ from .errors import Span
 
 MAX_PIXELS = 16384  # widest or tallest picture RESOLUTION accepts
 SHADING_MODES = ("SMOOTH", "FLAT", "WIRE")
+_MODES_IN_WORDS = ", ".join(SHADING_MODES[:-1]) + " or " + SHADING_MODES[-1]
 
 KIND_WORDS = {"O": "object", "S": "position", "P": "path", "I": "pixels",
               "A": "axis", "M": "mode", "F": "number"}
@@ -41,7 +42,7 @@ KIND_NAMES = {
     "P": "a file path",
     "I": "a whole number of pixels",
     "A": "an axis number",
-    "M": "a shading mode (SMOOTH, FLAT or WIRE)",
+    "M": f"a shading mode ({_MODES_IN_WORDS})",
     "F": "a number",
 }
 STREAM_OF_KIND = {"O": "words", "S": "words", "P": "words", "I": "words",
@@ -96,37 +97,54 @@ def _check_non_negative(args: tuple) -> str | None:
 class OpInfo:
     code: int
     mnemonic: str
-    operands: str
-    doc: str
+    operands: str  # the kind of each operand, one letter each (see the table above)
+    names: tuple[str, ...]  # what each operand is called in messages, hovers and the docs
+    doc: str  # what the instruction does
     check: Callable[[tuple], str | None] | None = None
+
+    def __post_init__(self) -> None:
+        if len(self.names) != len(self.operands):
+            raise ValueError(f"{self.mnemonic} 0x{self.code:02x}: {len(self.operands)} operands, "
+                             f"{len(self.names)} names")
 
     @property
     def signature(self) -> str:
         return " ".join([self.mnemonic, *(KIND_WORDS[k] for k in self.operands)])
 
+    @property
+    def form(self) -> str:
+        """The operands as the documentation writes them: `object axis degrees`."""
+        return " ".join(self.names)
 
-# code  mnemonic     operands      doc: operands — semantics
+
+def _op(code: int, mnemonic: str, operands: str, names: str, doc: str,
+        check: Callable[[tuple], str | None] | None = None) -> OpInfo:
+    return OpInfo(code, mnemonic, operands, tuple(names.split()), doc, check)
+
+
+# code  mnemonic   kinds   operand names   what it does
 OPCODES: tuple[OpInfo, ...] = (
-    OpInfo(0x01, "LOAD", "P", "path — add the body in the file to the scene"),
-    OpInfo(0x02, "READ", "P", "path — execute the instructions of another MOTION file in place"),
-    OpInfo(0x10, "ROTATE", "OAF", "object axis degrees — add degrees to the object's angle about the axis"),
-    OpInfo(0x11, "MOVE", "OFFF", "object dx dy dz — add to the object's translation, in its father's frame"),
-    OpInfo(0x12, "POSITION", "OAS", "object axis name — set the angle about the axis to the named position"),
-    OpInfo(0x20, "DISPLAY", "", "— take the picture: the current state becomes the next frame"),
-    OpInfo(0x30, "ANGLE", "OA", "object axis — answer the angle about the axis now"),
-    OpInfo(0x31, "TOGO", "OAS", "object axis name — answer how far the axis must turn to reach the named position"),
-    OpInfo(0x32, "WHERE", "O", "object — answer the translation, every angle and where the first point is"),
-    OpInfo(0x40, "RESOLUTION", "II", "width height — the picture size in pixels"),
-    OpInfo(0x41, "BACKGROUND", "FFF", "r g b — the colour behind every object", lambda a: _unit_interval(*a)),
-    OpInfo(0x42, "INTENSITY", "F", "i — the strength of the light", _check_non_negative),
-    OpInfo(0x43, "AMBIENT", "F", "a — light that reaches every surface", _check_non_negative),
-    OpInfo(0x44, "LIGHT", "FFF", "x y z — the direction toward the light", _check_light),
-    OpInfo(0x50, "CAMERA", "FFFFFF", "ex ey ez cx cy cz — eye and centre of interest", _check_camera),
-    OpInfo(0x51, "CAMERA", "FFFFFFF", "ex ey ez cx cy cz fov — and the vertical field of view in degrees", _check_camera),
-    OpInfo(0x52, "CAMERA", "FFFFFFFFFF", "ex ey ez cx cy cz fov ux uy uz — and the up vector", _check_camera),
-    OpInfo(0x53, "CLIP", "FF", "near far — the distances of the clipping planes", _check_clip),
-    OpInfo(0x54, "SHADING", "M", "mode — SMOOTH (Gouraud), FLAT or WIRE"),
-    OpInfo(0x55, "COLOR", "OFFF", "object r g b — the object's colour", lambda a: _unit_interval(*a[1:])),
+    _op(0x01, "LOAD", "P", "path", "add the body in the file to the scene"),
+    _op(0x02, "READ", "P", "path", "execute the instructions of another MOTION file in place"),
+    _op(0x10, "ROTATE", "OAF", "object axis degrees", "add degrees to the object's angle about the axis"),
+    _op(0x11, "MOVE", "OFFF", "object dx dy dz", "add to the object's translation, in its father's frame"),
+    _op(0x12, "POSITION", "OAS", "object axis name", "set the angle about the axis to the named position"),
+    _op(0x20, "DISPLAY", "", "", "take the picture: the current state becomes the next frame"),
+    _op(0x30, "ANGLE", "OA", "object axis", "answer the angle about the axis now"),
+    _op(0x31, "TOGO", "OAS", "object axis name", "answer how far the axis must turn to reach the named position"),
+    _op(0x32, "WHERE", "O", "object", "answer the translation, every angle and where the first point is"),
+    _op(0x40, "RESOLUTION", "II", "width height", "the picture size in pixels"),
+    _op(0x41, "BACKGROUND", "FFF", "r g b", "the colour behind every object", lambda a: _unit_interval(*a)),
+    _op(0x42, "INTENSITY", "F", "i", "the strength of the light", _check_non_negative),
+    _op(0x43, "AMBIENT", "F", "a", "light that reaches every surface", _check_non_negative),
+    _op(0x44, "LIGHT", "FFF", "x y z", "the direction toward the light", _check_light),
+    _op(0x50, "CAMERA", "FFFFFF", "ex ey ez cx cy cz", "eye and centre of interest", _check_camera),
+    _op(0x51, "CAMERA", "FFFFFFF", "ex ey ez cx cy cz fov", "and the vertical field of view in degrees",
+        _check_camera),
+    _op(0x52, "CAMERA", "FFFFFFFFFF", "ex ey ez cx cy cz fov ux uy uz", "and the up vector", _check_camera),
+    _op(0x53, "CLIP", "FF", "near far", "the distances of the clipping planes", _check_clip),
+    _op(0x54, "SHADING", "M", "mode", "SMOOTH (Gouraud), FLAT or WIRE"),
+    _op(0x55, "COLOR", "OFFF", "object r g b", "the object's colour", lambda a: _unit_interval(*a[1:])),
 )
 
 BY_CODE: dict[int, OpInfo] = {op.code: op for op in OPCODES}
@@ -171,7 +189,7 @@ OPERAND_RULES = {
     "F": "numbers must be finite",
     "A": "axis numbers run from 1 to 255",
     "I": f"a picture is from 1 to {MAX_PIXELS} pixels wide and tall",
-    "M": "the shading mode must be SMOOTH, FLAT or WIRE",
+    "M": f"the shading mode must be {_MODES_IN_WORDS}",
     **dict.fromkeys(NAME_KINDS, "names must be non-empty and hold no quote, newline or NUL"),
 }
 NAME_FORBIDDEN = '"\n\r\0'  # a name is written between quotes on one line of text

@@ -27,8 +27,8 @@ from pathlib import Path
 from lark import Token
 
 from .. import ast
-from ..check import (FRAME_NAMES, INSTRUCTIONS, NOT_IN_MOP, RESERVED, Definitions, Routine, check,
-                     statements_of, walk)
+from ..check import (AXIS_SECOND, FRAME_NAMES, INSTRUCTIONS, NOT_IN_MOP, OBJECT_FIRST, RESERVED, Definitions,
+                     Routine, check, statements_of, walk)
 from ..compile import Compiled, each_once
 from ..expr import ARITY, CONSTANTS
 from ..format import Comment, _Printer, format_program, lex
@@ -46,9 +46,6 @@ NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 SPARK = "▁▂▃▄▅▆▇█"
 # Instructions a MOP statement may name, derived from the checker's tables.
 STATEMENT_WORDS = tuple(sorted(RESERVED - frozenset(NOT_IN_MOP)))
-# The instructions whose first argument is an object, and where a named position goes.
-OBJECT_FIRST = ("ROTATE", "MOVE", "POSITION", "COLOR")
-AXIS_SECOND = ("ROTATE", "POSITION")
 BUILTIN_RATES = {
     "LINEAR": "r(T) = 1: constant speed (the default)",
     "SINE": "r(T) = sin(πT): slow in, fast, slow out (the paper's Figure 2)",
@@ -477,7 +474,7 @@ def signature(word: str) -> str:
         return "label: TABLE v1, v2, …"
     if word == "RATE":
         return "label: RATE formula in T"
-    names = sig.operands.split()
+    names = sig.names
     counts = sorted(len(s) for s in sig.shapes)
     if not counts or not names:
         return word
@@ -498,8 +495,7 @@ def instruction_doc(word: str) -> str:
     sig = INSTRUCTIONS.get(word)
     if sig is None:
         return ""
-    doc = sig.doc.split("—", 1)[-1].strip()
-    return doc + (" (set-up only: no frame period, at the top level)" if sig.setup_only else "")
+    return sig.doc + (" (set-up only: no frame period, at the top level)" if sig.setup_only else "")
 
 
 def sparkline(rate, samples: int = 24) -> str:

@@ -347,8 +347,7 @@ def test_canonical_is_a_fixed_point(lines):
 def opcode_rows() -> list[str]:
     rows = []
     for op in OPCODES:
-        form, effect = (part.strip() for part in op.doc.split("—", 1))
-        rows.append(f"| `{' '.join(filter(None, [op.mnemonic, form]))}` | {effect} | `0x{op.code:02x}` |")
+        rows.append(f"| `{' '.join([op.mnemonic, *op.names])}` | {op.doc} | `0x{op.code:02x}` |")
     return rows
 
 

@@ -21,6 +21,8 @@ that on every golden program (tests/test_compile.py)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .runtime import opcodes as oc
@@ -125,11 +127,46 @@ def columns(schedule: Schedule):
     name table in order of first use."""
     s = schedule
     col = _Columns(s.object_names)
+    e = _entries(s)
+    ev_cols = col.operands(e.events)
+    takes, ev_takes = _takes(e)
+    opcodes = _opcodes(e, np.array(ev_cols[0], dtype=np.uint8))
+    words, word_is_name, bytes_, numbers = _scatter(s, e, takes, ev_takes, ev_cols)
+
+    # Set-up first, then the frames; DISPLAY alone for a still.
+    setup = list(s.setup) + ([Instruction(_DISPLAY, ())] if s.frames == 0 else [])
+    su_ops, su_words, su_names, su_bytes, su_numbers = col.operands(setup)
+    opcodes = np.concatenate([np.array(su_ops, dtype=np.uint8), opcodes])
+    words = np.concatenate([np.array(su_words, dtype=np.int64), words])
+    word_is_name = np.concatenate([np.array(su_names, dtype=bool), word_is_name])
+    bytes_ = np.concatenate([np.array(su_bytes, dtype=np.uint8), bytes_])
+    numbers = np.concatenate([np.array(su_numbers, dtype=np.float64), numbers])
+    names = _first_use(col, words, word_is_name)
+    return opcodes, words.astype(np.uint32), bytes_, numbers, names
+
+
+@dataclass(frozen=True, slots=True)
+class _Entries:
+    """Every instruction of every frame (set-up aside), in canonical order:
+    entry i is the `index[i]`-th of its kind (a nonzero of `rot`, of `mov`, an
+    event, a DISPLAY)."""
+
+    kind: np.ndarray  # _ROT, _MOV, _EVT or _DISP
+    index: np.ndarray
+    rs: np.ndarray  # the slot and frame (from 0) of each nonzero of rot
+    rf: np.ndarray
+    mo: np.ndarray  # the object and frame (from 0) of each nonzero move
+    mf: np.ndarray
+    slot_obj: np.ndarray  # slot → its object's index
+    slot_axis: np.ndarray  # slot → its axis number
+    events: list[Instruction]
+
+
+def _entries(s: Schedule) -> _Entries:
+    """Every entry of every frame: (frame, group, object, kind, sub) decide its place."""
     F = s.frames
     slot_obj = np.array([s.object_names.index(n) for n, _ in s.slot_names], dtype=np.int64)
     slot_axis = np.array([k for _, k in s.slot_names], dtype=np.int64)
-
-    # Every entry of every frame: (frame, group, object, kind, sub) decide its place.
     rs, rf = np.nonzero(s.rot[:, 1:]) if s.rot.size else (np.zeros(0, int), np.zeros(0, int))
     mov_any = np.any(s.mov[:, 1:, :] != 0.0, axis=2) if s.mov.size else np.zeros((0, F), bool)
     mo, mf = np.nonzero(mov_any)
@@ -146,74 +183,85 @@ def columns(schedule: Schedule):
     kind = np.concatenate([np.full(n_r, _ROT), np.full(n_m, _MOV), np.full(n_e, _EVT), np.full(F, _DISP)])
     sub = np.concatenate([slot_axis[rs], np.zeros(n_m, int), np.arange(n_e), np.zeros(F, int)])
     order = np.lexsort((sub, kind, obj, group, frame))
-    kind_s = kind[order]
-    index_s = np.concatenate([np.arange(n_r), np.arange(n_m), np.arange(n_e), np.arange(F)])[order]
+    index = np.concatenate([np.arange(n_r), np.arange(n_m), np.arange(n_e), np.arange(F)])[order]
+    return _Entries(kind[order], index, rs, rf, mo, mf, slot_obj, slot_axis, ev_list)
 
-    # How many operands of each stream every entry takes.
-    ev_cols = col.operands(ev_list)
-    ev_ops = np.array(ev_cols[0], dtype=np.uint8)
-    takes = {st: np.zeros(len(order), dtype=np.int64) for st in ("words", "bytes", "numbers")}
+
+_STREAMS = ("words", "bytes", "numbers")
+
+
+def _takes(e: _Entries) -> tuple[dict, dict | None]:
+    """How many operands of each stream every entry takes, and every event."""
+    takes = {st: np.zeros(len(e.kind), dtype=np.int64) for st in _STREAMS}
     per_kind = {_ROT: (1, 1, 1), _MOV: (1, 0, 3), _DISP: (0, 0, 0)}
     for k, (w, b, n) in per_kind.items():
-        mask = kind_s == k
+        mask = e.kind == k
         takes["words"][mask], takes["bytes"][mask], takes["numbers"][mask] = w, b, n
-    ev_mask = kind_s == _EVT
-    ev_index = index_s[ev_mask]
-    if n_e:
-        ev_takes = {st: np.array([sum(STREAM_OF_KIND[k] == st for k in ins.op.operands) for ins in ev_list])
-                    for st in takes}
-        for st in takes:
-            takes[st][ev_mask] = ev_takes[st][ev_index]
+    if not e.events:
+        return takes, None
+    ev_mask = e.kind == _EVT
+    ev_takes = {st: np.array([sum(STREAM_OF_KIND[k] == st for k in ins.op.operands) for ins in e.events])
+                for st in _STREAMS}
+    for st in _STREAMS:
+        takes[st][ev_mask] = ev_takes[st][e.index[ev_mask]]
+    return takes, ev_takes
 
-    opcodes = np.empty(len(order), dtype=np.uint8)
-    opcodes[kind_s == _ROT] = _ROTATE.code
-    opcodes[kind_s == _MOV] = _MOVE.code
-    opcodes[kind_s == _DISP] = _DISPLAY.code
-    opcodes[ev_mask] = ev_ops[ev_index] if n_e else ev_ops
 
+def _opcodes(e: _Entries, ev_ops: np.ndarray) -> np.ndarray:
+    opcodes = np.empty(len(e.kind), dtype=np.uint8)
+    opcodes[e.kind == _ROT] = _ROTATE.code
+    opcodes[e.kind == _MOV] = _MOVE.code
+    opcodes[e.kind == _DISP] = _DISPLAY.code
+    ev_mask = e.kind == _EVT
+    opcodes[ev_mask] = ev_ops[e.index[ev_mask]] if e.events else ev_ops
+    return opcodes
+
+
+def _scatter(s: Schedule, e: _Entries, takes: dict, ev_takes: dict | None, ev_cols) -> tuple:
+    """The frames' operand columns: each entry's operands at its place."""
     starts = {st: np.cumsum(takes[st]) - takes[st] for st in takes}
     words = np.zeros(int(takes["words"].sum()), dtype=np.int64)
     word_is_name = np.zeros(len(words), dtype=bool)
     bytes_ = np.zeros(int(takes["bytes"].sum()), dtype=np.uint8)
     numbers = np.zeros(int(takes["numbers"].sum()), dtype=np.float64)
 
-    r = kind_s == _ROT
-    ri = index_s[r]
-    words[starts["words"][r]] = slot_obj[rs[ri]]
+    r = e.kind == _ROT
+    ri = e.index[r]
+    words[starts["words"][r]] = e.slot_obj[e.rs[ri]]
     word_is_name[starts["words"][r]] = True
-    bytes_[starts["bytes"][r]] = slot_axis[rs[ri]]
-    numbers[starts["numbers"][r]] = s.rot[rs[ri], rf[ri] + 1]
-    m = kind_s == _MOV
-    mi = index_s[m]
-    words[starts["words"][m]] = mo[mi]
+    bytes_[starts["bytes"][r]] = e.slot_axis[e.rs[ri]]
+    numbers[starts["numbers"][r]] = s.rot[e.rs[ri], e.rf[ri] + 1]
+    m = e.kind == _MOV
+    mi = e.index[m]
+    words[starts["words"][m]] = e.mo[mi]
     word_is_name[starts["words"][m]] = True
     for axis in range(3):
-        numbers[starts["numbers"][m] + axis] = s.mov[mo[mi], mf[mi] + 1, axis]
-    if n_e:
-        # Scatter each event's operands (few) into its place.
-        _, ev_words, ev_names, ev_bytes, ev_numbers = ev_cols
-        ev_w = np.cumsum(ev_takes["words"]) - ev_takes["words"]
-        ev_b = np.cumsum(ev_takes["bytes"]) - ev_takes["bytes"]
-        ev_n = np.cumsum(ev_takes["numbers"]) - ev_takes["numbers"]
-        for pos, e in zip(np.flatnonzero(ev_mask).tolist(), ev_index.tolist()):
-            for j in range(ev_takes["words"][e]):
-                words[starts["words"][pos] + j] = ev_words[ev_w[e] + j]
-                word_is_name[starts["words"][pos] + j] = ev_names[ev_w[e] + j]
-            for j in range(ev_takes["bytes"][e]):
-                bytes_[starts["bytes"][pos] + j] = ev_bytes[ev_b[e] + j]
-            for j in range(ev_takes["numbers"][e]):
-                numbers[starts["numbers"][pos] + j] = ev_numbers[ev_n[e] + j]
+        numbers[starts["numbers"][m] + axis] = s.mov[e.mo[mi], e.mf[mi] + 1, axis]
+    if ev_takes is not None:
+        _scatter_events(e, starts, ev_takes, ev_cols, (words, word_is_name, bytes_, numbers))
+    return words, word_is_name, bytes_, numbers
 
-    # Set-up first, then the frames; DISPLAY alone for a still.
-    setup = list(s.setup) + ([Instruction(_DISPLAY, ())] if F == 0 else [])
-    su_ops, su_words, su_names, su_bytes, su_numbers = col.operands(setup)
-    opcodes = np.concatenate([np.array(su_ops, dtype=np.uint8), opcodes])
-    words = np.concatenate([np.array(su_words, dtype=np.int64), words])
-    word_is_name = np.concatenate([np.array(su_names, dtype=bool), word_is_name])
-    bytes_ = np.concatenate([np.array(su_bytes, dtype=np.uint8), bytes_])
-    numbers = np.concatenate([np.array(su_numbers, dtype=np.float64), numbers])
 
-    # The name table in order of first use, and the name operands renumbered to it.
+def _scatter_events(e: _Entries, starts: dict, ev_takes: dict, ev_cols, out: tuple) -> None:
+    """Each event's operands (few) into its place."""
+    words, word_is_name, bytes_, numbers = out
+    _, ev_words, ev_names, ev_bytes, ev_numbers = ev_cols
+    ev_w = np.cumsum(ev_takes["words"]) - ev_takes["words"]
+    ev_b = np.cumsum(ev_takes["bytes"]) - ev_takes["bytes"]
+    ev_n = np.cumsum(ev_takes["numbers"]) - ev_takes["numbers"]
+    ev_mask = e.kind == _EVT
+    for pos, i in zip(np.flatnonzero(ev_mask).tolist(), e.index[ev_mask].tolist()):
+        for j in range(ev_takes["words"][i]):
+            words[starts["words"][pos] + j] = ev_words[ev_w[i] + j]
+            word_is_name[starts["words"][pos] + j] = ev_names[ev_w[i] + j]
+        for j in range(ev_takes["bytes"][i]):
+            bytes_[starts["bytes"][pos] + j] = ev_bytes[ev_b[i] + j]
+        for j in range(ev_takes["numbers"][i]):
+            numbers[starts["numbers"][pos] + j] = ev_numbers[ev_n[i] + j]
+
+
+def _first_use(col: _Columns, words: np.ndarray, word_is_name: np.ndarray) -> list[str]:
+    """The name table in order of first use; the name operands (in place) renumbered to it."""
     all_names = sorted(col.ids, key=col.ids.get)
     used = words[word_is_name]
     ids, first = np.unique(used, return_index=True)
@@ -221,5 +269,4 @@ def columns(schedule: Schedule):
     renumber = np.zeros(len(all_names), dtype=np.int64)
     renumber[ranked] = np.arange(len(ranked))
     words[word_is_name] = renumber[used]
-    names = [all_names[i] for i in ranked.tolist()]
-    return opcodes, words.astype(np.uint32), bytes_, numbers, names
+    return [all_names[i] for i in ranked.tolist()]

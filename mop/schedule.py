@@ -54,7 +54,28 @@ def source_loc(st: ast.Statement) -> SourceLoc:
     return SourceLoc(st.span.file, st.span.line, st.span.col)
 
 
+@dataclass
+class _Film:
+    """What the sweep has added up so far."""
+
+    frames: int
+    rot: np.ndarray  # (slots, frames + 1): each axis's change on each frame
+    mov: np.ndarray  # (objects, frames + 1, 3)
+    setup_rot: np.ndarray  # (slots,): the set-up's turns
+    setup_mov: np.ndarray  # (objects, 3)
+    setup_settings: dict[str, tuple]  # the set-up's settings: key → (opcode, operands, statement)
+    events: dict[int, dict[str, tuple]]  # frame → its settings, as setup_settings
+
+    @classmethod
+    def empty(cls, frames: int, n_slots: int, n_obj: int) -> _Film:
+        return cls(frames, np.zeros((n_slots, frames + 1)), np.zeros((n_obj, frames + 1, 3)),
+                   np.zeros(n_slots), np.zeros((n_obj, 3)), {}, {})
+
+
 class _Scheduler:
+    """One program's sweep: its instances activated against the compile-time
+    pose, their changes added into a `_Film`, the film made a `Schedule`."""
+
     def __init__(self, d: Definitions, errors: list[MopError], relative_to: Path):
         self.d = d
         self.errors = errors
@@ -82,6 +103,7 @@ class _Scheduler:
     # -- the compile-time pose
 
     def query(self, name: str, args: tuple, node: ast.Func) -> float:
+        """ANGLE or TOGO, answered from the angles before the frame being activated."""
         obj, axis = args[0], args[1]
         if not isinstance(obj, str):
             raise self.fail(f"{name} needs an object name in quotes first", node)
@@ -101,74 +123,71 @@ class _Scheduler:
         instances = expand(self.d, self.error, self.query)
         last = max((i.end for i in instances if i.start is not None), default=0)
         frames = self.d.frames if self.d.frames is not None else last
-        n_slots, n_obj = len(self.slot_names), len(self.object_names)
-        rot = np.zeros((n_slots, frames + 1))
-        mov = np.zeros((n_obj, frames + 1, 3))
-        setup_rot = np.zeros(n_slots)
-        setup_mov = np.zeros((n_obj, 3))
-        events: dict[int, dict[str, tuple]] = {}
-        setup_settings: dict[str, tuple] = {}
-
+        film = _Film.empty(frames, len(self.slot_names), len(self.object_names))
         setup = [i for i in instances if i.start is None]
         timed = [i for i in instances if i.start is not None and i.start <= frames]
         cameras = [i for i in timed if i.statement.instruction.text.upper() == "CAMERA"]
         timed = [i for i in timed if i.statement.instruction.text.upper() != "CAMERA"]
+        self._sweep_setup(setup, film)
+        self._sweep_frames(timed, film)
+        setup_instr = self._setup_instructions(film)
+        event_instr = {f: _ordered(ev) for f, ev in film.events.items()}
+        self._cameras(cameras, film, event_instr)
+        return Schedule(frames, instances, setup_instr, film.rot, film.mov, event_instr, self.slot_names,
+                        self.object_slots, self.object_names)
 
-        # Set-up: everything asks about the rest pose, then all is applied.
+    def _activated(self, batch: list[Instance]) -> list[tuple[Instance, Total]]:
+        """The instances of a batch that run, with what they change, in the
+        order their contributions are added."""
+        done = []
+        for inst in batch:
+            total = self._activate(inst)
+            if total is not None:
+                done.append((inst, total))
+        return sorted(done, key=lambda it: _key(*it))
+
+    def _sweep_setup(self, setup: list[Instance], film: _Film) -> None:
+        """Set-up: everything asks about the rest pose, then all is applied."""
         self.angles_before = lambda slot: 0.0
-        contributions = []
-        for inst in setup:
-            c = self._activate(inst)
-            if c is not None:
-                contributions.append((inst, c))
-        for inst, c in sorted(contributions, key=lambda ic: _key(ic[0], ic[1])):
+        for inst, c in self._activated(setup):
             if c.kind == "ROTATE":
-                setup_rot[c.index] += c.value
+                film.setup_rot[c.index] += c.value
             elif c.kind == "MOVE":
-                setup_mov[c.index] += c.value
+                film.setup_mov[c.index] += c.value
             else:
-                self._setting(setup_settings, c, inst, "at set-up")
+                self._setting(film.setup_settings, c, inst, "at set-up")
 
-        # Timed instances: those that ask nothing of the pose first, then the
-        # rest in order of their start, each group seeing the frames before it.
+    def _sweep_frames(self, timed: list[Instance], film: _Film) -> None:
+        """Timed instances: those that ask nothing of the pose first, then the
+        rest in order of their start, each group seeing the frames before it."""
         pure = [i for i in timed if not self._asks(i)]
         asking = sorted((i for i in timed if self._asks(i)), key=lambda i: i.start)
-
-        def apply(batch):
-            done = []
-            for inst in batch:
-                c = self._activate(inst)
-                if c is not None:
-                    done.append((inst, c))
-            for inst, c in sorted(done, key=lambda ic: _key(ic[0], ic[1])):
-                if c.kind in ("ROTATE", "MOVE"):
-                    n = inst.frames
-                    stop = min(inst.end, frames)
-                    cut = stop - inst.start + 1
-                    if c.kind == "ROTATE":
-                        rot[c.index, inst.start:stop + 1] += inst.rate.changes(c.value, n)[:cut]
-                    else:
-                        for axis in range(3):
-                            mov[c.index, inst.start:stop + 1, axis] += inst.rate.changes(c.value[axis], n)[:cut]
-                else:
-                    self._setting(events.setdefault(inst.start, {}), c, inst, f"at frame {inst.start}")
-
-        apply(pure)
+        self._add_timed(pure, film)
         i = 0
         while i < len(asking):
             j = i
             while j < len(asking) and asking[j].start == asking[i].start:
                 j += 1
             start = asking[i].start
-            self.angles_before = lambda slot, s=start: float(setup_rot[slot] + rot[slot, 1:s].sum())
-            apply(asking[i:j])
+            self.angles_before = lambda slot, s=start: float(film.setup_rot[slot] + film.rot[slot, 1:s].sum())
+            self._add_timed(asking[i:j], film)
             i = j
 
-        setup_instr = self._setup_instructions(setup_settings, setup_rot, setup_mov)
-        event_instr = {f: _ordered(ev) for f, ev in events.items()}
-        self._cameras(cameras, setup_settings, event_instr, setup_rot, setup_mov, rot, mov, frames)
-        return Schedule(frames, instances, setup_instr, rot, mov, event_instr, self.slot_names,
-                        self.object_slots, self.object_names)
+    def _add_timed(self, batch: list[Instance], film: _Film) -> None:
+        """Each instance's change spread over its frames at its rate; a
+        setting at the first frame of its period."""
+        for inst, c in self._activated(batch):
+            if c.kind == "SETTING":
+                self._setting(film.events.setdefault(inst.start, {}), c, inst, f"at frame {inst.start}")
+                continue
+            n = inst.frames
+            stop = min(inst.end, film.frames)
+            cut = stop - inst.start + 1
+            if c.kind == "ROTATE":
+                film.rot[c.index, inst.start:stop + 1] += inst.rate.changes(c.value, n)[:cut]
+            else:
+                for axis in range(3):
+                    film.mov[c.index, inst.start:stop + 1, axis] += inst.rate.changes(c.value[axis], n)[:cut]
 
     def _asks(self, inst: Instance) -> bool:
         st = inst.statement
@@ -270,12 +289,14 @@ class _Scheduler:
             return
         into[key] = (op, args, inst.statement)
 
-    def _setup_instructions(self, settings, setup_rot, setup_mov) -> list[Instruction]:
+    def _setup_instructions(self, film: _Film) -> list[Instruction]:
+        """LOAD, the set-up's settings, then what the set-up turns and moves."""
+        setup_rot, setup_mov = film.setup_rot, film.setup_mov
         out = []
         for path, _ in sorted(self.d.loads, key=lambda ps: str(ps[0])):
             rel = os.path.relpath(path, self.relative_to)
             out.append(Instruction(_OP["LOAD"][0], (Path(rel).as_posix(),)))
-        out.extend(_ordered(settings))
+        out.extend(_ordered(film.setup_settings))
         for o, slots in enumerate(self.object_slots):
             for s in slots:
                 if setup_rot[s] != 0.0:
@@ -284,7 +305,7 @@ class _Scheduler:
                 out.append(Instruction(_MOVE, (self.object_names[o], *map(float, setup_mov[o]))))
         return out
 
-    def _cameras(self, cameras, setup_settings, events, setup_rot, setup_mov, rot, mov, frames) -> None:
+    def _cameras(self, cameras: list[Instance], film: _Film, events: dict[int, list[Instruction]]) -> None:
         """CAMERA over a period moves the camera from where it is to where the
         statement says, at the statement's rate; periods must not overlap."""
         if not cameras:
@@ -296,13 +317,13 @@ class _Scheduler:
                 self.error(self.fail(f"two CAMERA moves overlap at frame {b.start} (the other is at line "
                                      f"{a.statement.span.line})", b.statement))
                 return
-        current = self._first_camera(setup_settings, setup_rot, setup_mov, rot, mov, frames)
+        current = self._first_camera(film)
         for inst in done:
             target = CameraSpec.from_operands(inst.total.value, like=current)
             start = np.array([*current.eye, *current.center, current.fov, *current.up])
             goal = np.array([*target.eye, *target.center, target.fov, *target.up])
             fractions = inst.rate.fractions(inst.frames)
-            for i, f in enumerate(range(inst.start, min(inst.end, frames) + 1), start=1):
+            for i, f in enumerate(range(inst.start, min(inst.end, film.frames) + 1), start=1):
                 v = start + (goal - start) * fractions[i]
                 events.setdefault(f, []).append(Instruction(_CAMERA10, tuple(float(x) for x in v),
                                                             (source_loc(inst.statement),)))
@@ -310,17 +331,18 @@ class _Scheduler:
         for f in events:
             events[f].sort(key=lambda ins: ins.op.code)
 
-    def _first_camera(self, setup_settings, setup_rot, setup_mov, rot, mov, frames) -> CameraSpec:
+    def _first_camera(self, film: _Film) -> CameraSpec:
         """The camera of frame 1: a set-up CAMERA, or the default that frames
         the scene as it is at frame 1 (the VM makes the same one)."""
+        setup_settings, frames = film.setup_settings, film.frames
         if "CAMERA" in setup_settings:
             return CameraSpec.from_operands(setup_settings["CAMERA"][1])
         res = setup_settings.get("RESOLUTION", (None, (DEFAULT_WIDTH, DEFAULT_HEIGHT)))[1]
         scene = self.scene
         saved = scene.copy_state()
         try:
-            scene.restore_state(SceneState(setup_mov + (mov[:, 1] if frames >= 1 else 0.0),
-                                           setup_rot + (rot[:, 1] if frames >= 1 else 0.0)))
+            scene.restore_state(SceneState(film.setup_mov + (film.mov[:, 1] if frames >= 1 else 0.0),
+                                           film.setup_rot + (film.rot[:, 1] if frames >= 1 else 0.0)))
             lo, hi = scene.bounds() if scene.objects else (np.zeros(3), np.zeros(3))
         finally:
             scene.restore_state(saved)

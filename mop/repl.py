@@ -27,7 +27,8 @@ from typing import IO, Iterable, Iterator
 from .runtime import opcodes as oc
 from .runtime.dis import format_instruction
 from .runtime.errors import MopError
-from .runtime.motion import parse_motion_line, read_motion_file
+from .runtime.motion import parse_motion, parse_motion_line
+from .runtime.source import read_source
 from .runtime.opcodes import Instruction
 from .runtime.vm import VM, Frame
 
@@ -150,20 +151,26 @@ class Journal:
         self._mark = ""  # written before this session's first line, so that an idle session adds none
         if path is not None and path.suffix.lower() != ".motion":
             raise MopError(f"the log is MOTION text: name it FILE.motion, not '{path}'")
+        if path is not None and path.exists() and not path.is_file():
+            # Appending to a FIFO would wait for a reader forever, and a folder cannot be appended to.
+            raise MopError(f"the log '{path}' is not a regular file: give --log a file to append to")
 
     def resume(self, vm: VM) -> tuple[int, int] | None:
         """Replay the journal's earlier sessions into `vm`; returns how many
         sessions and frames it held, or None for a new (or empty) journal."""
-        if self.path is None or not self.path.exists() or self.path.stat().st_size == 0:
+        if self.path is None or not self.path.exists():
             return None
-        instructions = read_motion_file(self.path)
+        # Through the checked opener: a journal that is a FIFO or a device is refused, not waited on.
+        text = read_source(self.path, "log")
+        if not text:
+            return None
+        instructions = parse_motion(text, str(self.path))
         sink, teletype = vm.sink, vm.teletype
         vm.sink, vm.teletype = None, lambda answer: None
         try:
             vm.run_program(instructions, self.path)
         finally:
             vm.sink, vm.teletype = sink, teletype
-        text = self.path.read_text(encoding="utf-8")
         marks = sum(1 for line in text.splitlines() if line.startswith(self.MARK))
         self.earlier = max(marks, 1 if instructions else 0)
         return self.earlier, vm.frame_number

@@ -83,9 +83,12 @@ def _link_new(tmp: str, path: Path) -> None:
 
 def _listed(folder: Path) -> set[str] | None:
     """The files mopc wrote into `folder`, from its marker; None without one."""
+    from .source import read_source
+
     try:
-        text = (folder / MARKER).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
+        # Through the checked opener: a FIFO put in the marker's place must not hang the run.
+        text = read_source(folder / MARKER, "marker")
+    except MopError:
         return None
     return {line for line in text.splitlines() if line and not line.startswith("#")}
 

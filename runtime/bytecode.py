@@ -26,13 +26,13 @@ import struct
 import sys
 from array import array
 from collections.abc import Iterable, Iterator
-from pathlib import Path
 
 import numpy as np
 
-from .errors import BytecodeError, MopError
+from .errors import BytecodeError
 from .opcodes import (BY_CODE, MAX_PIXELS, NAME_FORBIDDEN, NAME_KINDS, OPCODES, OPERAND_RULES,
                       SHADING_MODES, STREAM_OF_KIND, Instruction, OpInfo, SourceLoc, check_operand)
+from .source import MAX_BYTECODE_BYTES, read_bytes
 
 MAGIC = b"\x1bMOB"
 VERSION = 1
@@ -287,12 +287,7 @@ def _pack(opcodes: bytes, words: bytes, bytes_: bytes, numbers: bytes, names: li
 
 def read_mob_file(path) -> Program:
     """Read and decode a bytecode file; every failure is a MopError."""
-    file = str(path)
-    try:
-        data = Path(path).read_bytes()
-    except OSError as e:
-        raise MopError(f"cannot read {file}: {e.strerror or e}") from None
-    return decode(data, file)
+    return decode(read_bytes(path, "bytecode file", MAX_BYTECODE_BYTES), str(path))
 
 
 def decode(data: bytes, file: str = "<bytecode>") -> Program:

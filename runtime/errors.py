@@ -13,7 +13,6 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable
 from dataclasses import dataclass
-from pathlib import Path
 
 
 @dataclass(frozen=True, slots=True)
@@ -112,15 +111,24 @@ def did_you_mean(name: str, candidates: Iterable[str]) -> str:
     return f"; did you mean '{close[0]}'?" if close else ""
 
 
+# The lines of the text last quoted from: the errors of one file share their text.
+_last_split: tuple[str, list[str]] = ("", [""])
+
+
 def _source_line(span: Span, text: str | None) -> str | None:
+    global _last_split
     if text is None:
+        from .source import read_bytes
+
         try:
-            text = Path(span.file).read_text(encoding="utf-8", errors="replace")
-        except OSError:
+            text = read_bytes(span.file, "source").decode("utf-8", errors="replace")
+        except MopError:
             return None
-    # Only "\n" ends a line for the parsers; str.splitlines would also split on
-    # form feeds and Unicode separators and show the wrong line.
-    lines = text.split("\n")
+    if _last_split[0] is not text:
+        # Only "\n" ends a line for the parsers; str.splitlines would also split on
+        # form feeds and Unicode separators and show the wrong line.
+        _last_split = (text, text.split("\n"))
+    lines = _last_split[1]
     if 1 <= span.line <= len(lines):
         return lines[span.line - 1].rstrip("\r")
     return None

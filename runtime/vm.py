@@ -234,19 +234,21 @@ class VM:
 
 
 def load_instructions(path: Path) -> list[Instruction] | Iterable[Instruction]:
-    """The instructions of a `.mob` (by its magic) or `.motion` file."""
-    from .bytecode import MAGIC, read_mob_file
-    from .motion import read_motion_file
+    """The instructions of a `.mob` (by its magic) or `.motion` file, read once
+    through the checked opener (runtime/source.py)."""
+    from .bytecode import MAGIC, decode
+    from .motion import parse_motion
+    from .source import MAX_BYTECODE_BYTES, MAX_TEXT_BYTES, decode_text, read_bytes, too_large
 
-    try:
-        with open(path, "rb") as f:
-            head = f.read(len(MAGIC))
-    except OSError as err:
-        raise MopError(f"cannot read MOTION file '{path}': {err.strerror or err}") from None
+    bytecode = Path(path).suffix.lower() == ".mob"
+    data = read_bytes(path, "bytecode file" if bytecode else "MOTION file",
+                      MAX_BYTECODE_BYTES if bytecode else max(MAX_BYTECODE_BYTES, MAX_TEXT_BYTES))
     # A .mob is bytecode even when its first bytes are wrong: then the loader says why.
-    if head == MAGIC or path.suffix.lower() == ".mob":
-        return read_mob_file(path)
-    return read_motion_file(path)
+    if bytecode or data.startswith(MAGIC):
+        return decode(data, str(path))
+    if len(data) > MAX_TEXT_BYTES:
+        raise too_large(str(path), "MOTION file", MAX_TEXT_BYTES)
+    return parse_motion(decode_text(data, str(path)), str(path))
 
 
 def _locate(err: MopError, ins: Instruction, index: int, source) -> MopError:

@@ -26,6 +26,7 @@ from pygls.uris import from_fs_path, to_fs_path
 
 from .. import __version__
 from ..runtime.errors import MopError, Span
+from ..runtime.source import read_bytes
 from .analysis import (TOKEN_MODIFIERS, TOKEN_TYPES, Analysis, BodyAnalysis, Fix, Lines, Parser, RenameError,
                        Symbol, analyse, analyse_body, direct_fix)
 
@@ -93,9 +94,9 @@ class MopLanguageServer(LanguageServer):
         doc = self.workspace.text_documents.get(uri)
         if doc is not None:
             return Lines(doc.source, self.encoding)
-        try:
-            return Lines(Path(file).read_text(encoding="utf-8", errors="replace"), self.encoding)
-        except OSError:
+        try:  # the checked opener: a FIFO or a device named by a diagnostic must not hang the server
+            return Lines(read_bytes(file, "file").decode("utf-8", errors="replace"), self.encoding)
+        except MopError:
             return Lines("", self.encoding)
 
     def publish(self, uri: str) -> None:

@@ -1,0 +1,165 @@
+"""Hostile input, as a user or a fuzzer hands it to `mopc`: every case ends in
+our own message at its place (`file:line:col: error: …`, or a byte offset for
+bytecode) with exit status 1 — no traceback, no numpy warning, no hang, no
+runaway memory, no half-written output. docs/limits.md lists the limits
+these cases meet, each tested at the limit and one step past it.
+
+The command line is run as the user runs it, in a process of its own. Its
+timeout is a guard against a hang (a FIFO read without a writer used to
+block forever), not a measure of speed."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from .conftest import EXAMPLES
+
+# Long enough for a slow shared machine; a hang is what it catches.
+HANG_GUARD = 120
+
+
+def mopc(*args, cwd: Path, stdin: str | None = None, timeout: float = HANG_GUARD) -> subprocess.CompletedProcess:
+    """`mopc` in a process of its own; numpy's warnings are shown, never hidden."""
+    env = {**os.environ, "PYTHONWARNINGS": "default"}
+    return subprocess.run([sys.executable, "-m", "mop", *map(str, args)], cwd=cwd, input=stdin,
+                          capture_output=True, text=True, timeout=timeout, env=env,
+                          stdin=None if stdin is not None else subprocess.DEVNULL)
+
+
+def clean(r: subprocess.CompletedProcess) -> None:
+    """No traceback and no warning, whatever the exit status."""
+    assert "Traceback" not in r.stderr, r.stderr
+    assert "Warning" not in r.stderr, r.stderr
+
+
+def refused(r: subprocess.CompletedProcess, where: str, says: str) -> str:
+    """Exit 1, our message at `where` (a regex for `file:line:col`, or the
+    start of a message without one) saying `says`; returns the stderr."""
+    clean(r)
+    assert r.returncode == 1, (r.returncode, r.stderr)
+    first = r.stderr.splitlines()[0] if r.stderr else ""
+    assert re.match(where, first), r.stderr
+    assert says in r.stderr, r.stderr
+    return r.stderr
+
+
+@pytest.fixture
+def work(tmp_path: Path) -> Path:
+    for name in ("flaps.body", "flaps.motion", "hand.body", "figure2.mop"):
+        shutil.copy(EXAMPLES / name, tmp_path / name)
+    return tmp_path
+
+
+# ---------------------------------------------------------------- special files
+
+def _fifo(folder: Path, name: str) -> Path:
+    path = folder / name
+    os.mkfifo(path)
+    return path
+
+
+SPECIAL = {
+    "/dev/zero": ("/dev/zero", "it is a character device; only regular files are read"),
+    "a FIFO": ("fifo.body", "it is a FIFO (named pipe); only regular files are read"),
+    "a folder": ("sub", "it is a folder; only regular files are read"),
+}
+
+
+@pytest.fixture
+def specials(work: Path) -> Path:
+    _fifo(work, "fifo.body")
+    (work / "sub").mkdir()
+    return work
+
+
+@pytest.mark.parametrize("kind", SPECIAL)
+def test_load_in_motion_of_a_special_file_is_refused_at_the_load(specials, kind):
+    path, says = SPECIAL[kind]
+    (specials / "p.motion").write_text(f'RESOLUTION 64 48\nLOAD "{path}"\nDISPLAY\n')
+    refused(mopc("run", "p.motion", cwd=specials), r"p\.motion:2:1: error: cannot read body file", says)
+
+
+@pytest.mark.parametrize("kind", SPECIAL)
+def test_read_of_a_special_file_is_refused_at_the_read(specials, kind):
+    path, says = SPECIAL[kind]
+    (specials / "p.motion").write_text(f'READ "{path}"\n')
+    refused(mopc("run", "p.motion", cwd=specials), r"p\.motion:1:1: error: cannot read MOTION file", says)
+
+
+@pytest.mark.parametrize("kind", SPECIAL)
+def test_load_in_mop_of_a_special_file_is_refused_at_the_path(specials, kind):
+    path, says = SPECIAL[kind]
+    (specials / "p.mop").write_text(f'LOAD "{path}"\n')
+    refused(mopc("check", "p.mop", cwd=specials), r"p\.mop:1:6: error: cannot read body file", says)
+
+
+@pytest.mark.parametrize("command", ["run", "dis", "check", "asm", "fmt", "compile", "timeline", "contact"])
+@pytest.mark.parametrize("kind", SPECIAL)
+def test_every_command_refuses_a_special_file_as_its_input(specials, command, kind):
+    path, says = SPECIAL[kind]
+    extra = {"timeline": ["-o", "map.svg"], "contact": ["--frames", "1", "-o", "s.png"]}.get(command, [])
+    refused(mopc(command, path, *extra, cwd=specials), r"error: cannot read", says)
+
+
+def test_a_nul_byte_in_a_load_path_is_an_error_at_the_path(work):
+    (work / "p.mop").write_bytes(b'LOAD "flaps\x00.body"\n')
+    refused(mopc("check", "p.mop", cwd=work), r"p\.mop:1:6: error: ", "a file name cannot hold a NUL byte")
+    (work / "p.motion").write_bytes(b'LOAD "flaps\x00.body"\n')
+    refused(mopc("run", "p.motion", cwd=work), r"p\.motion:1:6: error: ", "hold no quote, newline or NUL")
+
+
+def test_the_teletype_refuses_special_files_and_goes_on(specials):
+    r = mopc("repl", cwd=specials, stdin='LOAD "/dev/zero"\nREAD "fifo.body"\nLOAD "flaps.body"\nANGLE FLAP2 1\n')
+    clean(r)
+    assert r.returncode == 1  # a piped script with errors
+    assert "<teletype>:1:1: error: cannot read body file '/dev/zero': it is a character device" in r.stderr
+    assert "<teletype>:2:1: error: cannot read MOTION file 'fifo.body': it is a FIFO" in r.stderr
+    assert r.stdout.splitlines() == ["ANGLE FLAP2 1 = 0"]
+
+
+def test_a_journal_that_is_a_fifo_is_refused(specials):
+    _fifo(specials, "log.motion")
+    r = mopc("repl", "--log", "log.motion", cwd=specials, stdin="")
+    refused(r, r"error: the log 'log\.motion' is not a regular file", "give --log a file to append to")
+
+
+# ---------------------------------------------------------------- file size
+
+def _comment_file(path: Path, size: int) -> None:
+    """A MOTION file of exactly `size` bytes: one comment line."""
+    path.write_bytes(b"#" + b"x" * (size - 2) + b"\n")
+
+
+def test_a_text_file_at_the_size_limit_is_read_and_one_byte_more_is_refused(work):
+    from mop.runtime.source import MAX_TEXT_BYTES
+
+    _comment_file(work / "at.motion", MAX_TEXT_BYTES)
+    r = mopc("run", "at.motion", cwd=work)
+    clean(r)
+    assert r.returncode == 0 and "0 frames, 0 instructions" in r.stderr, r.stderr
+    _comment_file(work / "past.motion", MAX_TEXT_BYTES + 1)
+    refused(mopc("run", "past.motion", cwd=work), r"error: cannot read MOTION file 'past\.motion'",
+            "it is larger than 16 MiB, the most MOP reads of a MOTION file")
+    (work / "p.mop").write_text('LOAD "big.body"\n')
+    _comment_file(work / "big.body", MAX_TEXT_BYTES + 1)
+    refused(mopc("check", "p.mop", cwd=work), r"p\.mop:1:6: error: cannot read body file 'big\.body'",
+            "larger than 16 MiB")
+
+
+def test_a_bytecode_file_past_the_size_limit_is_refused_before_it_is_read(work):
+    from mop.runtime.source import MAX_BYTECODE_BYTES
+
+    with open(work / "huge.mob", "wb") as f:  # sparse: no disk is used
+        f.truncate(MAX_BYTECODE_BYTES + 1)
+    refused(mopc("dis", "huge.mob", cwd=work), r"error: cannot read bytecode file 'huge\.mob'",
+            "larger than 64 MiB, the most MOP reads of a bytecode file")
+    with open(work / "at.mob", "wb") as f:  # at the limit it is read, and judged by its header
+        f.truncate(MAX_BYTECODE_BYTES)
+    refused(mopc("dis", "at.mob", cwd=work), r"at\.mob: error: at byte 0: not MOTION bytecode", "1b 4d 4f 42")

@@ -24,6 +24,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedTok
 from .errors import MopError, MopErrors, Span, did_you_mean, in_order
 from .pose import axis_direction
 from .source import read_source
+from .syntax import Examples
 
 if TYPE_CHECKING:
     from .scene import Scene
@@ -270,6 +271,11 @@ def _in_every_context(examples: dict[str, list[str]]) -> dict[str, list[str]]:
 _SYNTAX_EXAMPLES = _in_every_context(_SYNTAX_EXAMPLES)
 
 
+@cache
+def _examples() -> Examples:
+    return Examples(_parser().parse, _SYNTAX_EXAMPLES, use_accepts=True)
+
+
 
 @cache
 def keywords() -> tuple[str, ...]:
@@ -311,7 +317,7 @@ def _syntax_error(file: str, e: UnexpectedInput, text: str, lines: list[str]) ->
         found = f"the character {e.char!r}"
     else:
         found = "the end of the file"
-    label = e.match_examples(_parser().parse, _SYNTAX_EXAMPLES, use_accepts=True)
+    label = _examples().match(e)
     if label is not None:
         return MopError(f"{label}; found {found}", span, text=text)
     expected = sorted(_TOKEN_WORDS.get(t, t) for t in getattr(e, "expected", ()) or ())

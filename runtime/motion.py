@@ -26,6 +26,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedInput
 from .bytecode import MAX_LOCATION, MAX_NAME_BYTES, name_problem
 from .errors import MopError, MopErrors, Span, did_you_mean, in_order
 from .source import read_source
+from .syntax import Examples
 from .opcodes import (BY_MNEMONIC, KEYWORDS, KIND_NAMES, KIND_WORDS, MAX_PIXELS, MNEMONICS,
                       SHADING_MODES, Instruction, OpInfo, SourceLoc, check_operand)
 
@@ -93,6 +94,11 @@ _SYNTAX_EXAMPLES = {
                          "ROTATE A #@ f:1:1 #@ f:1:1 A", "ROTATE A #@ f:1:1 #@ f:1:1 ,",
                          "ROTATE A #@ f:1:1 #@ f:1:1 1", 'ROTATE A #@ f:1:1 #@ f:1:1 "A"'],
 }
+
+
+@functools.cache
+def _examples() -> Examples:
+    return Examples(_parser().parse, _SYNTAX_EXAMPLES, token_type_match_fallback=True)
 
 
 def parse_motion(text: str, file: str) -> list[Instruction]:
@@ -190,7 +196,7 @@ def _syntax_error(line: str, file: str, lineno: int, text: str) -> MopError:
         return MopError(message, span(start + 1, end + 1), text=text)
     except UnexpectedInput as e:
         token = e.token
-        label = e.match_examples(_parser().parse, _SYNTAX_EXAMPLES, token_type_match_fallback=True)
+        label = _examples().match(e)
         where = span(token.column, token.end_column) if token.type != "$END" else \
             span(token.end_column, token.end_column + 1)
         if label == "start":

@@ -163,3 +163,74 @@ def test_a_bytecode_file_past_the_size_limit_is_refused_before_it_is_read(work):
     with open(work / "at.mob", "wb") as f:  # at the limit it is read, and judged by its header
         f.truncate(MAX_BYTECODE_BYTES)
     refused(mopc("dis", "at.mob", cwd=work), r"at\.mob: error: at byte 0: not MOTION bytecode", "1b 4d 4f 42")
+
+
+# ---------------------------------------------------------------- syntax errors, whatever the parser does
+
+TYPO_BODY = "NAME=A\nPOINTS\n1 0 0 0\n2 1 0 0\n3 0 1 0\nAXIS 1 1 2 3F\nEND A\n"
+
+
+@pytest.mark.parametrize("body, where", [(TYPO_BODY, "6:13"), ("AXIS 1 1F", "1:9")], ids=["in an object", "9 bytes"])
+def test_a_typo_in_a_body_is_our_message_in_every_tool(work, body, where):
+    """lark 1.3.1's match_examples raised TypeError on these (a debug message
+    formatted with %d and a parser state)."""
+    (work / "typo.body").write_text(body)
+    (work / "p.mop").write_text('LOAD "typo.body"\n')
+    (work / "p.motion").write_text('LOAD "typo.body"\n')
+    said = rf"typo\.body:{where}: error: unexpected 'F'"
+    refused(mopc("check", "p.mop", cwd=work), said, "^")
+    refused(mopc("compile", "p.mop", cwd=work), said, "^")
+    refused(mopc("run", "p.motion", cwd=work), said, "^")
+    r = mopc("repl", "typo.body", cwd=work, stdin="")
+    refused(r, said, "^")
+    r = mopc("repl", cwd=work, stdin='LOAD "typo.body"\nLOAD "flaps.body"\nANGLE FLAP2 1\n')
+    clean(r)
+    assert re.search(said, r.stderr) and r.stdout.splitlines() == ["ANGLE FLAP2 1 = 0"]
+    assert not (work / "p.mob").exists()
+
+
+# ---------------------------------------------------------------- the language server
+
+import pytest_lsp  # noqa: E402
+from lsprotocol import types  # noqa: E402
+from pygls.uris import from_fs_path  # noqa: E402
+from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities  # noqa: E402
+
+
+@pytest_lsp.fixture(scope="module", config=ClientServerConfig(server_command=[sys.executable, "-m", "mop", "lsp"]))
+async def editor(lsp_client: LanguageClient, tmp_path_factory):
+    root = tmp_path_factory.mktemp("editor").resolve()
+    lsp_client.root = root
+    await lsp_client.initialize_session(types.InitializeParams(
+        capabilities=client_capabilities("visual-studio-code"), root_uri=from_fs_path(str(root))))
+    yield
+    await lsp_client.shutdown_session()
+
+
+async def _diagnostics(client: LanguageClient, path: Path, text: str) -> list[types.Diagnostic]:
+    uri = from_fs_path(str(path))
+    client.text_document_did_open(types.DidOpenTextDocumentParams(
+        text_document=types.TextDocumentItem(uri=uri, language_id="mop", version=1, text=text)))
+    while True:
+        params = await client.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
+        if params.uri == uri:
+            return list(params.diagnostics)
+
+
+@pytest.mark.asyncio(loop_scope="module")
+async def test_the_language_server_reports_special_files_and_body_typos_at_the_load(editor):
+    root = editor.root
+    os.mkfifo(root / "fifo.body")
+    (root / "typo.body").write_text(TYPO_BODY)
+    text = 'LOAD "/dev/zero"\nLOAD "fifo.body"\nLOAD "typo.body"\n'
+    found = await _diagnostics(editor, root / "p.mop", text)
+    by_line = {d.range.start.line: d.message for d in found}
+    assert "it is a character device" in by_line[0]
+    assert "it is a FIFO (named pipe)" in by_line[1]
+    # The body's own error is published for the body; the program is told too.
+    body_uri = from_fs_path(str(root / "typo.body"))
+    while not editor.diagnostics.get(body_uri):
+        await editor.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
+    assert "unexpected 'F'" in editor.diagnostics[body_uri][0].message
+    # The server is still there and answers.
+    assert await _diagnostics(editor, root / "q.mop", 'LOAD "typo2.body"\n')

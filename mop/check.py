@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import ast
-from .expr import CONSTANTS, Poisoned, evaluate, poisoned, uses_query, variables
+from .expr import CONSTANTS, FUNCTIONS, Poisoned, evaluate, poisoned, uses_query, variables
 from .rates import BUILTIN, Rate, RateError, formula_rate, table_rate
 from .runtime import opcodes as oc
 from .runtime.errors import MopError, MopErrors, did_you_mean
@@ -67,8 +67,8 @@ INSTRUCTIONS["FRAMES"] = Signature("FRAMES", (("number",),), ("n",), "the film h
 NOT_IN_MOP = {
     "DISPLAY": "the frame loop ends every frame with DISPLAY by itself",
     "READ": "MOP programs are one file; LOAD the bodies they move",
-    "ANGLE": "in MOP, ask in an expression: ANGLE(\"OBJ\", axis)",
-    "TOGO": "in MOP, ask in an expression: TOGO(\"OBJ\", axis, \"NAME\")",
+    "ANGLE": f"in MOP, ask in an expression: {FUNCTIONS['ANGLE'].signature}",
+    "TOGO": f"in MOP, ask in an expression: {FUNCTIONS['TOGO'].signature}",
     "WHERE": "WHERE is a teletype query; ANGLE() and TOGO() work in expressions",
 }
 RESERVED = frozenset(INSTRUCTIONS) | {"BEGIN", "END"} | frozenset(NOT_IN_MOP)

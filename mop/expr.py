@@ -7,6 +7,7 @@ of functions it is given."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Callable, Mapping
 
 import numpy as np
@@ -18,11 +19,41 @@ Value = float | str
 
 # Names every program can use without binding them.
 CONSTANTS = {"PI": math.pi}
-# Functions of numbers: name → (least, most arguments).
-ARITY = {"SIN": (1, 1), "COS": (1, 1), "TAN": (1, 1), "SQRT": (1, 1), "ABS": (1, 1),
-         "MIN": (1, None), "MAX": (1, None), "ANGLE": (2, 2), "TOGO": (3, 3)}
-# The queries of the compile-time pose: ANGLE("OBJ", axis), TOGO("OBJ", axis, "NAME").
-QUERIES = frozenset({"ANGLE", "TOGO"})
+
+
+@dataclass(frozen=True, slots=True)
+class Function:
+    """A built-in function: how many arguments it takes, what they are (as a
+    signature shows them) and what it gives."""
+
+    name: str
+    least: int
+    most: int | None  # None: any number
+    params: str
+    doc: str
+    query: bool = False  # asks the compile-time pose, so it is not allowed where the pose is unknown
+
+    @property
+    def signature(self) -> str:
+        return f"{self.name}({self.params})"
+
+
+FUNCTIONS: dict[str, Function] = {f.name: f for f in (
+    Function("SIN", 1, 1, "x", "sine of an angle in radians"),
+    Function("COS", 1, 1, "x", "cosine of an angle in radians"),
+    Function("TAN", 1, 1, "x", "tangent of an angle in radians"),
+    Function("SQRT", 1, 1, "x", "square root"),
+    Function("ABS", 1, 1, "x", "absolute value"),
+    Function("MIN", 1, None, "a, b, …", "the least of its arguments"),
+    Function("MAX", 1, None, "a, b, …", "the greatest of its arguments"),
+    Function("ANGLE", 2, 2, '"OBJ", axis', "the angle of an axis at the start of the statement's period",
+             query=True),
+    Function("TOGO", 3, 3, '"OBJ", axis, "NAME"',
+             "how far an axis must turn to reach a named position, at the start of the period", query=True),
+)}
+# name → (least, most arguments), for the evaluator
+ARITY = {f.name: (f.least, f.most) for f in FUNCTIONS.values()}
+QUERIES = frozenset(f.name for f in FUNCTIONS.values() if f.query)
 
 SCALAR = {
     "SIN": math.sin, "COS": math.cos, "TAN": math.tan, "ABS": abs,

@@ -17,6 +17,7 @@ from lark.exceptions import UnexpectedInput, UnexpectedToken
 from lark.lexer import Lexer
 
 from . import ast
+from .rates import BUILTIN
 from .runtime.errors import MopError, Span, in_order
 from .transform import ToAst
 
@@ -146,7 +147,7 @@ def _classify(toks: list[Token], file: str, text: str, errors: list[MopError]) -
         return None
     elif len(commas) == 2:
         if commas[1] != instr - 2 or out[instr - 1].type != "NAME":
-            errors.append(MopError("the rate of a frame period is a name: LINEAR, SINE, SLOWIN, SLOWOUT, "
+            errors.append(MopError(f"the rate of a frame period is a name: {', '.join(BUILTIN)}, "
                                    "or the label of a TABLE or RATE", _span(out[commas[1] + 1], file), text=text))
             return None
         out[instr - 1] = Token.new_borrow_pos("RATE", out[instr - 1].value, out[instr - 1])

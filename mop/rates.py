@@ -33,6 +33,10 @@ class Rate:
 
     name: str
     cumulative: Callable[[np.ndarray], np.ndarray]
+    # A built-in rate's r(T), and how a change at that rate looks: what the
+    # hovers, completions and docs/mop.md say of it.
+    formula: str = field(default="", compare=False)
+    feel: str = field(default="", compare=False)
     # Periods of the same length share their fractions: a routine called many
     # times, a formula integrated once per length rather than per instance.
     _memo: dict = field(default_factory=dict, compare=False, repr=False)
@@ -66,10 +70,12 @@ def _clip01(c: np.ndarray) -> np.ndarray:
     return np.clip(c, 0.0, 1.0)
 
 
-LINEAR = Rate("LINEAR", lambda t: np.asarray(t, dtype=float).copy())
-SINE = Rate("SINE", lambda t: _clip01((1.0 - np.cos(np.pi * np.asarray(t, dtype=float))) / 2.0))
-SLOWIN = Rate("SLOWIN", lambda t: np.asarray(t, dtype=float) ** 2)
-SLOWOUT = Rate("SLOWOUT", lambda t: (lambda t: t * (2.0 - t))(np.asarray(t, dtype=float)))
+LINEAR = Rate("LINEAR", lambda t: np.asarray(t, dtype=float).copy(), "1", "constant speed")
+SINE = Rate("SINE", lambda t: _clip01((1.0 - np.cos(np.pi * np.asarray(t, dtype=float))) / 2.0),
+            "sin(πT)", "slow in, fast, slow out (the paper's Figure 2)")
+SLOWIN = Rate("SLOWIN", lambda t: np.asarray(t, dtype=float) ** 2, "T", "starts slowly, ends fast (accelerates)")
+SLOWOUT = Rate("SLOWOUT", lambda t: (lambda t: t * (2.0 - t))(np.asarray(t, dtype=float)),
+               "1 − T", "starts fast, slows to a stop")
 BUILTIN: dict[str, Rate] = {r.name: r for r in (LINEAR, SINE, SLOWIN, SLOWOUT)}
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import random
+import re
 import shutil
 from pathlib import Path
 
@@ -283,3 +284,10 @@ def test_recursion_over_the_same_frames_is_runaway():
 def test_regressions(text, messages):
     result = analyse(text, "prog.mop", base=BODIES)
     assert [e.message for e in result.errors] == messages
+
+
+def test_the_documentation_describes_each_built_in_rate_as_the_compiler_does():
+    text = (Path(__file__).resolve().parents[1] / "docs" / "mop.md").read_text(encoding="utf-8")
+    rows = {m[1]: (m[2], m[3]) for m in
+            re.finditer(r"^\| `([A-Z]+)`(?: \(the default\))? \| (.+?) \| (.+?) \|$", text, re.M)}
+    assert {name: rows.get(name) for name in BUILTIN} == {name: (r.formula, r.feel) for name, r in BUILTIN.items()}

@@ -30,10 +30,10 @@ from .. import ast
 from ..check import (AXIS_SECOND, FRAME_NAMES, INSTRUCTIONS, NOT_IN_MOP, OBJECT_FIRST, RESERVED, Definitions,
                      Routine, check, statements_of, walk)
 from ..compile import Compiled, each_once
-from ..expr import ARITY, CONSTANTS
+from ..expr import CONSTANTS, FUNCTIONS
 from ..format import Comment, _Printer, format_program, lex
 from ..parse import _CONTINUES, _nest_groups, _parse_statements, _classify, _split
-from ..rates import BUILTIN
+from ..rates import BUILTIN, LINEAR
 from ..runtime import opcodes as oc
 from ..runtime.errors import MopError, MopErrors, Span, in_order
 from ..runtime.body import (AxisLine, EndLine, NameLine, Points, Polygons, PositionLine, parse_body,
@@ -46,20 +46,6 @@ NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 SPARK = "▁▂▃▄▅▆▇█"
 # Instructions a MOP statement may name, derived from the checker's tables.
 STATEMENT_WORDS = tuple(sorted(RESERVED - frozenset(NOT_IN_MOP)))
-BUILTIN_RATES = {
-    "LINEAR": "r(T) = 1: constant speed (the default)",
-    "SINE": "r(T) = sin(πT): slow in, fast, slow out (the paper's Figure 2)",
-    "SLOWIN": "r(T) = T: starts slowly, ends fast",
-    "SLOWOUT": "r(T) = 1 − T: starts fast, slows to a stop",
-}
-FUNCTIONS = {
-    "SIN": "sine of an angle in radians", "COS": "cosine of an angle in radians",
-    "TAN": "tangent of an angle in radians", "SQRT": "square root", "ABS": "absolute value",
-    "MIN": "the least of its arguments", "MAX": "the greatest of its arguments",
-    "ANGLE": "the angle of an axis at the start of the statement's period",
-    "TOGO": "how far an axis must turn to reach a named position, at the start of the period",
-}
-FUNCTION_ARGS = {"ANGLE": '"OBJ", axis', "TOGO": '"OBJ", axis, "NAME"', "MIN": "a, b, …", "MAX": "a, b, …"}
 GROUP_WORDS = {"BEGIN": "[label:] [period] BEGIN … END — groups statements under one label; "
                         "each member keeps its own period, a member without one takes the group's",
                "END": "END — closes the group its BEGIN opened"}
@@ -498,6 +484,14 @@ def instruction_doc(word: str) -> str:
     return sig.doc + (" (set-up only: no frame period, at the top level)" if sig.setup_only else "")
 
 
+def rate_doc(name: str) -> str | None:
+    """What a built-in rate is: its r(T) and how a change at that rate looks."""
+    rate = BUILTIN.get(name)
+    if rate is None:
+        return None
+    return f"r(T) = {rate.formula}: {rate.feel}" + (" (the default)" if rate is LINEAR else "")
+
+
 def sparkline(rate, samples: int = 24) -> str:
     curve = rate.curve(samples)
     return "".join(SPARK[min(len(SPARK) - 1, max(0, int(round(float(v) * (len(SPARK) - 1)))))] for v in curve)
@@ -795,8 +789,8 @@ class Analysis:
                 return "**T** — time within the period, from 0 at its start to 1 at its end"
             return f"**{r.name}** = {CONSTANTS[r.name]:.10g}"
         if r.kind == "function":
-            doc = FUNCTIONS.get(r.name, "unknown function")
-            return f"**{r.name}**({FUNCTION_ARGS.get(r.name, 'x')}) — {doc}"
+            f = FUNCTIONS.get(r.name)
+            return f"**{f.name}**({f.params}) — {f.doc}" if f else f"**{r.name}**(x) — unknown function"
         if r.kind == "variable":
             return f"**{r.name}** — bound by no global" + (f"; a parameter of {r.scope}?" if r.scope else "")
         return None
@@ -844,8 +838,8 @@ class Analysis:
     def _hover_rate(self, name: str) -> str:
         d = self.definitions
         rate = d.rates.get(name)
-        if name in BUILTIN_RATES:
-            head = f"**{name}** — built-in rate: {BUILTIN_RATES[name]}"
+        if name in BUILTIN:
+            head = f"**{name}** — built-in rate: {rate_doc(name)}"
         elif name in d.rate_items:
             st = d.rate_items[name]
             head = f"**{name}** — rate (line {st.span.line})\n\n```mop\n{_Printer(self.text).statement(st)}\n```"
@@ -1248,7 +1242,7 @@ class Analysis:
                 detail = "(" + ", ".join(r.params) + ")" if r.params else ""
                 out.append(Completion(name, "routine", f"{name}{detail}" + (" — routine" if r.is_routine else "")))
         for name in d.rates:
-            out.append(Completion(name, "rate", BUILTIN_RATES.get(name, "rate")))
+            out.append(Completion(name, "rate", rate_doc(name) or "rate"))
         if slot == "rate":
             return [_sorted(c, first) for c in out]
         for name in d.global_items:
@@ -1258,8 +1252,8 @@ class Analysis:
             if r.item.span.line <= line <= (r.item.span.end_line or r.item.span.line):
                 for p in r.params:
                     out.append(Completion(p, "param", f"parameter of {r.name}"))
-        for name in ARITY:
-            out.append(Completion(name, "function", f"{name}({FUNCTION_ARGS.get(name, 'x')})", FUNCTIONS.get(name, "")))
+        for f in FUNCTIONS.values():
+            out.append(Completion(f.name, "function", f.signature, f.doc))
         for name in (*CONSTANTS, *FRAME_NAMES):
             out.append(Completion(name, "constant", "the caller's frame" if name in FRAME_NAMES else "constant"))
         return [_sorted(c, first) for c in out]

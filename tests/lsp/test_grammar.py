@@ -9,7 +9,7 @@ import re
 from pathlib import Path
 
 from mop.check import FRAME_NAMES, RESERVED
-from mop.expr import ARITY, CONSTANTS
+from mop.expr import CONSTANTS, FUNCTIONS
 from mop.rates import BUILTIN
 from mop.runtime.body import keywords
 
@@ -36,7 +36,7 @@ def test_the_mop_grammar_knows_the_reserved_words():
 
 def test_the_mop_grammar_knows_the_functions_rates_and_bound_names():
     repo = grammar("mop.tmLanguage.json")["repository"]
-    assert words(repo["functions"]["match"]) == set(ARITY)
+    assert words(repo["functions"]["match"]) == set(FUNCTIONS)
     assert words(repo["rates"]["match"]) == set(BUILTIN)
     assert words(repo["language-variables"]["match"]) == set(CONSTANTS) | set(FRAME_NAMES) | {"T"}
 

@@ -117,32 +117,36 @@ def timed(step, seconds: float, least: int = 3, windows: int = 5) -> float:
     return timed_together({"step": step}, seconds, least, windows)["step"]
 
 
-def timed_together(steps: dict, seconds: float, least: int = 3, windows: int = 5) -> dict:
+def timed_together(steps: dict, seconds: float, least: int = 3, windows: int = 5, clock=time.perf_counter) -> dict:
     """Frames a second of each step(i), best of `windows` windows each, the
     steps taking turns window by window. This machine's speed swings by a
     quarter or more from one second to the next: taking turns lets a slow
     spell fall on every step alike, and the best window is the figure least
-    disturbed by the rest of the machine."""
+    disturbed by the rest of the machine. `clock`: wall time, or for instance
+    time.thread_time, the CPU time of this thread, which other work on the
+    machine disturbs less (benchmarks/render_ab.py)."""
     frames = dict.fromkeys(steps, 0)
     best = dict.fromkeys(steps, 0.0)
     for window in range(windows + 1):   # the first round warms up: pages, caches
         for name, step in steps.items():
-            count, start = 0, time.perf_counter()
-            while count < least or time.perf_counter() - start < seconds / windows:
+            count, start = 0, clock()
+            while count < least or clock() - start < seconds / windows:
                 step(frames[name])
                 frames[name] += 1
                 count += 1
             if window:
-                best[name] = max(best[name], count / (time.perf_counter() - start))
+                best[name] = max(best[name], count / (clock() - start))
     return best
 
 
 # ------------------------------------------------------------------ MOP
 
-def bare_c_call(scene: Scene, poses, colors, camera):
+def bare_c_call(scene: Scene, poses, colors, camera, ffi=ffi, lib=lib):
     """step(i) calling mop_render alone on pose i: the structs, the closed
     surfaces and the workspace made once, a new picture array each frame as
-    Renderer.render makes, and nothing checked in Python."""
+    Renderer.render makes, and nothing checked in Python. `ffi` and `lib`
+    may be another build of the module (benchmarks/render_ab.py); step(i)
+    returns the picture."""
     first = poses[0]
     verts = np.ascontiguousarray(first.poly_vertices, dtype=np.int32)
     starts = np.ascontiguousarray(first.poly_start, dtype=np.int32)
@@ -176,6 +180,7 @@ def bare_c_call(scene: Scene, poses, colors, camera):
         mesh.points, mesh.normals = points[i % len(points)], normals[i % len(normals)]
         if lib.mop_render(canvas[0], mesh, view, ws[0]) != lib.MOP_OK:
             raise RuntimeError("mop_render refused the benchmark frame")
+        return rgb
 
     step.keep = (keep, scratch, points, normals)
     return step

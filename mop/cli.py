@@ -11,6 +11,7 @@ from pathlib import Path
 
 from . import __version__
 from .runtime.errors import MopError
+from .runtime.opcodes import SHADING_MODES
 
 
 def _frames(text: str) -> tuple[int | None, int | None]:
@@ -69,7 +70,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--size", type=_size, metavar="WxH", help="picture size, overriding RESOLUTION")
     run.add_argument("--dump-state", type=Path, metavar="FILE.jsonl", help="write every frame's state as JSON lines")
     run.add_argument("--fps", type=_fps, default=24.0, help="frames a second of a movie (default 24)")
-    run.add_argument("--shading", choices=("smooth", "flat", "wire"), type=str.lower,
+    run.add_argument("--shading", choices=[m.lower() for m in SHADING_MODES], type=str.lower,
                      help="overrides the program's SHADING")
     run.add_argument("--ids", type=Path, metavar="DIR/", help="write each frame's polygon-id buffer (frame_NNNN.npy)")
     run.add_argument("--timings", action="store_true",
@@ -82,7 +83,7 @@ def _parser() -> argparse.ArgumentParser:
     contact.add_argument("-o", "--output", type=Path, required=True, help="SHEET.png")
     contact.add_argument("--columns", type=int, help="frames in a row (default: up to 4)")
     contact.add_argument("--size", type=_size, metavar="WxH", help="size of each frame (default: the program's RESOLUTION)")
-    contact.add_argument("--shading", choices=("smooth", "flat", "wire"), type=str.lower)
+    contact.add_argument("--shading", choices=[m.lower() for m in SHADING_MODES], type=str.lower)
     contact.set_defaults(handler=cmd_contact)
 
     timeline = sub.add_parser("timeline", help="the action map: a bar per statement instance along the frames")

@@ -85,11 +85,15 @@ def _split(tokens, file: str, text: str, errors: list[MopError]):
                 yield current
             current, depth, bad = [], 0, False
             continue
+        # One error a statement: the statement is dropped at its first bad
+        # token, and a line of junk would otherwise give one error a character.
         if kind == "BAD_STRING":
-            errors.append(MopError("unterminated string: add the closing \"", _span(tok, file), text=text))
+            if not bad:
+                errors.append(MopError("unterminated string: add the closing \"", _span(tok, file), text=text))
             bad = True
         elif kind == "BAD":
-            errors.append(MopError(f"unexpected character {tok.value!r}", _span(tok, file), text=text))
+            if not bad:
+                errors.append(MopError(f"unexpected character {tok.value!r}", _span(tok, file), text=text))
             bad = True
         elif kind == "LPAR":
             depth += 1

@@ -62,9 +62,36 @@ class MopError(Exception):
         width = 1
         if self.span.end_line == self.span.line and self.span.end_col:
             width = max(self.span.end_col - self.span.col, 1)
+        line, caret_at, width = _window(line, caret_at, width)
         # Tabs keep their width under the caret so it lines up in a terminal.
         pad = "".join("\t" if ch == "\t" else " " for ch in line[:caret_at])
         return f"{head}\n    {line}\n    {pad}{'^' * width}"
+
+
+# A report shows at most this many errors, and this much of a line: a file of
+# junk must not turn into gigabytes of diagnostics (docs/limits.md).
+MAX_REPORTED_ERRORS = 50
+MAX_SHOWN_LINE = 160
+
+
+def _window(line: str, caret_at: int, width: int) -> tuple[str, int, int]:
+    """The part of a long line around the caret, cut with "…" on each side it
+    was cut, and the caret's place and width in it."""
+    if len(line) <= MAX_SHOWN_LINE:
+        return line, caret_at, width
+    start = max(0, min(caret_at - MAX_SHOWN_LINE // 3, len(line) - MAX_SHOWN_LINE))
+    end = start + MAX_SHOWN_LINE
+    shown = ("…" if start else "") + line[start:end] + ("…" if end < len(line) else "")
+    caret = caret_at - start + (1 if start else 0)
+    return shown, caret, max(1, min(width, end - caret_at))
+
+
+def _left_out(errors: list) -> list[str]:
+    """The line that says how many errors a report leaves out, if it leaves any."""
+    more = len(errors) - MAX_REPORTED_ERRORS
+    if more <= 0:
+        return []
+    return [f"error: {more:,} more error{'s' if more != 1 else ''} not shown ({len(errors):,} in all)"]
 
 
 class MopErrors(MopError):
@@ -77,10 +104,12 @@ class MopErrors(MopError):
         self.errors = list(errors)
 
     def __str__(self) -> str:
-        return "\n".join(str(e) for e in self.errors)
+        shown = self.errors[:MAX_REPORTED_ERRORS]
+        return "\n".join([*(str(e) for e in shown), *_left_out(self.errors)])
 
     def format(self) -> str:
-        return "\n".join(e.format() for e in self.errors)
+        shown = self.errors[:MAX_REPORTED_ERRORS]
+        return "\n".join([*(e.format() for e in shown), *_left_out(self.errors)])
 
 
 class BytecodeError(MopError):

@@ -141,23 +141,35 @@ def _assemble(text: str, file: str, offset: int = 0, source: str | None = None) 
     return assembler.instructions
 
 
+# Lines parsed at a time. Every instruction is one line, so any line ends a
+# block; after an error the rest of its block is parsed again, and a block
+# keeps that cost bounded however many bad lines a file has.
+_BLOCK_LINES = 512
+
+
 def _parse_chunks(text: str, file: str, errors: list[MopError], offset: int, source: str):
-    """Yield (line offset, lines) for the text, in order. The text is parsed whole
-    while it can be; after a syntax error on line n the parser resumes at line
-    n+1, so a file with k errors costs k+1 parses, not one per line."""
+    """Yield (line offset, lines) for the text, in order, a block of lines at
+    a time. A block is parsed whole while it can be; after a syntax error on
+    its line n the parser resumes at line n+1, so a block with k errors costs
+    k+1 parses, not one per line."""
+    lines = text.split("\n")
+    for start in range(0, len(lines), _BLOCK_LINES):
+        yield from _parse_block(lines[start:start + _BLOCK_LINES], file, errors, offset + start, source)
+
+
+def _parse_block(lines: list[str], file: str, errors: list[MopError], offset: int, source: str):
     parser = _parser()
     while True:
         try:
-            yield offset, parser.parse(text)
+            yield offset, parser.parse("\n".join(lines))
             return
         except UnexpectedInput as e:
             bad = e.line  # the line of the offending token or character, 1-based
-        lines = text.split("\n")
         if bad > 1:
             yield offset, parser.parse("\n".join(lines[:bad - 1]))
         errors.append(_syntax_error(lines[bad - 1], file, offset + bad, source))
         offset += bad
-        text = "\n".join(lines[bad:])
+        lines = lines[bad:]
 
 
 def _syntax_error(line: str, file: str, lineno: int, text: str) -> MopError:

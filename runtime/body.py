@@ -605,19 +605,32 @@ class _BodyChecker:
         return by_name
 
     def _check_cycles(self, drafts: list[Draft], fathers: dict[str, object]) -> None:
-        reported: set[str] = set()
+        """Report each father cycle once, at the FATHER= of its object that comes
+        first in the file. Each object is walked once, so a chain of thousands
+        of objects costs no more than thousands of steps."""
+        first_seen: dict[str, int] = {}
+        for i, d in enumerate(drafts):
+            first_seen.setdefault(d.name, i)
+        done: set[str] = set()
+        cycles: list[list[Draft]] = []
         for d in drafts:
-            chain = [d.name]
-            up = fathers.get(d.name)
-            while isinstance(up, Draft) and up.name not in chain:
-                chain.append(up.name)
-                up = fathers.get(up.name)
-            if isinstance(up, Draft) and up.name == d.name and d.name not in reported:
-                reported.update(chain)
-                path = " → ".join(f"'{n}'" for n in chain + [d.name])
-                self.error(f"father cycle: {path}", d.father.name_span)
-        for name in reported:
-            fathers.pop(name, None)
+            on_path: dict[str, int] = {}  # name -> its place in `path`
+            path: list[Draft] = []
+            node = d
+            while isinstance(node, Draft) and node.name not in done and node.name not in on_path:
+                on_path[node.name] = len(path)
+                path.append(node)
+                node = fathers.get(node.name)
+            if isinstance(node, Draft) and node.name in on_path:
+                cycles.append(path[on_path[node.name]:])
+            done.update(on_path)
+        for cycle in cycles:
+            k = min(range(len(cycle)), key=lambda j: first_seen[cycle[j].name])
+            cycle = cycle[k:] + cycle[:k]
+            path = " → ".join(f"'{c.name}'" for c in [*cycle, cycle[0]])
+            self.error(f"father cycle: {path}", cycle[0].father.name_span)
+            for c in cycle:
+                fathers.pop(c.name, None)
 
     def _check_references(self, d: Draft, father, brother) -> None:
         for poly in d.polygons:

@@ -88,16 +88,23 @@ def axis_rotation(origin, direction, degrees: float) -> np.ndarray:
 def tree_depths(father: np.ndarray) -> np.ndarray:
     """Each object's depth in the tree (0 for a root); a cycle of fathers is a
     ValueError."""
+    # Each object is walked once: a walk stops at the first object whose depth
+    # is known, so a chain of n objects costs n steps, not n²/2.
     n_obj = len(father)
-    depth = np.zeros(n_obj, dtype=np.intp)
+    up_of = [int(f) for f in father]
+    depth = [-1] * n_obj
     for obj in range(n_obj):
-        d, up = 0, father[obj]
-        while up >= 0:
-            d, up = d + 1, father[up]
-            if d > n_obj:
+        path, up = [], obj
+        while up >= 0 and depth[up] < 0:
+            path.append(up)
+            up = up_of[up]
+            if len(path) > n_obj:
                 raise ValueError("the fathers of the objects form a cycle")
-        depth[obj] = d
-    return depth
+        d = depth[up] if up >= 0 else -1
+        for o in reversed(path):
+            d += 1
+            depth[o] = d
+    return np.asarray(depth, dtype=np.intp)
 
 
 def axis_basis(origin: np.ndarray, direction: np.ndarray) -> np.ndarray:

@@ -234,3 +234,56 @@ async def test_the_language_server_reports_special_files_and_body_typos_at_the_l
     assert "unexpected 'F'" in editor.diagnostics[body_uri][0].message
     # The server is still there and answers.
     assert await _diagnostics(editor, root / "q.mop", 'LOAD "typo2.body"\n')
+
+
+# ---------------------------------------------------------------- many errors, long lines, long chains
+
+def test_twenty_thousand_bad_motion_lines_are_all_found_and_fifty_are_shown(work):
+    (work / "bad.motion").write_text("MOVE A 1 2 ,,\n" * 20_000)
+    err = refused(mopc("run", "bad.motion", cwd=work), r"bad\.motion:1:13: error: ",
+                  "error: 19,950 more errors not shown (20,000 in all)")
+    assert err.count(": error: ") == 50 and len(err) < 10_000
+
+
+@pytest.mark.parametrize("count, trailer", [(50, None), (51, "error: 1 more error not shown (51 in all)")],
+                         ids=["at the limit", "one past"])
+def test_a_report_shows_fifty_errors_and_counts_the_rest(work, count, trailer):
+    (work / "bad.motion").write_text("ROTATE\n" * count)
+    err = refused(mopc("asm", "bad.motion", cwd=work), r"bad\.motion:1:1: error: ROTATE expects", "")
+    assert err.count("error: ROTATE expects") == 50
+    assert (trailer in err) if trailer else ("not shown" not in err)
+    assert not (work / "bad.mob").exists()
+
+
+@pytest.mark.parametrize("suffix, command", [(".mop", "check"), (".motion", "run")])
+def test_a_line_of_junk_gives_a_short_report(work, suffix, command):
+    """10 KB of '@' once wrote 150 MB of diagnostics: an error a character,
+    each quoting the whole line."""
+    (work / f"junk{suffix}").write_text("@" * 10_000 + "\n" + "#" * 60_000 + "@\n")
+    err = refused(mopc(command, f"junk{suffix}", cwd=work), rf"junk{re.escape(suffix)}:1:1: error: ", "")
+    assert len(err) < 2_000, len(err)
+    quoted = [line for line in err.splitlines() if line.startswith("    @")]
+    assert quoted and all(len(line) <= 4 + 160 + 1 for line in quoted)
+    assert quoted[0].endswith("…")
+
+
+def _chain(n: int, cycle: bool) -> str:
+    lines = []
+    for i in range(n):
+        lines += [f"NAME=O{i}", *([f"FATHER=O{(i - 1) % n}"] if i or cycle else []),
+                  "POINTS", "1 0 0 0", "2 1 0 0", "3 0 1 0", "POLYGONS", "1 2 3", f"END O{i}"]
+    return "\n".join(lines) + "\n"
+
+
+def test_a_chain_of_five_thousand_objects_loads_and_a_cycle_of_them_is_one_error(work):
+    """The father-cycle check was cubic in the length of the chain."""
+    (work / "chain.body").write_text(_chain(5000, cycle=False))
+    (work / "p.mop").write_text('LOAD "chain.body"\n1, 2 MOVE "O4999", 1, 0, 0\n')
+    r = mopc("check", "p.mop", cwd=work)
+    clean(r)
+    assert r.returncode == 0, r.stderr
+    (work / "cycle.body").write_text(_chain(5000, cycle=True))
+    (work / "q.mop").write_text('LOAD "cycle.body"\n')
+    err = refused(mopc("check", "q.mop", cwd=work), r"cycle\.body:2:8: error: father cycle: 'O0' → 'O4999' → 'O4998'",
+                  "'O1' → 'O0'")
+    assert err.count(": error: ") == 1

@@ -39,7 +39,12 @@ if ASAN:
 
 
 def extension(module: str, stem: str) -> FFI:
-    """The builder of `module` from csrc/<stem>.c, <stem>.h and <stem>.cdef."""
+    """The builder of `module` from csrc/<stem>.c, <stem>.h and <stem>.cdef.
+    <stem>.c is the one source: it includes the files csrc/<stem>_*.c and
+    <stem>_*.h of its stages (one translation unit, so the compiler inlines
+    across them), which are listed as dependencies so that editing any of
+    them rebuilds the module."""
+    depends = [f"{stem}.h", *sorted(p.name for p in HERE.glob(f"{stem}_*.[ch]"))]
     builder = FFI()
     builder.cdef((HERE / f"{stem}.cdef").read_text(encoding="utf-8"))
     builder.set_source(
@@ -47,7 +52,7 @@ def extension(module: str, stem: str) -> FFI:
         f'/* build flavour: {FLAVOUR} */\n#include "{stem}.h"\n',
         sources=[os.path.join(SOURCE_DIR, f"{stem}.c")],
         include_dirs=[SOURCE_DIR],
-        depends=[os.path.join(SOURCE_DIR, f"{stem}.h")],
+        depends=[os.path.join(SOURCE_DIR, name) for name in depends],
         define_macros=[("MOP_NO_SIMD", "1")] if NO_SIMD else [],
         extra_compile_args=COMPILE_ARGS,
         extra_link_args=LINK_ARGS,

@@ -35,260 +35,10 @@
  * build_c.py turns off fused multiply-add contraction so that the same
  * expression compiles the same way everywhere. */
 
-#include "raster.h"
+#include "raster_internal.h"
 
-#include <math.h>
-#include <string.h>
-
-/* SSE2, which every x86-64 CPU has, unless the build asks for the scalar
- * code that other CPUs get (MOP_NO_SIMD, `make scalar`): both give the same
- * bytes. */
-#if defined(__SSE2__) && !defined(MOP_NO_SIMD)
-#define MOP_SSE2 1
-#include <emmintrin.h>
-#else
-#define MOP_SSE2 0
-#endif
-
-/* Outcodes of a point in clip space.  A polygon whose points share a bit
- * other than NEEDS_GUARD or BAD cannot show; BAD (a non-finite coordinate, or
- * a point that projects through w ≤ 0) drops the polygon. */
-enum {
-    OUT_LEFT = 1, OUT_RIGHT = 2, OUT_BOTTOM = 4, OUT_TOP = 8,
-    OUT_NEAR = 16, OUT_FAR = 32, NEEDS_GUARD = 64, BAD = 128,
-    OUTSIDE = OUT_LEFT | OUT_RIGHT | OUT_BOTTOM | OUT_TOP | OUT_NEAR | OUT_FAR
-};
-
-/* Screen coordinates are kept within GUARD pixels of the image, so every
- * later product and difference stays finite and precise. */
-#define GUARD 1048576.0
-
-/* Per-polygon clipping may multiply the corner count by at most 1.5 for each
- * of the 5 planes (near and four guard lines): 1.5^5 < 8. */
-#define CLIP_GROWTH 8
-#define CLIP_SLACK 8
-
-#define ALIGN 64
-
-/* For the small helpers called once a span or an edge from more than one
- * place, which the compiler would otherwise leave as calls. */
-#if defined(__GNUC__)
-#define MOP_ALWAYS_INLINE inline __attribute__((always_inline))
-#else
-#define MOP_ALWAYS_INLINE inline
-#endif
-
-typedef struct {
-    double cx, cy, cz, cw;    /* clip coordinates */
-    double sx, sy, sz;        /* screen x, y and NDC depth, when not OUT_NEAR or BAD */
-    double light;             /* lit intensity before the polygon colour (SMOOTH) */
-    uint32_t code;
-    int32_t row;              /* ceil(sy − ½) clamped to 0..height, when code has no
-                               * OUT_NEAR, NEEDS_GUARD or BAD: edge_rows() of a
-                               * polygon that needs no clipping, without a ceil */
-} vertex_t;
-
-/* A polygon corner on its way through clipping: clip coordinates, or after
- * the divide screen x, y, NDC depth (w unused); colour in 0..255. */
-typedef struct {
-    double x, y, z, w;
-    double r, g, b;
-    int32_t row;          /* the point's row, for a polygon that needs no clipping */
-} corner_t;
-
-/* An edge from its top endpoint (x0, y0) down to row_end; at a row centre yc
- * its crossing is x0 + (yc − y0)·dxdy, and likewise for depth and colour. */
-typedef struct {
-    double x0, y0, dxdy;
-    double z0, dzdy;
-    double c0[3], dcdy[3];
-    int32_t poly, row_end;
-} edge_t;
-
-/* An entry of the active edge list: what the per-row update and the sort
- * need, next to each other. */
-typedef struct {
-    double x, dxdy;
-    int32_t row_end, edge;
-} active_edge_t;
-
-/* A y-monotone polygon: every scan line it crosses meets it in exactly two
- * crossings, one on each of its two chains of edges (the ring from its top
- * corner forward, and backward, to its bottom).  Its edges that cross row
- * centres are stored top to bottom, chain A at [edge, edge + na), chain B
- * right after it, each chain's edges covering the rows [row_first,
- * row_last) once and in order. */
-typedef struct {
-    int32_t edge, na;
-    int32_t row_first, row_last;
-} mono_t;
-
-/* An active monotone polygon: the current edge of each chain, its crossing
- * at this row's centre and its step; the list is kept in order of xl, the
- * smaller of the two crossings. */
-typedef struct {
-    double xl;
-    double xa, dxa, xb, dxb;
-    int32_t ea, enda, eb, endb;
-    int32_t row_last, poly;
-} mono_active_t;
-
-/* A span of one polygon on the current line: its two crossings (x, depth
- * and colour of the left end, then of the right), then the pixel columns
- * [i0, i1) it covers and its depth at i0's centre and per pixel.  The
- * colour steps are worked out only for the runs that get painted: many
- * spans are hidden. */
-enum { END_X, END_Z, END_FIELDS };
-typedef struct {
-    double end[2][END_FIELDS];   /* [0]: the left crossing, [1]: the right */
-    const edge_t *edge[2];       /* their edges, for the colours at the crossings */
-    double inv_dx;               /* 1 / (xr − xl) */
-    double z, dz;
-    double first;                /* i0 as a double, for depth_at() */
-    int32_t i0, i1;
-    int32_t poly, closed;        /* closed: the right crossing came */
-} span_t;
-
-/* A closed surface's sums for the frame (see find_back_faces). */
-typedef struct {
-    double zref;            /* the depth of its first corner: volumes are summed relative to it */
-    double volume, scale;   /* six times its signed volume in screen space, and Σ|terms| */
-    uint32_t codes;         /* the outcodes of its corners, OR-ed */
-    int32_t seen;
-} solid_t;
-
-typedef struct {
-    vertex_t *vertex;       /* n_points */
-    solid_t *solid;         /* n_solids */
-    uint8_t *back;          /* n_polys: nonzero for a back face to drop (find_back_faces) */
-    edge_t *edge;           /* edge_cap */
-    active_edge_t *ael;     /* edge_cap each: the active edge list, its merge target, */
-    active_edge_t *ael_next;
-    active_edge_t *fresh;   /* and the edges that join it on a row */
-    span_t *span;           /* span_cap */
-    int32_t *active;        /* span_cap: spans under the sweep */
-    double *depth;          /* span_cap: their depths at the sweep's pixel */
-    int32_t *bucket;        /* height + 2: where each row's edges start in the edge table
-                             * (the last entry only absorbs counts of edges with no rows) */
-    int32_t *fill;          /* height: filling those slices */
-    int32_t *open;          /* n_polys: the span a polygon has open on this line, or −1 */
-    mono_t *mono;           /* n_polys: the monotone polygons, by first row */
-    int32_t *mono_bucket;   /* height + 2: where each row's monotone polygons start */
-    int32_t *mono_fill;     /* height */
-    mono_active_t *mact;    /* n_polys each: the active monotone polygons, the merge */
-    mono_active_t *mact_next; /* target, and those that join on a row */
-    mono_active_t *mfresh;
-    span_t *mspan;          /* n_polys: the monotone polygons' spans on this line */
-    span_t *aspan;          /* span_cap + n_polys: both kinds of span, merged by i0 */
-    corner_t *ring_a;       /* ring_cap each: clipping ping-pong */
-    corner_t *ring_b;
-    uint8_t *bg_row;        /* width × 3: the background, for memcpy */
-    size_t edge_cap, ring_cap;
-} layout_t;
-
-typedef struct {
-    uint8_t *rgb;
-    int32_t *ids;
-    int32_t width, height, stride;
-    uint8_t bg[3];
-    int bg_grey;            /* the three bytes of bg are equal */
-    int smooth;
-} target_t;
-
-/* ceil() for |v| < 2^62, which every screen coordinate is after the guard
- * clip: inline, where the library call is not (no SSE4.1 in the baseline). */
-static inline double ceil_bounded(double v)
-{
-    double t = (double)(int64_t)v;
-    /* Added, not branched on: whether a crossing rounds up is data that the
-     * branch predictor cannot learn, and a miss costs more than the add. */
-    return t + (t < v ? 1.0 : 0.0);
-}
-
-/* ---------------------------------------------------------------- layout */
-
-static int reserve(size_t *offset, size_t count, size_t elem, size_t *at)
-{
-    size_t start = (*offset + (ALIGN - 1)) & ~(size_t)(ALIGN - 1);
-    if (start < *offset) return 0;
-    if (count != 0 && elem > (SIZE_MAX - start) / count) return 0;
-    *at = start;
-    *offset = start + count * elem;
-    return 1;
-}
-
-/* Lays the workspace out from `base` (NULL: only measure); returns the bytes
- * needed, or 0 when a count is negative or the total overflows. */
-static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_t n_corners,
-                      int32_t n_polys, int32_t max_poly_corners, int32_t n_solids, int32_t width,
-                      int32_t height)
-{
-    if (n_points < 0 || n_corners < 0 || n_polys < 0 || max_poly_corners < 0 || n_solids < 0 || width < 0 ||
-        height < 0)
-        return 0;
-    size_t edge_cap = (size_t)CLIP_GROWTH * (size_t)n_corners + (size_t)CLIP_SLACK * (size_t)n_polys;
-    size_t span_cap = edge_cap; /* a span opens at a crossing at most */
-    size_t ring_cap = (size_t)CLIP_GROWTH * (size_t)max_poly_corners + CLIP_SLACK;
-    size_t off = 0, at[24];
-    if (!reserve(&off, (size_t)n_points, sizeof(vertex_t), &at[0])) return 0;
-    if (!reserve(&off, edge_cap, sizeof(edge_t), &at[1])) return 0;
-    if (!reserve(&off, edge_cap, sizeof(active_edge_t), &at[2])) return 0;
-    if (!reserve(&off, edge_cap, sizeof(active_edge_t), &at[3])) return 0;
-    if (!reserve(&off, edge_cap, sizeof(active_edge_t), &at[4])) return 0;
-    if (!reserve(&off, span_cap, sizeof(span_t), &at[5])) return 0;
-    if (!reserve(&off, span_cap, sizeof(int32_t), &at[6])) return 0;
-    if (!reserve(&off, span_cap, sizeof(double), &at[7])) return 0;
-    if (!reserve(&off, (size_t)height + 2, sizeof(int32_t), &at[8])) return 0;
-    if (!reserve(&off, (size_t)height, sizeof(int32_t), &at[13])) return 0;
-    if (!reserve(&off, (size_t)n_polys, sizeof(int32_t), &at[9])) return 0;
-    if (!reserve(&off, ring_cap, sizeof(corner_t), &at[10])) return 0;
-    if (!reserve(&off, ring_cap, sizeof(corner_t), &at[11])) return 0;
-    if (!reserve(&off, (size_t)width, 3, &at[12])) return 0;
-    if (!reserve(&off, (size_t)n_polys, sizeof(mono_t), &at[14])) return 0;
-    if (!reserve(&off, (size_t)height + 2, sizeof(int32_t), &at[15])) return 0;
-    if (!reserve(&off, (size_t)height, sizeof(int32_t), &at[16])) return 0;
-    if (!reserve(&off, (size_t)n_polys, sizeof(mono_active_t), &at[17])) return 0;
-    if (!reserve(&off, (size_t)n_polys, sizeof(mono_active_t), &at[18])) return 0;
-    if (!reserve(&off, (size_t)n_polys, sizeof(mono_active_t), &at[19])) return 0;
-    if (!reserve(&off, (size_t)n_polys, sizeof(span_t), &at[20])) return 0;
-    if (span_cap > SIZE_MAX - (size_t)n_polys) return 0;
-    if (!reserve(&off, span_cap + (size_t)n_polys, sizeof(span_t), &at[21])) return 0;
-    if (!reserve(&off, (size_t)n_solids, sizeof(solid_t), &at[22])) return 0;
-    if (!reserve(&off, (size_t)n_polys, 1, &at[23])) return 0;
-    if (off > SIZE_MAX - ALIGN) return 0;
-    if (base != NULL) {
-        /* The offsets are aligned relative to b, the first aligned byte of base;
-         * the ALIGN bytes added to the size below leave room for the shift. */
-        unsigned char *b = base + (ALIGN - (uintptr_t)base % ALIGN) % ALIGN;
-        L->vertex = (vertex_t *)(b + at[0]);
-        L->edge = (edge_t *)(b + at[1]);
-        L->ael = (active_edge_t *)(b + at[2]);
-        L->ael_next = (active_edge_t *)(b + at[3]);
-        L->fresh = (active_edge_t *)(b + at[4]);
-        L->span = (span_t *)(b + at[5]);
-        L->active = (int32_t *)(b + at[6]);
-        L->depth = (double *)(b + at[7]);
-        L->bucket = (int32_t *)(b + at[8]);
-        L->fill = (int32_t *)(b + at[13]);
-        L->open = (int32_t *)(b + at[9]);
-        L->ring_a = (corner_t *)(b + at[10]);
-        L->ring_b = (corner_t *)(b + at[11]);
-        L->bg_row = (uint8_t *)(b + at[12]);
-        L->mono = (mono_t *)(b + at[14]);
-        L->mono_bucket = (int32_t *)(b + at[15]);
-        L->mono_fill = (int32_t *)(b + at[16]);
-        L->mact = (mono_active_t *)(b + at[17]);
-        L->mact_next = (mono_active_t *)(b + at[18]);
-        L->mfresh = (mono_active_t *)(b + at[19]);
-        L->mspan = (span_t *)(b + at[20]);
-        L->aspan = (span_t *)(b + at[21]);
-        L->solid = (solid_t *)(b + at[22]);
-        L->back = (uint8_t *)(b + at[23]);
-        L->edge_cap = edge_cap;
-        L->ring_cap = ring_cap;
-    }
-    return off + ALIGN;
-}
+#include "raster_workspace.c"
+#include "raster_checks.c"
 
 int32_t mop_abi_version(void) { return MOP_RASTER_ABI_VERSION; }
 
@@ -315,11 +65,6 @@ const char *mop_status_text(int status)
 }
 
 /* ---------------------------------------------------------------- shading */
-
-static double clamp01(double v)
-{
-    return v > 0.0 ? (v < 1.0 ? v : 1.0) : 0.0; /* NaN → 0 */
-}
 
 /* AMBIENT + INTENSITY · max(0, n̂·l), n flipped to face the eye; a zero or
  * non-finite normal gets the ambient term only. */
@@ -473,28 +218,6 @@ static int clip_ring(const corner_t *in, int n, corner_t *out, size_t cap, int p
 }
 
 /* ---------------------------------------------------------------- edges */
-
-/* The edge table is filled in two passes over the polygons: the first only
- * counts the edges that start on each row, the second writes every edge
- * record into its row's slice.  So the edges that join the active list on a
- * row are read in order from one stretch of memory, and the edges active
- * together lie near each other, instead of being chased one by one through
- * a linked list across the whole table (on the 20,000-polygon benchmark
- * torus the table is ~6 MB, more than the L2 cache). */
-typedef struct {
-    edge_t *edge;
-    int32_t *start;         /* height + 2: the first edge of each row's slice */
-    int32_t *fill;          /* height: the next free slot of each slice, from its end */
-    size_t count, cap;
-    int32_t height;
-    int counting;           /* first pass: count into start[row + 1] only */
-    mono_t *mono;           /* the monotone polygons: bucketed by first row like the edges */
-    int32_t *mono_start;    /* height + 2 */
-    int32_t *mono_fill;     /* height: the next free slot of each slice, from its start */
-    size_t mono_edges;      /* edges of monotone polygons: counted, then the next free one */
-    size_t mono_base;       /* where they start in `edge`: after the other edges */
-    int32_t n_mono;
-} edge_table_t;
 
 /* The rows [*first, *last) whose centres edge a–b crosses, within the
  * image: [ceil(y_top − ½), ceil(y_bottom − ½)) (top-left rule); 0 when none. */
@@ -1725,88 +1448,14 @@ static void draw_wire(const target_t *t, const mop_mesh *mesh, const vertex_t *v
 
 /* ---------------------------------------------------------------- entry */
 
-/* Whether none of the n doubles is an infinity or a NaN: their exponent bits
- * are all ones.  Tested on the bits, so the loop has no branch and the
- * compiler can vectorise it. */
-static int all_finite_doubles(const double *v, size_t n)
-{
-    /* The exponent field plus one overflows into the top bit exactly when
-     * it is all ones. */
-    const uint64_t exponent = 0x7ff0000000000000u, one = 0x0010000000000000u;
-    uint64_t bad = 0;
-    size_t i = 0;
-#if MOP_SSE2
-    const __m128i e2 = _mm_set1_epi64x((long long)exponent), o2 = _mm_set1_epi64x((long long)one);
-    __m128i acc = _mm_setzero_si128();
-    for (; i + 2 <= n; i += 2)
-        acc = _mm_or_si128(acc, _mm_add_epi64(_mm_and_si128(_mm_loadu_si128((const __m128i *)(v + i)), e2), o2));
-    uint64_t lanes[2];
-    _mm_storeu_si128((__m128i *)lanes, acc);
-    bad = lanes[0] | lanes[1];
-#endif
-    for (; i < n; ++i) {
-        uint64_t bits;
-        memcpy(&bits, &v[i], sizeof bits);
-        bad |= (bits & exponent) + one;
-    }
-    return (bad >> 63) == 0;
-}
-
-static int check_mesh(const mop_mesh *mesh, int shading, int32_t *max_corners)
-{
-    if (mesh->n_points < 0 || mesh->n_corners < 0 || mesh->n_polys < 0) return MOP_ERR_ARGUMENT;
-    if (mesh->poly_start == NULL) return MOP_ERR_ARGUMENT;
-    if ((mesh->n_points > 0 && mesh->points == NULL) ||
-        (mesh->n_points > 0 && shading == MOP_SMOOTH && mesh->normals == NULL) ||
-        (mesh->n_corners > 0 && mesh->poly_vertices == NULL) ||
-        (mesh->n_polys > 0 && mesh->poly_colors == NULL))
-        return MOP_ERR_ARGUMENT;
-    if (mesh->poly_start[0] != 0 || mesh->poly_start[mesh->n_polys] != mesh->n_corners) return MOP_ERR_POLYGON;
-    /* Each check is a reduction with no branch inside, which the compiler
-     * vectorises: a table of 60,000 corners is checked in microseconds. */
-    int64_t most = 0;
-    uint32_t falls = 0;
-    for (int32_t p = 0; p < mesh->n_polys; ++p) {
-        int64_t n = (int64_t)mesh->poly_start[p + 1] - mesh->poly_start[p];   /* no overflow in 64 bits */
-        falls |= (uint32_t)(n < 0);
-        most = n > most ? n : most;
-    }
-    if (falls) return MOP_ERR_POLYGON;
-    /* start[0] = 0, start[n_polys] = n_corners and no fall: every offset, and
-     * so every difference above, lies in 0..n_corners. */
-    uint32_t outside = 0;
-    for (int32_t k = 0; k < mesh->n_corners; ++k)
-        outside |= (uint32_t)((uint32_t)mesh->poly_vertices[k] >= (uint32_t)mesh->n_points);
-    if (outside) return MOP_ERR_INDEX;
-    if (!all_finite_doubles(mesh->points, 3 * (size_t)mesh->n_points) ||
-        (mesh->normals != NULL && !all_finite_doubles(mesh->normals, 3 * (size_t)mesh->n_points)) ||
-        !all_finite_doubles(mesh->poly_colors, 3 * (size_t)mesh->n_polys))
-        return MOP_ERR_NONFINITE;
-    if (mesh->n_solids < 0 || (mesh->n_solids > 0 && mesh->poly_solid == NULL)) return MOP_ERR_ARGUMENT;
-    if (mesh->poly_solid != NULL) {
-        uint32_t wrong = 0;
-        for (int32_t p = 0; p < mesh->n_polys; ++p)   /* −1..n_solids−1, as one unsigned compare */
-            wrong |= (uint32_t)((uint32_t)mesh->poly_solid[p] + 1u > (uint32_t)mesh->n_solids);
-        if (wrong) return MOP_ERR_SOLID;
-    }
-    *max_corners = (int32_t)most;
-    return MOP_OK;
-}
-
 static uint8_t to_byte(double c) { return (uint8_t)(255.0 * clamp01(c) + 0.5); }
 
 int mop_render(mop_canvas canvas, const mop_mesh *mesh, const mop_view *view, mop_workspace workspace)
 {
-    if (mesh == NULL || view == NULL || canvas.rgb == NULL || workspace.base == NULL) return MOP_ERR_ARGUMENT;
-    if (view->shading != MOP_SMOOTH && view->shading != MOP_FLAT && view->shading != MOP_WIRE)
-        return MOP_ERR_ARGUMENT;
-    if (canvas.width < 1 || canvas.width > MOP_MAX_SIZE || canvas.height < 1 || canvas.height > MOP_MAX_SIZE ||
-        canvas.stride < canvas.width || canvas.stride > MOP_MAX_SIZE)
-        return MOP_ERR_SIZE;
-    size_t pixels = (size_t)canvas.height * (size_t)canvas.stride;
-    if (canvas.rgb_size / 3 < pixels || (canvas.ids != NULL && canvas.ids_size < pixels)) return MOP_ERR_BUFFER;
+    int status = check_frame(&canvas, mesh, view, &workspace);
+    if (status != MOP_OK) return status;
     int32_t max_corners = 0;
-    int status = check_mesh(mesh, view->shading, &max_corners);
+    status = check_mesh(mesh, view->shading, &max_corners);
     if (status != MOP_OK) return status;
     layout_t L;
     size_t need = lay_out(NULL, NULL, mesh->n_points, mesh->n_corners, mesh->n_polys, max_corners,

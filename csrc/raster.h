@@ -32,14 +32,15 @@
  *
  * HOW IT IS BUILT
  *   By cffi, from `pip install .` (or `pip install -e .`): setup.py names
- *   csrc/build_c.py:raster in cffi_modules, which compiles this
- *   file's raster.c into the extension mop.runtime._raster with -O2.  The
- *   declarations cffi sees are in raster.cdef (kept in step with this
- *   header; cffi checks every struct and constant against it at compile
- *   time).  MOP_ASAN=1 in the environment adds AddressSanitizer and UBSan
- *   (`make asan`); MOP_NO_SIMD=1 builds the scalar code that CPUs without
- *   SSE2 get, which paints the same bytes (`make scalar`).  Never build it
- *   by hand.
+ *   csrc/build_c.py:raster in cffi_modules, which compiles raster.c into
+ *   the extension mop.runtime._raster with -O2.  raster.c includes the
+ *   files of the renderer's stages (raster_*.c, raster_internal.h), so the
+ *   renderer is one translation unit.  The declarations cffi sees are in
+ *   raster.cdef (kept in step with this header; cffi checks every struct
+ *   and constant against it at compile time).  MOP_ASAN=1 in the
+ *   environment adds AddressSanitizer and UBSan (`make asan`);
+ *   MOP_NO_SIMD=1 builds the scalar code that CPUs without SSE2 get, which
+ *   paints the same bytes (`make scalar`).  Never build it by hand.
  *
  * HOW TO USE IT
  *   The caller owns every buffer: C allocates nothing.
@@ -108,7 +109,7 @@ typedef struct mop_canvas {
  * with three or more distinct corners, in which every edge a→b of one
  * polygon is the edge b→a of exactly one other: closed and consistently
  * oriented (either way round).  Its back faces are never seen, so they are
- * not scanned (raster.c, find_back_faces) whenever the whole surface is in
+ * not scanned (raster_back_faces.c) whenever the whole surface is in
  * front of the near plane; the picture is the same as with every face drawn,
  * as long as the surface does not pass through itself.  runtime/solids.py
  * finds them; a wrong table gives a wrong picture, never a crash. */

@@ -236,7 +236,9 @@ static double lit_polygon(const mop_view *view, const mop_mesh *mesh, int32_t s,
 /* raster_back_faces.c: marks in L->back the back faces of closed surfaces. */
 static void find_back_faces(const mop_mesh *mesh, const layout_t *L);
 
-/* raster_edge_table.c: whether a polygon is y-monotone. */
+/* raster_edge_table.c: stage 2; and whether a polygon is y-monotone. */
+static int build_edge_table(const mop_mesh *mesh, const mop_view *view, const layout_t *L, edge_table_t *T,
+                            int32_t width, int32_t height);
 static int monotone_points(const vertex_t *vertex, const int32_t *index, int n);
 
 /* raster_spans.c: stages 3 and 4 (through sweep()) for every scan line. */

@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "reference"))
 from handlike import FINGERS, handlike_body_text  # noqa: E402
 
 from mop.compile import analyse  # noqa: E402

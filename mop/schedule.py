@@ -114,6 +114,10 @@ class _Scheduler:
             target = self.scene.named_position(obj, int(axis), args[2]) if name == "TOGO" else 0.0
         except MopError as err:
             raise self.fail(err.message, node) from None
+        if self.angles_before is None:
+            # Asked while calls are expanded: the value reached a frame period
+            # through a routine's parameter, and frames are fixed before anything moves.
+            raise self.fail(f"{name} cannot give a frame number: the frames are fixed before anything moves", node)
         now = self.angles_before(slot)
         return target - now if name == "TOGO" else now
 

@@ -10,6 +10,7 @@ reports what only shows when values are bound. The language server reuses both."
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -63,6 +64,11 @@ INSTRUCTIONS: dict[str, Signature] = {w: _motion_signature(w) for w in _MOTION_W
 INSTRUCTIONS["TABLE"] = Signature("TABLE", (), ("v1", "v2", "…"), "a rate: samples at equal times, linear between")
 INSTRUCTIONS["RATE"] = Signature("RATE", (("number",),), ("formula",), "a rate given by a formula, T from 0 to 1")
 INSTRUCTIONS["FRAMES"] = Signature("FRAMES", (("number",),), ("n",), "the film has n frames", setup_only=True)
+# MOP's own camera move, which MOTION needs no opcode for: the compiler writes
+# it out as one CAMERA a frame (mop/schedule.py), so it takes CAMERA's operands.
+INSTRUCTIONS["ORBIT"] = Signature("ORBIT", INSTRUCTIONS["CAMERA"].shapes, INSTRUCTIONS["CAMERA"].names,
+                                  "over its period, takes the camera round its centre of interest to the eye "
+                                  "given, keeping to the sphere between the distances (never through the subject)")
 # The words that MOP itself provides (the frame loop) or that belong to the teletype.
 NOT_IN_MOP = {
     "DISPLAY": "the frame loop ends every frame with DISPLAY by itself",
@@ -471,8 +477,8 @@ def _check_names(d: Definitions, st: ast.Statement, word: str, errors: list[MopE
         return
     if word in AXIS_SECOND:
         axis_arg = st.args[1]
-        if not isinstance(axis_arg, ast.Number):
-            return
+        if not isinstance(axis_arg, ast.Number) or not math.isfinite(axis_arg.value):
+            return  # a number too large is the scheduler's to report, at the number
         axes = d.scene.get(obj.value).axes
         k = axis_arg.value
         if k != int(k) or not 1 <= k <= len(axes):

@@ -123,6 +123,16 @@ def evaluate(expr: ast.Expr, env: Mapping[str, object], query: Query | None = No
         return value
 
     def ev(e):
+        value = step(e)
+        # Every value on the way stays finite: an overflow is refused at the
+        # operation that made it, before SIN or a comparison meets an inf.
+        if not vector and isinstance(value, float) and not math.isfinite(value):
+            what = "the number is too large" if isinstance(e, ast.Number) else \
+                "the result is too large: it overflows"
+            raise err(f"{what} (numbers are at most about 1.8e308)", e)
+        return value
+
+    def step(e):
         if isinstance(e, ast.Number):
             return e.value
         if isinstance(e, ast.String):

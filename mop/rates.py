@@ -94,6 +94,11 @@ def table_rate(name: str, values: list[float]) -> Rate:
         if v[0] <= 0:
             raise RateError("a rate needs a positive area: every value is zero")
         return Rate(name, LINEAR.cumulative)
+    # Only the shape of a rate matters: scaled to a largest value of 1, no
+    # finite table (1e308, …) overflows in its areas.
+    top = float(v.max())
+    if top > 0:
+        v = v / top
     m = v.size - 1
     h = 1.0 / m
     # Area of each trapezoid, then the running total at each sample.

@@ -24,6 +24,7 @@ from . import ast
 from .check import INSTRUCTIONS, Definitions, type_message
 from .expand import Instance, Total, expand, in_call
 from .expr import Poisoned, evaluate, uses_query, variables
+from .paths import PathError, camera_problem, camera_row, orbit, straight
 from .runtime import opcodes as oc
 from .runtime.camera import DEFAULT_HEIGHT, DEFAULT_WIDTH, CameraSpec, resolve_camera
 from .runtime.errors import MopError
@@ -32,6 +33,8 @@ from .runtime.scene import SceneState, unknown_object
 
 _OP = {m: oc.BY_MNEMONIC[m] for m in oc.MNEMONICS}
 _ROTATE, _MOVE, _CAMERA10 = _OP["ROTATE"][0], _OP["MOVE"][0], _OP["CAMERA"][2]
+# The statements that move the camera over a period: the sweep leaves them to _cameras.
+_CAMERA_MOVES = ("CAMERA", "ORBIT")
 
 
 @dataclass
@@ -128,17 +131,26 @@ class _Scheduler:
         last = max((i.end for i in instances if i.start is not None), default=0)
         frames = self.d.frames if self.d.frames is not None else last
         film = _Film.empty(frames, len(self.slot_names), len(self.object_names))
-        setup = [i for i in instances if i.start is None]
+        setup = [i for i in instances if i.start is None and not self._orbit_at_setup(i)]
         timed = [i for i in instances if i.start is not None and i.start <= frames]
-        cameras = [i for i in timed if i.statement.instruction.text.upper() == "CAMERA"]
-        timed = [i for i in timed if i.statement.instruction.text.upper() != "CAMERA"]
+        cameras = [i for i in timed if i.statement.instruction.text.upper() in _CAMERA_MOVES]
+        timed = [i for i in timed if i.statement.instruction.text.upper() not in _CAMERA_MOVES]
         self._sweep_setup(setup, film)
         self._sweep_frames(timed, film)
+        self._check_magnitudes(film, setup + timed)
         setup_instr = self._setup_instructions(film)
         event_instr = {f: _ordered(ev) for f, ev in film.events.items()}
         self._cameras(cameras, film, event_instr)
         return Schedule(frames, instances, setup_instr, film.rot, film.mov, event_instr, self.slot_names,
                         self.object_slots, self.object_names)
+
+    def _orbit_at_setup(self, inst: Instance) -> bool:
+        """An ORBIT needs frames to go round in: at set-up it is an error."""
+        if inst.statement.instruction.text.upper() != "ORBIT":
+            return False
+        self.error(in_call(self.fail("ORBIT goes round over a frame period: give it one (CAMERA places the "
+                                     "camera at set-up)", inst.statement), inst.chain))
+        return True
 
     def _activated(self, batch: list[Instance]) -> list[tuple[Instance, Total]]:
         """The instances of a batch that run, with what they change, in the
@@ -193,6 +205,41 @@ class _Scheduler:
                 for axis in range(3):
                     film.mov[c.index, inst.start:stop + 1, axis] += inst.rate.changes(c.value[axis], n)[:cut]
 
+    def _check_magnitudes(self, film: _Film, instances: list[Instance]) -> None:
+        """Every angle and translation stays within MAX_MAGNITUDE on every
+        frame, and so does every change MOTION will be given (each statement's
+        total already does); else, on the first frame where one does not, a
+        statement that turns or moves it then is refused."""
+        for kind, setup, per_frame, what in (
+                ("ROTATE", film.setup_rot, film.rot, "turn axis {axis} of '{obj}' past {limit} degrees, the most an angle "
+                                                      "may be"),
+                ("MOVE", film.setup_mov, film.mov, "move '{obj}' farther than {limit} from where it starts, the "
+                                                   "farthest a translation may be")):
+            if not per_frame.size and not setup.size:
+                continue
+            state = setup[:, None] + np.cumsum(per_frame[:, 1:], axis=1)
+            bad = ~(np.abs(state) <= oc.MAX_MAGNITUDE) | ~(np.abs(per_frame[:, 1:]) <= oc.MAX_MAGNITUDE)
+            at_setup = ~(np.abs(setup) <= oc.MAX_MAGNITUDE)
+            if kind == "MOVE":
+                bad, at_setup = bad.any(axis=2), at_setup.any(axis=1)
+            if at_setup.any():
+                index, frame = int(at_setup.argmax()), None
+            elif bad.any():
+                frame = int(bad.any(axis=0).argmax()) + 1
+                index = int(bad[:, frame - 1].argmax())
+            else:
+                continue
+            obj, axis = self.slot_names[index] if kind == "ROTATE" else (self.object_names[index], None)
+            active = [i for i in instances if i.total is not None and i.total.kind == kind
+                      and i.total.index == index and (i.start is None if frame is None
+                                                      else i.start <= frame <= i.end)]
+            if active:
+                # The one that began last pushed it over; among equals, the first written.
+                culprit = min(active, key=lambda i: (-(i.start or 0), i.statement.span.line, i.statement.span.col))
+                when = "at set-up" if frame is None else f"at frame {frame}"
+                message = f"this would {what.format(obj=obj, axis=axis, limit=oc.MAGNITUDE)} ({when}; docs/limits.md)"
+                self.error(in_call(self.fail(message, culprit.statement), culprit.chain))
+
     def _asks(self, inst: Instance) -> bool:
         st = inst.statement
         if st.instruction.text.upper() == "POSITION":
@@ -244,7 +291,7 @@ class _Scheduler:
         a = st.args
         if word == "ROTATE":
             slot = self._axis_slot(args[0], args[1], a[0], a[1])
-            return Total("ROTATE", self.slot_names[slot], float(args[2]), slot)
+            return Total("ROTATE", self.slot_names[slot], self._bounded(args[2], a[2]), slot)
         if word == "POSITION":
             slot = self._axis_slot(args[0], args[1], a[0], a[1])
             try:
@@ -254,10 +301,18 @@ class _Scheduler:
             return Total("ROTATE", self.slot_names[slot], target - self.angles_before(slot), slot)
         if word == "MOVE":
             o = self._object(args[0], a[0])
-            return Total("MOVE", self.object_names[o], np.array(args[1:4], dtype=float), o)
-        return self._setting_change(word, args, st)
+            moved = [self._bounded(v, node) for v, node in zip(args[1:4], a[1:4])]
+            return Total("MOVE", self.object_names[o], np.array(moved, dtype=float), o)
+        return self._setting_change(word, args, st, inst.start is not None)
 
-    def _setting_change(self, word: str, args: list, st: ast.Statement) -> Total:
+    def _bounded(self, value: float, node) -> float:
+        """A statement's change, held to the size of a MOTION number."""
+        problem = oc.check_operand("F", float(value))
+        if problem:
+            raise self.fail(problem, node)
+        return float(value)
+
+    def _setting_change(self, word: str, args: list, st: ast.Statement, timed: bool) -> Total:
         """A setting's opcode and operands, as MOTION will hold them."""
         a = st.args
         if word == "COLOR":
@@ -271,13 +326,17 @@ class _Scheduler:
             if any(v != int(v) for v in args):
                 raise self.fail("a RESOLUTION is whole numbers of pixels", st.instruction)
             args = [int(v) for v in args]
-        if word == "CAMERA":
-            ops = _OP["CAMERA"]
-            op = next(o for o in ops if len(o.operands) == len(args))
+        if word in _CAMERA_MOVES:
+            op = next(o for o in _OP["CAMERA"] if len(o.operands) == len(args))
         else:
             op = _OP[word][0]
         args = tuple(float(v) if isinstance(v, float) else v for v in args)
-        problem = oc.check_operands(op, args)
+        if word in _CAMERA_MOVES and timed:
+            # A move's goal keeps the up vector and field of view it leaves
+            # out from the camera it starts from: every frame is judged in _cameras.
+            problem = next(filter(None, (oc.check_operand(k, v) for k, v in zip(op.operands, args))), None)
+        else:
+            problem = oc.check_operands(op, args)
         if problem:
             raise self.fail(problem, st)
         return Total("SETTING", op, args)
@@ -311,29 +370,53 @@ class _Scheduler:
 
     def _cameras(self, cameras: list[Instance], film: _Film, events: dict[int, list[Instruction]]) -> None:
         """CAMERA over a period moves the camera from where it is to where the
-        statement says, at the statement's rate; periods must not overlap."""
+        statement says, ORBIT takes it round its centre of interest, each at
+        its statement's rate (mop/paths.py); periods must not overlap, and
+        every frame's camera must be able to take a picture."""
         if not cameras:
             return
         done = [i for i in cameras if self._activate(i) is not None]
-        done.sort(key=lambda i: (i.start, i.end))
+        done.sort(key=lambda i: (i.start, i.end, i.statement.instruction.text.upper(), str(i.total.value)))
         for a, b in zip(done, done[1:]):
             if b.start <= a.end:
-                self.error(self.fail(f"two CAMERA moves overlap at frame {b.start} (the other is at line "
+                self.error(self.fail(f"two camera moves overlap at frame {b.start} (the other, "
+                                     f"{a.statement.instruction.text.upper()}, is at line "
                                      f"{a.statement.span.line})", b.statement))
                 return
         current = self._first_camera(film)
         for inst in done:
             target = CameraSpec.from_operands(inst.total.value, like=current)
-            start = np.array([*current.eye, *current.center, current.fov, *current.up])
-            goal = np.array([*target.eye, *target.center, target.fov, *target.up])
-            fractions = inst.rate.fractions(inst.frames)
-            for i, f in enumerate(range(inst.start, min(inst.end, film.frames) + 1), start=1):
-                v = start + (goal - start) * fractions[i]
-                events.setdefault(f, []).append(Instruction(_CAMERA10, tuple(float(x) for x in v),
-                                                            (source_loc(inst.statement),)))
+            rows = self._camera_path(inst, current, target, film.frames)
+            if rows is not None:
+                loc = (source_loc(inst.statement),)
+                for f, row in enumerate(rows.tolist(), start=inst.start):
+                    events.setdefault(f, []).append(Instruction(_CAMERA10, tuple(row), loc))
             current = target
         for f in events:
             events[f].sort(key=lambda ins: ins.op.code)
+
+    def _camera_path(self, inst: Instance, current: CameraSpec, target: CameraSpec, frames: int):
+        """The camera of each frame of a move, as rows of CAMERA's ten
+        operands; None, and an error, when a frame's camera cannot take a picture."""
+        word = inst.statement.instruction.text.upper()
+        s = inst.rate.fractions(inst.frames)[1:min(inst.end, frames) - inst.start + 2]
+        try:
+            rows = orbit(current, target, s) if word == "ORBIT" else \
+                straight(camera_row(current), camera_row(target), s)
+        except PathError as err:
+            self.error(in_call(self.fail(f"{word}: {err}", inst.statement), inst.chain))
+            return None
+        bad = camera_problem(rows)
+        if bad is None:
+            return rows
+        i, why = bad
+        eye, centre, up = (", ".join(f"{v:g}" for v in rows[i, a:b]) for a, b in ((0, 3), (3, 6), (7, 10)))
+        message = (f"the camera at frame {inst.start + i} cannot take a picture: {why} "
+                   f"(eye {eye}, centre {centre}, up {up})")
+        if word == "CAMERA" and i < len(rows) - 1:
+            message += "; a CAMERA move takes the eye in a straight line, an ORBIT goes round the centre"
+        self.error(in_call(self.fail(message, inst.statement), inst.chain))
+        return None
 
     def _first_camera(self, film: _Film) -> CameraSpec:
         """The camera of frame 1: a set-up CAMERA, or the default that frames

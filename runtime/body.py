@@ -22,6 +22,7 @@ from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 
 from .errors import MopError, MopErrors, Span, did_you_mean, in_order
+from .opcodes import MAGNITUDE, MAX_MAGNITUDE
 from .pose import axis_direction
 from .source import read_source
 from .syntax import Examples
@@ -126,6 +127,16 @@ Statement = (NameLine | FatherLine | BrotherLine | ColorLine | EndLine | Points 
              | AxisLine | PositionLine)
 
 
+# Point and axis numbers run up to this; a longer one is read as one past it
+# (Python refuses to read an integer of more than 4,300 digits at all).
+MAX_NUMBER = 999_999_999
+
+
+def _whole(digits: str) -> int:
+    digits = str(digits)
+    return int(digits) if len(digits.lstrip("0")) <= len(str(MAX_NUMBER)) else MAX_NUMBER + 1
+
+
 def _token_span(file: str, tok: Token) -> Span:
     return Span(file, tok.line, tok.column, tok.end_line, tok.end_column)
 
@@ -167,7 +178,7 @@ class _BodyTransformer(Transformer):
         return EndLine(str(c[1]), self._span(c[1]), self._line(c))
 
     def point_line(self, c):
-        return PointLine(int(c[0]), self._span(c[0]), (float(c[1]), float(c[2]), float(c[3])),
+        return PointLine(_whole(c[0]), self._span(c[0]), (float(c[1]), float(c[2]), float(c[3])),
                          self._line(c))
 
     def points(self, c):
@@ -176,7 +187,7 @@ class _BodyTransformer(Transformer):
     def ref(self, c):
         tok = c[0]
         kind = {"INT": "own", "FATHER_REF": "father", "BROTHER_REF": "brother"}[tok.type]
-        number = int(tok) if kind == "own" else int(tok[1:])
+        number = _whole(tok) if kind == "own" else _whole(tok[1:])
         return Ref(kind, number, str(tok), self._span(tok))
 
     def polygon_line(self, c):
@@ -186,7 +197,7 @@ class _BodyTransformer(Transformer):
         return Polygons(tuple(c[1:]), self._span(c[0]))
 
     def axis_line(self, c):
-        return AxisLine(int(c[1]), self._span(c[1]), (c[2], c[3], c[4]), self._line(c))
+        return AxisLine(_whole(c[1]), self._span(c[1]), (c[2], c[3], c[4]), self._line(c))
 
     def position_line(self, c):
         return PositionLine(str(c[0]), self._span(c[0]), float(c[1]), self._line(c))
@@ -507,7 +518,12 @@ class _BodyChecker:
         elif isinstance(st, Points):
             for p in st.lines:
                 first = draft.points.get(p.number)
-                if first is not None:
+                if not all(abs(v) <= MAX_MAGNITUDE for v in p.xyz):
+                    self.error(f"coordinates must be finite and at most {MAGNITUDE} in size (docs/limits.md)",
+                               p.span)
+                if p.number > MAX_NUMBER:
+                    self.error(f"point numbers run from 1 to {MAX_NUMBER:,}", p.number_span)
+                elif first is not None:
                     self.error(f"point {p.number} of '{draft.name}' is defined twice "
                                f"(first on line {first.span.line})", p.number_span)
                 else:
@@ -551,8 +567,9 @@ class _BodyChecker:
             self.error(f"axis {axis.line.number} of '{draft.name}' already has a named "
                        f"position {st.name} (line {first.span.line})", st.name_span)
             return
-        if not math.isfinite(st.degrees):
-            self.error("a named position must be a finite number of degrees", st.span)
+        if not abs(st.degrees) <= MAX_MAGNITUDE:
+            self.error(f"a named position must be a finite number of degrees, at most {MAGNITUDE} in size",
+                       st.span)
             return
         axis.positions[st.name] = st
 
@@ -646,6 +663,8 @@ class _BodyChecker:
             keys = [self._point(d, father, brother, ref) for ref in axis.line.refs]
             if all(k is not None for k in keys):
                 coords = [self._coordinates(k) for k in keys]
+                if not all(abs(v) <= MAX_MAGNITUDE for xyz in coords for v in xyz):
+                    continue  # a point out of range, reported on its line
                 if axis_direction(*coords) is None:
                     self.error(f"the three points of axis {axis.line.number} of '{d.name}' lie "
                                "on one line, so they define no axis", axis.line.span)

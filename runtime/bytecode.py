@@ -30,7 +30,7 @@ from collections.abc import Iterable, Iterator
 import numpy as np
 
 from .errors import BytecodeError
-from .opcodes import (BY_CODE, MAX_PIXELS, NAME_FORBIDDEN, NAME_KINDS, OPCODES, OPERAND_RULES,
+from .opcodes import (BY_CODE, MAX_MAGNITUDE, MAX_PIXELS, NAME_FORBIDDEN, NAME_KINDS, OPCODES, OPERAND_RULES,
                       SHADING_MODES, STREAM_OF_KIND, Instruction, OpInfo, SourceLoc, check_operand)
 from .source import MAX_BYTECODE_BYTES, read_bytes
 
@@ -347,7 +347,7 @@ def decode(data: bytes, file: str = "<bytecode>") -> Program:
     names, name_offsets = _read_names(data, at["names"], at["end"], count["names"], problems)
     n_names = count["names"]
 
-    bad = ~np.isfinite(numbers)
+    bad = ~(np.abs(numbers) <= MAX_MAGNITUDE)  # NaN too
     if bad.any():
         j = int(bad.argmax())
         problems.append((at["numbers"] + 8 * j, _operand_of(opcodes, takes["numbers"], j) + OPERAND_RULES["F"]))

@@ -15,7 +15,6 @@ The REPL (the paper's teletype) reads one line at a time with
 from __future__ import annotations
 
 import functools
-import math
 import re
 from pathlib import Path
 
@@ -287,8 +286,9 @@ def _number(kind: str, token: Token) -> float:
     if token.type != "NUMBER":
         raise _Bad(f"expected {KIND_NAMES[kind]}, got {_shown(token)}", token)
     value = float(token.value)
-    if not math.isfinite(value):
-        raise _Bad(check_operand("F", value), token)
+    message = check_operand("F", value)
+    if message:
+        raise _Bad(message, token)
     return value
 
 
@@ -382,7 +382,9 @@ class _Assembler:
         if file.startswith('"'):
             file = file[1:-1]
         message = name_problem(file)
-        if message is None and not (1 <= int(line) <= MAX_LOCATION and 1 <= int(col) <= MAX_LOCATION):
+        # Python refuses to read an integer of more than 4,300 digits: count them first.
+        fits = all(len(n.lstrip("0")) <= len(str(MAX_LOCATION)) for n in (line, col))
+        if message is None and not (fits and 1 <= int(line) <= MAX_LOCATION and 1 <= int(col) <= MAX_LOCATION):
             message = f"source-map lines and columns run from 1 to {MAX_LOCATION}"
         if message:
             self._error(message, token, token, offset)

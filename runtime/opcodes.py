@@ -28,9 +28,16 @@ import math
 from dataclasses import dataclass, field
 from typing import Callable
 
+from .camera import DEFAULT_UP
 from .errors import Span
 
 MAX_PIXELS = 16384  # widest or tallest picture RESOLUTION accepts
+# The largest size of any number MOTION holds: an operand, a coordinate, an
+# object's translation or angle. Products of a few such numbers (a normal, a
+# squared length) stay finite, so no computation on them overflows
+# (docs/limits.md).
+MAX_MAGNITUDE = 1e15
+MAGNITUDE = f"1e{round(math.log10(MAX_MAGNITUDE))}"  # as messages write it
 SHADING_MODES = ("SMOOTH", "FLAT", "WIRE")
 _MODES_IN_WORDS = ", ".join(SHADING_MODES[:-1]) + " or " + SHADING_MODES[-1]
 
@@ -62,15 +69,19 @@ def _check_camera(args: tuple) -> str | None:
         return "the eye and the centre of interest must differ"
     if len(args) >= 7 and not 0.0 < args[6] < 180.0:
         return "the field of view must lie strictly between 0 and 180 degrees"
-    if len(args) == 10:
-        up = args[7:10]
-        if up == (0.0, 0.0, 0.0):
-            return "the up vector must not be zero"
-        view = [c - e for e, c in zip(eye, center)]
-        cross = (view[1] * up[2] - view[2] * up[1], view[2] * up[0] - view[0] * up[2],
-                 view[0] * up[1] - view[1] * up[0])
-        if math.hypot(*cross) <= 1e-12 * math.hypot(*view) * math.hypot(*up):
+    # Without an up vector the camera has the default one, which the line of
+    # sight must not follow either: a camera looking straight down has no "up".
+    up = tuple(args[7:10]) if len(args) == 10 else DEFAULT_UP
+    if up == (0.0, 0.0, 0.0):
+        return "the up vector must not be zero"
+    view = [c - e for e, c in zip(eye, center)]
+    cross = (view[1] * up[2] - view[2] * up[1], view[2] * up[0] - view[0] * up[2],
+             view[0] * up[1] - view[1] * up[0])
+    if math.hypot(*cross) <= 1e-12 * math.hypot(*view) * math.hypot(*up):
+        if len(args) == 10:
             return "the up vector must not be parallel to the line of sight"
+        return (f"the camera looks along the default up vector ({', '.join(f'{v:g}' for v in DEFAULT_UP)}): "
+                "give CAMERA an up vector (ex ey ez cx cy cz fov ux uy uz)")
     return None
 
 
@@ -186,7 +197,7 @@ class Instruction:
 # The rule each operand value obeys, worded once: the text parser, the bytecode
 # loader and check_operands all report a broken rule in these words.
 OPERAND_RULES = {
-    "F": "numbers must be finite",
+    "F": f"numbers must be finite and at most {MAGNITUDE} in size",
     "A": "axis numbers run from 1 to 255",
     "I": f"a picture is from 1 to {MAX_PIXELS} pixels wide and tall",
     "M": f"the shading mode must be {_MODES_IN_WORDS}",
@@ -201,7 +212,7 @@ KEYWORDS = frozenset(MNEMONICS) | frozenset(SHADING_MODES)
 def check_operand(kind: str, value) -> str | None:
     """The rule of one operand kind (see OPERAND_RULES); the message, or None."""
     if kind == "F":
-        ok = math.isfinite(value)
+        ok = abs(value) <= MAX_MAGNITUDE  # false for NaN too
     elif kind == "A":
         ok = 1 <= value <= 255
     elif kind == "I":

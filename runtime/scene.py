@@ -11,7 +11,6 @@ which instruction asked and attaches its span.
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, field
 
@@ -19,6 +18,7 @@ import numpy as np
 
 from .body import Draft, Ref, check_body, parse_body, read_body_text
 from .errors import MopError, Span, did_you_mean
+from .opcodes import MAGNITUDE, MAX_MAGNITUDE, check_operand
 from .pose import Pose, PoseModel, axis_direction
 
 
@@ -245,11 +245,20 @@ class Scene:
 
     def rotate(self, name: str, axis: int, degrees: float) -> None:
         slot = self.axis(name, axis).slot
-        self.axis_angles[slot] += _finite(degrees)
+        # Python floats, not numpy's: an overflow is a value to refuse, not a warning.
+        angle = float(self.axis_angles[slot]) + _finite(degrees)
+        if not abs(angle) <= MAX_MAGNITUDE:
+            raise MopError(f"this would turn axis {axis} of '{name}' past {MAGNITUDE} degrees, "
+                           "the most an angle may be (docs/limits.md)")
+        self.axis_angles[slot] = angle
 
     def move(self, name: str, dx: float, dy: float, dz: float) -> None:
         index = self.get(name).index
-        self.translations[index] += (_finite(dx), _finite(dy), _finite(dz))
+        moved = [float(d) + _finite(v) for d, v in zip(self.translations[index], (dx, dy, dz))]
+        if not all(abs(d) <= MAX_MAGNITUDE for d in moved):
+            raise MopError(f"this would move '{name}' farther than {MAGNITUDE} from where it starts, "
+                           "the farthest a translation may be (docs/limits.md)")
+        self.translations[index] = moved
 
     def position(self, name: str, axis: int, position: str) -> None:
         value = self.named_position(name, axis, position)
@@ -303,8 +312,9 @@ class Scene:
 
 def _finite(value: float) -> float:
     value = float(value)
-    if not math.isfinite(value):
-        raise MopError("numbers must be finite")
+    message = check_operand("F", value)
+    if message:
+        raise MopError(message)
     return value
 
 

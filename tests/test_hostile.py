@@ -287,3 +287,100 @@ def test_a_chain_of_five_thousand_objects_loads_and_a_cycle_of_them_is_one_error
     err = refused(mopc("check", "q.mop", cwd=work), r"cycle\.body:2:8: error: father cycle: 'O0' → 'O4999' → 'O4998'",
                   "'O1' → 'O0'")
     assert err.count(": error: ") == 1
+
+
+# ---------------------------------------------------------------- numbers stay finite
+
+@pytest.mark.parametrize("expression, col, says", [
+    ("SIN(1e308*10)", 29, "the result is too large: it overflows"),
+    ("COS(1e308*10)", 29, "the result is too large: it overflows"),
+    ("TAN(-1e308*10)", 29, "the result is too large: it overflows"),
+    ('ANGLE("FLAP2", 1e308*10 - 1e308*10)', 40, "the result is too large: it overflows"),
+    ("1e999", 25, "the number is too large"),
+    ("1e300", 25, "numbers must be finite and at most 1e15 in size"),
+])
+def test_an_overflow_in_a_program_is_refused_where_it_happens(work, expression, col, says):
+    (work / "p.mop").write_text(f'1, 2 ROTATE "FLAP2", 1, {expression}\nLOAD "flaps.body"\n')
+    refused(mopc("compile", "p.mop", cwd=work), rf"p\.mop:1:{col}: error: {re.escape(says)}", says)
+    assert not (work / "p.mob").exists()
+
+
+def test_an_axis_number_too_large_is_refused_at_the_number(work):
+    (work / "p.mop").write_text('LOAD "flaps.body"\n1, 2 ROTATE "FLAP2", 1e999, 30\n')
+    refused(mopc("check", "p.mop", cwd=work), r"p\.mop:2:22: error: the number is too large", "1e999")
+
+
+def test_concurrent_moves_past_the_limit_are_refused_at_the_statement(work):
+    (work / "p.mop").write_text('LOAD "flaps.body"\n1, 10 MOVE "FLAP2", 1e15, 0, 0\n'
+                                '5, 10 MOVE "FLAP2", 1e15, 0, 0\n')
+    refused(mopc("compile", "p.mop", "--emit", "motion", cwd=work),
+            r"p\.mop:3:1: error: this would move 'FLAP2' farther than 1e15 from where it starts",
+            "(at frame 7; docs/limits.md)")
+    assert not (work / "p.motion").exists()
+    # At the limit the film is made, and reads back.
+    (work / "q.mop").write_text('LOAD "flaps.body"\n1, 10 MOVE "FLAP2", 1e15, 0, 0\n'
+                                '1, 10 ROTATE "FLAP2", 1, -1e15\n')
+    r = mopc("compile", "q.mop", "--emit", "motion", cwd=work)
+    clean(r)
+    assert r.returncode == 0, r.stderr
+    r = mopc("run", "q.motion", "--dump-state", "s.jsonl", cwd=work)
+    clean(r)
+    last = (work / "s.jsonl").read_text().splitlines()[-1]
+    assert '"move":[1000000000000000.0,0.0,0.0]' in last and '"1":-1000000000000000.0' in last
+
+
+def test_a_table_of_huge_values_is_the_same_rate_as_its_shape(work):
+    for name, table in (("huge", "1e308, 1e308, 5e307"), ("small", "1, 1, 0.5")):
+        (work / f"{name}.mop").write_text(f'LOAD "flaps.body"\nB: TABLE {table}\n1, 10, B ROTATE "FLAP2", 1, 30\n')
+        r = mopc("compile", f"{name}.mop", cwd=work)
+        clean(r)
+        assert r.returncode == 0, r.stderr
+    assert (work / "huge.mob").read_bytes() == (work / "small.mob").read_bytes()
+
+
+@pytest.mark.parametrize("lines, where, says", [
+    ("MOVE FLAP2 1e308 0 0\n", "2:12", "numbers must be finite and at most 1e15 in size"),
+    ("MOVE FLAP2 1e15 0 0\nMOVE FLAP2 1e15 0 0\n", "3:1", "this would move 'FLAP2' farther than 1e15"),
+    ("ROTATE FLAP2 1 -1e15\nROTATE FLAP2 1 -1\n", "3:1", "this would turn axis 1 of 'FLAP2' past 1e15 degrees"),
+], ids=["an operand", "a translation", "an angle"])
+def test_motion_that_would_leave_the_finite_numbers_is_refused_at_its_line(work, lines, where, says):
+    (work / "p.motion").write_text('LOAD "flaps.body"\n' + lines + "DISPLAY\n")
+    refused(mopc("run", "p.motion", "--dump-state", "s.jsonl", cwd=work), rf"p\.motion:{where}: error: ", says)
+    assert not (work / "s.jsonl").exists()
+    r = mopc("repl", cwd=work, stdin='LOAD "flaps.body"\n' + lines + "WHERE FLAP2\n")
+    clean(r)
+    assert f"<teletype>:{where}: error: " in r.stderr and says in r.stderr
+    assert "inf" not in r.stdout and "nan" not in r.stdout
+
+
+def test_bytecode_with_a_number_past_the_limit_is_refused_at_its_byte(work):
+    import struct
+
+    from mop.runtime.bytecode import encode
+    from mop.runtime.motion import parse_motion
+
+    data = encode(parse_motion('MOVE "A" 1 0 0\nDISPLAY\n', "p.motion"))
+    at = data.index(struct.pack("<d", 1.0))
+    (work / "p.mob").write_bytes(data[:at] + struct.pack("<d", 1e16) + data[at + 8:])
+    refused(mopc("dis", "p.mob", cwd=work), rf"p\.mob: error: at byte {at}: instruction \d \(MOVE\): "
+            "numbers must be finite and at most 1e15 in size", "")
+
+
+@pytest.mark.parametrize("line, says", [
+    ("1 1e999 0 0", "coordinates must be finite and at most 1e15 in size"),
+    ("1 1e16 0 0", "coordinates must be finite and at most 1e15 in size"),
+    ("9" * 5000 + " 0 0 0", "point numbers run from 1 to 999,999,999"),
+], ids=["infinite", "too large", "5,000 digits"])
+def test_a_body_point_out_of_range_is_refused_on_its_line(work, line, says):
+    (work / "b.body").write_text(f"NAME=A\nPOINTS\n{line}\n2 1 0 0\n3 0 1 0\nEND A\n")
+    (work / "p.motion").write_text('LOAD "b.body"\n')
+    refused(mopc("run", "p.motion", cwd=work), r"b\.body:3:1: error: ", says)
+
+
+def test_a_named_position_out_of_range_and_a_source_map_line_of_5000_digits(work):
+    (work / "b.body").write_text("NAME=A\nPOINTS\n1 0 0 0\n2 1 0 0\n3 0 1 0\nAXIS 1 1 2 3\nX=1e999\nEND A\n")
+    (work / "p.motion").write_text('LOAD "b.body"\n')
+    refused(mopc("run", "p.motion", cwd=work), r"b\.body:7:1: error: a named position must be a finite number", "")
+    (work / "q.motion").write_text(f"DISPLAY #@ f.mop:{'9' * 5000}:1\n")
+    refused(mopc("asm", "q.motion", cwd=work), r"q\.motion:1:9: error: source-map lines and columns run from 1 to",
+            "4294967295")

@@ -71,8 +71,8 @@ def test_camera_form_is_chosen_by_the_count():
 
 
 def test_numbers():
-    values = only("MOVE A -0 .25 +1.").args[1:] + only("MOVE A 1e-3 6.02E23 -1.5e+300").args[1:]
-    assert values == (0.0, 0.25, 1.0, 1e-3, 6.02e23, -1.5e300)
+    values = only("MOVE A -0 .25 +1.").args[1:] + only("MOVE A 1e-3 6.02E14 -1e+15").args[1:]
+    assert values == (0.0, 0.25, 1.0, 1e-3, 6.02e14, -1e15)
     assert math.copysign(1.0, values[0]) == -1.0
     assert only("ROTATE A 2.0 30").args[1] == 2 and isinstance(only("ROTATE A 2e0 1").args[1], int)
 
@@ -145,7 +145,8 @@ BAD_LINES = [
     ("SHADING PHONG", "expected a shading mode (SMOOTH, FLAT or WIRE), got 'PHONG'", 9, 14),
     ('SHADING "FLAT"', 'expected a shading mode (SMOOTH, FLAT or WIRE), got "FLAT"', 9, 15),
     # The rules of check_operands.
-    ("ROTATE A 1 1e999", "numbers must be finite", 12, 17),
+    ("ROTATE A 1 1e999", "numbers must be finite and at most 1e15 in size", 12, 17),
+    ("ROTATE A 1 -1.5e300", "numbers must be finite and at most 1e15 in size", 12, 20),
     ('ROTATE "" 1 30', "names must be non-empty and hold no quote, newline or NUL", 8, 10),
     ('WHERE "a\0b"', "names must be non-empty and hold no quote, newline or NUL", 7, 12),
     ('LOAD ""', "names must be non-empty and hold no quote, newline or NUL", 6, 8),
@@ -295,7 +296,7 @@ def test_format_number(value, text):
     assert format_number(value) == text
 
 
-@given(st.floats(allow_nan=False, allow_infinity=False))
+@given(st.floats(min_value=-1e15, max_value=1e15))
 def test_numbers_read_back_exactly(value):
     read = only(f"ROTATE A 1 {format_number(value)}").args[2]
     assert struct.pack("<d", read) == struct.pack("<d", value)

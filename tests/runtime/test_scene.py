@@ -33,7 +33,7 @@ def test_lookups_fail_in_words_without_a_span(flaps):
          "axis 1 of 'FLAP2' has no named position 'CLOSED'; did you mean 'CLOSE'?"),
         (lambda: flaps.togo("FLAP2", 1, "OPEN"),
          "axis 1 of 'FLAP2' has no named position 'OPEN' (it has FLAT, CLOSE)"),
-        (lambda: flaps.move("FLAP1", float("nan"), 0, 0), "numbers must be finite"),
+        (lambda: flaps.move("FLAP1", float("nan"), 0, 0), "numbers must be finite and at most 1e15 in size"),
     ]
     for call, message in cases:
         with pytest.raises(MopError) as info:

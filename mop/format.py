@@ -17,58 +17,13 @@ from __future__ import annotations
 
 from bisect import bisect_left
 from dataclasses import dataclass
-from functools import lru_cache
-
-from lark import Lark, Token
 
 from . import ast
 from .check import RESERVED
-from .parse import parse
-from .runtime.errors import MopErrors
+from .parse import Comment, nest_groups, parse_statements
+from .runtime.errors import MopErrors, in_order
 
 INDENT = "  "
-
-
-# -------------------------------------------------------------- comments
-
-@dataclass(frozen=True, slots=True)
-class Comment:
-    text: str  # from the `#`, without the line break
-    line: int
-    col: int
-    end_col: int
-
-
-class _Collector:
-    """The lexer's callback for the comments it otherwise ignores."""
-
-    def __init__(self) -> None:
-        self.found: list[Token] = []
-
-    def __call__(self, tok: Token) -> Token:
-        self.found.append(tok)
-        return tok
-
-
-@lru_cache(maxsize=1)
-def _comment_lexer() -> tuple[Lark, _Collector]:
-    # The compiler's own grammar and lexer; only the ignored comments are kept too.
-    # Without a parser, lark builds the lexer once rather than at every lex().
-    collector = _Collector()
-    lark = Lark.open_from_package("mop.grammar", "mop.lark", parser=None, lexer="basic",
-                                  lexer_callbacks={"COMMENT": collector})
-    return lark, collector
-
-
-def lex(text: str) -> tuple[list[Token], list[Comment]]:
-    """The tokens of a program as the compiler lexes them, and its comments."""
-    lark, collector = _comment_lexer()
-    collector.found = []
-    tokens = list(lark.lex(text))
-    comments = [Comment(str(t).rstrip("\r"), t.line, t.column, t.column + len(str(t).rstrip("\r")))
-                for t in collector.found]
-    collector.found = []
-    return tokens, comments
 
 
 # ------------------------------------------------------------ expressions
@@ -170,14 +125,16 @@ def _rows(items, printer: _Printer, begins: list[Token], depth: int, out: list[_
 def format_program(text: str, file: str = "<program>") -> str:
     """The program in canonical layout. Raises `MopErrors` with the syntax
     errors if it has any: then it is left to be fixed by hand."""
-    program, errors = parse(text, file)
+    found = parse_statements(text, file)
+    errors = list(found.errors)
+    items = nest_groups(found.items, file, text, errors)
     if errors:
-        raise MopErrors(errors)
-    tokens, comments = lex(text)
-    begins = [t for t in tokens if t.type == "NAME" and t.value.upper() == "BEGIN"]
+        raise MopErrors(in_order(errors))
+    comments: tuple[Comment, ...] = found.comments
+    begins = [t for t in found.tokens if t.type == "INSTR" and t.value.upper() == "BEGIN"]
     printer = _Printer(text)
     rows: list[_Row] = []
-    _rows(program.items, printer, begins, 0, rows)
+    _rows(items, printer, begins, 0, rows)
 
     # A comment after code on its line trails the last row that ends there;
     # any other comment goes on its own line before the first row it precedes.
@@ -215,6 +172,11 @@ def format_program(text: str, file: str = "<program>") -> str:
     for c in after:
         put(c.text, c.line, c.line)
     return "\n".join(out) + "\n" if out else ""
+
+
+def format_statement(statement: ast.Statement, text: str) -> str:
+    """One statement of `text` in canonical layout (a hover shows a rate's so)."""
+    return _Printer(text).statement(statement)
 
 
 def is_formatted(text: str, file: str = "<program>") -> bool:

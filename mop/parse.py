@@ -6,10 +6,17 @@ module splits the tokens into statements and finds in each its label, the frame
 period and the instruction: the instruction is the word that follows the period
 with no comma or operator between (`76,175,B ROTATE …`), which no LALR(1)
 grammar can see on its own. Groups (BEGIN … END) are nested here too, so a
-missing END costs one diagnostic, not the file."""
+missing END costs one diagnostic, not the file.
+
+`parse` is two public stages, which the formatter and the language server
+call too: `parse_statements` (each statement of a text parsed, with the
+tokens as classified and the comments the lexer keeps aside) and
+`nest_groups`. The language server parses a program in pieces with them,
+cut where `continues` says a statement cannot go on."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import lru_cache
 
 from lark import Lark, Token
@@ -25,6 +32,99 @@ from .transform import ToAst
 _CONTINUES = frozenset({"COMMA", "PLUS", "MINUS", "STAR", "SLASH", "CIRCUMFLEX", "COLON", "LPAR"})
 # Tokens that can end an expression: a word right after one is an instruction.
 _ENDS_EXPR = frozenset({"NUMBER", "NAME", "RPAR", "STRING"})
+# The types `classify` gives the words it finds.
+_CLASSIFIED = frozenset({"LABEL", "INSTR", "RATE"})
+
+
+def parse(text: str, file: str = "<program>") -> tuple[ast.Program, list[MopError]]:
+    """Parse a whole program. Returns the tree of everything that parsed and
+    the diagnostics of everything that did not."""
+    found = parse_statements(text, file)
+    errors = list(found.errors)
+    items = nest_groups(found.items, file, text, errors)
+    return ast.Program(file, tuple(items), text), in_order(errors)
+
+
+@dataclass(frozen=True, slots=True)
+class Statements:
+    """The statements of a text, each parsed on its own, groups not yet nested."""
+
+    items: tuple[ast.Statement | ast.Assign, ...]  # in source order; BEGIN and END are statements here
+    errors: tuple[MopError, ...]
+    tokens: tuple[Token, ...]  # every token but the separators, typed as classified (INSTR, LABEL, RATE)
+    comments: tuple[Comment, ...]
+
+
+def parse_statements(text: str, file: str = "<program>") -> Statements:
+    """Every statement of a text that parses, and the errors of those that do
+    not; `nest_groups` makes the program's items of them."""
+    tokens, comments = lex(text)
+    errors: list[MopError] = []
+    statements = []
+    for toks in _split(tokens, file, text, errors):
+        classified = _classify(toks, file, text, errors)
+        if classified is not None:
+            statements.append(classified)
+    items = _parse_all(statements, file, text, errors)
+    retyped = {(t.line, t.column): t for st in statements for t in st if t.type in _CLASSIFIED}
+    typed = tuple(retyped.get((t.line, t.column), t) for t in tokens if t.type != "_SEP")
+    return Statements(tuple(items), tuple(errors), typed, tuple(comments))
+
+
+def continues(line: str) -> bool | None:
+    """Whether a statement that reaches the end of this line goes on on the
+    next (the line ends in a comma or an operator); None for a line with no
+    tokens, which neither ends a statement nor continues one."""
+    tokens = [t for t in lex(line)[0] if t.type != "_SEP" or t.value == ";"]
+    return tokens[-1].type in _CONTINUES if tokens else None
+
+
+def classify(tokens: list[Token]) -> list[Token] | None:
+    """One statement's tokens with its label, rate and instruction retyped
+    LABEL, RATE and INSTR; None when it has no instruction where one must be."""
+    return _classify(tokens, "", "", [])
+
+
+# ------------------------------------------------------------------ lexing
+
+@dataclass(frozen=True, slots=True)
+class Comment:
+    text: str  # from the `#`, without the line break
+    line: int
+    col: int
+    end_col: int
+
+
+class _Collector:
+    """The lexer's callback for the comments it otherwise ignores."""
+
+    def __init__(self) -> None:
+        self.found: list[Token] = []
+
+    def __call__(self, tok: Token) -> Token:
+        self.found.append(tok)
+        return tok
+
+
+@lru_cache(maxsize=1)
+def _lexer() -> tuple[Lark, _Collector]:
+    # parser=None: Lark keeps the lexer it builds, instead of building it anew at each lex().
+    collector = _Collector()
+    lark = Lark.open_from_package("mop.grammar", "mop.lark", parser=None, lexer="basic",
+                                  lexer_callbacks={"COMMENT": collector})
+    return lark, collector
+
+
+def lex(text: str) -> tuple[list[Token], list[Comment]]:
+    """The tokens of a text as the parser reads them, and its comments, which
+    the grammar ignores: the formatter keeps them and the editor colours them."""
+    lark, collector = _lexer()
+    collector.found = []
+    tokens = list(lark.lex(text))
+    comments = [Comment(str(t).rstrip("\r"), t.line, t.column, t.column + len(str(t).rstrip("\r")))
+                for t in collector.found]
+    collector.found = []
+    return tokens, comments
 
 
 class _Given(Lexer):
@@ -38,29 +138,9 @@ class _Given(Lexer):
 
 
 @lru_cache(maxsize=1)
-def _lexer() -> Lark:
-    # parser=None: Lark keeps the lexer it builds, instead of building it anew at each lex().
-    return Lark.open_from_package("mop.grammar", "mop.lark", parser=None, lexer="basic")
-
-
-@lru_cache(maxsize=1)
 def _parser() -> Lark:
     return Lark.open_from_package("mop.grammar", "mop.lark", parser="lalr", lexer=_Given,
                                   propagate_positions=True)
-
-
-def parse(text: str, file: str = "<program>") -> tuple[ast.Program, list[MopError]]:
-    """Parse a whole program. Returns the tree of everything that parsed and
-    the diagnostics of everything that did not."""
-    errors: list[MopError] = []
-    statements = []
-    for toks in _split(_lexer().lex(text), file, text, errors):
-        classified = _classify(toks, file, text, errors)
-        if classified is not None:
-            statements.append(classified)
-    items = _parse_statements(statements, file, text, errors)
-    items = _nest_groups(items, file, text, errors)
-    return ast.Program(file, tuple(items), text), in_order(errors)
 
 
 # ------------------------------------------------------------------ splitting
@@ -161,7 +241,7 @@ def _classify(toks: list[Token], file: str, text: str, errors: list[MopError]) -
 
 # -------------------------------------------------------------------- parsing
 
-def _parse_statements(statements: list[list[Token]], file: str, text: str, errors: list[MopError]) -> list:
+def _parse_all(statements: list[list[Token]], file: str, text: str, errors: list[MopError]) -> list:
     """Parse all statements at once; on a syntax error, one by one so that
     every broken statement is reported and every good one kept."""
     if not statements:
@@ -212,7 +292,10 @@ def _is(item, word: str) -> bool:
     return isinstance(item, ast.Statement) and item.instruction.text.upper() == word
 
 
-def _nest_groups(items: list, file: str, text: str, errors: list[MopError]) -> list:
+def nest_groups(items, file: str, text: str, errors: list[MopError]) -> list:
+    """The program's items: the statements between each BEGIN and its END
+    made the members of a group. Errors (an END alone, a BEGIN never closed)
+    are added to `errors`."""
     top: list = []
     stack: list[tuple[ast.Statement, list]] = []
     for item in items:

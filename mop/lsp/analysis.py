@@ -4,8 +4,8 @@ compiler's own parse, check and schedule — and testable without a client.
 `analyse()` is `mop.compile.analyse` with an incremental front end: the
 program is cut into *units* (runs of lines that the compiler's statement
 splitter never cuts: a line that ends in a comma or an operator goes on on the
-next), each unit parsed by the compiler's own functions (`parse._split`,
-`_classify`, `_parse_statements`) and cached by its text, so that an edit
+next), each unit parsed by the compiler's own `parse.parse_statements` and cached
+by its text, so that an edit
 re-parses only the units it touched; the others are reused, their spans moved
 by as many lines as the edit added or removed. Groups are then nested and the
 whole program checked and scheduled as usual, so every answer is the
@@ -31,8 +31,8 @@ from ..check import (AXIS_SECOND, FRAME_NAMES, INSTRUCTIONS, NOT_IN_MOP, OBJECT_
                      Routine, check, statements_of, walk)
 from ..compile import Compiled, each_once
 from ..expr import CONSTANTS, FUNCTIONS
-from ..format import Comment, _Printer, format_program, lex
-from ..parse import _CONTINUES, _nest_groups, _parse_statements, _classify, _split
+from ..format import format_program, format_statement
+from ..parse import Statements, classify, continues, lex, nest_groups, parse_statements
 from ..rates import BUILTIN, LINEAR
 from ..runtime import opcodes as oc
 from ..runtime.errors import MopError, MopErrors, Span, in_order
@@ -172,35 +172,13 @@ def direct_fix(error: MopError, lines: Lines) -> Fix | None:
 # ================================================================ incremental parse
 
 @dataclass(frozen=True, slots=True)
-class Tok:
-    """A token for highlighting: its type after the compiler's classification
-    (INSTR, LABEL, RATE…), on one line."""
-
-    type: str
-    value: str
-    line: int
-    col: int
-    end_col: int
-
-
-@dataclass(frozen=True, slots=True)
-class _UnitParse:
-    """One unit parsed on its own, its places counted from line 1."""
-
-    items: tuple
-    errors: tuple[MopError, ...]
-    tokens: tuple[Tok, ...]
-    comments: tuple[Comment, ...]
-
-
-@dataclass(frozen=True, slots=True)
 class Unit:
     """A unit placed in the document: it starts at line `start`."""
 
     start: int
     end: int
     text: str
-    parsed: _UnitParse
+    parsed: Statements  # parsed on its own: places counted from its first line, as line 1
     items: tuple
     errors: tuple[MopError, ...]
 
@@ -269,8 +247,8 @@ class Parser:
     def __init__(self) -> None:
         self._continues: dict[str, bool | None] = {}
         self._old_continues: dict[str, bool | None] = {}
-        self._relative: dict[tuple[str, str], _UnitParse] = {}
-        self._old_relative: dict[tuple[str, str], _UnitParse] = {}
+        self._relative: dict[tuple[str, str], Statements] = {}
+        self._old_relative: dict[tuple[str, str], Statements] = {}
         self._placed: dict[tuple[str, str, int], Unit] = {}
         self._old_placed: dict[tuple[str, str, int], Unit] = {}
 
@@ -281,28 +259,15 @@ class Parser:
         if flag is _UNKNOWN:
             flag = self._old_continues.get(line, _UNKNOWN)
             if flag is _UNKNOWN:
-                toks = [t for t in lex(line)[0] if t.type != "_SEP" or t.value == ";"]
-                flag = None if not toks else toks[-1].type in _CONTINUES
+                flag = continues(line)
             self._continues[line] = flag
         return flag
 
-    def _parse_unit(self, text: str, file: str) -> _UnitParse:
+    def _parse_unit(self, text: str, file: str) -> Statements:
         key = (file, text)
         found = self._relative.get(key) or self._old_relative.get(key)
         if found is None:
-            tokens, comments = lex(text)
-            errors: list[MopError] = []
-            retyped: dict[tuple[int, int], str] = {}
-            statements = []
-            for toks in _split(tokens, file, text, errors):
-                classified = _classify(toks, file, text, errors)
-                if classified is not None:
-                    statements.append(classified)
-                    retyped.update(((t.line, t.column), t.type) for t in classified)
-            items = _parse_statements(statements, file, text, errors)
-            toks = tuple(Tok(retyped.get((t.line, t.column), t.type), str(t), t.line, t.column, t.end_column)
-                         for t in tokens if t.type != "_SEP")
-            found = _UnitParse(tuple(items), tuple(errors), toks, tuple(comments))
+            found = parse_statements(text, file)
         self._relative[key] = found
         return found
 
@@ -343,7 +308,7 @@ class Parser:
             errors.extend(u.errors)
         for e in errors:
             e.text = text
-        items = _nest_groups(items, file, text, errors)
+        items = nest_groups(items, file, text, errors)
         return ast.Program(file, tuple(items), text), in_order(errors), units
 
 
@@ -842,7 +807,7 @@ class Analysis:
             head = f"**{name}** — built-in rate: {rate_doc(name)}"
         elif name in d.rate_items:
             st = d.rate_items[name]
-            head = f"**{name}** — rate (line {st.span.line})\n\n```mop\n{_Printer(self.text).statement(st)}\n```"
+            head = f"**{name}** — rate (line {st.span.line})\n\n```mop\n{format_statement(st, self.text)}\n```"
         else:
             return f"**{name}**: undefined rate"
         if rate is None:
@@ -1072,14 +1037,14 @@ class Analysis:
                 line = t.line + shift
                 kind = _TOKEN_KIND.get(t.type)
                 if kind is not None:
-                    out.append(SemanticToken(line, t.col, t.end_col, kind))
+                    out.append(SemanticToken(line, t.column, t.end_column, kind))
                     continue
                 if t.type not in ("NAME", "INSTR", "LABEL", "RATE"):
                     continue
-                r = at.get((line, t.col))
+                r = at.get((line, t.column))
                 typ, mods = _classify_token(t, r, d)
                 if typ is not None:
-                    out.append(SemanticToken(line, t.col, t.end_col, typ, mods))
+                    out.append(SemanticToken(line, t.column, t.end_column, typ, mods))
         out.sort(key=lambda s: (s.line, s.col))
         return out
 
@@ -1369,7 +1334,7 @@ def _argument_context(tokens: list[Token]) -> tuple[str | None, int, list[list[T
         if i > 0 and tokens[i - 1].type == "NAME":
             return tokens[i - 1].value.upper(), *_split_args(tokens[i + 1:])
         return None, 0, []
-    classified = _classify(list(tokens), "", "", []) if tokens else None
+    classified = classify(list(tokens)) if tokens else None
     if not classified:
         return None, 0, []
     for i, t in enumerate(classified):
@@ -1401,7 +1366,7 @@ def _slot(tokens: list[Token], partial: Token | None) -> str:
     word = partial if partial is not None and partial.type == "NAME" else Token("NAME", "_")
     if not tokens:
         return "instruction"
-    probe = _classify([*tokens, word], "", "", [])
+    probe = classify([*tokens, word])
     if probe is None:
         commas = sum(1 for t in tokens if t.type == "COMMA")
         return "rate" if commas == 2 and tokens[-1].type == "COMMA" else "expression"
@@ -1463,7 +1428,7 @@ def _frames_hint(found: list[Instance]) -> str:
 _TOKEN_KIND = {"NUMBER": "number", "STRING": "string", "BAD_STRING": "string"}
 
 
-def _classify_token(t: Tok, r: Ref | None, d: Definitions) -> tuple[str | None, tuple[str, ...]]:
+def _classify_token(t: Token, r: Ref | None, d: Definitions) -> tuple[str | None, tuple[str, ...]]:
     if r is not None:
         decl = ("declaration",) if r.definition else ()
         if r.kind == "instruction":

@@ -56,10 +56,12 @@ def _parser() -> argparse.ArgumentParser:
     comp.add_argument("--emit", choices=("bytecode", "motion"), default="bytecode")
     comp.add_argument("-g", "--source-map", action="store_true",
                       help="record which MOP statements made each instruction")
+    _werror(comp)
     comp.set_defaults(handler=cmd_compile)
 
     chk = sub.add_parser("check", help="report every problem in a MOP program; exit 1 if there are any")
     chk.add_argument("input", type=Path)
+    _werror(chk)
     chk.set_defaults(handler=cmd_check)
 
     run = sub.add_parser("run", help="run a program (.mop, .motion or .mob)")
@@ -75,6 +77,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--ids", type=Path, metavar="DIR/", help="write each frame's polygon-id buffer (frame_NNNN.npy)")
     run.add_argument("--timings", action="store_true",
                      help="say where the time went: compile, posing, rendering, encoding")
+    _werror(run)
     run.set_defaults(handler=cmd_run)
 
     contact = sub.add_parser("contact", help="a contact sheet: N frames evenly spaced, in a labelled grid")
@@ -84,11 +87,13 @@ def _parser() -> argparse.ArgumentParser:
     contact.add_argument("--columns", type=int, help="frames in a row (default: up to 4)")
     contact.add_argument("--size", type=_size, metavar="WxH", help="size of each frame (default: the program's RESOLUTION)")
     contact.add_argument("--shading", choices=[m.lower() for m in SHADING_MODES], type=str.lower)
+    _werror(contact)
     contact.set_defaults(handler=cmd_contact)
 
     timeline = sub.add_parser("timeline", help="the action map: a bar per statement instance along the frames")
     timeline.add_argument("input", type=Path)
     timeline.add_argument("-o", "--output", type=Path, required=True, help="MAP.svg or MAP.png")
+    _werror(timeline)
     timeline.set_defaults(handler=cmd_timeline)
 
     repl = sub.add_parser("repl", help="the teletype: MOTION instructions one line at a time")
@@ -134,15 +139,30 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _instructions(path: Path) -> list:
+def _werror(command: argparse.ArgumentParser) -> None:
+    command.add_argument("--werror", action="store_true",
+                         help="treat warnings as errors: report them and exit 1 (a .mop program only)")
+
+
+def _compile(path: Path, werror: bool, relative_to: Path | None = None):
+    """Compile a .mop program, its warnings shown on standard error; an
+    error, or a warning under --werror, raises MopErrors with all of them."""
+    from .compile import compile_file
+    from .runtime.errors import MopErrors
+
+    compiled = compile_file(path, relative_to=relative_to, werror=werror)
+    if compiled.warnings:
+        _say(MopErrors(compiled.warnings).format())
+    return compiled
+
+
+def _instructions(path: Path, werror: bool = False) -> list:
     """The MOTION instructions of a program of any kind: a .mop is compiled
     (with its source map, so that errors at run time point into the .mop)."""
     from .runtime.vm import load_instructions
 
     if path.suffix == ".mop":
-        from .compile import compile_file
-
-        return compile_file(path).instructions(origins=True)
+        return _compile(path, werror).instructions(origins=True)
     return list(load_instructions(path))
 
 
@@ -222,7 +242,12 @@ def cmd_run(args) -> int:
     started = perf_counter()
     first, last = args.frames
     overrides = {"width": args.size[0], "height": args.size[1]} if args.size else {}
-    instructions = _instructions(args.input)
+    if args.size and args.output is not None and str(args.output).lower().endswith(".mp4"):
+        from .runtime.sinks import mp4_problem
+
+        if mp4_problem(*args.size):  # said before the program is even compiled
+            raise MopError(mp4_problem(*args.size))
+    instructions = _instructions(args.input, args.werror)
     compiled = perf_counter()
     to_folder = args.output is not None and names_a_folder(args.output)
     refuse_overwrites(_program_inputs(args.input, instructions),
@@ -298,13 +323,15 @@ def cmd_contact(args) -> int:
         raise MopError(f"a contact sheet is a PNG picture, not '{args.output}'")
     if args.columns is not None and args.columns < 1:
         raise MopError("--columns must be at least 1")
-    instructions = _instructions(args.input)
+    instructions = _instructions(args.input, args.werror)
     refuse_overwrites(_program_inputs(args.input, instructions), [("-o", args.output, False)])
     total = _frames_shown(instructions, None, None)
     numbers = spaced_frames(total, args.frames)
     overrides = {"width": args.size[0], "height": args.size[1]} if args.size else {}
     sheet = ContactSheet(args.output, numbers, columns=args.columns,
                          shading=args.shading.upper() if args.shading else None)
+    if args.size:
+        sheet.check_size(*args.size)  # before a frame is drawn; RESOLUTION is checked at the first
     VM(sink=sheet, overrides=overrides, teletype=lambda line: None).run_program(instructions, args.input)
     sheet.save()
     _wrote(args.output, f"frame{'s' if len(numbers) > 1 else ''} {', '.join(map(str, numbers))}")
@@ -312,12 +339,11 @@ def cmd_contact(args) -> int:
 
 
 def cmd_timeline(args) -> int:
-    from .compile import compile_file
     from .runtime.atomic import refuse_overwrites
     from .timeline import write
 
     refuse_overwrites([("the program", args.input)], [("-o", args.output, False)])
-    compiled = compile_file(args.input)
+    compiled = _compile(args.input, args.werror)
     refuse_overwrites(_body_inputs(compiled), [("-o", args.output, False)])
     write(compiled, args.output)
     sched = compiled.schedule
@@ -332,7 +358,6 @@ def cmd_repl(args) -> int:
 
 
 def cmd_compile(args) -> int:
-    from .compile import compile_file
     from .runtime.atomic import atomic_output, refuse_overwrites
     from .runtime.bytecode import decode
     from .runtime.dis import disassemble
@@ -343,7 +368,7 @@ def cmd_compile(args) -> int:
         refuse_overwrites([("the program", args.input)], [("-o", out, False)])
     # Bodies are named relative to where the output will be read from.
     folder = Path.cwd() if to_stdout else (out.parent if str(out.parent) else Path("."))
-    compiled = compile_file(args.input, relative_to=folder.resolve())
+    compiled = _compile(args.input, args.werror, relative_to=folder.resolve())
     if not to_stdout:
         refuse_overwrites(_body_inputs(compiled), [("-o", out, False)])
     if args.emit == "bytecode":
@@ -368,10 +393,18 @@ def cmd_compile(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from .compile import compile_file
+    """Every diagnostic, then a summary line: `prog.mop: 2 errors, 1 warning`,
+    or `prog.mop: no problems`."""
+    from .compile import analyse, read_program
+    from .runtime.errors import MopErrors, tally
 
-    compile_file(args.input)
-    return 0
+    result = analyse(read_program(args.input), str(args.input))
+    if result.diagnostics:
+        _say(MopErrors(result.diagnostics).format())
+    failed = bool(result.errors) or (args.werror and bool(result.warnings))
+    werror = " (--werror makes warnings errors)" if failed and not result.errors else ""
+    _say(f"{args.input}: {tally(result.diagnostics)}{werror}")
+    return 1 if failed else 0
 
 
 def cmd_new(args) -> int:

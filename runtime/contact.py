@@ -10,10 +10,15 @@ import numpy as np
 
 from .atomic import atomic_output
 from .errors import MopError
+from .opcodes import MAX_PIXELS
 from .vm import Frame
 
 LABEL_HEIGHT = 22
 GAP = 6
+# A sheet has at most as many pixels as the largest picture RESOLUTION allows
+# (805 MB as RGB, and the frames it is made of as much again): checked before
+# a frame is drawn for it (docs/limits.md).
+MAX_SHEET_PIXELS = MAX_PIXELS * MAX_PIXELS
 SHEET = (24, 24, 24)
 INK = (230, 230, 230)
 
@@ -42,15 +47,33 @@ class ContactSheet:
         self.path = path
         self.wanted = set(numbers)
         self.numbers = numbers
-        self.columns = columns or min(len(numbers), 4)
+        # More columns than frames would only widen the sheet with nothing.
+        self.columns = min(columns or 4, len(numbers))
         self.shading = shading
         self.renderer = Renderer()
         self.pictures: dict[int, np.ndarray] = {}
+
+    def size(self, width: int, height: int) -> tuple[int, int]:
+        """The sheet's width and height for frames of at most width×height."""
+        rows = math.ceil(len(self.numbers) / self.columns)
+        return GAP + self.columns * (width + GAP), GAP + rows * (height + LABEL_HEIGHT + GAP)
+
+    def check_size(self, width: int, height: int) -> None:
+        """Refuse, before anything is drawn, a sheet larger than MAX_SHEET_PIXELS."""
+        w, h = self.size(width, height)
+        if w * h > MAX_SHEET_PIXELS:
+            raise MopError(f"a contact sheet of {len(self.numbers)} frames of {width}×{height} in "
+                           f"{self.columns} column{'s' if self.columns != 1 else ''} would be {w:,}×{h:,} "
+                           f"pixels, more than the {MAX_SHEET_PIXELS:,} ({MAX_PIXELS}×{MAX_PIXELS}) a sheet "
+                           "may have (docs/limits.md): give a smaller --size, or fewer --frames")
 
     def frame(self, frame: Frame) -> None:
         from .picture import render
 
         if frame.number in self.wanted:
+            seen = list(self.pictures.values())
+            self.check_size(max([frame.settings.width, *(p.shape[1] for p in seen)]),
+                            max([frame.settings.height, *(p.shape[0] for p in seen)]))
             self.pictures[frame.number], _ = render(frame, self.renderer, shading=self.shading)
 
     def sheet(self):
@@ -62,8 +85,7 @@ class ContactSheet:
         h = max(p.shape[0] for p in self.pictures.values())
         w = max(p.shape[1] for p in self.pictures.values())
         cols = self.columns
-        rows = math.ceil(len(self.numbers) / cols)
-        sheet = Image.new("RGB", (GAP + cols * (w + GAP), GAP + rows * (h + LABEL_HEIGHT + GAP)), SHEET)
+        sheet = Image.new("RGB", self.size(w, h), SHEET)
         draw = ImageDraw.Draw(sheet)
         font = ImageFont.load_default(size=14)
         for k, number in enumerate(self.numbers):

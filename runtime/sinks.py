@@ -150,6 +150,18 @@ class Gif:
         return False
 
 
+def mp4_problem(width: int, height: int) -> str | None:
+    """Why an MP4 cannot hold pictures of this size, or None. FFmpeg takes
+    a picture only while 8·(w+128)·(h+128) < 2³¹ (its av_image_check_size):
+    up to about 16,250×16,250, so not every RESOLUTION MOTION allows."""
+    w, h = width + width % 2, height + height % 2  # padded to even sizes for yuv420p
+    if 8 * (w + 128) * (h + 128) < 2**31 - 1:
+        return None
+    return (f"an MP4 cannot hold {width}×{height} pictures: FFmpeg's H.264 takes pictures up to about "
+            "16,250×16,250 pixels (8·(w+128)·(h+128) < 2³¹); write PNG frames (out/) or a .gif, "
+            "or give a smaller --size")
+
+
 class Mp4:
     """`-o film.mp4`: H.264 in yuv420p, which every player plays. Odd picture
     sizes are padded by one pixel (yuv420p needs even ones)."""
@@ -158,6 +170,18 @@ class Mp4:
         self.path, self.fps = Path(path), fps
         self._stack = ExitStack()
         self._container = self._stream = None
+        self._size: tuple[int, int] | None = None
+
+    def check_size(self, number: int, width: int, height: int) -> None:
+        """Before frame `number` is drawn: whether the movie can hold it."""
+        problem = mp4_problem(width, height)
+        if problem:
+            raise MopError(problem)
+        if self._size is None:
+            self._size = (width, height)
+        elif (width, height) != self._size:
+            raise MopError(f"frame {number} is {width}x{height}, but the movie began at "
+                           f"{self._size[0]}x{self._size[1]}: an MP4 keeps one size")
 
     def __enter__(self):
         self._file = self._stack.enter_context(atomic_output(self.path))
@@ -239,6 +263,10 @@ class Pictures:
 
         from .picture import render
 
+        # Before anything is drawn: a picture the output cannot hold is said now.
+        check = getattr(self.writer, "check_size", None)
+        if check is not None:
+            check(frame.number, frame.settings.width, frame.settings.height)
         t0 = perf_counter()
         frame.pose  # posed here, so that its time is told apart from rendering's
         t1 = perf_counter()

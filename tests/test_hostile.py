@@ -384,3 +384,61 @@ def test_a_named_position_out_of_range_and_a_source_map_line_of_5000_digits(work
     (work / "q.motion").write_text(f"DISPLAY #@ f.mop:{'9' * 5000}:1\n")
     refused(mopc("asm", "q.motion", cwd=work), r"q\.motion:1:9: error: source-map lines and columns run from 1 to",
             "4294967295")
+
+
+# ---------------------------------------------------------------- pictures, sheets and movies
+
+def test_a_sheet_has_no_more_columns_than_frames(work):
+    from PIL import Image
+
+    from mop.runtime.contact import GAP
+
+    r = mopc("contact", "figure2.mop", "--frames", "11", "--columns", "1000000", "-o", "sheet.png", cwd=work)
+    clean(r)
+    assert r.returncode == 0, r.stderr
+    assert Image.open(work / "sheet.png").size[0] == GAP + 11 * (320 + GAP)
+
+
+def test_a_sheet_past_the_pixel_limit_is_refused_before_a_frame_is_drawn(work):
+    refused(mopc("contact", "figure2.mop", "--frames", "11", "--size", "16384x16384", "-o", "sheet.png", cwd=work,
+                 timeout=60),
+            r"error: a contact sheet of 11 frames of 16384×16384 in 4 columns would be 65,566×49,242 pixels",
+            "more than the 268,435,456 (16384×16384) a sheet may have")
+    (work / "big.mop").write_text('LOAD "flaps.body"\nRESOLUTION 16384, 16384\n1, 2 ROTATE "FLAP2", 1, 30\n')
+    refused(mopc("contact", "big.mop", "--frames", "2", "-o", "sheet.png", cwd=work, timeout=60),
+            r"big\.mop: instruction \d+ \(DISPLAY\): error: a contact sheet of 2 frames of 16384×16384", "")
+    assert not list(work.glob("*.png")) and not list(work.glob(".*.part"))
+
+
+@pytest.mark.parametrize("extra, fits", [(0, True), (1, False)], ids=["at the limit", "one past"])
+def test_the_sheet_limit_is_its_pixel_count(extra, fits):
+    from mop.runtime.contact import GAP, LABEL_HEIGHT, MAX_SHEET_PIXELS, ContactSheet
+    from mop.runtime.errors import MopError
+
+    sheet = ContactSheet("s.png", [1], columns=1)
+    width = 1000
+    height = MAX_SHEET_PIXELS // (GAP + width + GAP) - GAP - LABEL_HEIGHT - GAP
+    sheet_w, sheet_h = sheet.size(width, height)
+    assert sheet_w * sheet_h <= MAX_SHEET_PIXELS < sheet_w * (sheet_h + 1)
+    if fits:
+        sheet.check_size(width, height + extra)
+    else:
+        with pytest.raises(MopError, match="a contact sheet of 1 frames"):
+            sheet.check_size(width, height + extra)
+
+
+@pytest.mark.parametrize("size, fits", [((16240, 16240), True), ((16384, 16128), True),
+                                        ((16256, 16256), False), ((16384, 16130), False)])
+def test_what_an_mp4_holds(size, fits):
+    from mop.runtime.sinks import mp4_problem
+
+    assert (mp4_problem(*size) is None) == fits
+
+
+def test_an_mp4_too_large_is_refused_before_rendering(work):
+    refused(mopc("run", "flaps.motion", "--size", "16384x16384", "-o", "film.mp4", cwd=work, timeout=60),
+            r"error: an MP4 cannot hold 16384×16384 pictures", "write PNG frames (out/) or a .gif")
+    (work / "big.motion").write_text('LOAD "flaps.body"\nRESOLUTION 16384 16384\nDISPLAY\n')
+    refused(mopc("run", "big.motion", "-o", "film.mp4", cwd=work, timeout=60),
+            r"big\.motion:3:1: error: an MP4 cannot hold 16384×16384 pictures", "")
+    assert not list(work.glob("*.mp4")) and not list(work.glob(".*.part"))

@@ -1,5 +1,9 @@
 """The MOP compiler's front door: text in, MOTION out, every diagnostic found
-on the way — parse, check, schedule — collected and reported together."""
+on the way — parse, check, schedule — collected and reported together.
+
+Diagnostics are errors and warnings in one list, in the order of their
+places: a program with warnings only still compiles, and the caller shows
+them (the command line on standard error, the language server as warnings)."""
 
 from __future__ import annotations
 
@@ -13,7 +17,7 @@ from .emit import columns, instructions
 from .parse import parse
 from .runtime.bytecode import encode, pack
 from .runtime.source import read_source
-from .runtime.errors import MopError, MopErrors, in_order
+from .runtime.errors import MopError, MopErrors, errors_of, in_order, tally, warnings_of
 from .runtime.opcodes import Instruction
 from .schedule import Schedule, schedule
 
@@ -23,7 +27,16 @@ class Compiled:
     program: ast.Program
     definitions: Definitions | None
     schedule: Schedule | None
-    errors: list[MopError]
+    diagnostics: list[MopError]  # errors and warnings, in the order of their places
+
+    @property
+    def errors(self) -> list[MopError]:
+        """The diagnostics that keep the program from compiling."""
+        return errors_of(self.diagnostics)
+
+    @property
+    def warnings(self) -> list[MopError]:
+        return warnings_of(self.diagnostics)
 
     def instructions(self, origins: bool = False) -> list[Instruction]:
         """The MOTION program; with `origins`, each instruction names the MOP
@@ -69,10 +82,19 @@ def read_program(path: str | os.PathLike) -> str:
     return read_source(path, "program")
 
 
-def compile_file(path: str | os.PathLike, relative_to: Path | None = None) -> Compiled:
-    """Compile a `.mop` file; raises MopErrors with every diagnostic if any."""
+def compile_file(path: str | os.PathLike, relative_to: Path | None = None, werror: bool = False) -> Compiled:
+    """Compile a `.mop` file; raises MopErrors with every diagnostic if there
+    is an error (or, with `werror`, a warning). The warnings of a program that
+    compiles are in `Compiled.warnings`, for the caller to show."""
     text = read_program(path)
     result = analyse(text, str(path), relative_to=relative_to)
-    if result.errors:
-        raise MopErrors(result.errors)
+    if result.errors or (werror and result.warnings):
+        raise MopErrors(result.diagnostics + werror_failure(str(path), result.diagnostics, werror))
     return result
+
+
+def werror_failure(file: str, diagnostics: list[MopError], werror: bool) -> list[MopError]:
+    """The error that ends a report whose only problems are warnings, under `--werror`."""
+    if not werror or errors_of(diagnostics) or not warnings_of(diagnostics):
+        return []
+    return [MopError(f"{tally(diagnostics)}, and --werror makes warnings errors", place=file)]

@@ -2,7 +2,10 @@
 
 Every tool (CLI, REPL, language server) reports a `MopError` the same way:
 `file:line:col: error: message`, then the offending line and a caret. Binary
-inputs have no lines, so their errors name a byte offset instead.
+inputs have no lines, so their errors name a byte offset instead. A
+`MopWarning` is reported the same way with `warning:`: something that runs,
+but probably not as its author meant (a routine no statement calls, a cycle
+cut at the end of its call). It never stops a compile unless `--werror` says so.
 
 The two things every report shares are here too, worded once: the order
 errors are listed in, and the "did you mean" that ends a message about a
@@ -36,6 +39,8 @@ class MopError(Exception):
     on disk (the teletype, an editor buffer); otherwise the file is read when the
     error is formatted."""
 
+    severity = "error"
+
     def __init__(self, message: str, span: Span | None = None, *, text: str | None = None,
                  place: str | None = None):
         super().__init__(message)
@@ -47,8 +52,8 @@ class MopError(Exception):
 
     def __str__(self) -> str:
         if self.span:
-            return f"{self.span}: error: {self.message}"
-        return f"{self.place}: error: {self.message}" if self.place else f"error: {self.message}"
+            return f"{self.span}: {self.severity}: {self.message}"
+        return f"{self.place}: {self.severity}: {self.message}" if self.place else f"{self.severity}: {self.message}"
 
     def format(self) -> str:
         """The full report: the location line, then the source line and a caret."""
@@ -66,6 +71,31 @@ class MopError(Exception):
         # Tabs keep their width under the caret so it lines up in a terminal.
         pad = "".join("\t" if ch == "\t" else " " for ch in line[:caret_at])
         return f"{head}\n    {line}\n    {pad}{'^' * width}"
+
+
+class MopWarning(MopError):
+    """A program that compiles but probably does not say what its author
+    meant: reported like an error, with `warning:`; it fails only under
+    `--werror`."""
+
+    severity = "warning"
+
+
+def errors_of(diagnostics: Iterable[MopError]) -> list[MopError]:
+    """The diagnostics that stop a compile: all but the warnings."""
+    return [d for d in diagnostics if d.severity == "error"]
+
+
+def warnings_of(diagnostics: Iterable[MopError]) -> list[MopError]:
+    return [d for d in diagnostics if d.severity == "warning"]
+
+
+def tally(diagnostics: Iterable[MopError]) -> str:
+    """"2 errors, 1 warning", or "no problems": the count a summary line gives."""
+    found = list(diagnostics)
+    errors, warnings = len(errors_of(found)), len(warnings_of(found))
+    parts = [f"{n:,} {what}{'' if n == 1 else 's'}" for n, what in ((errors, "error"), (warnings, "warning")) if n]
+    return ", ".join(parts) or "no problems"
 
 
 # A report shows at most this many errors, and this much of a line: a file of
@@ -95,7 +125,8 @@ def _left_out(errors: list) -> list[str]:
 
 
 class MopErrors(MopError):
-    """Several errors found in one pass (a body file, a program): all are reported."""
+    """Several errors found in one pass (a body file, a program): all are
+    reported, with the warnings found beside them."""
 
     def __init__(self, errors: list[MopError]):
         if not errors:

@@ -249,7 +249,9 @@ def test_check_reports_every_error_with_caret_and_exit_1(work):
     assert lines[1] == '    1, 2 ROTATE "F11", 1, 2'
     assert lines[2] == "                ^^^^^"
     assert lines[3].startswith("bad.mop:3:7: error: undefined rate 'NOPE'")
-    assert run_mopc("check", "prog.mop", cwd=work).returncode == 0
+    assert lines[-1] == "bad.mop: 2 errors"
+    ok = run_mopc("check", "prog.mop", cwd=work)
+    assert (ok.returncode, ok.stdout, ok.stderr) == (0, "", "prog.mop: no problems\n")
 
 
 def test_failed_compile_writes_nothing(work):

@@ -4,7 +4,7 @@ make of it:
 
     expected.motion       the MOTION text (`mopc compile --emit motion`)
     expected.dis          the disassembly of its bytecode with the source map (-g)
-    expected.diagnostics  every error, as `mopc check` prints them
+    expected.diagnostics  every error and warning, as `mopc check` prints them
 
 `pytest --update-golden` rewrites them after an intended change; review the
 diff. A mismatch writes `<file>.actual` beside the expected one.
@@ -66,8 +66,8 @@ def agrees(name: str, want: str | None, got: str | None) -> bool:
 def outputs(case: Path) -> dict[str, str]:
     text = (case / "prog.mop").read_text(encoding="utf-8")
     result = analyse(text, "prog.mop", base=case)
-    out = {"expected.diagnostics": "".join(e.format() + "\n" for e in result.errors)}
-    if not result.errors:
+    out = {"expected.diagnostics": "".join(e.format() + "\n" for e in result.diagnostics)}
+    if not result.errors:  # a program with warnings only compiles
         out["expected.motion"] = disassemble(result.instructions())
         out["expected.dis"] = disassemble(decode(encode(result.instructions(origins=True))))
     return out

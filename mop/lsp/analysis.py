@@ -492,10 +492,10 @@ class Analysis:
     # ------------------------------------------------------------ diagnostics
 
     def diagnostics(self) -> dict[str, list[MopError]]:
-        """Every error, by the file it points into: this program's own, and
-        those of the bodies it loads."""
+        """Every error and warning, by the file it points into: this
+        program's own, and those of the bodies it loads."""
         out: dict[str, list[MopError]] = {self.file: []}
-        for e in self.compiled.errors:
+        for e in self.compiled.diagnostics:
             out.setdefault(e.span.file if e.span else self.file, []).append(e)
         return out
 

@@ -165,13 +165,16 @@ def uri_of(file: str) -> str:
         return file
 
 
+_SEVERITY = {"error": types.DiagnosticSeverity.Error, "warning": types.DiagnosticSeverity.Warning}
+
+
 def diagnostic(e: MopError, lines: Lines, fixes: Sequence[Fix] = ()) -> types.Diagnostic:
     """An error as the protocol has it; the edits of its quick fixes, if it
     has any, ride in its data, which the client sends back with codeAction."""
     data = {"fixes": [{"title": f.title, "range": _range_json(lsp_range(f.span, lines)), "newText": f.new_text}
                       for f in fixes]} if fixes else None
     return types.Diagnostic(range=lsp_range(e.span, lines), message=e.message,
-                            severity=types.DiagnosticSeverity.Error, source="mop", data=data)
+                            severity=_SEVERITY[e.severity], source="mop", data=data)
 
 
 def _range_json(r: types.Range) -> dict:

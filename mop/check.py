@@ -68,7 +68,7 @@ INSTRUCTIONS["FRAMES"] = Signature("FRAMES", (("number",),), ("n",), "the film h
 # it out as one CAMERA a frame (mop/schedule.py), so it takes CAMERA's operands.
 INSTRUCTIONS["ORBIT"] = Signature("ORBIT", INSTRUCTIONS["CAMERA"].shapes, INSTRUCTIONS["CAMERA"].names,
                                   "over its period, takes the camera round its centre of interest to the eye "
-                                  "given, keeping to the sphere between the distances (never through the subject)")
+                                  "given: direction and distance change, not the eye in a straight line")
 # The words that MOP itself provides (the frame loop) or that belong to the teletype.
 NOT_IN_MOP = {
     "DISPLAY": "the frame loop ends every frame with DISPLAY by itself",

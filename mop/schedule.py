@@ -24,7 +24,7 @@ from . import ast
 from .check import INSTRUCTIONS, Definitions, type_message
 from .expand import Instance, Total, expand, in_call
 from .expr import Poisoned, evaluate, uses_query, variables
-from .paths import PathError, camera_problem, camera_row, orbit, straight
+from .paths import PathError, camera_problem, camera_row, orbit, straight, turns_over
 from .runtime import opcodes as oc
 from .runtime.camera import DEFAULT_HEIGHT, DEFAULT_WIDTH, CameraSpec, resolve_camera
 from .runtime.errors import MopError
@@ -377,14 +377,15 @@ class _Scheduler:
             return
         done = [i for i in cameras if self._activate(i) is not None]
         done.sort(key=lambda i: (i.start, i.end, i.statement.instruction.text.upper(), str(i.total.value)))
-        for a, b in zip(done, done[1:]):
-            if b.start <= a.end:
-                self.error(self.fail(f"two camera moves overlap at frame {b.start} (the other, "
-                                     f"{a.statement.instruction.text.upper()}, is at line "
-                                     f"{a.statement.span.line})", b.statement))
-                return
         current = self._first_camera(film)
+        before = None
         for inst in done:
+            if before is not None and inst.start <= before.end:
+                self.error(self.fail(f"two camera moves overlap at frame {inst.start} (the other, "
+                                     f"{before.statement.instruction.text.upper()}, is at line "
+                                     f"{before.statement.span.line})", inst.statement))
+                continue
+            before = inst
             target = CameraSpec.from_operands(inst.total.value, like=current)
             rows = self._camera_path(inst, current, target, film.frames)
             if rows is not None:
@@ -407,6 +408,16 @@ class _Scheduler:
             self.error(in_call(self.fail(f"{word}: {err}", inst.statement), inst.chain))
             return None
         bad = camera_problem(rows)
+        # A move (a period longer than a frame; one frame is a cut) is judged from the camera it starts from.
+        over = turns_over(np.vstack([camera_row(current), rows])) if word == "CAMERA" and inst.frames > 1 else None
+        if over is not None and (bad is None or over[0] <= bad[0]):
+            f = inst.start + over[0]
+            self.error(in_call(self.fail(
+                f"between frames {f - 1} and {f} the camera passes over or under its centre of interest, so the "
+                f"picture turns upside down from one frame to the next (its up turns {over[1]:.0f}°); a CAMERA "
+                "move takes the eye in a straight line, an ORBIT goes round the centre",
+                inst.statement), inst.chain))
+            return None
         if bad is None:
             return rows
         i, why = bad

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import MopError
+
 DEFAULT_FOV = 30.0
 DEFAULT_UP = (0.0, 0.0, 1.0)
 # The picture's size with no RESOLUTION, and so the shape the default camera frames.
@@ -23,6 +25,11 @@ DEFAULT_VIEW_FROM = (1.0, -2.0, 1.2)
 # With no CLIP, the planes are set from the scene's size at the first frame.
 NEAR_FRACTION = 0.01
 FAR_MULTIPLE = 100.0
+
+
+class CameraError(MopError):
+    """A camera that cannot take a picture: the fault of the statement that
+    set it, which the VM names (the DISPLAY that found it only shows it)."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .camera import Camera
+from .camera import Camera, CameraError
 from .cmodules import load
 from .errors import MopError
 from .solids import closed_surfaces
@@ -233,19 +233,19 @@ def _clip_from_world(camera: Camera) -> list[float]:
         raise MopError(f"the clipping planes must satisfy 0 < near < far, not near {near}, far {far}")
     fov = _finite("field of view", camera.fov)
     if not 0.0 < fov < 180.0:
-        raise MopError(f"the field of view {fov} is outside 0..180 degrees")
+        raise CameraError(f"the field of view {fov} is outside 0..180 degrees")
     eye = np.array(_triple("camera eye", camera.eye))
     center = np.array(_triple("centre of interest", camera.center))
     up = np.array(_triple("camera up", camera.up))
     sight = center - eye
     if not np.linalg.norm(sight) > 0.0:
-        raise MopError("the camera eye and its centre of interest are the same point")
+        raise CameraError("the camera eye and its centre of interest are the same point")
     if not np.linalg.norm(np.cross(sight / np.linalg.norm(sight), up)) > 1e-12 * np.linalg.norm(up):
-        raise MopError("the camera up vector is zero or along the line of sight")
+        raise CameraError("the camera up vector is zero or along the line of sight")
     with np.errstate(all="ignore"):
         m = camera.projection_matrix() @ camera.view_matrix()
     if not np.isfinite(m).all():
-        raise MopError("the camera's position is too far out to project")
+        raise CameraError("the camera's position is too far out to project")
     return [float(v) for v in m.ravel()]
 
 

@@ -17,7 +17,7 @@ from typing import Callable, Iterable, Protocol
 import numpy as np
 
 from . import opcodes as oc
-from .camera import DEFAULT_HEIGHT, DEFAULT_WIDTH, Camera, CameraSpec, resolve_camera
+from .camera import DEFAULT_HEIGHT, DEFAULT_WIDTH, Camera, CameraError, CameraSpec, resolve_camera
 from .errors import MopError, Span
 from .opcodes import Instruction
 from .scene import Scene
@@ -102,6 +102,7 @@ class VM:
         self.colors: dict[str, tuple[float, float, float]] = {}
         self.frame_number = 0
         self._first_bounds: tuple[np.ndarray, np.ndarray] | None = None
+        self._camera_set_by: Instruction | None = None  # the CAMERA in force, which a camera error names
         self._reading: list[Path] = []
         self._dispatch = {
             oc.BY_MNEMONIC[m][0].code: getattr(self, f"_op_{m.lower()}")
@@ -174,7 +175,15 @@ class VM:
             return
         s = replace(self.settings, **self.overrides) if self.overrides else self.settings
         camera = resolve_camera(s.camera, s.clip, s.width, s.height, *self._first_bounds)
-        self.sink.frame(Frame(self.frame_number, s, camera, self.scene, dict(self.colors)))
+        try:
+            self.sink.frame(Frame(self.frame_number, s, camera, self.scene, dict(self.colors)))
+        except CameraError as err:
+            # The DISPLAY only found the fault: the CAMERA that set the camera made it.
+            by = self._camera_set_by
+            message = f"at frame {self.frame_number}: {err.message}"
+            if err.span is None and by is not None and (by.span is not None or by.origin):
+                raise _locate(MopError(message), by, 0, "") from None
+            raise MopError(message) from None
 
     # -- queries ----------------------------------------------------------
 
@@ -220,6 +229,7 @@ class VM:
 
     def _op_camera(self, ins: Instruction, base: Path) -> None:
         self._set(camera=CameraSpec.from_operands(ins.args))
+        self._camera_set_by = ins
 
     def _op_clip(self, ins: Instruction, base: Path) -> None:
         self._set(clip=tuple(ins.args))

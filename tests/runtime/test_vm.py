@@ -202,3 +202,31 @@ def test_one_frames_instructions_in_any_order_give_the_same_frame(changes, order
     for name in state_a:
         assert state_a[name]["move"] == pytest.approx(state_b[name]["move"], abs=1e-9)
         assert state_a[name]["angles"] == pytest.approx(state_b[name]["angles"], abs=1e-9)
+
+
+class RefusesTheCamera:
+    """A sink that finds the camera of frame 2 unusable, as the renderer would."""
+
+    def frame(self, frame: Frame) -> None:
+        from mop.runtime.camera import CameraError
+
+        if frame.number == 2:
+            raise CameraError("the camera's position is too far out to project")
+
+
+def test_a_camera_the_picture_refuses_is_named_at_the_camera_that_set_it(work):
+    text = 'LOAD "flaps.body"\nCAMERA 5 -5 5 0 0 0\nDISPLAY\nCAMERA 6 -6 6 0 0 0\nDISPLAY\n'
+    with pytest.raises(MopError) as caught:
+        VM(sink=RefusesTheCamera()).execute(parse_motion(text, "t.motion"), work / "t.motion")
+    assert str(caught.value) == "t.motion:4:1: error: at frame 2: the camera's position is too far out to project"
+
+
+def test_a_compiled_program_names_the_mop_statement_of_the_camera(tmp_path):
+    from mop.compile import analyse
+
+    body = Path(__file__).parents[1] / "golden" / "_bodies" / "finger.body"
+    text = 'LOAD "finger.body"\nCAMERA 0, -20, 5, 0, 0, 0\n1, 2 CAMERA 0, -30, 5, 0, 0, 0\n'
+    instructions = analyse(text, "prog.mop", base=body.parent).instructions(origins=True)
+    with pytest.raises(MopError) as caught:
+        VM(sink=RefusesTheCamera()).execute(instructions, body.parent / "prog.mop")
+    assert str(caught.value) == "prog.mop:3:1: error: at frame 2: the camera's position is too far out to project"

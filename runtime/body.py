@@ -65,6 +65,15 @@ class ColorLine:
 
 
 @dataclass(frozen=True, slots=True)
+class TouchLine:
+    """TOUCH=NAME: the object and NAME are meant to touch (a hand holding a cup)."""
+
+    name: str
+    name_span: Span
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
 class EndLine:
     name: str
     name_span: Span
@@ -123,8 +132,18 @@ class PositionLine:
     span: Span
 
 
-Statement = (NameLine | FatherLine | BrotherLine | ColorLine | EndLine | Points | Polygons
-             | AxisLine | PositionLine)
+@dataclass(frozen=True, slots=True)
+class RangeLine:
+    """RANGE low high, the angles the axis above may take; `values` is empty
+    for RANGE alone (from the least to the greatest named position)."""
+
+    values: tuple[float, ...]
+    value_spans: tuple[Span, ...]
+    span: Span
+
+
+Statement = (NameLine | FatherLine | BrotherLine | ColorLine | TouchLine | EndLine | Points | Polygons
+             | AxisLine | PositionLine | RangeLine)
 
 
 # Point and axis numbers run up to this; a longer one is read as one past it
@@ -177,6 +196,9 @@ class _BodyTransformer(Transformer):
     def end_line(self, c):
         return EndLine(str(c[1]), self._span(c[1]), self._line(c))
 
+    def touch_line(self, c):
+        return TouchLine(str(c[1]), self._span(c[1]), self._line(c))
+
     def point_line(self, c):
         return PointLine(_whole(c[0]), self._span(c[0]), (float(c[1]), float(c[2]), float(c[3])),
                          self._line(c))
@@ -201,6 +223,9 @@ class _BodyTransformer(Transformer):
 
     def position_line(self, c):
         return PositionLine(str(c[0]), self._span(c[0]), float(c[1]), self._line(c))
+
+    def range_line(self, c):
+        return RangeLine(tuple(float(t) for t in c[1:]), tuple(self._span(t) for t in c[1:]), self._line(c))
 
 
 # ---------------------------------------------------------------- parsing and syntax errors
@@ -243,6 +268,14 @@ _SYNTAX_EXAMPLES: dict[str, list[str]] = {
     ],
     "expected COLOR=r g b (each 0 to 1) or COLOR=w (one whiteness value)": [
         "NAME=A\nCOLOR\n", "NAME=A\nCOLOR=\n", "NAME=A\nCOLOR=1 1\n", "NAME=A\nCOLOR=1 1 1 1\n",
+    ],
+    "expected TOUCH=the name of an object this one is meant to touch (one word)": [
+        "NAME=A\nTOUCH\n", "NAME=A\nTOUCH=\n", "NAME=A\nTOUCH=A B\n",
+    ],
+    "expected RANGE and the lowest and highest angle of the axis (RANGE -5 110), or RANGE alone for "
+    "its least to its greatest named position": [
+        "NAME=A\nAXIS 1 1 2 3\nRANGE 1\n", "NAME=A\nAXIS 1 1 2 3\nRANGE 1 2 3\n",
+        "NAME=A\nAXIS 1 1 2 3\nRANGE=1\n", "NAME=A\nAXIS 1 1 2 3\nRANGE A\n",
     ],
     "expected END and the object's name": [
         "NAME=A\nEND\n", "NAME=A\nEND A B\n",
@@ -425,6 +458,8 @@ class DraftAxis:
 
     line: AxisLine
     positions: dict[str, PositionLine] = field(default_factory=dict)
+    range: RangeLine | None = None
+    limits: tuple[float, float] | None = None  # the angles it may take, once the range is checked
 
 
 @dataclass(slots=True, eq=False)
@@ -440,6 +475,7 @@ class Draft:
     points: dict[int, PointLine] = field(default_factory=dict)
     polygons: list[PolygonLine] = field(default_factory=list)
     axes: list[DraftAxis] = field(default_factory=list)
+    touches: list[TouchLine] = field(default_factory=list)
 
     @property
     def name(self) -> str:
@@ -457,6 +493,10 @@ def _describe(st: Statement) -> str:
         return "COLOR="
     if isinstance(st, EndLine):
         return f"END {st.name}"
+    if isinstance(st, TouchLine):
+        return f"TOUCH={st.name}"
+    if isinstance(st, RangeLine):
+        return "RANGE"
     if isinstance(st, Points):
         return "POINTS"
     if isinstance(st, Polygons):
@@ -501,6 +541,9 @@ class _BodyChecker:
             if isinstance(st, PositionLine):
                 self._position(current, axis, st)
                 continue
+            if isinstance(st, RangeLine):
+                self._range(current, axis, st)
+                continue
             axis = self._line(current, st)
             if isinstance(st, EndLine):
                 current = None
@@ -530,6 +573,8 @@ class _BodyChecker:
                     draft.points[p.number] = p
         elif isinstance(st, Polygons):
             draft.polygons.extend(st.lines)
+        elif isinstance(st, TouchLine):
+            draft.touches.append(st)
         elif isinstance(st, AxisLine):
             expected = len(draft.axes) + 1
             if st.number != expected:
@@ -573,6 +618,61 @@ class _BodyChecker:
             return
         axis.positions[st.name] = st
 
+    def _range(self, draft: Draft, axis: DraftAxis | None, st: RangeLine) -> None:
+        if axis is None:
+            where = "it has no AXIS line yet" if not draft.axes else "a line other than a named position comes between"
+            self.error(f"RANGE is outside an AXIS: a range follows the AXIS line it belongs to, beside its "
+                       f"named positions ({where} in '{draft.name}')", st.span)
+            return
+        if axis.range is not None:
+            self.error(f"axis {axis.line.number} of '{draft.name}' already has a RANGE (line "
+                       f"{axis.range.span.line})", st.span)
+            return
+        axis.range = st
+
+    def check_ranges(self, drafts: list[Draft]) -> None:
+        """Each axis's RANGE, made into limits once its named positions are
+        all known: RANGE alone spans them, and every one must lie inside."""
+        for d in drafts:
+            for axis in d.axes:
+                st = axis.range
+                if st is None:
+                    continue
+                names = axis.positions
+                if st.values and not self._valid_range(d, axis, st):
+                    continue
+                if st.values:
+                    low, high = st.values
+                elif len(names) < 2:
+                    have = "none" if not names else f"only {next(iter(names))}"
+                    self.error(f"RANGE alone runs from the least to the greatest named position of the axis, "
+                               f"and axis {axis.line.number} of '{d.name}' has {have}; give the angles: "
+                               "RANGE low high", st.span)
+                    continue
+                else:
+                    low = min(p.degrees for p in names.values())
+                    high = max(p.degrees for p in names.values())
+                axis.limits = (low, high)
+                for p in names.values():
+                    if not low <= p.degrees <= high:
+                        self.error(f"the named position {p.name}={p.degrees:g} lies outside the range of axis "
+                                   f"{axis.line.number} of '{d.name}' ({low:g}° to {high:g}°, line "
+                                   f"{st.span.line})", p.span)
+
+    def _valid_range(self, d: Draft, axis: DraftAxis, st: RangeLine) -> bool:
+        for value, span in zip(st.values, st.value_spans):
+            if not abs(value) <= MAX_MAGNITUDE:
+                self.error(f"a RANGE is a finite number of degrees at each end, at most {MAGNITUDE} in size", span)
+                return False
+        low, high = st.values
+        if low > high:
+            self.error(f"the range of axis {axis.line.number} of '{d.name}' runs from its lowest angle to "
+                       f"its highest: {low:g} is above {high:g} (RANGE {high:g} {low:g} says it)",
+                       Span(self.file, st.span.line, st.value_spans[0].col, st.span.line,
+                            st.value_spans[1].end_col))
+            return False
+        return True
+
     def _end_of_file(self) -> Span:
         lines = self.text.split("\n")  # numbered as the parser numbers them
         for number in range(len(lines), 0, -1):
@@ -613,6 +713,12 @@ class _BodyChecker:
                     self.error(f"'{d.name}' cannot be its own brother", line.name_span)
                 elif by_name.get(d.name) is d:
                     table[d.name] = target
+            for line in d.touches:
+                if by_name.get(line.name) is None and self.scene.find(line.name) is None:
+                    self.error(f"TOUCH= names an unknown object '{line.name}' (it must be in this file or in a "
+                               f"body loaded before it){did_you_mean(line.name, known)}", line.name_span)
+                elif line.name == d.name:
+                    self.error(f"'{d.name}' cannot be meant to touch itself", line.name_span)
 
         self._check_cycles(drafts, fathers)
         for d in drafts:
@@ -703,6 +809,7 @@ class _BodyChecker:
 
     def check(self, statements: list[Statement]) -> list[Draft]:
         drafts = self.collect(statements)
+        self.check_ranges(drafts)
         self.resolve(drafts)
         if self.errors:
             raise MopErrors(in_order(self.errors))

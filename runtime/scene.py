@@ -38,7 +38,8 @@ def unknown_object(name: str, names) -> str:
 @dataclass(slots=True)
 class Axis:
     """An axis of rotation, in the rest frame: through `origin`, along unit
-    `direction`; `slot` is its place in the scene's angle array."""
+    `direction`; `slot` is its place in the scene's angle array; `range`,
+    the lowest and highest angle it may take (its RANGE), or None."""
 
     number: int
     origin: np.ndarray
@@ -46,6 +47,7 @@ class Axis:
     positions: dict[str, float]
     slot: int
     span: Span | None = None
+    range: tuple[float, float] | None = None
 
 
 @dataclass(slots=True, eq=False)
@@ -67,6 +69,7 @@ class SceneObject:
     file: str = ""
     span: Span | None = None
     point_index: dict[int, int] = field(default_factory=dict)  # point number -> global index
+    touches: tuple[str, ...] = ()  # the objects its TOUCH= lines say it is meant to touch
 
     def __repr__(self) -> str:
         return f"SceneObject({self.name!r}, index={self.index})"
@@ -151,6 +154,7 @@ class Scene:
         for d, obj in zip(drafts, new):
             obj.father = by_name[d.father.name] if d.father else None
             obj.brother = by_name[d.brother.name] if d.brother else None
+            obj.touches = tuple(dict.fromkeys(t.name for t in d.touches))
             start = n_poly + len(poly_counts)
             for poly in d.polygons:
                 poly_vertices.extend(self._global_index(obj, r) for r in poly.refs)
@@ -162,7 +166,7 @@ class Scene:
                 obj.axes.append(Axis(number=a.line.number, origin=p2.copy(),
                                      direction=axis_direction(p1, p2, p3),
                                      positions={k: v.degrees for k, v in a.positions.items()},
-                                     slot=n_ax, span=a.line.span))
+                                     slot=n_ax, span=a.line.span, range=a.limits))
                 n_ax += 1
         return poly_vertices, poly_counts, poly_object
 

@@ -85,7 +85,8 @@ def test_the_parser_is_built_once():
 
 
 def test_keywords_come_from_the_grammar():
-    assert set(keywords()) == {"NAME", "FATHER", "BROTHER", "COLOR", "POINTS", "POLYGONS", "AXIS", "END"}
+    assert set(keywords()) == {"NAME", "FATHER", "BROTHER", "COLOR", "TOUCH", "POINTS", "POLYGONS", "AXIS",
+                               "RANGE", "END"}
 
 
 # ---------------------------------------------------------------- what a body may say
@@ -255,6 +256,64 @@ def test_duplicate_named_positions_on_one_axis():
     text = FLAP1.replace("END FLAP1", "AXIS 1 1 2 3\nOPEN=0\nSHUT=90\nOPEN=10\nEND FLAP1")
     assert one_problem(text) == \
         "t.body:13:1: axis 1 of 'FLAP1' already has a named position OPEN (line 11)"
+
+
+# ---------------------------------------------------------------- ranges and objects meant to touch
+
+def test_a_range_gives_the_axis_its_limits_and_range_alone_spans_the_named_positions():
+    text = FLAP1.replace("END FLAP1", "AXIS 1 1 2 3\nRANGE -5 110\nOPEN=0\nCLOSED=100\n"
+                                      "AXIS 2 1 2 4\nOPEN=-10\nrange\nCLOSED=30\nAXIS 3 1 2 5\nEND FLAP1")
+    (obj,) = load(text).objects
+    assert [a.range for a in obj.axes] == [(-5.0, 110.0), (-10.0, 30.0), None]
+
+
+def test_a_range_whose_low_end_is_above_its_high_end():
+    text = FLAP1.replace("END FLAP1", "AXIS 1 1 2 3\nRANGE 100 0\nEND FLAP1")
+    assert one_problem(text) == ("t.body:11:7: the range of axis 1 of 'FLAP1' runs from its lowest angle to its "
+                                 "highest: 100 is above 0 (RANGE 0 100 says it)")
+
+
+def test_a_range_with_no_axis_to_belong_to():
+    assert one_problem(FLAP1.replace("END FLAP1", "RANGE 0 90\nEND FLAP1")) == (
+        "t.body:10:1: RANGE is outside an AXIS: a range follows the AXIS line it belongs to, beside its named "
+        "positions (it has no AXIS line yet in 'FLAP1')")
+    text = FLAP1.replace("END FLAP1", "AXIS 1 1 2 3\nPOLYGONS\n1 2 4\nRANGE 0 90\nEND FLAP1")
+    assert one_problem(text) == (
+        "t.body:13:1: RANGE is outside an AXIS: a range follows the AXIS line it belongs to, beside its named "
+        "positions (a line other than a named position comes between in 'FLAP1')")
+
+
+def test_range_twice_range_alone_without_positions_and_positions_outside_the_range():
+    text = FLAP1.replace("END FLAP1", "AXIS 1 1 2 3\nRANGE 0 90\nRANGE 0 80\nAXIS 2 1 2 4\nOPEN=0\nRANGE\n"
+                                      "AXIS 3 1 2 5\nRANGE 0 90\nCLOSED=120\nEND FLAP1")
+    assert problems(text) == [
+        "t.body:12:1: axis 1 of 'FLAP1' already has a RANGE (line 11)",
+        "t.body:15:1: RANGE alone runs from the least to the greatest named position of the axis, and axis 2 "
+        "of 'FLAP1' has only OPEN; give the angles: RANGE low high",
+        "t.body:18:1: the named position CLOSED=120 lies outside the range of axis 3 of 'FLAP1' (0° to 90°, "
+        "line 17)",
+    ]
+
+
+def test_a_range_is_two_numbers_or_none():
+    for line in ("RANGE 5", "RANGE 1 2 3", "RANGE=5"):
+        (found,) = problems(FLAP1.replace("END FLAP1", f"AXIS 1 1 2 3\n{line}\nEND FLAP1"))
+        assert "expected RANGE and the lowest and highest angle of the axis (RANGE -5 110), or RANGE alone" in found
+
+
+def test_touch_names_objects_meant_to_touch():
+    scene = load(FLAP1)
+    (cup,) = load("NAME=CUP\nTOUCH=FLAP1\ntouch=SAUCER\nTOUCH=FLAP1\nEND CUP\nNAME=SAUCER\nEND SAUCER\n",
+                  scene).objects[1:2]
+    assert cup.touches == ("FLAP1", "SAUCER")
+
+
+def test_touch_of_an_unknown_object_or_of_itself():
+    assert problems("NAME=CUP\nTOUCH=SAUCR\nTOUCH=CUP\nEND CUP\nNAME=SAUCER\nEND SAUCER\n") == [
+        "t.body:2:7: TOUCH= names an unknown object 'SAUCR' (it must be in this file or in a body loaded "
+        "before it); did you mean 'SAUCER'?",
+        "t.body:3:7: 'CUP' cannot be meant to touch itself",
+    ]
 
 
 def test_header_given_twice_and_colour_out_of_range():

@@ -332,8 +332,9 @@ def cmd_contact(args) -> int:
                          shading=args.shading.upper() if args.shading else None)
     if args.size:
         sheet.check_size(*args.size)  # before a frame is drawn; RESOLUTION is checked at the first
-    VM(sink=sheet, overrides=overrides, teletype=lambda line: None).run_program(instructions, args.input)
-    sheet.save()
+    with sheet:  # the sheet's file is opened first: an output that cannot be written is said at once
+        VM(sink=sheet, overrides=overrides, teletype=lambda line: None).run_program(instructions, args.input)
+        sheet.save()
     _wrote(args.output, f"frame{'s' if len(numbers) > 1 else ''} {', '.join(map(str, numbers))}")
     return 0
 
@@ -504,10 +505,64 @@ def cmd_lsp(args) -> int:
     return 0
 
 
+class Stopped(BaseException):
+    """A signal asked mopc to stop. Raised where the program is, so that every
+    output being written is removed on the way out, as for Ctrl-C; a
+    BaseException, so that no `except Exception` stops it on the way."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+# Every signal that ends a process by default and can be caught: a render
+# stopped by any of them leaves no hidden .NAME.*.part file behind.
+_STOP_SIGNALS = ("SIGTERM", "SIGHUP", "SIGQUIT", "SIGXCPU", "SIGXFSZ", "SIGUSR1", "SIGUSR2", "SIGALRM",
+                 "SIGVTALRM", "SIGPROF")
+
+
+def _stop_on_signals() -> dict:
+    """Turn the stopping signals into `Stopped`; returns the handlers they
+    had, to be put back (main() may run inside another program, a test)."""
+    import signal
+    import threading
+
+    def stop(signum, frame):
+        raise Stopped(signum)
+
+    if threading.current_thread() is not threading.main_thread():
+        return {}  # only the main thread may set handlers, and only it receives signals
+    before = {}
+    for name in _STOP_SIGNALS:
+        sig = getattr(signal, name, None)
+        if sig is not None and signal.getsignal(sig) in (signal.SIG_DFL, None):
+            before[sig] = signal.signal(sig, stop)
+    return before
+
+
 def main(argv: list[str] | None = None) -> int:
+    import signal
+
     args = _parser().parse_args(argv)
+    # The language server writes no files, and a signal may simply end it.
+    before = _stop_on_signals() if args.handler is not cmd_lsp else {}
+    try:
+        return _run(args)
+    finally:
+        for sig, handler in before.items():
+            signal.signal(sig, handler)
+
+
+def _run(args) -> int:
     try:
         return args.handler(args)
+    except Stopped as stopped:
+        import signal
+
+        sys.stdout.flush()
+        print(f"mopc: stopped by {signal.Signals(stopped.signum).name}; no output was left half-written",
+              file=sys.stderr)
+        return 128 + stopped.signum
     except MopError as err:
         print(err.format(), file=sys.stderr)
         return 1

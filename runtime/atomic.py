@@ -41,6 +41,8 @@ def atomic_output(path: str | os.PathLike, mode: str = "wb", *, replace: bool = 
     exception it is removed and `path` is left as it was. With `replace=False`
     an existing `path` is never replaced: FileExistsError instead."""
     path = Path(path)
+    if path.is_dir():  # found now, not by the rename after all the work is done
+        raise MopError(f"cannot write '{path}': it is a folder")
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=_folder_of(path))
     except OSError as err:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+from contextlib import ExitStack
 
 import numpy as np
 
@@ -95,7 +96,21 @@ class ContactSheet:
             draw.text((x + w / 2, y + h + LABEL_HEIGHT / 2), f"frame {number}", fill=INK, font=font, anchor="mm")
         return sheet
 
+    def __enter__(self) -> "ContactSheet":
+        """Open the sheet's file (under a temporary name) before any frame is
+        drawn, so that an output that cannot be written is said at once."""
+        self._stack = ExitStack()
+        self._file = self._stack.enter_context(atomic_output(self.path))
+        return self
+
+    def __exit__(self, *exc) -> bool:
+        stack, self._file = self._stack, None
+        return bool(stack.__exit__(*exc))
+
     def save(self) -> None:
         image = self.sheet()
+        if getattr(self, "_file", None) is not None:
+            image.save(self._file, format="PNG")
+            return
         with atomic_output(self.path) as f:
             image.save(f, format="PNG")

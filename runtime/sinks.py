@@ -99,14 +99,18 @@ class IdFrames(PngFrames):
 
 
 class SinglePng:
-    """`-o still.png`: the one frame of a still."""
+    """`-o still.png`: the one frame of a still. Its file is opened (under a
+    temporary name) on entry, so an output that cannot be written is said
+    before anything is drawn."""
 
     def __init__(self, path: str | os.PathLike):
         self.path = Path(path)
         self._rgb: np.ndarray | None = None
         self._count = 0
+        self._stack = ExitStack()
 
     def __enter__(self):
+        self._file = self._stack.enter_context(atomic_output(self.path))
         return self
 
     def add(self, number: int, rgb: np.ndarray) -> None:
@@ -116,23 +120,46 @@ class SinglePng:
                            "write a folder (out/), a .gif or an .mp4, or pick a frame with --frames N:N")
         self._rgb = rgb
 
-    def __exit__(self, exc_type, *exc) -> bool:
-        if exc_type is None and self._rgb is not None:
-            from PIL import Image
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        return _finish(self._stack, exc_type, exc, tb, self._write)
 
-            with atomic_output(self.path) as f:
-                Image.fromarray(self._rgb).save(f, format="PNG")
-        return False
+    def _write(self) -> None:
+        from PIL import Image
+
+        if self._rgb is None:
+            raise _Nothing()
+        Image.fromarray(self._rgb).save(self._file, format="PNG")
+
+
+class _Nothing(Exception):
+    """No frame came: the temporary file goes, and no output is made."""
+
+
+def _finish(stack: ExitStack, exc_type, exc, tb, write) -> bool:
+    """Leave a writer's temporary file: on success `write` fills it and it
+    takes its name; on failure (in the run, or in `write`) it is removed."""
+    if exc_type is None:
+        try:
+            write()
+        except _Nothing as nothing:
+            return bool(stack.__exit__(_Nothing, nothing, None))
+        except BaseException as failure:
+            stack.__exit__(type(failure), failure, failure.__traceback__)
+            raise
+    return bool(stack.__exit__(exc_type, exc, tb))
 
 
 class Gif:
-    """`-o film.gif`: an animated GIF that loops, each frame with its own palette."""
+    """`-o film.gif`: an animated GIF that loops, each frame with its own
+    palette. Its file is opened on entry, as a still's is."""
 
     def __init__(self, path: str | os.PathLike, fps: float):
         self.path, self.fps = Path(path), fps
         self._frames: list = []
+        self._stack = ExitStack()
 
     def __enter__(self):
+        self._file = self._stack.enter_context(atomic_output(self.path))
         return self
 
     def add(self, number: int, rgb: np.ndarray) -> None:
@@ -140,14 +167,18 @@ class Gif:
 
         self._frames.append(Image.fromarray(rgb).quantize(colors=256, dither=Image.Dither.NONE))
 
-    def __exit__(self, exc_type, *exc) -> bool:
-        if exc_type is None and self._frames:
-            first, *rest = self._frames
-            with atomic_output(self.path) as f:
-                first.save(f, format="GIF", save_all=True, append_images=rest, loop=0,
-                           duration=max(20, round(1000 / self.fps)), disposal=1)
-        self._frames = []
-        return False
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        try:
+            return _finish(self._stack, exc_type, exc, tb, self._write)
+        finally:
+            self._frames = []
+
+    def _write(self) -> None:
+        if not self._frames:
+            raise _Nothing()
+        first, *rest = self._frames
+        first.save(self._file, format="GIF", save_all=True, append_images=rest, loop=0,
+                   duration=max(20, round(1000 / self.fps)), disposal=1)
 
 
 def mp4_problem(width: int, height: int) -> str | None:

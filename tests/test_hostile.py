@@ -442,3 +442,45 @@ def test_an_mp4_too_large_is_refused_before_rendering(work):
     refused(mopc("run", "big.motion", "-o", "film.mp4", cwd=work, timeout=60),
             r"big\.motion:3:1: error: an MP4 cannot hold 16384×16384 pictures", "")
     assert not list(work.glob("*.mp4")) and not list(work.glob(".*.part"))
+
+
+# ---------------------------------------------------------------- interrupted and unwritable outputs
+
+def _parts(folder: Path) -> list[Path]:
+    return [p for p in folder.iterdir() if p.name.startswith(".") and ".part" in p.name]
+
+
+@pytest.mark.parametrize("signame", ["SIGTERM", "SIGHUP"])
+@pytest.mark.parametrize("output", ["film.mp4", "film.gif", "frames/"])
+def test_a_render_stopped_by_a_signal_leaves_nothing_behind(work, signame, output):
+    import signal
+    import time
+
+    shutil.copy(EXAMPLES / "hand-minute.mop", work / "hand-minute.mop")
+    env = {**os.environ, "PYTHONWARNINGS": "default"}
+    process = subprocess.Popen([sys.executable, "-m", "mop", "run", "hand-minute.mop", "-o", output], cwd=work,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    deadline = time.monotonic() + HANG_GUARD
+    while not _parts(work) and process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)  # until the render has begun writing
+    assert _parts(work), "the render never began"
+    process.send_signal(getattr(signal, signame))
+    _, err = process.communicate(timeout=HANG_GUARD)
+    assert process.returncode == 128 + getattr(signal, signame), err
+    assert "Traceback" not in err and f"mopc: stopped by {signame}; no output was left half-written" in err
+    assert _parts(work) == [] and not (work / output).exists()
+
+
+@pytest.mark.parametrize("option", [["-o", "nowhere/film.gif"], ["-o", "nowhere/still.png", "--frames", "1:1"],
+                                    ["-o", "nowhere/film.mp4"], ["-o", "nowhere/frames/"],
+                                    ["--dump-state", "nowhere/s.jsonl"], ["--dump-state", "sub"]])
+def test_an_output_that_cannot_be_written_is_said_before_the_run(work, option):
+    (work / "sub").mkdir()
+    r = mopc("run", "flaps.motion", *option, cwd=work)
+    refused(r, r"error: cannot write '(nowhere/|sub)", "")
+    assert r.stdout == ""  # flaps.motion answers queries as it runs: it never ran
+
+
+def test_a_sheet_that_cannot_be_written_is_said_before_a_frame_is_drawn(work):
+    refused(mopc("contact", "figure2.mop", "--frames", "11", "-o", "nowhere/sheet.png", cwd=work),
+            r"error: cannot write 'nowhere/sheet\.png': No such file or directory", "")

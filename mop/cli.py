@@ -57,11 +57,13 @@ def _parser() -> argparse.ArgumentParser:
     comp.add_argument("-g", "--source-map", action="store_true",
                       help="record which MOP statements made each instruction")
     _werror(comp)
+    _conflict_options(comp)
     comp.set_defaults(handler=cmd_compile)
 
     chk = sub.add_parser("check", help="report every problem in a MOP program; exit 1 if there are any")
     chk.add_argument("input", type=Path)
     _werror(chk)
+    _conflict_options(chk)
     chk.set_defaults(handler=cmd_check)
 
     run = sub.add_parser("run", help="run a program (.mop, .motion or .mob)")
@@ -78,6 +80,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--timings", action="store_true",
                      help="say where the time went: compile, posing, rendering, encoding")
     _werror(run)
+    _conflict_options(run)
     run.set_defaults(handler=cmd_run)
 
     contact = sub.add_parser("contact", help="a contact sheet: N frames evenly spaced, in a labelled grid")
@@ -88,12 +91,14 @@ def _parser() -> argparse.ArgumentParser:
     contact.add_argument("--size", type=_size, metavar="WxH", help="size of each frame (default: the program's RESOLUTION)")
     contact.add_argument("--shading", choices=[m.lower() for m in SHADING_MODES], type=str.lower)
     _werror(contact)
+    _conflict_options(contact)
     contact.set_defaults(handler=cmd_contact)
 
     timeline = sub.add_parser("timeline", help="the action map: a bar per statement instance along the frames")
     timeline.add_argument("input", type=Path)
     timeline.add_argument("-o", "--output", type=Path, required=True, help="MAP.svg or MAP.png")
     _werror(timeline)
+    _conflict_options(timeline)
     timeline.set_defaults(handler=cmd_timeline)
 
     repl = sub.add_parser("repl", help="the teletype: MOTION instructions one line at a time")
@@ -144,26 +149,49 @@ def _werror(command: argparse.ArgumentParser) -> None:
                          help="treat warnings as errors: report them and exit 1 (a .mop program only)")
 
 
-def _compile(path: Path, werror: bool, relative_to: Path | None = None):
+def _conflict_options(command: argparse.ArgumentParser) -> None:
+    from .conflicts import MODES
+
+    command.add_argument("--limits", choices=MODES, default="error",
+                         help="an axis turned outside its RANGE: an error (the default), a warning, or not checked")
+    command.add_argument("--contacts", choices=MODES, default="warning",
+                         help="an object passing into another: a warning (the default), an error, or not checked "
+                              "(a .mop program only)")
+
+
+def _policy(args):
+    from .conflicts import Policy
+
+    return Policy(limits=args.limits, contacts=args.contacts)
+
+
+def _compile(path: Path, werror: bool, relative_to: Path | None = None, policy=None):
     """Compile a .mop program, its warnings shown on standard error; an
     error, or a warning under --werror, raises MopErrors with all of them."""
     from .compile import compile_file
+    from .conflicts import Policy
     from .runtime.errors import MopErrors
 
-    compiled = compile_file(path, relative_to=relative_to, werror=werror)
+    compiled = compile_file(path, relative_to=relative_to, werror=werror, policy=policy or Policy())
     if compiled.warnings:
         _say(MopErrors(compiled.warnings).format())
     return compiled
 
 
-def _instructions(path: Path, werror: bool = False) -> list:
+def _instructions(path: Path, werror: bool = False, policy=None) -> list:
     """The MOTION instructions of a program of any kind: a .mop is compiled
     (with its source map, so that errors at run time point into the .mop)."""
     from .runtime.vm import load_instructions
 
     if path.suffix == ".mop":
-        return _compile(path, werror).instructions(origins=True)
+        return _compile(path, werror, policy=policy).instructions(origins=True)
     return list(load_instructions(path))
+
+
+def _vm_limits(args) -> str:
+    """The VM checks the ranges of MOTION it is given; a .mop program's
+    were checked by the compiler, which said what it found."""
+    return "off" if args.input.suffix == ".mop" else args.limits
 
 
 def _frames_shown(instructions: list, first: int | None, last: int | None) -> int:
@@ -247,14 +275,14 @@ def cmd_run(args) -> int:
 
         if mp4_problem(*args.size):  # said before the program is even compiled
             raise MopError(mp4_problem(*args.size))
-    instructions = _instructions(args.input, args.werror)
+    instructions = _instructions(args.input, args.werror, _policy(args))
     compiled = perf_counter()
     to_folder = args.output is not None and names_a_folder(args.output)
     refuse_overwrites(_program_inputs(args.input, instructions),
                       [("-o", args.output, to_folder), ("--ids", args.ids, True),
                        ("--dump-state", args.dump_state, False)])
     pictures = dump = None
-    vm = VM(overrides=overrides)
+    vm = VM(overrides=overrides, limits=_vm_limits(args))
     with ExitStack() as stack:
         sinks = []
         if args.dump_state is not None:
@@ -275,6 +303,7 @@ def cmd_run(args) -> int:
             sinks.append(pictures)
         vm.sink = FrameRange(Fanout(*sinks), first, last) if sinks else None
         vm.run_program(instructions, args.input)
+        _say_limit_warnings(vm, args.werror)
         if pictures is not None and pictures.count == 0:
             # Leaving the block with an error writes none of the outputs.
             option, target = ("-o", args.output) if args.output is not None else ("--ids", args.ids)
@@ -291,6 +320,19 @@ def cmd_run(args) -> int:
         for name, seconds in rows:
             print(f"{name:20s} {seconds:8.2f} s", file=sys.stderr)
     return 0
+
+
+def _say_limit_warnings(vm, werror: bool) -> None:
+    """Under --limits warning, what the VM found, after the run; an error
+    instead under --werror, so that nothing is written."""
+    from .runtime.errors import MopErrors
+
+    found = vm.limits.warnings() if vm.limits.mode == "warning" else []
+    if found and werror:
+        raise MopErrors(found + [MopError(f"{len(found)} warning{'s' if len(found) != 1 else ''}, and --werror "
+                                          "makes warnings errors")])
+    if found:
+        _say(MopErrors(found).format())
 
 
 def _say_what_ran(args, frames: int, instructions: int, pictures, dump, to_folder: bool) -> None:
@@ -323,7 +365,7 @@ def cmd_contact(args) -> int:
         raise MopError(f"a contact sheet is a PNG picture, not '{args.output}'")
     if args.columns is not None and args.columns < 1:
         raise MopError("--columns must be at least 1")
-    instructions = _instructions(args.input, args.werror)
+    instructions = _instructions(args.input, args.werror, _policy(args))
     refuse_overwrites(_program_inputs(args.input, instructions), [("-o", args.output, False)])
     total = _frames_shown(instructions, None, None)
     numbers = spaced_frames(total, args.frames)
@@ -333,7 +375,9 @@ def cmd_contact(args) -> int:
     if args.size:
         sheet.check_size(*args.size)  # before a frame is drawn; RESOLUTION is checked at the first
     with sheet:  # the sheet's file is opened first: an output that cannot be written is said at once
-        VM(sink=sheet, overrides=overrides, teletype=lambda line: None).run_program(instructions, args.input)
+        vm = VM(sink=sheet, overrides=overrides, teletype=lambda line: None, limits=_vm_limits(args))
+        vm.run_program(instructions, args.input)
+        _say_limit_warnings(vm, args.werror)
         sheet.save()
     _wrote(args.output, f"frame{'s' if len(numbers) > 1 else ''} {', '.join(map(str, numbers))}")
     return 0
@@ -344,7 +388,7 @@ def cmd_timeline(args) -> int:
     from .timeline import write
 
     refuse_overwrites([("the program", args.input)], [("-o", args.output, False)])
-    compiled = _compile(args.input, args.werror)
+    compiled = _compile(args.input, args.werror, policy=_policy(args))
     refuse_overwrites(_body_inputs(compiled), [("-o", args.output, False)])
     write(compiled, args.output)
     sched = compiled.schedule
@@ -369,7 +413,7 @@ def cmd_compile(args) -> int:
         refuse_overwrites([("the program", args.input)], [("-o", out, False)])
     # Bodies are named relative to where the output will be read from.
     folder = Path.cwd() if to_stdout else (out.parent if str(out.parent) else Path("."))
-    compiled = _compile(args.input, args.werror, relative_to=folder.resolve())
+    compiled = _compile(args.input, args.werror, relative_to=folder.resolve(), policy=_policy(args))
     if not to_stdout:
         refuse_overwrites(_body_inputs(compiled), [("-o", out, False)])
     if args.emit == "bytecode":
@@ -397,11 +441,14 @@ def cmd_check(args) -> int:
     """Every diagnostic, then a summary line: `prog.mop: 2 errors, 1 warning`,
     or `prog.mop: no problems`."""
     from .compile import analyse, read_program
+    from .conflicts import conflict_table
     from .runtime.errors import MopErrors, tally
 
-    result = analyse(read_program(args.input), str(args.input))
+    result = analyse(read_program(args.input), str(args.input), policy=_policy(args))
     if result.diagnostics:
         _say(MopErrors(result.diagnostics).format())
+    if result.conflicts:
+        _say(conflict_table(result.conflicts))
     failed = bool(result.errors) or (args.werror and bool(result.warnings))
     werror = " (--werror makes warnings errors)" if failed and not result.errors else ""
     _say(f"{args.input}: {tally(result.diagnostics)}{werror}")
@@ -460,7 +507,7 @@ def cmd_dis(args) -> int:
 def cmd_fmt(args) -> int:
     from .compile import read_program
     from .format import format_program
-    from .runtime.atomic import atomic_output
+    from .runtime.atomic import rewrite
 
     text = read_program(args.input)
     formatted = format_program(text, str(args.input))
@@ -473,8 +520,7 @@ def cmd_fmt(args) -> int:
         if formatted == text:
             print(f"{args.input}: already formatted; left as it was", file=sys.stderr)
             return 0
-        with atomic_output(args.input, "w") as f:
-            f.write(formatted)
+        rewrite(args.input, formatted)  # through a link, into the file it names; never a read-only one
         _wrote(args.input, "formatted")
         return 0
     sys.stdout.write(formatted)

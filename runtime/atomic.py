@@ -36,10 +36,12 @@ def _folder_of(path: Path) -> Path:
 
 
 @contextmanager
-def atomic_output(path: str | os.PathLike, mode: str = "wb", *, replace: bool = True) -> Iterator[IO]:
+def atomic_output(path: str | os.PathLike, mode: str = "wb", *, replace: bool = True,
+                  permissions: int | None = None) -> Iterator[IO]:
     """Open a temporary file for writing; on success it becomes `path`, on any
     exception it is removed and `path` is left as it was. With `replace=False`
-    an existing `path` is never replaced: FileExistsError instead."""
+    an existing `path` is never replaced: FileExistsError instead. The file
+    gets `permissions`, or an ordinary new file's."""
     path = Path(path)
     if path.is_dir():  # found now, not by the rename after all the work is done
         raise MopError(f"cannot write '{path}': it is a folder")
@@ -51,7 +53,7 @@ def atomic_output(path: str | os.PathLike, mode: str = "wb", *, replace: bool = 
         with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as f:
             yield f
         # mkstemp makes the file private; the output is an ordinary file.
-        os.chmod(tmp, 0o666 & ~_umask())
+        os.chmod(tmp, 0o666 & ~_umask() if permissions is None else permissions)
         if replace:
             os.replace(tmp, path)
         else:
@@ -62,6 +64,34 @@ def atomic_output(path: str | os.PathLike, mode: str = "wb", *, replace: bool = 
         except OSError:
             pass
         raise
+
+
+def rewrite(path: str | os.PathLike, text: str) -> Path:
+    """Replace the text of the file at `path` whole, as a careful formatter
+    does: through a symbolic link the file it points to is rewritten and the
+    link stays; the file keeps its permissions (and, where allowed, its
+    owner). A read-only file, or one with several names (hard links, which
+    a replacement would part and a write in place could leave half-written),
+    is refused with nothing written. Returns the file written."""
+    shown = os.fspath(path)
+    target = Path(os.path.realpath(path))
+    try:
+        info = os.stat(target)
+    except OSError as err:
+        raise MopError(f"cannot write '{shown}': {err.strerror or err}") from None
+    if not info.st_mode & 0o200 or not os.access(target, os.W_OK):
+        raise MopError(f"'{shown}' is read-only: mopc leaves it as it is (make it writable first)")
+    if info.st_nlink > 1:
+        raise MopError(f"'{shown}' has {info.st_nlink} names (hard links): rewriting it would part them, so "
+                       f"mopc leaves it as it is; write the formatted text elsewhere (mopc fmt {shown} > NEW.mop)")
+    with atomic_output(target, "w", permissions=info.st_mode & 0o7777) as f:
+        f.write(text)
+        f.flush()
+        try:
+            os.chown(f.fileno(), info.st_uid, info.st_gid)
+        except OSError:
+            pass  # only root may give a file away; the owner is then the writer, as with any new file
+    return target
 
 
 def _link_new(tmp: str, path: Path) -> None:

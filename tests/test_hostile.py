@@ -484,3 +484,35 @@ def test_an_output_that_cannot_be_written_is_said_before_the_run(work, option):
 def test_a_sheet_that_cannot_be_written_is_said_before_a_frame_is_drawn(work):
     refused(mopc("contact", "figure2.mop", "--frames", "11", "-o", "nowhere/sheet.png", cwd=work),
             r"error: cannot write 'nowhere/sheet\.png': No such file or directory", "")
+
+
+# ---------------------------------------------------------------- fmt -i edits the file, or refuses
+
+UNFORMATTED = 'LOAD "flaps.body"\n1,2   ROTATE "FLAP2",1,30\n'
+FORMATTED = 'LOAD "flaps.body"\n1, 2 ROTATE "FLAP2", 1, 30\n'
+
+
+def test_fmt_in_place_through_a_link_rewrites_the_file_it_names_and_keeps_its_mode(work):
+    (work / "real.mop").write_text(UNFORMATTED)
+    (work / "real.mop").chmod(0o640)
+    (work / "link.mop").symlink_to("real.mop")
+    r = mopc("fmt", "-i", "link.mop", cwd=work)
+    clean(r)
+    assert r.returncode == 0 and "wrote link.mop (formatted)" in r.stderr
+    assert (work / "link.mop").is_symlink() and os.readlink(work / "link.mop") == "real.mop"
+    assert (work / "real.mop").read_text() == FORMATTED
+    assert (work / "real.mop").stat().st_mode & 0o777 == 0o640
+
+
+def test_fmt_in_place_refuses_a_hard_linked_file(work):
+    (work / "a.mop").write_text(UNFORMATTED)
+    os.link(work / "a.mop", work / "b.mop")
+    refused(mopc("fmt", "-i", "a.mop", cwd=work), r"error: 'a\.mop' has 2 names \(hard links\)", "mopc fmt a.mop >")
+    assert (work / "a.mop").read_text() == UNFORMATTED and (work / "a.mop").stat().st_nlink == 2
+
+
+def test_fmt_in_place_refuses_a_read_only_file(work):
+    (work / "a.mop").write_text(UNFORMATTED)
+    (work / "a.mop").chmod(0o444)
+    refused(mopc("fmt", "-i", "a.mop", cwd=work), r"error: 'a\.mop' is read-only", "make it writable first")
+    assert (work / "a.mop").read_text() == UNFORMATTED and (work / "a.mop").stat().st_mode & 0o777 == 0o444

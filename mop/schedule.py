@@ -4,8 +4,9 @@ It takes the instances that call expansion makes of the known list
 (`expand.py`) and sweeps them by their frame intervals — never testing every
 statement on every frame. Each instance's arguments are evaluated at the start
 of its period against the compile-time pose, so POSITION and the ANGLE()/TOGO()
-queries see where the objects are then. CAMERA over a period is a move from
-the camera of the frame before, written out frame by frame.
+queries see where the objects are then. CAMERA or ORBIT over a period is a
+move from the camera of the frame before, and a setting over a period a fade
+from the value in force (`fades.py`), both written out frame by frame.
 
 What one frame changes is merged per (object, axis) and written in canonical
 order (object, then instruction, then axis), then DISPLAY. Nothing depends on
@@ -15,7 +16,7 @@ fixed by what they are, not where they were written."""
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -24,16 +25,19 @@ from . import ast
 from .check import INSTRUCTIONS, Definitions, type_message
 from .expand import Instance, Total, expand, in_call
 from .expr import Poisoned, evaluate, uses_query, variables
+from .fades import GRADUAL, fades, write_fades
 from .paths import PathError, camera_problem, camera_row, orbit, straight, turns_over
 from .runtime import opcodes as oc
 from .runtime.camera import DEFAULT_HEIGHT, DEFAULT_WIDTH, CameraSpec, resolve_camera
 from .runtime.errors import MopError
 from .runtime.opcodes import Instruction, SourceLoc
 from .runtime.scene import SceneState, unknown_object
+from .runtime.vm import Settings
 
 _OP = {m: oc.BY_MNEMONIC[m] for m in oc.MNEMONICS}
 _ROTATE, _MOVE, _CAMERA10 = _OP["ROTATE"][0], _OP["MOVE"][0], _OP["CAMERA"][2]
 # The statements that move the camera over a period: the sweep leaves them to _cameras.
+_DEFAULTS = Settings()  # the settings MOTION starts with, which a fade starts from when nothing set them
 _CAMERA_MOVES = ("CAMERA", "ORBIT")
 
 
@@ -68,6 +72,7 @@ class _Film:
     setup_mov: np.ndarray  # (objects, 3)
     setup_settings: dict[str, tuple]  # the set-up's settings: key → (opcode, operands, statement)
     events: dict[int, dict[str, tuple]]  # frame → its settings, as setup_settings
+    fades: list = field(default_factory=list)  # (instance, total) of each setting that fades (mop/fades.py)
 
     @classmethod
     def empty(cls, frames: int, n_slots: int, n_obj: int) -> _Film:
@@ -140,7 +145,14 @@ class _Scheduler:
         self._check_magnitudes(film, setup + timed)
         setup_instr = self._setup_instructions(film)
         event_instr = {f: _ordered(ev) for f, ev in film.events.items()}
-        self._cameras(cameras, film, event_instr)
+        camera_at = self._cameras(cameras, film, event_instr)
+        faded = write_fades(fades(film.fades), lambda key, f: self._in_force(film, camera_at, key, f), frames,
+                            lambda message, inst: self.error(in_call(self.fail(message, inst.statement), inst.chain)),
+                            lambda inst: source_loc(inst.statement))
+        for f, written in faded.items():
+            event_instr.setdefault(f, []).extend(written)
+        for written in event_instr.values():
+            written.sort(key=lambda ins: (ins.op.code, ins.args))
         return Schedule(frames, instances, setup_instr, film.rot, film.mov, event_instr, self.slot_names,
                         self.object_slots, self.object_names)
 
@@ -193,6 +205,9 @@ class _Scheduler:
         """Each instance's change spread over its frames at its rate; a
         setting at the first frame of its period."""
         for inst, c in self._activated(batch):
+            if c.kind == "SETTING" and c.target.mnemonic in GRADUAL:
+                film.fades.append((inst, c))
+                continue
             if c.kind == "SETTING":
                 self._setting(film.events.setdefault(inst.start, {}), c, inst, f"at frame {inst.start}")
                 continue
@@ -352,6 +367,22 @@ class _Scheduler:
             return
         into[key] = (op, args, inst.statement)
 
+    def _in_force(self, film: _Film, camera_at, key: tuple, frame: int) -> tuple:
+        """The operands of a setting in force before `frame` when no fade of
+        it came first: the set-up's, or MOTION's default."""
+        word, obj = key
+        given = film.setup_settings.get((word, obj) if word == "COLOR" else word)
+        if given is not None:
+            return given[1]
+        if word == "COLOR":
+            return (obj, *self.scene.get(obj).color)
+        if word == "LIGHT":
+            # No LIGHT: the headlight, from the centre of interest toward the eye.
+            cam = camera_at(frame - 1)
+            return tuple(float(e - c) for e, c in zip(cam.eye, cam.center))
+        value = getattr(_DEFAULTS, word.lower())
+        return tuple(value) if isinstance(value, tuple) else (value,)
+
     def _setup_instructions(self, film: _Film) -> list[Instruction]:
         """LOAD, the set-up's settings, then what the set-up turns and moves."""
         setup_rot, setup_mov = film.setup_rot, film.setup_mov
@@ -368,16 +399,18 @@ class _Scheduler:
                 out.append(Instruction(_MOVE, (self.object_names[o], *map(float, setup_mov[o]))))
         return out
 
-    def _cameras(self, cameras: list[Instance], film: _Film, events: dict[int, list[Instruction]]) -> None:
+    def _cameras(self, cameras: list[Instance], film: _Film, events: dict[int, list[Instruction]]):
         """CAMERA over a period moves the camera from where it is to where the
         statement says, ORBIT takes it round its centre of interest, each at
         its statement's rate (mop/paths.py); periods must not overlap, and
-        every frame's camera must be able to take a picture."""
+        every frame's camera must be able to take a picture. Returns the
+        camera in force after a given frame (0: before the first)."""
         if not cameras:
-            return
+            return lambda f: self._first_camera(film)
         done = [i for i in cameras if self._activate(i) is not None]
         done.sort(key=lambda i: (i.start, i.end, i.statement.instruction.text.upper(), str(i.total.value)))
-        current = self._first_camera(film)
+        current = first = self._first_camera(film)
+        segments = []  # (first frame, the move's cameras, where it ends)
         before = None
         for inst in done:
             if before is not None and inst.start <= before.end:
@@ -392,9 +425,9 @@ class _Scheduler:
                 loc = (source_loc(inst.statement),)
                 for f, row in enumerate(rows.tolist(), start=inst.start):
                     events.setdefault(f, []).append(Instruction(_CAMERA10, tuple(row), loc))
+                segments.append((inst.start, rows, target))
             current = target
-        for f in events:
-            events[f].sort(key=lambda ins: ins.op.code)
+        return lambda f: _camera_after(f, first, segments)
 
     def _camera_path(self, inst: Instance, current: CameraSpec, target: CameraSpec, frames: int):
         """The camera of each frame of a move, as rows of CAMERA's ten
@@ -446,6 +479,21 @@ class _Scheduler:
             scene.restore_state(saved)
         cam = resolve_camera(None, None, res[0], res[1], lo, hi)
         return CameraSpec(cam.eye, cam.center, cam.fov, cam.up)
+
+
+def _camera_after(frame: int, first: CameraSpec, segments: list) -> CameraSpec:
+    """The camera in force after `frame`, from the moves written out."""
+    camera = first
+    for start, rows, target in segments:
+        if frame < start:
+            break
+        i = frame - start
+        if i < len(rows):
+            r = rows[i]
+            camera = CameraSpec(tuple(r[0:3]), tuple(r[3:6]), float(r[6]), tuple(r[7:10]))
+        else:
+            camera = target
+    return camera
 
 
 def _key(inst: Instance, total: Total) -> tuple:

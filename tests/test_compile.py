@@ -123,6 +123,11 @@ PROGRAM_LINES = [
     'CAMERA 0, -20, 5, 1, 3, 0',
     '150, 170, SLOWOUT CAMERA 10, -10, 5, 1, 3, 0, 40',
     '60, 60 BACKGROUND 0.2, 0.2, 0.2',
+    '61, 80, SINE BACKGROUND 0.1, 0.3, 0.2',
+    '40, 90 COLOR "F1", 1, 0.5, 0',
+    '40, 90 COLOR "F2", 0, 0.5, 1',
+    '20, 30 LIGHT 1, 1, 1',
+    '171, 199, SINE ORBIT -10, 5, 8, 1, 3, 0',
     'STEP: BEGIN\n  FIRST, FIRST+2 ROTATE "F1", 1, 5\n  FIRST+3, LAST STEP\nEND',
     '180, 200 STEP',
 ]

@@ -109,3 +109,42 @@ def test_check_and_contact_refuse_the_swing_with_the_statement(tmp_path):
         assert done.stderr.startswith(f"{prog}:3:1: error: the camera at frame 12 cannot take a picture")
         assert "Traceback" not in done.stderr
     assert not (tmp_path / "sheet.png").exists()
+
+
+# ---------------------------------------------------------------- fades
+
+def test_a_fade_goes_from_the_value_in_force_to_the_goal_at_its_rate():
+    result = compile_text("INTENSITY 0.2\n11, 20, SINE INTENSITY 1\n")
+    values = {f: a[0] for f, a in per_frame(result, "INTENSITY").items()}
+    assert values.pop(1) == 0.2  # the set-up's, before frame 1
+    assert sorted(values) == list(range(11, 21))
+    assert values[20] == 1.0  # exactly, not to within rounding
+    steps = np.diff([0.2] + [values[f] for f in range(11, 21)])
+    assert steps.sum() == pytest.approx(0.8)
+    assert steps[0] < steps[4] and steps[9] < steps[5]  # slow in, slow out
+
+
+def test_a_fade_of_each_object_colour_starts_from_its_body_colour():
+    result = compile_text('1, 2 COLOR "F1", 0, 0, 0\n')
+    assert per_frame(result, "COLOR") == {1: ("F1", 0.5, 0.5, 0.5), 2: ("F1", 0.0, 0.0, 0.0)}
+
+
+def test_a_fade_runs_in_the_vm_to_the_value_given(tmp_path):
+    from mop.runtime.vm import VM
+
+    seen = []
+
+    class Settings:
+        def frame(self, frame):
+            seen.append((frame.settings.ambient, frame.settings.background))
+
+    result = compile_text("1, 4 AMBIENT 0.6\n3, 4 BACKGROUND 1, 1, 1\n")
+    VM(sink=Settings()).execute(result.instructions(), BODIES / "prog.mop")
+    assert seen[-1] == (0.6, (1.0, 1.0, 1.0))
+    assert [a for a, _ in seen] == pytest.approx([0.3, 0.4, 0.5, 0.6])
+
+
+def test_overlapping_fades_of_one_setting_are_an_error_naming_both():
+    assert errors("1, 10 AMBIENT 0\n5, 15 AMBIENT 1\n1, 10 COLOR \"F1\", 1, 0, 0\n1, 10 COLOR \"F2\", 1, 0, 0\n") == [
+        (3, "two AMBIENT fades overlap at frame 5 (the other is at line 2); which value either starts from "
+            "would be undecided")]

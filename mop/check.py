@@ -18,7 +18,7 @@ from . import ast
 from .expr import CONSTANTS, FUNCTIONS, Poisoned, evaluate, poisoned, uses_query, variables
 from .rates import BUILTIN, Rate, RateError, formula_rate, table_rate
 from .runtime import opcodes as oc
-from .runtime.errors import MopError, MopErrors, did_you_mean
+from .runtime.errors import MopError, MopErrors, MopWarning, did_you_mean
 from .runtime.scene import Scene
 
 # The MOTION instructions a MOP statement may name, with the kind of each
@@ -273,7 +273,74 @@ def check(program: ast.Program, base: Path | None = None) -> tuple[Definitions, 
                          ": FIRST and LAST are bound only when a routine is called with a frame period"), v.span)
             continue
         d.known.append(item)
+    _routines_that_never_run(d, program, bound, errors)
     return d, errors
+
+
+def _calls_in(d: Definitions, item) -> list[str]:
+    """The labels an item's statements call, in source order."""
+    return [st.instruction.text for st in statements_of(item) if st.instruction.text in d.labels]
+
+
+def _routines_that_never_run(d: Definitions, program: ast.Program, bound: set[str],
+                             errors: list[MopError]) -> None:
+    """A routine runs only when a statement that runs calls it. One that no
+    such statement calls is most often a typo (a variable misspelt makes a
+    statement a routine): a warning says so, and what made it a routine.
+    Routines called only by routines that never run are covered by the
+    warning of the one that calls them, unless they only call each other."""
+    reached: set[str] = set()
+    work = [name for item in d.known for name in _calls_in(d, item)]
+    while work:
+        name = work.pop()
+        if name not in reached:
+            reached.add(name)
+            work.extend(_calls_in(d, d.labels[name].item))
+    idle = [item.label.name.text for item in program.items
+            if not isinstance(item, ast.Assign) and item.label is not None
+            and d.labels.get(item.label.name.text) is not None
+            and d.labels[item.label.name.text].item is item
+            and d.labels[item.label.name.text].is_routine and item.label.name.text not in reached]
+    callers = {name: [c for c in idle if c != name and name in _calls_in(d, d.labels[c].item)] for name in idle}
+    covered: set[str] = set()
+    for name in sorted(idle, key=lambda n: bool(callers[n])):  # those nobody calls first
+        if name in covered:
+            continue
+        work = [name]
+        while work:
+            n = work.pop()
+            if n not in covered:
+                covered.add(n)
+                work.extend(c for c in _calls_in(d, d.labels[n].item) if c in callers)
+        errors.append(_never_runs(d, d.labels[name], callers[name], bound))
+
+
+def _never_runs(d: Definitions, r: Routine, callers: list[str], bound: set[str]) -> MopWarning:
+    if callers:
+        head = f"{r.name} is called only by {', '.join(dict.fromkeys(callers))}, which never runs, so it never runs"
+    elif r.name in _calls_in(d, r.item):
+        head = f"{r.name} is called only by itself, so it never runs"
+    else:
+        head = f"{r.name} is never called, so it never runs"
+    span = r.item.label.name.span
+    free = [v for v in _free_variables(r.item, bound) if v.name not in FRAME_NAMES]
+    frame_names = [n for n in FRAME_NAMES if n in r.free]
+    reasons, suggestion = [], ""
+    if r.declared:
+        reasons.append(f"it has parameters ({', '.join(r.params)})" if r.params else "it declares parameters")
+    elif free:
+        # The name with a likely correction goes last: the suggestion names it (and the editor's quick fix reads it so).
+        close = [(v, did_you_mean(v.name, d.globals)) for v in free]
+        close.sort(key=lambda vs: bool(vs[1]))
+        culprit, suggestion = close[-1] if close[-1][1] else (free[0], "")
+        span = culprit.span
+        names = [f"'{v.name}'" for v, _ in close]
+        listed = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " or " + names[-1]
+        reasons.append(f"no global binds {listed}")
+    if frame_names and not r.declared:
+        reasons.append(f"it uses {' and '.join(frame_names)}, which only a call with a frame period binds")
+    why = f": it is a routine because {', and '.join(reasons)}" if reasons else ""
+    return MopWarning(head + why + suggestion, span, text=d.text)
 
 
 def _evaluate_globals(d: Definitions, errors: list[MopError]) -> None:
@@ -384,7 +451,8 @@ def load_bodies(d: Definitions, errors: list[MopError]) -> None:
 
 
 def _check_period(d: Definitions, period: ast.Period, errors: list[MopError]) -> None:
-    if period.rate is not None and period.rate.text not in d.rates:
+    # A rate that is defined but invalid has its own error, at its definition.
+    if period.rate is not None and period.rate.text not in d.rates and period.rate.text not in d.rate_items:
         errors.append(MopError(f"undefined rate '{period.rate.text}'"
                                + did_you_mean(period.rate.text, [*d.rates]), period.rate.span, text=d.text))
     for e in (period.start, period.end):
@@ -393,6 +461,24 @@ def _check_period(d: Definitions, period: ast.Period, errors: list[MopError]) ->
         elif uses_query(e):
             errors.append(MopError("a frame period cannot ask ANGLE or TOGO: frames are fixed before the "
                                    "film runs", e.span, text=d.text))
+    _check_order(d, period, errors)
+
+
+def _check_order(d: Definitions, period: ast.Period, errors: list[MopError]) -> None:
+    """A period of fixed frames that ends before it starts would never run.
+    One that depends on a call (FIRST, LAST, a parameter) may: that is how a
+    routine that calls itself ends, so the call expansion lets it be."""
+    if any(v.name not in d.globals for e in (period.start, period.end) for v in variables(e)):
+        return
+    try:
+        start, end = (evaluate(e, d.globals, text=d.text) for e in (period.start, period.end))
+    except (MopError, Poisoned):
+        return  # reported where the period is expanded
+    if isinstance(start, str) or isinstance(end, str) or not end < start:
+        return
+    errors.append(MopError(f"this period ends at frame {end:g}, before it starts (frame {start:g}), so "
+                           "nothing would run: a period is the first frame, then the last", period.span,
+                           text=d.text))
 
 
 def _check_statement(d: Definitions, st: ast.Statement, errors: list[MopError]) -> None:

@@ -301,3 +301,46 @@ def test_machine_output_stays_clean(hand):
     assert run_mopc("compile", "first.mop", cwd=hand).returncode == 0
     r = run_mopc("dis", "first.mob", cwd=hand)
     assert r.returncode == 0 and r.stderr == "" and r.stdout.count("DISPLAY") == 24
+
+
+# ---------------------------------------------------------------- warnings
+
+TYPO = FIRST + 'AMOUNT = 30\nTURN: 1, 10 ROTATE "PALM", 1, AMOUNTT\n'
+TYPO_WARNING = ["typo.mop:5:31: warning: TURN is never called, so it never runs: it is a routine because no "
+                "global binds 'AMOUNTT'; did you mean 'AMOUNT'?",
+                '    TURN: 1, 10 ROTATE "PALM", 1, AMOUNTT',
+                "                                  ^^^^^^^"]
+
+
+def test_a_warning_is_shown_and_the_command_goes_on(hand):
+    (hand / "typo.mop").write_text(TYPO)
+    r = run_mopc("check", "typo.mop", cwd=hand)
+    assert (r.returncode, r.stdout) == (0, "")
+    assert r.stderr.splitlines() == [*TYPO_WARNING, "typo.mop: 1 warning"]
+    r = run_mopc("compile", "typo.mop", cwd=hand)
+    assert r.returncode == 0
+    assert r.stderr.splitlines() == [*TYPO_WARNING, "wrote typo.mob (24 frames, 50 instructions)"]
+    r = run_mopc("run", "typo.mop", cwd=hand)
+    assert r.returncode == 0
+    assert r.stderr.splitlines() == [*TYPO_WARNING,
+                                     "typo.mop: 24 frames, 50 instructions; nothing drawn (give -o FILM.mp4)"]
+    r = run_mopc("compile", "typo.mop", "--emit", "motion", "-o", "-", cwd=hand)
+    assert r.returncode == 0 and r.stdout.startswith('LOAD "hand.body"\n')  # standard output stays clean
+    assert r.stderr.splitlines() == TYPO_WARNING
+
+
+def test_werror_makes_a_warning_fail_every_command_that_compiles(hand):
+    (hand / "typo.mop").write_text(TYPO)
+    failure = "typo.mop: error: 1 warning, and --werror makes warnings errors"
+    for args in (["compile", "typo.mop"], ["run", "typo.mop", "-o", "film.gif"],
+                 ["contact", "typo.mop", "--frames", "2", "-o", "sheet.png"], ["timeline", "typo.mop", "-o", "map.svg"]):
+        r = run_mopc(*args, "--werror", cwd=hand)
+        assert r.returncode == 1, args
+        assert r.stderr.splitlines() == [*TYPO_WARNING, failure], args
+    r = run_mopc("check", "typo.mop", "--werror", cwd=hand)
+    assert r.returncode == 1
+    assert r.stderr.splitlines() == [*TYPO_WARNING, "typo.mop: 1 warning (--werror makes warnings errors)"]
+    assert not any((hand / name).exists() for name in ("typo.mob", "film.gif", "sheet.png", "map.svg"))
+    # Without warnings, --werror changes nothing.
+    r = run_mopc("compile", "first.mop", "--werror", cwd=hand)
+    assert r.returncode == 0 and r.stderr == "wrote first.mob (24 frames, 50 instructions)\n"

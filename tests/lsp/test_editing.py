@@ -106,7 +106,10 @@ FIXED = (MISSPELT.replace("AA", "A").replace("SPEDE", "SPEED").replace("BB", "B"
 async def test_every_did_you_mean_diagnostic_has_a_quick_fix_and_taking_them_all_fixes_the_program(client):
     uri, found = await open_doc(client, folder(client) / "misspelt.mop", MISSPELT)
     suggesting = [d for d in found if "did you mean" in d.message]
-    assert len(suggesting) == len(found) == 15, [d.message for d in found]
+    assert len(suggesting) == 15, [d.message for d in found]
+    # ROTFIX is not ROTFIN, so ROTFIN never runs: a warning, which the fixes also mend.
+    assert [d.message for d in found if d not in suggesting] == [
+        "ROTFIN is never called, so it never runs: it is a routine because it has parameters (A, C)"]
     edits = []
     for d in suggesting:
         actions = await quick_fixes(client, uri, d)

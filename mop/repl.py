@@ -191,11 +191,13 @@ class Journal:
             raise MopError(f"cannot write the log '{self.path}': {err.strerror or err}") from None
         self._mark = ("" if ends_a_line else "\n") + f"{self.MARK}{self.began}\n"
 
-    def write(self, ins: Instruction) -> None:
+    def write(self, ins: Instruction, base: Path = Path()) -> None:
+        """Journal an instruction whose paths are relative to `base` (the
+        folder the teletype runs in, or that of the file a READ ran it from)."""
         if self.file is None:
             return
         if ins.op.operands == "P":
-            target = os.path.relpath(Path.cwd() / ins.args[0], self.path.resolve().parent)
+            target = os.path.relpath(Path.cwd() / base / ins.args[0], self.path.resolve().parent)
             ins = Instruction(ins.op, (Path(target).as_posix(),))
         self.file.write(self._mark + format_instruction(ins) + "\n")
         self.file.flush()
@@ -348,18 +350,29 @@ def run(bodies: Iterable[Path], log: Path | None, lines: Iterable[str] | None = 
             if word in HELP:
                 out.write(_help())
                 continue
+            ran: list[tuple[Instruction, Path]] = []
             try:
                 ins = parse_motion_line(line, "<teletype>", number)
                 if ins is None:
                     continue
+                vm.executed = (lambda done, base: ran.append((done, base))) if ins.op is oc.READ else None
                 vm.step(ins)
             except MopError as e:
                 failed = True
                 if e.span is not None and e.span.file == "<teletype>" and e.text is None:
                     e.text = "\n" * (number - 1) + line  # the typed line, for the caret
                 err.write(e.format() + "\n")
+                # A READ that failed halfway keeps what it did before the error:
+                # the journal holds exactly that, so that it replays the session.
+                for done, base in ran:
+                    journal.write(done, base)
+                if ran:
+                    err.write(f"the {len(ran)} instruction{'s' if len(ran) != 1 else ''} before the error "
+                              "stay done" + (" and are journalled" if journal.file else "") + "\n")
                 err.flush()
                 continue
+            finally:
+                vm.executed = None
             journal.write(ins)
     finally:
         journal.close()

@@ -101,6 +101,10 @@ class VM:
         self.overrides = dict(overrides or {})
         self.colors: dict[str, tuple[float, float, float]] = {}
         self.frame_number = 0
+        # Told of every instruction that ran to its end, with the folder its
+        # paths are relative to; a READ is told as the instructions it ran
+        # (the teletype journals those of a READ that failed halfway).
+        self.executed: Callable[[Instruction, Path], None] | None = None
         self._first_bounds: tuple[np.ndarray, np.ndarray] | None = None
         self._camera_set_by: Instruction | None = None  # the CAMERA in force, which a camera error names
         self._reading: list[Path] = []
@@ -137,12 +141,20 @@ class VM:
         # From the teletype, paths are the typed ones, relative to where it runs.
         base = Path(source).parent if str(source) != "<teletype>" else Path()
         for index, ins in enumerate(instructions):
+            # A failed instruction leaves no trace: a DISPLAY whose picture
+            # could not be taken uses up no frame number. (A READ's own
+            # instructions that ran stay done: each undid its own failure.)
+            taken = self.frame_number, self._first_bounds
             try:
                 self._dispatch[ins.op.code](ins, base)
             except MopError as err:
+                if ins.op is not oc.READ:
+                    self.frame_number, self._first_bounds = taken
                 if err.span is None:
                     raise _locate(err, ins, index, source) from None
                 raise
+            if self.executed is not None and ins.op is not oc.READ:
+                self.executed(ins, base)
 
     def step(self, ins: Instruction, source: str | os.PathLike = "<teletype>") -> None:
         """Execute one instruction (the teletype's line)."""

@@ -516,3 +516,66 @@ def test_fmt_in_place_refuses_a_read_only_file(work):
     (work / "a.mop").chmod(0o444)
     refused(mopc("fmt", "-i", "a.mop", cwd=work), r"error: 'a\.mop' is read-only", "make it writable first")
     assert (work / "a.mop").read_text() == UNFORMATTED and (work / "a.mop").stat().st_mode & 0o777 == 0o444
+
+
+# ---------------------------------------------------------------- the teletype's journal replays its session
+
+def _frames_of(r: subprocess.CompletedProcess) -> list[str]:
+    return re.findall(r"^frame \d+: \S+", r.stdout, re.M)
+
+
+def test_a_read_that_fails_halfway_is_journalled_as_what_it_did(work):
+    (work / "half.motion").write_text("ROTATE FLAP2 1 7\nDISPLAY\nROTATE FLAP9 1 3\n")
+    r = mopc("repl", "flaps.body", "--log", "j.motion", cwd=work,
+             stdin='READ "half.motion"\nANGLE FLAP2 1\nDISPLAY\n')
+    clean(r)
+    assert "half.motion:3:1: error: unknown object 'FLAP9'" in r.stderr
+    assert "the 2 instructions before the error stay done and are journalled" in r.stderr
+    assert _frames_of(r) == ["frame 1: display_0001.png", "frame 2: display_0002.png"]
+    session = [line for line in r.stdout.splitlines() if not line.startswith("frame ")]
+    replay = mopc("run", "j.motion", cwd=work)
+    clean(replay)
+    assert replay.stdout.splitlines() == session == ["ANGLE FLAP2 1 = 7"]
+    assert "j.motion: 2 frames" in replay.stderr
+    # A second session goes on from exactly there.
+    again = mopc("repl", "--log", "j.motion", cwd=work, stdin="ANGLE FLAP2 1\n")
+    assert "going on from 1 earlier session (2 frames)" in again.stderr
+    assert again.stdout.splitlines() == ["ANGLE FLAP2 1 = 7"]
+
+
+def test_a_read_in_a_subfolder_that_fails_halfway_journals_its_paths_from_the_log(work):
+    (work / "sub").mkdir()
+    shutil.copy(work / "flaps.body", work / "sub" / "flaps.body")
+    (work / "sub" / "half.motion").write_text('LOAD "flaps.body"\nROTATE FLAP2 1 5\nREAD "nothing.motion"\n')
+    (work / "logs").mkdir()
+    r = mopc("repl", "--log", "logs/j.motion", cwd=work, stdin='READ "sub/half.motion"\nANGLE FLAP2 1\n')
+    clean(r)
+    assert "cannot read MOTION file 'sub/nothing.motion'" in r.stderr
+    assert 'LOAD "../sub/flaps.body"' in (work / "logs" / "j.motion").read_text()
+    replay = mopc("run", "logs/j.motion", cwd=work)
+    clean(replay)
+    assert replay.returncode == 0 and replay.stdout.splitlines() == ["ANGLE FLAP2 1 = 5"]
+
+
+def test_a_display_that_fails_uses_up_no_frame_number(work, monkeypatch):
+    import io
+
+    from mop import repl
+    from mop.runtime.errors import MopError
+
+    real, failures = repl.Display.frame, iter([True])
+
+    def frame(self, frame):
+        if next(failures, False):
+            raise MopError("the picture cannot be saved")
+        real(self, frame)
+
+    monkeypatch.setattr(repl.Display, "frame", frame)
+    monkeypatch.chdir(work)
+    out, err = io.StringIO(), io.StringIO()
+    repl.run([work / "flaps.body"], work / "j.motion", ["DISPLAY", "ROTATE FLAP2 1 30", "DISPLAY"], out=out, err=err,
+             folder=work)
+    assert "the picture cannot be saved" in err.getvalue()
+    assert out.getvalue().splitlines() == ["frame 1: display_0001.png"]
+    replay = mopc("run", "j.motion", cwd=work)
+    assert "j.motion: 1 frame," in replay.stderr, replay.stderr

@@ -46,6 +46,10 @@ FUNCTIONS: dict[str, Function] = {f.name: f for f in (
     Function("ABS", 1, 1, "x", "absolute value"),
     Function("MIN", 1, None, "a, b, …", "the least of its arguments"),
     Function("MAX", 1, None, "a, b, …", "the greatest of its arguments"),
+    Function("FLOOR", 1, 1, "x", "the greatest whole number not above x (FLOOR(-2.5) is -3)"),
+    Function("CEIL", 1, 1, "x", "the least whole number not below x (CEIL(2.1) is 3)"),
+    Function("ROUND", 1, 1, "x", "the nearest whole number, halves away from zero (ROUND(2.5) is 3, "
+             "ROUND(-2.5) is -3)"),
     Function("ANGLE", 2, 2, '"OBJ", axis', "the angle of an axis at the start of the statement's period",
              query=True),
     Function("TOGO", 3, 3, '"OBJ", axis, "NAME"',
@@ -60,14 +64,30 @@ SCALAR = {
     "SQRT": lambda x: math.sqrt(x) if x >= 0 else math.nan,
     # Python's min and max take one iterable or several numbers: always give them numbers.
     "MIN": lambda *a: min(a), "MAX": lambda *a: max(a),
+    # Floats, as every value is; + 0.0 makes CEIL(-0.5) 0, not -0.
+    "FLOOR": lambda x: float(math.floor(x)) + 0.0, "CEIL": lambda x: float(math.ceil(x)) + 0.0,
+    "ROUND": lambda x: _round_half_away(x),
 }
 VECTOR = {
     "SIN": np.sin, "COS": np.cos, "TAN": np.tan, "ABS": np.abs, "SQRT": np.sqrt,
     "MIN": lambda *a: np.minimum.reduce(np.broadcast_arrays(*a)),
     "MAX": lambda *a: np.maximum.reduce(np.broadcast_arrays(*a)),
+    "FLOOR": lambda x: np.floor(x) + 0.0, "CEIL": lambda x: np.ceil(x) + 0.0,
+    "ROUND": lambda x: _round_half_away(x, np),
 }
 
 Query = Callable[[str, tuple, ast.Func], float]
+
+
+def _round_half_away(x, lib=math):
+    """The nearest whole number, a half rounded away from zero, as animators
+    count (Python's round and numpy's go to the even neighbour: 2.5 → 2).
+    The fraction is taken after the floor, which is exact, so that
+    0.49999999999999994 stays 0 (floor(x + 0.5) would make it 1)."""
+    a = abs(x) if lib is math else np.abs(x)
+    whole = lib.floor(a)
+    whole = whole + (a - whole >= 0.5)
+    return (math.copysign(float(whole), x) if lib is math else np.copysign(whole, x)) + 0.0
 
 
 class Poisoned(Exception):

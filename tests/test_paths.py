@@ -148,3 +148,27 @@ def test_overlapping_fades_of_one_setting_are_an_error_naming_both():
     assert errors("1, 10 AMBIENT 0\n5, 15 AMBIENT 1\n1, 10 COLOR \"F1\", 1, 0, 0\n1, 10 COLOR \"F2\", 1, 0, 0\n") == [
         (3, "two AMBIENT fades overlap at frame 5 (the other is at line 2); which value either starts from "
             "would be undecided")]
+
+
+# ---------------------------------------------------------------- rounding (mop/expr.py)
+
+@pytest.mark.parametrize("text, value", [
+    ("ROUND(2.5)", 3.0), ("ROUND(-2.5)", -3.0), ("ROUND(3.5)", 4.0), ("ROUND(0.49999999999999994)", 0.0),
+    ("ROUND(-0.2)", 0.0), ("FLOOR(-2.5)", -3.0), ("CEIL(-2.5)", -2.0), ("CEIL(-0.5)", 0.0), ("FLOOR(7/2)", 3.0),
+])
+def test_rounding_takes_halves_away_from_zero(text, value):
+    from mop.expr import evaluate
+    from mop.parse import parse
+
+    program, _ = parse(f"X = {text}\n")
+    got = evaluate(program.items[0].value, {})
+    assert got == value and math.copysign(1.0, got) == math.copysign(1.0, value) and isinstance(got, float)
+    # The same in a RATE formula, where T is an array.
+    assert not errors(f"R: RATE 1 + 0 * {text}\n1, 3, R ROTATE \"F1\", 1, 10\n")
+
+
+def test_a_routine_splits_an_odd_period_with_floor():
+    result = compile_text('H: BEGIN\n  FIRST, FIRST + FLOOR((LAST - FIRST) / 2) ROTATE "F1", 1, 30\nEND\n1, 6 H\n')
+    assert sorted(per_frame(result, "ROTATE")) == [1, 2, 3]
+    (line, message), = errors('H: BEGIN\n  FIRST, FIRST + (LAST - FIRST) / 2 ROTATE "F1", 1, 30\nEND\n1, 6 H\n')
+    assert message.startswith("frame numbers are whole numbers, not 3.5 (FLOOR, CEIL or ROUND make one)")

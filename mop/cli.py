@@ -40,6 +40,14 @@ def _size(text: str) -> tuple[int, int]:
     return int(m[1]), int(m[2])
 
 
+def _jobs(text: str) -> int | str:
+    if text.strip().lower() == "auto":
+        return "auto"
+    if not text.strip().isdigit() or not 1 <= int(text) <= 1024:
+        raise argparse.ArgumentTypeError("expected a number of worker processes from 1 to 1024, or auto")
+    return int(text)
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="mopc", description="MOP and MOTION: computer generated movies after Catmull (1972).")
     p.add_argument("--version", action="version", version=f"mopc {__version__}")
@@ -79,6 +87,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--ids", type=Path, metavar="DIR/", help="write each frame's polygon-id buffer (frame_NNNN.npy)")
     run.add_argument("--timings", action="store_true",
                      help="say where the time went: compile, posing, rendering, encoding")
+    run.add_argument("--jobs", type=_jobs, default="auto", metavar="N",
+                     help="draw frames in N worker processes; 'auto' (the default): one a core this process "
+                          "may use, for a film long enough to gain from it (docs/performance.md)")
     _werror(run)
     _conflict_options(run)
     run.set_defaults(handler=cmd_run)
@@ -301,6 +312,18 @@ def cmd_run(args) -> int:
             shading = args.shading.upper() if args.shading else None
             pictures = Pictures(writer, ids, shading=shading, progress=progress)
             sinks.append(pictures)
+        workers = _workers(args.jobs, _frames_shown(instructions, first, last)) if sinks else 1
+        if workers > 1:
+            from .runtime.parallel import Gather, Workers, job_for, picture_kind
+
+            job = job_for(instructions, args.input, overrides=overrides, shading=pictures and pictures.shading,
+                          first=first, last=last, picture=picture_kind(pictures and pictures.writer),
+                          ids=bool(pictures and pictures.ids), dump=dump is not None, workers=workers)
+            pool = stack.enter_context(Workers(job))
+            gather = Gather(pool.take, pictures and pictures.writer, pictures and pictures.ids, dump,
+                            pictures and pictures.progress)
+            pictures = gather if pictures is not None else None
+            sinks = [gather]
         vm.sink = FrameRange(Fanout(*sinks), first, last) if sinks else None
         vm.run_program(instructions, args.input)
         _say_limit_warnings(vm, args.werror)
@@ -319,6 +342,8 @@ def cmd_run(args) -> int:
         rows.append(("total", finished - started))
         for name, seconds in rows:
             print(f"{name:20s} {seconds:8.2f} s", file=sys.stderr)
+        if workers > 1:  # posing and rendering above are the seconds of all of them, added up
+            print(f"{'workers':20s} {workers:8d}", file=sys.stderr)
     return 0
 
 
@@ -333,6 +358,17 @@ def _say_limit_warnings(vm, werror: bool) -> None:
                                           "makes warnings errors")])
     if found:
         _say(MopErrors(found).format())
+
+
+def _workers(jobs: int | str, frames: int) -> int:
+    """How many worker processes draw the film: `--jobs auto` takes every
+    core, but no more than gives each worker two runs of frames; a short
+    film is drawn in this process, sooner than workers could start."""
+    from .runtime.parallel import RUN, cores
+
+    if jobs != "auto":
+        return jobs
+    return max(1, min(cores(), frames // (2 * RUN)))
 
 
 def _say_what_ran(args, frames: int, instructions: int, pictures, dump, to_folder: bool) -> None:

@@ -61,7 +61,11 @@ class StateDump:
         return bool(out.__exit__(*exc))
 
     def frame(self, frame: Frame) -> None:
-        self._file.write(json.dumps(frame.to_json(), separators=(",", ":")) + "\n")
+        self.add_line(json.dumps(frame.to_json(), separators=(",", ":")) + "\n")
+
+    def add_line(self, line: str) -> None:
+        """A frame's line, made by a render worker (runtime/parallel.py)."""
+        self._file.write(line)
         self.count += 1
 
 
@@ -86,6 +90,10 @@ class PngFrames:
         from PIL import Image
 
         Image.fromarray(rgb).save(self._tmp / f"{self.prefix}{number:04d}{self.suffix}", compress_level=3)
+
+    def add_encoded(self, number: int, data: bytes) -> None:
+        """A frame already encoded, by a render worker (runtime/parallel.py)."""
+        (self._tmp / f"{self.prefix}{number:04d}{self.suffix}").write_bytes(data)
 
 
 class IdFrames(PngFrames):

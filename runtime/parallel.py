@@ -1,0 +1,283 @@
+"""Rendering a film on every core: `mopc run --jobs N`.
+
+Every frame of a film is known before any is drawn, so the frames can be drawn
+in any order, by anyone. Each worker process is given the program once, as
+bytecode, runs the whole of it in its own VM (a MOTION program runs in a small
+fraction of the time its frames take to draw) and draws only its share: runs
+of `RUN` frames dealt out in turn, so that worker k draws runs k, k+N, k+2N….
+
+The parent runs the program too, without drawing: its VM says what the
+program says on the teletype and raises its errors exactly where one process
+would. At each DISPLAY the parent takes that frame from the queue of the
+worker that drew it and hands it to the writers, so frames reach the encoder
+in order while the workers draw ahead. Each queue holds at most `RUN` frames:
+a worker that is that far ahead waits, and memory stays bounded whatever the
+length of the film.
+
+What a worker sends is what the writers write: a PNG folder's frames are
+encoded by the workers (the same bytes the parent would make), a movie's come
+as pixels for the parent's encoder, the state dump as its JSON lines.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import queue
+import signal
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import MopError
+
+RUN = 8  # frames a worker draws in a row: long enough to amortise a queue's hand-overs
+
+
+def cores() -> int:
+    """The cores this process may run on (`--jobs auto`)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+@dataclass(frozen=True)
+class Job:
+    """What every worker is given once: the program and what to make of each frame."""
+
+    bytecode: bytes
+    path: str  # the program's path: LOAD and READ names are relative to its folder
+    overrides: dict
+    shading: str | None
+    first: int | None
+    last: int | None
+    picture: str | None  # "png": encoded PNG bytes; "rgb": pixels for a movie; None: no picture
+    ids: bool
+    dump: bool
+    workers: int = 1
+    run: int = RUN
+
+    def wanted(self, number: int) -> bool:
+        return (self.first is None or number >= self.first) and (self.last is None or number <= self.last)
+
+    def owner(self, number: int) -> int:
+        """The worker that draws frame `number`."""
+        return ((number - 1) // self.run) % self.workers
+
+
+@dataclass
+class Drawn:
+    """One frame as a worker hands it over."""
+
+    number: int
+    width: int
+    height: int
+    picture: bytes | np.ndarray | None = None
+    ids: bytes | None = None
+    state: str | None = None  # the state dump's line
+    seconds: dict = field(default_factory=dict)
+
+
+def draw(frame, renderer, job: Job) -> Drawn:
+    """Everything `job` wants of one frame."""
+    from time import perf_counter
+
+    from .picture import render
+
+    s = frame.settings
+    drawn = Drawn(frame.number, s.width, s.height)
+    t0 = perf_counter()
+    if job.dump:
+        drawn.state = json.dumps(frame.to_json(), separators=(",", ":")) + "\n"
+    frame.pose
+    t1 = perf_counter()
+    if job.picture is not None or job.ids:
+        rgb, ids = render(frame, renderer, shading=job.shading, ids=job.ids)
+        t2 = perf_counter()
+        if job.picture == "png":
+            drawn.picture = png_bytes(rgb)
+        elif job.picture == "rgb":
+            drawn.picture = rgb
+        if job.ids:
+            drawn.ids = npy_bytes(ids)
+    else:
+        t2 = perf_counter()
+    t3 = perf_counter()
+    drawn.seconds = {"posing": t1 - t0, "rendering": t2 - t1, "encoding": t3 - t2}
+    return drawn
+
+
+def png_bytes(rgb: np.ndarray) -> bytes:
+    """A frame as the PNG folder writes it (runtime/sinks.py PngFrames)."""
+    from PIL import Image
+
+    out = io.BytesIO()
+    Image.fromarray(rgb).save(out, format="PNG", compress_level=3)
+    return out.getvalue()
+
+
+def npy_bytes(ids: np.ndarray) -> bytes:
+    """An id buffer as `--ids` writes it (runtime/sinks.py IdFrames)."""
+    out = io.BytesIO()
+    np.save(out, ids.astype(np.int32, copy=False))
+    return out.getvalue()
+
+
+class _Share:
+    """A worker's sink: draws the frames it owns and passes them on."""
+
+    def __init__(self, job: Job, index: int, put):
+        from .raster import Renderer
+
+        self.job, self.index, self.put = job, index, put
+        self.renderer = Renderer()
+
+    def frame(self, frame) -> None:
+        if self.job.wanted(frame.number) and self.job.owner(frame.number) == self.index:
+            self.put(("frame", draw(frame, self.renderer, self.job)))
+
+
+def run_share(job: Job, index: int, put, stop_after: int | None = None) -> None:
+    """Run the program in a VM of this process, drawing worker `index`'s share."""
+    from .bytecode import decode
+    from .vm import VM
+
+    vm = VM(sink=_Share(job, index, put), teletype=lambda line: None, overrides=job.overrides)
+    vm.run_program(decode(job.bytecode, job.path), job.path)
+
+
+def _work(job: Job, index: int, frames) -> None:
+    """A worker process. Ctrl-C reaches every process of the terminal: the
+    parent alone decides what it means (it stops the workers)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = os.getppid()
+
+    def put(item) -> None:
+        while True:
+            try:
+                frames.put(item, timeout=1.0)
+                return
+            except queue.Full:
+                if os.getppid() != parent:  # the parent is gone: nobody will take it
+                    os._exit(1)
+
+    try:
+        run_share(job, index, put)
+        put(("done", None))
+    except BaseException as err:  # the parent raises it, when (and if) it reaches the frame
+        put(("error", _portable(err)))
+
+
+def _portable(err: BaseException) -> BaseException:
+    import pickle
+
+    try:
+        pickle.loads(pickle.dumps(err))
+        return err
+    except Exception:
+        return MopError(f"a render worker failed: {type(err).__name__}: {err}")
+
+
+class Workers:
+    """N worker processes and their queues, as a context manager: leaving it,
+    however, stops every worker."""
+
+    def __init__(self, job: Job):
+        import multiprocessing
+
+        # spawn, not fork: the parent may hold threads (a progress bar, an encoder's).
+        self._ctx = multiprocessing.get_context("spawn")
+        self.job = job
+        self.queues = [self._ctx.Queue(maxsize=job.run) for _ in range(job.workers)]
+        self.procs = [self._ctx.Process(target=_work, args=(job, k, q), daemon=True, name=f"mopc-worker-{k}")
+                      for k, q in enumerate(self.queues)]
+
+    def __enter__(self) -> "Workers":
+        for p in self.procs:
+            p.start()
+        return self
+
+    def __exit__(self, *exc) -> bool:
+        for p in self.procs:
+            if p.is_alive():
+                p.terminate()
+        for p in self.procs:
+            p.join(timeout=5)
+            if p.is_alive():
+                p.kill()
+                p.join()
+        for q in self.queues:
+            q.cancel_join_thread()
+            q.close()
+        return False
+
+    def take(self, number: int) -> Drawn:
+        """Frame `number`, from the worker that draws it (waiting for it)."""
+        k = self.job.owner(number)
+        while True:
+            try:
+                kind, item = self.queues[k].get(timeout=0.5)
+                break
+            except queue.Empty:
+                if not self.procs[k].is_alive():
+                    raise MopError(f"render worker {k + 1} stopped (exit status {self.procs[k].exitcode}) "
+                                   f"before drawing frame {number}") from None
+        if kind == "error":
+            raise item
+        if kind != "frame" or item.number != number:
+            raise MopError(f"render worker {k + 1} sent frame "
+                           f"{getattr(item, 'number', None)} where frame {number} was due")
+        return item
+
+
+class Gather:
+    """The parent's sink under `--jobs`: each frame its VM displays is taken,
+    drawn, from a worker (`take`) and handed to the writers in order. It
+    counts and times as `Pictures` does, the workers' seconds added up."""
+
+    def __init__(self, take, writer=None, ids=None, dump=None, progress=None):
+        self.take, self.writer, self.ids, self.dump, self.progress = take, writer, ids, dump, progress
+        self.count = 0  # frames drawn
+        self.seconds = {"posing": 0.0, "rendering": 0.0, "encoding": 0.0}
+
+    def frame(self, frame) -> None:
+        from time import perf_counter
+
+        drawn = self.take(frame.number)
+        check = getattr(self.writer, "check_size", None)
+        if check is not None:
+            check(drawn.number, drawn.width, drawn.height)
+        t0 = perf_counter()
+        if self.dump is not None:
+            self.dump.add_line(drawn.state)
+        if self.writer is not None:
+            if isinstance(drawn.picture, bytes):
+                self.writer.add_encoded(drawn.number, drawn.picture)
+            elif drawn.picture is not None:
+                self.writer.add(drawn.number, drawn.picture)
+        if self.ids is not None:
+            self.ids.add_encoded(drawn.number, drawn.ids)
+        for what, seconds in drawn.seconds.items():
+            self.seconds[what] += seconds
+        self.seconds["encoding"] += perf_counter() - t0
+        if self.writer is not None or self.ids is not None:
+            self.count += 1
+            if self.progress is not None:
+                self.progress.update(1)
+
+
+def picture_kind(writer) -> str | None:
+    """How workers hand over pictures for this writer: encoded where the
+    writer only stores them (`add_encoded`), as pixels for an encoder."""
+    if writer is None:
+        return None
+    return "png" if hasattr(writer, "add_encoded") else "rgb"
+
+
+def job_for(instructions, path: str | os.PathLike, **options) -> Job:
+    from .bytecode import encode
+
+    return Job(encode(instructions), os.fspath(Path(path)), **options)

@@ -1,0 +1,131 @@
+"""`mopc run --jobs N`: a film drawn by worker processes is the film one
+process draws, byte for byte, and stopping it leaves nothing behind."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.conftest import run_mopc
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+FILM = """\
+LOAD "hand.body"
+RESOLUTION 160, 120
+1, 40 POSITION "INDEX1", 1, "CLOSED"
+10, 30 ROTATE "PALM", 2, 60
+"""
+
+
+@pytest.fixture
+def film(tmp_path: Path) -> Path:
+    shutil.copy(EXAMPLES / "hand.body", tmp_path)
+    (tmp_path / "film.mop").write_text(FILM)
+    return tmp_path
+
+
+def files(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def test_png_ids_and_dump_are_the_same_bytes(film: Path):
+    one = run_mopc("run", "film.mop", "-o", "one/", "--ids", "ids1/", "--dump-state", "one.jsonl",
+                   "--jobs", "1", cwd=film)
+    two = run_mopc("run", "film.mop", "-o", "two/", "--ids", "ids2/", "--dump-state", "two.jsonl",
+                   "--jobs", "2", cwd=film)
+    assert one.returncode == two.returncode == 0, one.stderr + two.stderr
+    assert two.stderr == one.stderr.replace("one", "two").replace("ids1", "ids2")
+    pngs = files(film / "one")
+    assert len([n for n in pngs if n.endswith(".png")]) == 40
+    assert files(film / "two") == pngs
+    assert files(film / "ids2") == files(film / "ids1")
+    assert (film / "two.jsonl").read_bytes() == (film / "one.jsonl").read_bytes()
+
+
+def test_a_range_of_frames_on_three_workers(film: Path):
+    one = run_mopc("run", "film.mop", "-o", "one/", "--frames", "5:31", "--jobs", "1", cwd=film)
+    three = run_mopc("run", "film.mop", "-o", "three/", "--frames", "5:31", "--jobs", "3", cwd=film)
+    assert one.returncode == three.returncode == 0, one.stderr + three.stderr
+    assert three.stderr == "wrote three/ (27 frames)\n"
+    assert files(film / "three") == files(film / "one")
+    assert sorted(files(film / "three"))[0] == ".mopc-frames"
+
+
+def test_a_movie_has_the_same_frames(film: Path):
+    import av
+
+    for jobs in ("1", "2"):
+        r = run_mopc("run", "film.mop", "-o", f"film{jobs}.mp4", "--jobs", jobs, cwd=film)
+        assert r.returncode == 0, r.stderr
+
+    def decoded(path: Path) -> list[np.ndarray]:
+        with av.open(str(path)) as container:
+            return [f.to_ndarray(format="rgb24") for f in container.decode(video=0)]
+
+    one, two = decoded(film / "film1.mp4"), decoded(film / "film2.mp4")
+    assert len(one) == len(two) == 40
+    assert all(np.array_equal(a, b) for a, b in zip(one, two))
+
+
+def test_timings_add_up_the_workers(film: Path):
+    r = run_mopc("run", "film.mop", "-o", "out/", "--jobs", "2", "--timings", cwd=film)
+    assert r.returncode == 0, r.stderr
+    rows = [line.split()[0] for line in r.stderr.splitlines()[1:]]
+    assert rows == ["compile", "posing", "rendering", "encoding", "the", "total", "workers"]
+    assert r.stderr.splitlines()[-1] == "workers                     2"
+
+
+@pytest.mark.parametrize("value", ["0", "two", "-3"])
+def test_a_bad_number_of_jobs_is_refused(film: Path, value: str):
+    r = run_mopc("run", "film.mop", "-o", "out/", f"--jobs={value}", cwd=film)
+    assert r.returncode == 2
+    assert "--jobs: expected a number of worker processes from 1 to 1024, or auto" in r.stderr
+    assert not (film / "out").exists()
+
+
+def _children(pid: int) -> set[int]:
+    found = set()
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        children = (task / "children").read_text().split()
+        found |= {int(c) for c in children}
+    return found
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_ctrl_c_stops_every_worker_and_leaves_nothing(tmp_path: Path):
+    shutil.copy(EXAMPLES / "hand.body", tmp_path)
+    shutil.copy(EXAMPLES / "hand-minute.mop", tmp_path)
+    # A session of its own, as a terminal's foreground job: Ctrl-C reaches every process in it.
+    proc = subprocess.Popen([sys.executable, "-m", "mop", "run", "hand-minute.mop", "-o", "out/", "--jobs", "2"],
+                            cwd=tmp_path, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            parts = [p for p in tmp_path.iterdir() if p.name.endswith(".part")]
+            if parts and any(p.name.startswith("frame_") for p in parts[0].iterdir()):
+                break
+            time.sleep(0.1)
+        else:
+            pytest.fail("no frame was written in two minutes")
+        workers = _children(proc.pid)
+        assert len(workers) >= 2
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["hand-minute.mop", "hand.body"]
+    assert "Traceback" not in err
+    time.sleep(0.5)
+    assert not [w for w in workers if Path(f"/proc/{w}").exists() and
+                "zombie" not in Path(f"/proc/{w}/status").read_text()]

@@ -230,7 +230,8 @@ def encode(instructions: Iterable[Instruction]) -> bytes:
             if instruction.origin:
                 origins.append((i, instruction.origin))
     except (ValueError, TypeError, OverflowError) as e:
-        where = f"instruction {i} ({op.mnemonic})" if op is not None else f"instruction {i}"
+        # Counted from 1 in messages, as the VM counts them: instruction n is line n of `mopc dis`.
+        where = f"instruction {i + 1} ({op.mnemonic})" if op is not None else f"instruction {i + 1}"
         raise ValueError(f"cannot encode {where}: {e}") from None
     source_map = array("I")
     for i, origin in origins:
@@ -241,7 +242,7 @@ def encode(instructions: Iterable[Instruction]) -> bytes:
             try:
                 source_map.extend((i, index, loc.line, loc.col))
             except (TypeError, OverflowError, AttributeError) as e:
-                raise ValueError(f"cannot encode the origin {loc!r} of instruction {i}: {e}") from None
+                raise ValueError(f"cannot encode the origin {loc!r} of instruction {i + 1}: {e}") from None
     if sys.byteorder == "big":
         for column in (words, numbers, source_map):
             column.byteswap()
@@ -333,7 +334,7 @@ def decode(data: bytes, file: str = "<bytecode>") -> Program:
     undefined = ~_DEFINED[opcodes]
     if undefined.any():
         i = int(undefined.argmax())
-        raise fail(f"instruction {i} has the undefined opcode 0x{opcodes[i]:02x}", at["opcodes"] + i)
+        raise fail(f"instruction {i + 1} has the undefined opcode 0x{opcodes[i]:02x}", at["opcodes"] + i)
     takes = {stream: _TAKES[stream][opcodes] for stream in _STREAMS}
     for stream in _STREAMS:
         total = int(takes[stream].sum())
@@ -403,7 +404,7 @@ def _operand_of(opcodes: np.ndarray, takes: np.ndarray, j: int) -> str:
     """"instruction i (MNEMONIC): ", for the instruction whose operand j of a
     stream is; only on the way to an error, so it may take its time."""
     i = int(np.searchsorted(np.cumsum(takes), j, side="right"))
-    return f"instruction {i} ({BY_CODE[int(opcodes[i])].mnemonic}): "
+    return f"instruction {i + 1} ({BY_CODE[int(opcodes[i])].mnemonic}): "
 
 
 def _read_names(data: bytes, start: int, end: int, count: int,
@@ -510,5 +511,5 @@ def _check_values(program: Program, takes: dict[str, np.ndarray], at: dict[str, 
         message = op.check(_read_args(op, program, w, b, n))
         if message:
             offset = at["numbers"] + 8 * n if "F" in op.operands else at["opcodes"] + i
-            problems.append((offset, f"instruction {i} ({op.mnemonic}): {message}"))
+            problems.append((offset, f"instruction {i + 1} ({op.mnemonic}): {message}"))
             return

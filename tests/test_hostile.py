@@ -579,3 +579,45 @@ def test_a_display_that_fails_uses_up_no_frame_number(work, monkeypatch):
     assert out.getvalue().splitlines() == ["frame 1: display_0001.png"]
     replay = mopc("run", "j.motion", cwd=work)
     assert "j.motion: 1 frame," in replay.stderr, replay.stderr
+
+
+# ---------------------------------------------------------------- exit status
+
+@pytest.mark.parametrize("args, says", [
+    (["run", "flaps.motion", "--size", "100000x100000"], "argument --size: expected WxH, each from 1 to 16384"),
+    (["run", "flaps.motion", "--frames", "5:3"], "argument --frames: expected A:B with 1 <= A <= B"),
+    (["run", "flaps.motion", "--no-such-option"], "unrecognized arguments: --no-such-option"),
+])
+def test_a_usage_error_exits_2_with_the_usage_as_docs_cli_md_says(work, args, says):
+    r = mopc(*args, cwd=work)
+    clean(r)
+    assert r.returncode == 2 and r.stderr.startswith("usage: mopc") and says in r.stderr, r.stderr
+    assert "| 2 | a usage error" in (Path(__file__).resolve().parent.parent / "docs" / "cli.md").read_text()
+
+
+def test_instructions_are_counted_from_1_by_the_loader_and_at_run_time_alike(work):
+    """Instruction n is line n of `mopc dis`: the loader once counted from 0."""
+    from mop.runtime.bytecode import HEADER_SIZE, encode
+    from mop.runtime.motion import parse_motion
+
+    program = parse_motion('LOAD "flaps.body"\nDISPLAY\nROTATE FLAP9 1 30\n', "p.motion")
+    data = encode(program)
+    (work / "run.mob").write_bytes(data)
+    at_run = refused(mopc("run", "run.mob", cwd=work), r"run\.mob: instruction 3 \(ROTATE\): error: unknown object", "")
+    assert mopc("dis", "run.mob", cwd=work).stdout.splitlines()[2].startswith("ROTATE FLAP9")
+    bad = bytearray(data)
+    bad[HEADER_SIZE + 8 * 1 + 4 * 2] = 0  # after 1 number and 2 words: the one byte operand, ROTATE's axis
+    (work / "load.mob").write_bytes(bytes(bad))
+    at_load = refused(mopc("dis", "load.mob", cwd=work), r"load\.mob: error: at byte \d+: instruction 3 \(ROTATE\): "
+                      "axis numbers run from 1 to 255", "")
+    assert "instruction 3" in at_run and "instruction 3" in at_load
+
+
+def test_objects_far_apart_are_framed_without_a_word_about_the_far_plane(work):
+    """An object moved to infinity was reported as "far plane must be finite, not nan"."""
+    (work / "far.motion").write_text('LOAD "flaps.body"\nMOVE FLAP2 1e15 1e15 1e15\nMOVE FLAP1 -1e15 -1e15 -1e15\n'
+                                     "DISPLAY\nROTATE FLAP2 1 1e15\nDISPLAY\n")
+    r = mopc("run", "far.motion", "-o", "frames/", "--dump-state", "s.jsonl", cwd=work)
+    clean(r)
+    assert r.returncode == 0, r.stderr
+    assert "nan" not in (work / "s.jsonl").read_text() and "Infinity" not in (work / "s.jsonl").read_text()

@@ -154,14 +154,14 @@ def test_read_mob_file(tmp_path):
 
 @pytest.mark.parametrize("instruction, message", [
     (rotate(axis=0), "axis numbers run from 1 to 255"),
-    (rotate(axis=256), "cannot encode instruction 0 (ROTATE)"),
+    (rotate(axis=256), "cannot encode instruction 1 (ROTATE)"),
     (rotate(degrees=math.nan), "numbers must be finite"),
     (rotate(name=""), "names must be non-empty"),
     (rotate(name='a"b'), "names must be non-empty"),
     (rotate(name="\ud800"), "lone surrogates"),
     (rotate(name="x" * 65536), "at most 65535 bytes"),
     (rotate(name=3), "names are text, not int"),
-    (rotate(degrees="30"), "cannot encode instruction 0 (ROTATE)"),
+    (rotate(degrees="30"), "cannot encode instruction 1 (ROTATE)"),
     (Instruction(ROTATE, ("A", 1)), "it has 2 operands, not 3"),
     (Instruction(OpInfo(0x10, "ROTATE", "OAF", ("object", "axis", "degrees"), "a copy"), ("A", 1, 1.0)),
      "not one of the MOTION opcode table"),
@@ -174,7 +174,7 @@ def test_read_mob_file(tmp_path):
 ])
 def test_encode_refuses_what_would_not_load(instruction, message):
     with pytest.raises(ValueError) as info:
-        encode([Instruction(DISPLAY, ()), instruction] if "instruction 0" not in message else [instruction])
+        encode([Instruction(DISPLAY, ()), instruction] if "instruction 1" not in message else [instruction])
     assert message in str(info.value)
 
 
@@ -207,28 +207,28 @@ def test_every_loader_check_names_its_offset():
         (raw(header={"reserved": 7}), 36, "the reserved header word must be 0"),
         (one + b"\0", len(one), "1 bytes follow the end of the program"),
         (one[:-1], len(one) - 1, f"the file ends at byte {len(one) - 1}, but its header describes"),
-        (raw(opcodes=[0x00]), 40, "instruction 0 has the undefined opcode 0x00"),
-        (raw(opcodes=[0x20, 0xff]), 41, "instruction 1 has the undefined opcode 0xff"),
+        (raw(opcodes=[0x00]), 40, "instruction 1 has the undefined opcode 0x00"),
+        (raw(opcodes=[0x20, 0xff]), 41, "instruction 2 has the undefined opcode 0xff"),
         (raw(opcodes=[ROT], bytes_=[1], numbers=[1.0], table=["A"]), 20,
          "the opcodes take 1 words operands, but the header counts 0"),
         (raw(opcodes=[ROT], words=[0], numbers=[1.0], table=["A"]), 24,
          "the opcodes take 1 bytes operands, but the header counts 0"),
         (raw(opcodes=[ROT], words=[0], bytes_=[1], numbers=[1.0, 2.0], table=["A"]), 28,
          "the opcodes take 1 numbers operands, but the header counts 2"),
-        (rotates(0, 1, n=1), 60, "instruction 1 (ROTATE): the name index is outside the name table (1 names)"),
-        (rotates(0, axis=0), 52, "instruction 0 (ROTATE): axis numbers run from 1 to 255"),
+        (rotates(0, 1, n=1), 60, "instruction 2 (ROTATE): the name index is outside the name table (1 names)"),
+        (rotates(0, axis=0), 52, "instruction 1 (ROTATE): axis numbers run from 1 to 255"),
         (raw(opcodes=[CODE["SHADING"]], bytes_=[3]), 40,
-         "instruction 0 (SHADING): the shading mode must be SMOOTH, FLAT or WIRE"),
+         "instruction 1 (SHADING): the shading mode must be SMOOTH, FLAT or WIRE"),
         (raw(opcodes=[CODE["RESOLUTION"]], words=[640, 0]), 44,
-         "instruction 0 (RESOLUTION): a picture is from 1 to 16384 pixels wide and tall"),
-        (raw(opcodes=[CODE["RESOLUTION"]], words=[MAX_PIXELS + 1, 5]), 40, "instruction 0 (RESOLUTION): a picture"),
+         "instruction 1 (RESOLUTION): a picture is from 1 to 16384 pixels wide and tall"),
+        (raw(opcodes=[CODE["RESOLUTION"]], words=[MAX_PIXELS + 1, 5]), 40, "instruction 1 (RESOLUTION): a picture"),
         (raw(opcodes=[CODE["INTENSITY"]] * 2, numbers=[1.0, math.inf]), 48,
-         "instruction 1 (INTENSITY): numbers must be finite"),
-        (raw(opcodes=[CODE["INTENSITY"]], numbers=[math.nan]), 40, "instruction 0 (INTENSITY): numbers must be"),
+         "instruction 2 (INTENSITY): numbers must be finite"),
+        (raw(opcodes=[CODE["INTENSITY"]], numbers=[math.nan]), 40, "instruction 1 (INTENSITY): numbers must be"),
         (raw(opcodes=[CODE["INTENSITY"], CODE["CLIP"]], numbers=[1.0, 2.0, 1.0]), 48,
-         "instruction 1 (CLIP): CLIP needs 0 < near < far"),
+         "instruction 2 (CLIP): CLIP needs 0 < near < far"),
         (raw(opcodes=[0x50], numbers=[1.0, 2.0, 3.0] * 2), 40,
-         "instruction 0 (CAMERA): the eye and the centre of interest must differ"),
+         "instruction 1 (CAMERA): the eye and the centre of interest must differ"),
         (rotates(0, table=[b"\xff"]), 56, "name 0 is not valid UTF-8"),
         (rotates(0, table=[b"a\xed\xa0\x80"]), 57, "name 0 is not valid UTF-8"),   # an encoded surrogate
         (rotates(0, table=[b"\xc0\x80"]), 56, "name 0 is not valid UTF-8"),        # an overlong NUL

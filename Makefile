@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 BUILT  := $(VENV)/.built-c
 CSRC   := $(wildcard csrc/*)
 
-.PHONY: test demo bench asan scalar vscode clean
+.PHONY: test demo bench asan scalar othercpu vscode clean
 
 $(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -27,9 +27,18 @@ $(BUILT): $(STAMP) $(CSRC)
 # grammar tests and its .vsix.
 test: $(BUILT)
 	$(PY) -m pytest -q
+	$(MAKE) othercpu
 	$(MAKE) asan
 	$(MAKE) scalar
 	$(MAKE) vscode
+
+# The numeric tests again as another CPU computes them (docs/testing.md):
+# OpenBLAS's kernels for an older x86-64, and numpy's transcendental functions
+# and linear algebra moved by up to one ulp, as another vector unit may give.
+othercpu: $(BUILT)
+	OPENBLAS_CORETYPE=Prescott $(PY) -m pytest -q -p tests.ulp_noise tests/test_golden.py tests/test_compile.py \
+	  tests/runtime/test_raster.py tests/runtime/test_pose.py tests/runtime/test_camera.py \
+	  tests/runtime/test_solids.py tests/runtime/test_vm.py tests/test_tutorial.py
 
 # The sample movie: the paper's one-minute film of the hand, its Figure 2 and
 # the film's action map (its Figure 6).

@@ -160,9 +160,19 @@ def run_block(block: Block, cwd: Path) -> tuple[Path, list[str]]:
         what = f"{block.where()}: $ {command.line}"
         shown = "\n".join(lines)
         assert status == command.status, f"{what}: exit status {status}, not {command.status}\n{shown}"
-        assert lines == command.shown, (f"{what}: the output differs from what the tutorial shows\n"
+        assert to_ten_digits(lines) == to_ten_digits(command.shown), (
+                                        f"{what}: the output differs from what the tutorial shows\n"
                                         f"--- printed:\n{shown}\n--- shown:\n" + "\n".join(command.shown))
     return cwd, [c.line for c in commands(block)]
+
+
+def to_ten_digits(lines: list[str]) -> list[str]:
+    """The lines with every number of more than ten significant digits
+    rounded to ten: a full-precision number from a sine or a power may differ
+    in its last digits from one CPU to another (docs/testing.md); every other
+    character must match."""
+    long_number = re.compile(r"-?\d+\.\d{10,}(?:e[-+]?\d+)?")
+    return [long_number.sub(lambda m: f"{float(m[0]):.10g}", line) for line in lines]
 
 
 def runs(block: Block) -> list[list[str]]:

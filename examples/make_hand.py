@@ -52,7 +52,9 @@ three axes through the centre of the wrist: TURN about the middle finger's
 line (DOWN=0 palm down, SIDE=90 thumb up, UP=180 palm up), the bend of the
 wrist (STRAIGHT, BENT, BACK) and its swing from side to side (STRAIGHT,
 RADIAL, ULNAR). Every axis is checked here against the direction it is meant
-to have.
+to have. Every axis has a RANGE, the angles a real hand's joint can reach
+(FINGER_RANGES and the others below): the compiler, the VM and the teletype
+refuse to bend a finger backwards or a wrist past what it can do.
 
 Point 1 of every part is its far end (the centre of its next joint, or the
 fingertip), so `WHERE INDEX3` tells where the index fingertip is; point 1 of
@@ -111,6 +113,18 @@ THUMB_WIDTH = (1.45, 1.15, 1.05, 0.88)
 THUMB_DEPTH = (1.2, 1.0, 0.9, 0.72)
 THUMB_CLOSED = (35, 45, 65)
 THUMB_SPREAD = 20
+
+# How far each joint can turn (its RANGE), in degrees, as a real hand's do.
+# A finger's joints straighten and go a few degrees past straight, no more;
+# each bends somewhat past its CLOSED, the middle joint furthest. The knuckles
+# spread a little either way. The thumb's joints have their own ranges (its
+# last joint bends back further than a finger's), and the wrist turns the
+# palm from down to up, bends and swings as a forearm and a wrist can.
+FINGER_RANGES = ((-5, 100), (-5, 110), (-5, 90))
+FINGER_SPREAD_RANGE = (-25, 25)
+THUMB_RANGES = ((-15, 50), (-10, 60), (-15, 80))
+THUMB_SPREAD_RANGE = (-10, 50)
+WRIST_RANGES = ((-10, 185), (-70, 80), (-35, 20))  # turn, bend, swing
 THUMB_RING_OUT = 1.1  # how far along the thumb from its joint's centre the palm's thumb ring is
 
 # The ring before a joint and the ring after it stand this far from the joint's
@@ -137,7 +151,9 @@ class Part:
     father: str | None
     points: list[np.ndarray] = field(default_factory=list)
     polygons: list[list[Handle]] = field(default_factory=list)
-    axes: list[tuple[tuple[Handle, Handle, Handle], list[tuple[str, float]]]] = field(default_factory=list)
+    # (p1, p2, p3), the named positions, the range
+    axes: list[tuple[tuple[Handle, Handle, Handle], list[tuple[str, float]], tuple[float, float]]] = \
+        field(default_factory=list)
 
     def add(self, p) -> Handle:
         self.points.append(np.asarray(p, dtype=float))
@@ -197,15 +213,17 @@ class Hand:
     def pos(self, h: Handle) -> np.ndarray:
         return self.parts[h[0]].points[h[1] - 1]
 
-    def axis(self, part: Part, p1: Handle, p2: Handle, p3: Handle, want, positions) -> None:
+    def axis(self, part: Part, p1: Handle, p2: Handle, p3: Handle, want, positions, limits) -> None:
         """An AXIS through p2 that must lie along `want`: p1 and p3 are
-        swapped if need be, so that a positive angle turns the way `want` says."""
+        swapped if need be, so that a positive angle turns the way `want` says;
+        `limits` is its RANGE."""
         d = unit(np.cross(self.pos(p1) - self.pos(p2), self.pos(p3) - self.pos(p2)))
         want = unit(want)
         if np.dot(d, want) < 0:
             p1, p3, d = p3, p1, -d
         assert np.dot(d, want) > 0.9999, (part.name, d, want)
-        part.axes.append(((p1, p2, p3), positions))
+        assert all(limits[0] <= v <= limits[1] for _, v in positions), (part.name, positions, limits)
+        part.axes.append(((p1, p2, p3), positions, limits))
 
 
 # ---------------------------------------------------------------- the hand
@@ -285,28 +303,30 @@ def build() -> Hand:
         u, n = frames[f.name]
         digit(hand, f.name, knuckles[f.name], rings[f.name], [(u, n)] * 3, f.lengths,
               [lerp(f.width[0], f.width[1], t) for t in (0, 0.45, 0.8, 1.0)],
-              [lerp(f.depth[0], f.depth[1], t) for t in (0, 0.45, 0.8, 1.0)], f.closed)
+              [lerp(f.depth[0], f.depth[1], t) for t in (0, 0.45, 0.8, 1.0)], f.closed, FINGER_RANGES)
     side = np.cross(thumb_u, thumb_n)
     thumb_frames = [(turn(thumb_u, side, back), turn(thumb_n, side, back)) for back in np.cumsum(THUMB_BACK)]
     digit(hand, "THUMB", knuckles["THUMB"], rings["THUMB"], thumb_frames, THUMB_LENGTHS,
-          THUMB_WIDTH, THUMB_DEPTH, THUMB_CLOSED, one_ring_first=True)
+          THUMB_WIDTH, THUMB_DEPTH, THUMB_CLOSED, THUMB_RANGES, one_ring_first=True)
 
     # The palm's axes, through the centre of the wrist (all in the plane y = 0,
     # or on the middle finger's line x = 0, so that each is exact).
     middle = knuckles["MIDDLE"]
-    hand.axis(palm, wrist_loop[1], wrist, wrist_loop[5], Y, [("DOWN", 0), ("SIDE", 90), ("UP", 180)])
-    hand.axis(palm, middle, wrist, wrist_loop[20], -X, [("STRAIGHT", 0), ("BENT", 50), ("BACK", -40)])
-    hand.axis(palm, middle, wrist, knuckles["INDEX"], Z, [("STRAIGHT", 0), ("RADIAL", 15), ("ULNAR", -25)])
+    turning, bending, swinging = WRIST_RANGES
+    hand.axis(palm, wrist_loop[1], wrist, wrist_loop[5], Y, [("DOWN", 0), ("SIDE", 90), ("UP", 180)], turning)
+    hand.axis(palm, middle, wrist, wrist_loop[20], -X, [("STRAIGHT", 0), ("BENT", 50), ("BACK", -40)], bending)
+    hand.axis(palm, middle, wrist, knuckles["INDEX"], Z, [("STRAIGHT", 0), ("RADIAL", 15), ("ULNAR", -25)], swinging)
     # The spreads: each finger about the palm's normal through its knuckle.
     names = [f.name for f in FINGERS]
     for i, f in enumerate(FINGERS):
         part = hand.parts[f"{f.name}1"]
         other = knuckles[names[i + 1] if i + 1 < len(names) else names[i - 1]]
-        hand.axis(part, (part.name, 1), knuckles[f.name], other, -Z, [("TOGETHER", 0), ("SPREAD", f.spread)])
+        hand.axis(part, (part.name, 1), knuckles[f.name], other, -Z, [("TOGETHER", 0), ("SPREAD", f.spread)],
+                  FINGER_SPREAD_RANGE)
     t1 = hand.parts["THUMB1"]
     away = -np.cross(thumb_u, hand.pos(knuckles["INDEX"]) - THUMB_BASE)
     hand.axis(t1, (t1.name, 1), knuckles["THUMB"], knuckles["INDEX"], away,
-              [("TOGETHER", 0), ("SPREAD", THUMB_SPREAD)])
+              [("TOGETHER", 0), ("SPREAD", THUMB_SPREAD)], THUMB_SPREAD_RANGE)
     return hand
 
 
@@ -328,11 +348,12 @@ def collar(hand: Hand, hole: list[Handle], ring: list[Handle], outward) -> list[
 
 
 def digit(hand: Hand, name: str, knuckle: Handle, base_ring: list[Handle], frames, lengths,
-          widths, depths, closed, one_ring_first: bool = False) -> None:
+          widths, depths, closed, ranges, one_ring_first: bool = False) -> None:
     """The three parts of a digit, growing from the palm's ring `base_ring`
     and turning first about the joint centre `knuckle`, a point of the palm.
     `frames` gives each part's direction u and its back n; `widths` and
-    `depths` the half sizes at each joint and at the tip. With
+    `depths` the half sizes at each joint and at the tip, `ranges` the
+    RANGE of each part's flexion. With
     `one_ring_first`, the first part has a single ring, before its far joint
     (the thumb's first part, whose near end is the palm's collar)."""
     father, father_ring, joint = "PALM", base_ring, knuckle
@@ -354,7 +375,8 @@ def digit(hand: Hand, name: str, knuckle: Handle, base_ring: list[Handle], frame
             fan(part, own[-1], far_end)
         # Flexion: through the joint's centre, turning this part's palm-side
         # point toward its father's, about −s: positive curls toward the palm.
-        hand.axis(part, own[0][3], joint, father_ring[3], -np.cross(u, n), [("OPEN", 0), ("CLOSED", closed[k])])
+        hand.axis(part, own[0][3], joint, father_ring[3], -np.cross(u, n), [("OPEN", 0), ("CLOSED", closed[k])],
+                  ranges[k])
         father, father_ring, joint, centre = part.name, own[-1], far_end, end
 
 
@@ -439,8 +461,9 @@ def body_text(hand: Hand) -> str:
         out += [f"{i} {_number(p[0])} {_number(p[1])} {_number(p[2])}" for i, p in enumerate(part.points, start=1)]
         out.append("POLYGONS")
         out += [" ".join(ref(h) for h in poly) for poly in part.polygons]
-        for number, (refs, positions) in enumerate(part.axes, start=1):
+        for number, (refs, positions, limits) in enumerate(part.axes, start=1):
             out.append(f"AXIS {number} " + " ".join(ref(h) for h in refs))
+            out.append(f"RANGE {limits[0]:g} {limits[1]:g}")
             out += [f"{k}={v:g}" for k, v in positions]
         out += [f"END {part.name}", ""]
     return "\n".join(out)

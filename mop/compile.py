@@ -8,11 +8,12 @@ them (the command line on standard error, the language server as warnings)."""
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import ast
 from .check import Definitions, check
+from .conflicts import Conflict, Policy, find_conflicts
 from .emit import columns, instructions
 from .parse import parse
 from .runtime.bytecode import encode, pack
@@ -28,6 +29,7 @@ class Compiled:
     definitions: Definitions | None
     schedule: Schedule | None
     diagnostics: list[MopError]  # errors and warnings, in the order of their places
+    conflicts: list[Conflict] = field(default_factory=list)  # also among the diagnostics (mop/conflicts.py)
 
     @property
     def errors(self) -> list[MopError]:
@@ -56,12 +58,14 @@ class Compiled:
         return pack(*columns(self.schedule))
 
 
-def analyse(text: str, file: str, base: Path | None = None, relative_to: Path | None = None) -> Compiled:
+def analyse(text: str, file: str, base: Path | None = None, relative_to: Path | None = None,
+            policy: Policy = Policy()) -> Compiled:
     """Everything the compiler knows of a program, and all its diagnostics;
     never raises for bad input (the language server uses this). `file` names
     the program in messages; LOAD paths are relative to `base` (by default the
     file's folder); the MOTION it makes names bodies relative to `relative_to`
-    (by default `base`: where the output will be read from)."""
+    (by default `base`: where the output will be read from). `policy` says
+    what to do with the conflicts of the film (mop/conflicts.py)."""
     base = base if base is not None else Path(file).parent
     program, errors = parse(text, file)
     definitions, check_errors = check(program, base)
@@ -69,7 +73,8 @@ def analyse(text: str, file: str, base: Path | None = None, relative_to: Path | 
     # Without its bodies the film cannot be run: the loader's errors say why.
     result = schedule(definitions, errors, relative_to if relative_to is not None else base) \
         if definitions.bodies_ok else None
-    return Compiled(program, definitions, result, each_once(errors))
+    conflicts = find_conflicts(definitions, result, policy, errors) if result is not None else []
+    return Compiled(program, definitions, result, each_once(errors), conflicts)
 
 
 def each_once(errors: list[MopError]) -> list[MopError]:
@@ -82,12 +87,13 @@ def read_program(path: str | os.PathLike) -> str:
     return read_source(path, "program")
 
 
-def compile_file(path: str | os.PathLike, relative_to: Path | None = None, werror: bool = False) -> Compiled:
+def compile_file(path: str | os.PathLike, relative_to: Path | None = None, werror: bool = False,
+                 policy: Policy = Policy()) -> Compiled:
     """Compile a `.mop` file; raises MopErrors with every diagnostic if there
     is an error (or, with `werror`, a warning). The warnings of a program that
     compiles are in `Compiled.warnings`, for the caller to show."""
     text = read_program(path)
-    result = analyse(text, str(path), relative_to=relative_to)
+    result = analyse(text, str(path), relative_to=relative_to, policy=policy)
     if result.errors or (werror and result.warnings):
         raise MopErrors(result.diagnostics + werror_failure(str(path), result.diagnostics, werror))
     return result

@@ -6,7 +6,8 @@ object names and named positions (prompt_toolkit). From a pipe it reads lines
 with no prompts, so a script of instructions just runs. Queries print their
 answers; DISPLAY draws the current state into display_NNNN.png and, on a
 terminal with 24-bit colour, inline in half-block characters. A bad line
-prints its error and the session goes on, its state untouched.
+prints its error and the session goes on, its state untouched; so does an
+instruction that would turn an axis out of its RANGE (runtime/limits.py).
 
 Nothing of an earlier session is lost. Pictures are numbered on after the
 highest display_NNNN.png in the folder (`--overwrite` names them by frame
@@ -321,7 +322,8 @@ def run(bodies: Iterable[Path], log: Path | None, lines: Iterable[str] | None = 
     piped script had errors."""
     bodies = list(bodies)
     folder = folder or Path.cwd()
-    vm = VM(teletype=lambda answer: (out.write(answer + "\n"), out.flush()))
+    # An instruction that would turn an axis out of its RANGE is refused, as a bad line is.
+    vm = VM(teletype=lambda answer: (out.write(answer + "\n"), out.flush()), limits="refuse")
     journal = _journal(vm, bodies, log, err)
     if journal is None:
         return 1

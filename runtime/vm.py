@@ -19,6 +19,7 @@ import numpy as np
 from . import opcodes as oc
 from .camera import DEFAULT_HEIGHT, DEFAULT_WIDTH, Camera, CameraError, CameraSpec, resolve_camera
 from .errors import MopError, Span
+from .limits import LimitWatch
 from .opcodes import Instruction
 from .scene import Scene
 from .pose import Pose
@@ -92,8 +93,11 @@ class VM:
     index and perhaps a source map; errors point at whichever is known."""
 
     def __init__(self, scene: Scene | None = None, sink: FrameSink | None = None,
-                 teletype: Teletype = print, overrides: dict | None = None):
+                 teletype: Teletype = print, overrides: dict | None = None, limits: str = "error"):
         self.scene = scene if scene is not None else Scene()
+        # The axes' ranges (runtime/limits.py): "error", "warning", "off", or
+        # "refuse" for the teletype, which refuses the instruction itself.
+        self.limits = LimitWatch(limits)
         self.sink = sink
         self.teletype = teletype
         self.settings = Settings()
@@ -171,16 +175,26 @@ class VM:
         self.run_file(base / ins.args[0])
 
     def _op_rotate(self, ins: Instruction, base: Path) -> None:
-        self.scene.rotate(*ins.args)
+        self._turn(ins, self.scene.rotate)
 
     def _op_move(self, ins: Instruction, base: Path) -> None:
         self.scene.move(*ins.args)
 
     def _op_position(self, ins: Instruction, base: Path) -> None:
-        self.scene.position(*ins.args)
+        self._turn(ins, self.scene.position)
+
+    def _turn(self, ins: Instruction, change) -> None:
+        """ROTATE or POSITION, remembered as the last to turn its axis (a
+        range's error names it)."""
+        slot = self.scene.axis(ins.args[0], ins.args[1]).slot
+        before = float(self.scene.axis_angles[slot])
+        change(*ins.args)
+        self.limits.turned[slot] = ins
+        self.limits.refuse(self.scene, slot, before)
 
     def _op_display(self, ins: Instruction, base: Path) -> None:
         self.frame_number += 1
+        self.limits.display(self.scene, self.frame_number)
         if self._first_bounds is None:
             self._first_bounds = self.scene.bounds() if self.scene.objects else (np.zeros(3), np.zeros(3))
         if self.sink is None:

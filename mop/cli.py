@@ -90,6 +90,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--jobs", type=_jobs, default="auto", metavar="N",
                      help="draw frames in N worker processes; 'auto' (the default): one a core this process "
                           "may use, for a film long enough to gain from it (docs/performance.md)")
+    run.add_argument("--resume", action="store_true",
+                     help="write -o DIR/'s frames as they are drawn, and draw only those an earlier --resume "
+                          "of the same program, bodies and options left missing or damaged")
     _werror(run)
     _conflict_options(run)
     run.set_defaults(handler=cmd_run)
@@ -289,6 +292,8 @@ def cmd_run(args) -> int:
     instructions = _instructions(args.input, args.werror, _policy(args))
     compiled = perf_counter()
     to_folder = args.output is not None and names_a_folder(args.output)
+    if args.resume and not to_folder:
+        raise MopError("--resume goes on with a folder of frames: give -o DIR/")
     refuse_overwrites(_program_inputs(args.input, instructions),
                       [("-o", args.output, to_folder), ("--ids", args.ids, True),
                        ("--dump-state", args.dump_state, False)])
@@ -301,7 +306,8 @@ def cmd_run(args) -> int:
             sinks.append(dump)
         if args.output is not None or args.ids is not None:
             shown = _frames_shown(instructions, first, last)
-            writer = picture_writer(args.output, args.fps) if args.output else None
+            writer = _resumable(args, instructions, to_folder) if args.resume else (
+                picture_writer(args.output, args.fps) if args.output else None)
             if isinstance(writer, SinglePng) and shown > 1:
                 raise MopError(f"'{args.output}' holds one picture, but {shown} frames would be drawn: write a "
                                "folder (out/), a .gif or an .mp4, or pick one frame with --frames N:N")
@@ -312,22 +318,24 @@ def cmd_run(args) -> int:
             shading = args.shading.upper() if args.shading else None
             pictures = Pictures(writer, ids, shading=shading, progress=progress)
             sinks.append(pictures)
-        workers = _workers(args.jobs, _frames_shown(instructions, first, last)) if sinks else 1
+        done = frozenset(writer.done) if args.resume else frozenset()
+        workers = _workers(args.jobs, _frames_shown(instructions, first, last) - len(done)) if sinks else 1
         if workers > 1:
             from .runtime.parallel import Gather, Workers, job_for, picture_kind
 
             job = job_for(instructions, args.input, overrides=overrides, shading=pictures and pictures.shading,
                           first=first, last=last, picture=picture_kind(pictures and pictures.writer),
-                          ids=bool(pictures and pictures.ids), dump=dump is not None, workers=workers)
+                          ids=bool(pictures and pictures.ids), dump=dump is not None, workers=workers,
+                          skip=done, limits=_vm_limits(args))
             pool = stack.enter_context(Workers(job))
             gather = Gather(pool.take, pictures and pictures.writer, pictures and pictures.ids, dump,
                             pictures and pictures.progress)
             pictures = gather if pictures is not None else None
             sinks = [gather]
-        vm.sink = FrameRange(Fanout(*sinks), first, last) if sinks else None
+        vm.sink = FrameRange(Fanout(*sinks), first, last, skip=done) if sinks else None
         vm.run_program(instructions, args.input)
         _say_limit_warnings(vm, args.werror)
-        if pictures is not None and pictures.count == 0:
+        if pictures is not None and pictures.count == 0 and not done:
             # Leaving the block with an error writes none of the outputs.
             option, target = ("-o", args.output) if args.output is not None else ("--ids", args.ids)
             raise _nothing_to_draw(option, target, vm.frame_number, first, last)
@@ -360,6 +368,19 @@ def _say_limit_warnings(vm, werror: bool) -> None:
         _say(MopErrors(found).format())
 
 
+def _resumable(args, instructions, to_folder: bool):
+    """The writer of `-o DIR/ --resume` (runtime/resume.py)."""
+    from .runtime.bytecode import encode
+    from .runtime.resume import ResumableFrames, identity
+
+    if args.ids is not None or args.dump_state is not None:
+        raise MopError("--resume draws only the frames -o DIR/ lacks, but --ids and --dump-state want every "
+                       "frame: write them in a run of their own")
+    options = {"size": args.size, "shading": args.shading, "frames": list(args.frames)}
+    ident = identity(encode(instructions), _program_inputs(args.input, instructions)[1:], options, __version__)
+    return ResumableFrames(args.output, ident)
+
+
 def _workers(jobs: int | str, frames: int) -> int:
     """How many worker processes draw the film: `--jobs auto` takes every
     core, but no more than gives each worker two runs of frames; a short
@@ -373,7 +394,11 @@ def _workers(jobs: int | str, frames: int) -> int:
 
 def _say_what_ran(args, frames: int, instructions: int, pictures, dump, to_folder: bool) -> None:
     """Where `run` wrote each output; without -o, what it did instead."""
-    if args.output is not None:
+    if args.output is not None and args.resume:
+        kept = len(pictures.writer.done)
+        _wrote(args.output, f"{_count(pictures.count + kept, 'frame')}: {pictures.count:,} drawn now, "
+                            f"{kept:,} there already", folder=True)
+    elif args.output is not None:
         _wrote(args.output, _count(pictures.count, "frame"), folder=to_folder)
     else:
         _say(f"{args.input}: {_count(frames, 'frame')}, {_count(instructions, 'instruction')}; "

@@ -59,9 +59,12 @@ class Job:
     dump: bool
     workers: int = 1
     run: int = RUN
+    skip: frozenset = frozenset()  # frames a resumed render has already (runtime/resume.py)
+    limits: str = "error"  # what the VM does at an axis's range (runtime/limits.py), as in mopc
 
     def wanted(self, number: int) -> bool:
-        return (self.first is None or number >= self.first) and (self.last is None or number <= self.last)
+        return ((self.first is None or number >= self.first) and (self.last is None or number <= self.last)
+                and number not in self.skip)
 
     def owner(self, number: int) -> int:
         """The worker that draws frame `number`."""
@@ -145,7 +148,7 @@ def run_share(job: Job, index: int, put, stop_after: int | None = None) -> None:
     from .bytecode import decode
     from .vm import VM
 
-    vm = VM(sink=_Share(job, index, put), teletype=lambda line: None, overrides=job.overrides)
+    vm = VM(sink=_Share(job, index, put), teletype=lambda line: None, overrides=job.overrides, limits=job.limits)
     vm.run_program(decode(job.bytecode, job.path), job.path)
 
 

@@ -20,13 +20,15 @@ from .vm import Frame
 
 
 class FrameRange:
-    """Passes on only the frames numbered first..last (inclusive; None = open)."""
+    """Passes on only the frames numbered first..last (inclusive; None = open),
+    but for those in `skip` (the frames a resumed render has already)."""
 
-    def __init__(self, sink, first: int | None = None, last: int | None = None):
-        self.sink, self.first, self.last = sink, first, last
+    def __init__(self, sink, first: int | None = None, last: int | None = None, skip=frozenset()):
+        self.sink, self.first, self.last, self.skip = sink, first, last, skip
 
     def frame(self, frame: Frame) -> None:
-        if (self.first is None or frame.number >= self.first) and (self.last is None or frame.number <= self.last):
+        if ((self.first is None or frame.number >= self.first) and (self.last is None or frame.number <= self.last)
+                and frame.number not in self.skip):
             self.sink.frame(frame)
 
 

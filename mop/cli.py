@@ -236,6 +236,7 @@ def _program_inputs(path: Path, instructions) -> list[tuple[str, Path]]:
     """What running a program reads: the program, the bodies it LOADs and the
     MOTION files it READs (and theirs), as far as they can be read now; the
     run reports those that cannot."""
+    from .runtime.source import folder_of
     from .runtime.vm import load_instructions
 
     found = [("the program", path)]
@@ -251,11 +252,11 @@ def _program_inputs(path: Path, instructions) -> list[tuple[str, Path]]:
                 if os.path.realpath(named) not in seen:
                     seen.add(os.path.realpath(named))
                     try:
-                        visit(load_instructions(named), named.parent)
+                        visit(load_instructions(named), folder_of(named))
                     except MopError:
                         pass
 
-    visit(instructions, path.parent)
+    visit(instructions, folder_of(path))
     return found
 
 

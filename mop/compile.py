@@ -17,7 +17,7 @@ from .conflicts import Conflict, Policy, find_conflicts
 from .emit import columns, instructions
 from .parse import parse
 from .runtime.bytecode import encode, pack
-from .runtime.source import read_source
+from .runtime.source import folder_of, read_source
 from .runtime.errors import MopError, MopErrors, errors_of, in_order, tally, warnings_of
 from .runtime.opcodes import Instruction
 from .schedule import Schedule, schedule
@@ -66,7 +66,7 @@ def analyse(text: str, file: str, base: Path | None = None, relative_to: Path | 
     file's folder); the MOTION it makes names bodies relative to `relative_to`
     (by default `base`: where the output will be read from). `policy` says
     what to do with the conflicts of the film (mop/conflicts.py)."""
-    base = base if base is not None else Path(file).parent
+    base = base if base is not None else folder_of(file)
     program, errors = parse(text, file)
     definitions, check_errors = check(program, base)
     errors.extend(check_errors)

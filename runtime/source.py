@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import os
 import stat
+from pathlib import Path
 
 from .errors import MopError, Span
 
@@ -37,6 +38,16 @@ def _kind(mode: int) -> str:
 
 def _size(n: int) -> str:
     return f"{n / 1024 / 1024:.0f} MiB" if n >= 1024 * 1024 else f"{n:,} bytes"
+
+
+def folder_of(path: str | os.PathLike) -> Path:
+    """The folder that a file's relative paths (LOAD, READ) are taken from:
+    the file's own, through a symbolic link to it — where its author wrote
+    it beside its bodies — not the link's."""
+    path = Path(path)
+    if path.is_symlink():
+        return Path(os.path.realpath(path)).parent
+    return path.parent
 
 
 def too_large(file: str, what: str, limit: int) -> MopError:

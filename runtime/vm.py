@@ -22,6 +22,7 @@ from .errors import MopError, Span
 from .limits import LimitWatch
 from .opcodes import Instruction
 from .scene import Scene
+from .source import folder_of
 from .pose import Pose
 
 
@@ -143,7 +144,7 @@ class VM:
         """Execute instructions in order. `source` is the file they came from:
         LOAD and READ paths are relative to its folder."""
         # From the teletype, paths are the typed ones, relative to where it runs.
-        base = Path(source).parent if str(source) != "<teletype>" else Path()
+        base = folder_of(source) if str(source) != "<teletype>" else Path()
         for index, ins in enumerate(instructions):
             # A failed instruction leaves no trace: a DISPLAY whose picture
             # could not be taken uses up no frame number. (A READ's own

@@ -621,3 +621,20 @@ def test_objects_far_apart_are_framed_without_a_word_about_the_far_plane(work):
     clean(r)
     assert r.returncode == 0, r.stderr
     assert "nan" not in (work / "s.jsonl").read_text() and "Infinity" not in (work / "s.jsonl").read_text()
+
+
+def test_a_linked_program_takes_its_paths_from_the_file_it_points_to(work):
+    (work / "real").mkdir()
+    (work / "links").mkdir()
+    shutil.move(work / "flaps.motion", work / "real" / "flaps.motion")
+    shutil.move(work / "flaps.body", work / "real" / "flaps.body")
+    (work / "real" / "p.mop").write_text('LOAD "flaps.body"\n1, 2 ROTATE "FLAP2", 1, 30\n')
+    (work / "links" / "flaps.motion").symlink_to("../real/flaps.motion")
+    (work / "links" / "p.mop").symlink_to("../real/p.mop")
+    r = mopc("run", "links/flaps.motion", cwd=work)
+    clean(r)
+    assert r.returncode == 0 and r.stdout.startswith("ANGLE FLAP2 1 = 0"), r.stderr
+    r = mopc("compile", "links/p.mop", "-o", "p.mob", cwd=work)
+    clean(r)
+    assert r.returncode == 0, r.stderr
+    assert mopc("dis", "p.mob", cwd=work).stdout.startswith('LOAD "real/flaps.body"')

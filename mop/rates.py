@@ -7,7 +7,16 @@ normalised cumulative area C(t) = ∫₀ᵗ r / ∫₀¹ r over that frame:
     change_i = A · (C(i/n) − C((i−1)/n)),   i = 1..n
 
 computed as differences of one array of cumulative values, so the n changes
-add up to A (C(1) is exactly 1), with no drift from accumulating.
+add up to A (C(1) is exactly 1), with no drift from accumulating: their sum
+in floating point is A to within a few units in the last place per frame
+(docs/mop.md gives the bound measured).
+
+A rate may dip below zero — anticipation: pull back, then go — as long as its
+net area is positive and C stays between −OVERSHOOT and 1 + OVERSHOOT: the
+change goes back before it starts, or past its end before it settles, by at
+most OVERSHOOT times itself. The bound keeps the net area at least a third of
+the rate's whole area, so that dividing by it never turns a small change of
+the curve into a large change of the motion.
 
 Built-in rates have closed-form areas; a TABLE is piecewise linear, integrated
 exactly; a RATE formula is integrated by Gauss–Legendre quadrature on each
@@ -22,8 +31,13 @@ from typing import Callable
 import numpy as np
 
 
+# How far C may go below 0 or above 1, as a fraction of the whole change.
+OVERSHOOT = 1.0
+
+
 class RateError(ValueError):
-    """A rate that cannot be used: negative somewhere, or with no area."""
+    """A rate that cannot be used: no net area, or one whose dip below zero
+    pulls the change back (or past its end) too far."""
 
 
 @dataclass(frozen=True)
@@ -87,16 +101,14 @@ def table_rate(name: str, values: list[float]) -> Rate:
         raise RateError("a TABLE needs at least one value")
     if not np.all(np.isfinite(v)):
         raise RateError("TABLE values must be finite")
-    if np.any(v < 0):
-        k = int(np.argmax(v < 0))
-        raise RateError(f"a rate must not be negative: value {k + 1} is {values[k]:g}")
     if v.size == 1:
         if v[0] <= 0:
-            raise RateError("a rate needs a positive area: every value is zero")
+            raise RateError("a rate needs a positive area: " + ("every value is zero" if v[0] == 0 else
+                                                                "its one value is negative"))
         return Rate(name, LINEAR.cumulative)
-    # Only the shape of a rate matters: scaled to a largest value of 1, no
+    # Only the shape of a rate matters: scaled to a largest size of 1, no
     # finite table (1e308, …) overflows in its areas.
-    top = float(v.max())
+    top = float(np.abs(v).max())
     if top > 0:
         v = v / top
     m = v.size - 1
@@ -105,8 +117,10 @@ def table_rate(name: str, values: list[float]) -> Rate:
     seg = (v[:-1] + v[1:]) * h / 2.0
     total = float(seg.sum())
     if total <= 0:
-        raise RateError("a rate needs a positive area: every value is zero")
+        raise RateError("a rate needs a positive area: " + ("every value is zero" if not v.any() else
+                                                            "its part below zero outweighs the rest"))
     at = np.concatenate([[0.0], np.cumsum(seg)])
+    signed = bool(np.any(v < 0))
 
     def cumulative(t: np.ndarray) -> np.ndarray:
         t = np.asarray(t, dtype=float)
@@ -114,9 +128,26 @@ def table_rate(name: str, values: list[float]) -> Rate:
         u = t - k * h  # time into segment k
         slope = (v[k + 1] - v[k]) / h
         area = at[k] + v[k] * u + slope * u * u / 2.0
-        return _clip01(area / total)
+        return area / total if signed else _clip01(area / total)
 
+    if signed:
+        # C is extreme where the rate crosses zero: at a sample, or inside a segment.
+        k = np.flatnonzero(v[:-1] * v[1:] < 0)
+        crossings = (k + v[k] / (v[k] - v[k + 1])) * h
+        t = np.concatenate([np.arange(m + 1) * h, np.clip(crossings, 0.0, 1.0)])
+        _within_overshoot(t, cumulative(t))
     return Rate(name, cumulative)
+
+
+def _within_overshoot(t: np.ndarray, c: np.ndarray) -> None:
+    """A signed rate's C (at times t) stays within the bound OVERSHOOT."""
+    low, high = int(np.argmin(c)), int(np.argmax(c))
+    if c[low] < -OVERSHOOT:
+        raise RateError(f"its dip below zero is too deep: at T = {t[low]:.3g} the change has gone back by "
+                        f"{-c[low]:.3g} times itself (at most {OVERSHOOT:g}; make the dip smaller or shorter)")
+    if c[high] > 1.0 + OVERSHOOT:
+        raise RateError(f"it overshoots too far: at T = {t[high]:.3g} the change has gone {c[high]:.3g} times "
+                        f"its length (at most {1 + OVERSHOOT:g}; make the part below zero at the end smaller)")
 
 
 # Gauss–Legendre nodes on [0, 1]: exact for polynomials of degree ≤ 15 on each
@@ -125,7 +156,7 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 _GL_X = (_GL_X + 1.0) / 2.0
 _GL_W = _GL_W / 2.0
 _MIN_PIECES = 1024
-# Where a formula rate is checked for being negative, besides the quadrature nodes.
+# Where a formula rate is checked for being finite, and whether it dips below zero.
 _CHECK_POINTS = np.linspace(0.0, 1.0, 1025)
 
 
@@ -140,9 +171,8 @@ def formula_rate(name: str, r: Callable[[np.ndarray], np.ndarray]) -> Rate:
     if not np.all(np.isfinite(probe)):
         k = int(np.argmax(~np.isfinite(probe)))
         raise RateError(f"the rate is not a finite number at T = {_CHECK_POINTS[k]:g}")
-    if np.any(probe < -1e-12):
-        k = int(np.argmax(probe < -1e-12))
-        raise RateError(f"a rate must not be negative: it is {probe[k]:.4g} at T = {_CHECK_POINTS[k]:g}")
+    # Rounding can make a rate that touches zero (T * (1 - T)) a hair negative: that is no dip.
+    signed = bool(np.any(probe < -1e-12))
 
     def cumulative(t: np.ndarray) -> np.ndarray:
         # t rises from 0; each of its intervals is cut into enough pieces that
@@ -154,17 +184,22 @@ def formula_rate(name: str, r: Callable[[np.ndarray], np.ndarray]) -> Rate:
         cuts = a[:, None] + (b - a)[:, None] * (np.arange(pieces + 1) / pieces)[None, :]
         lo, hi = cuts[:, :-1].ravel(), cuts[:, 1:].ravel()
         nodes = lo[:, None] + (hi - lo)[:, None] * _GL_X[None, :]
-        y = np.maximum(evaluate(nodes.ravel()).reshape(nodes.shape), 0.0)
+        y = evaluate(nodes.ravel()).reshape(nodes.shape)
+        if not signed:
+            y = np.maximum(y, 0.0)
         seg = ((y @ _GL_W) * (hi - lo)).reshape(len(a), pieces).sum(axis=1)
         area = np.concatenate([[0.0], np.cumsum(seg)])
         if not np.all(np.isfinite(area)):
             raise RateError("the rate is not a finite number over the period")
         if area[-1] <= 0:
-            raise RateError("a rate needs a positive area")
-        return _clip01(area / area[-1])
+            raise RateError("a rate needs a positive area" + (": its part below zero outweighs the rest"
+                                                              if signed else ""))
+        return area / area[-1] if signed else _clip01(area / area[-1])
 
     # The area over the whole period, checked once here rather than at every use.
-    whole = cumulative(np.linspace(0.0, 1.0, 257))
+    whole = cumulative(_CHECK_POINTS)
     if not math.isfinite(whole[-1]):
         raise RateError("the rate is not a finite number over the period")
+    if signed:
+        _within_overshoot(_CHECK_POINTS, whole)
     return Rate(name, cumulative)

@@ -81,6 +81,35 @@ def test_table_rates_sum_to_the_total_and_follow_the_samples(values, total, n):
     assert np.all(np.diff(c) >= -1e-15)  # a rate ≥ 0 never runs backwards
 
 
+@given(dip=st.floats(0.01, 0.9), values=st.lists(st.floats(0, 100), min_size=1, max_size=20).filter(
+    lambda v: sum(v) > 1.0), total=st.floats(-1e3, 1e3), n=st.integers(1, 2000))
+@settings(max_examples=60, deadline=None)
+def test_rates_that_dip_below_zero_still_sum_to_the_total(dip, values, total, n):
+    from mop.rates import OVERSHOOT, RateError
+
+    try:
+        rate = table_rate("WINDUP", [-dip * max(values), *values])
+    except RateError as err:
+        assert "too deep" in str(err) or "outweighs" in str(err)
+        return
+    changes = rate.changes(total, n)
+    assert math.fsum(changes) == pytest.approx(total, abs=1e-9 * max(1.0, abs(total)))
+    c = rate.fractions(n)
+    assert c.min() >= -OVERSHOOT - 1e-12 and c.max() <= 1 + OVERSHOOT + 1e-12
+
+
+def test_a_formula_rate_may_dip_but_not_too_far():
+    from mop.rates import RateError
+
+    rate = formula_rate("R", lambda t: (t - 0.2) * (1 - t))
+    c = rate.fractions(100)
+    area = lambda t: -t ** 3 / 3 + 0.6 * t ** 2 - 0.2 * t  # of r = (t - 0.2)(1 - t)
+    assert c[1] < 0 and c.min() == pytest.approx(area(0.2) / area(1.0), rel=1e-9)
+    assert math.fsum(rate.changes(90, 100)) == pytest.approx(90, abs=1e-9)
+    with pytest.raises(RateError, match="too deep: at T = 0.49 the change has gone back by 12 times itself"):
+        formula_rate("R", lambda t: t - 0.49)
+
+
 @given(k=st.integers(0, 7), n=st.integers(1, 500), total=st.floats(-500, 500))
 @settings(max_examples=40, deadline=None)
 def test_formula_rates_match_their_closed_form(k, n, total):

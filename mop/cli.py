@@ -90,6 +90,12 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--jobs", type=_jobs, default="auto", metavar="N",
                      help="draw frames in N worker processes; 'auto' (the default): one a core this process "
                           "may use, for a film long enough to gain from it (docs/performance.md)")
+    run.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                     help="draw the frames on the Dask cluster of this scheduler (default: $MOPC_SCHEDULER; "
+                          "needs pip install 'mop-lang[cluster]'; docs/cluster.md)")
+    run.add_argument("--shared-folder", action="store_true",
+                     help="with --scheduler and -o DIR/: the workers write the frames into DIR themselves "
+                          "(DIR must be at the same path on every worker)")
     run.add_argument("--resume", action="store_true",
                      help="write -o DIR/'s frames as they are drawn, and draw only those an earlier --resume "
                           "of the same program, bodies and options left missing or damaged")
@@ -295,6 +301,7 @@ def cmd_run(args) -> int:
     to_folder = args.output is not None and names_a_folder(args.output)
     if args.resume and not to_folder:
         raise MopError("--resume goes on with a folder of frames: give -o DIR/")
+    scheduler = _scheduler(args, to_folder)
     refuse_overwrites(_program_inputs(args.input, instructions),
                       [("-o", args.output, to_folder), ("--ids", args.ids, True),
                        ("--dump-state", args.dump_state, False)])
@@ -321,15 +328,19 @@ def cmd_run(args) -> int:
             sinks.append(pictures)
         done = frozenset(writer.done) if args.resume else frozenset()
         workers = _workers(args.jobs, _frames_shown(instructions, first, last) - len(done)) if sinks else 1
-        if workers > 1:
+        if sinks and (workers > 1 or scheduler):
             from .runtime.parallel import Gather, Workers, job_for, picture_kind
 
             job = job_for(instructions, args.input, overrides=overrides, shading=pictures and pictures.shading,
                           first=first, last=last, picture=picture_kind(pictures and pictures.writer),
                           ids=bool(pictures and pictures.ids), dump=dump is not None, workers=workers,
                           skip=done, limits=_vm_limits(args))
-            pool = stack.enter_context(Workers(job))
-            gather = Gather(pool.take, pictures and pictures.writer, pictures and pictures.ids, dump,
+            if scheduler:
+                take = _on_cluster(args, scheduler, stack, job, instructions, pictures and pictures.writer)
+                workers = 1
+            else:
+                take = stack.enter_context(Workers(job)).take
+            gather = Gather(take, pictures and pictures.writer, pictures and pictures.ids, dump,
                             pictures and pictures.progress)
             pictures = gather if pictures is not None else None
             sinks = [gather]
@@ -367,6 +378,36 @@ def _say_limit_warnings(vm, werror: bool) -> None:
                                           "makes warnings errors")])
     if found:
         _say(MopErrors(found).format())
+
+
+def _scheduler(args, to_folder: bool) -> str | None:
+    """The Dask scheduler to render on (--scheduler, else $MOPC_SCHEDULER), or None."""
+    from .runtime.cluster import ENVIRONMENT, INSTALL
+
+    scheduler = args.scheduler or os.environ.get(ENVIRONMENT) or None
+    if args.shared_folder and (not scheduler or not to_folder or args.resume):
+        raise MopError("--shared-folder lets the workers of a cluster (--scheduler) write the frames of "
+                       "-o DIR/ themselves, without --resume")
+    if scheduler:
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise MopError(f"--scheduler renders on a Dask cluster, and Dask is not installed: {INSTALL}") from None
+    return scheduler
+
+
+def _on_cluster(args, scheduler: str, stack, job, instructions, writer):
+    """Where the frames come from on a Dask cluster (runtime/cluster.py)."""
+    from .runtime.cluster import ClusterFrames, client_for, drop_partial, ship
+
+    folder = None
+    if args.shared_folder:
+        folder = os.path.abspath(writer.staging)
+        stack.callback(drop_partial, writer.staging)
+    client = stack.enter_context(client_for(scheduler))
+    shipped = ship(job, _program_inputs(args.input, instructions), folder)
+    frames = _frames_shown(instructions, args.frames[0], args.frames[1])
+    return stack.enter_context(ClusterFrames(client, shipped, frames)).take
 
 
 def _resumable(args, instructions, to_folder: bool):

@@ -344,41 +344,53 @@ def _never_runs(d: Definitions, r: Routine, callers: list[str], bound: set[str])
 
 
 def _evaluate_globals(d: Definitions, errors: list[MopError]) -> None:
-    state: dict[str, str] = {}  # name → "busy" | "done"
+    """Each global evaluated after the globals it uses, by a walk with a
+    stack of its own, so that a chain of thousands of globals is as good as
+    a short one. A cycle is an error at the global that closes it; a global
+    whose evaluation fails leaves every global waiting on it without a value
+    (poisoned: they are not reported again)."""
+    done: set[str] = set()
 
-    def value(name: str, chain: list[str]):
-        if state.get(name) == "done":
-            if name not in d.globals:
-                raise Poisoned()  # its own error is reported already
-            return d.globals[name]
-        item = d.global_items[name]
-        if state.get(name) == "busy":
-            cycle = " → ".join([*chain[chain.index(name):], name])
-            raise MopError(f"the globals depend on each other in a cycle: {cycle}", item.name.span, text=d.text)
-        state[name] = "busy"
-        try:
-            env = {}
-            for v in variables(item.value):
-                if v.name in d.global_items:
-                    env[v.name] = value(v.name, [*chain, name])
-            if uses_query(item.value):
-                raise MopError("a global cannot ask ANGLE or TOGO: use them in the statement that needs them",
-                               item.value.span, text=d.text)
-            d.globals[name] = evaluate(item.value, env, text=d.text)
-        except Poisoned:
-            raise
-        finally:
-            state[name] = "done"
-        return d.globals[name]
+    def uses(name: str):
+        return iter([v.name for v in variables(d.global_items[name].value) if v.name in d.global_items])
 
-    for name in d.global_items:
-        try:
-            value(name, [])
-        except Poisoned:
-            pass
-        except MopError as err:
-            if not any(e.span == err.span and e.message == err.message for e in errors):
-                errors.append(err)
+    for root in d.global_items:
+        if root in done:
+            continue
+        frames = [(root, uses(root))]  # the chain being evaluated, root first
+        on_chain = {root: 0}
+        failure: Exception | None = None
+        while frames and failure is None:
+            name, pending = frames[-1]
+            dep = next(pending, None)
+            if dep is not None:
+                if dep in on_chain:
+                    cycle = " → ".join([*(f[0] for f in frames[on_chain[dep]:]), dep])
+                    failure = MopError(f"the globals depend on each other in a cycle: {cycle}",
+                                       d.global_items[dep].name.span, text=d.text)
+                elif dep in done:
+                    if dep not in d.globals:
+                        failure = Poisoned()  # its own error is reported already
+                else:
+                    on_chain[dep] = len(frames)
+                    frames.append((dep, uses(dep)))
+                continue
+            frames.pop()
+            del on_chain[name]
+            done.add(name)
+            item = d.global_items[name]
+            try:
+                if uses_query(item.value):
+                    raise MopError("a global cannot ask ANGLE or TOGO: use them in the statement that needs them",
+                                   item.value.span, text=d.text)
+                env = {v.name: d.globals[v.name] for v in variables(item.value) if v.name in d.global_items}
+                d.globals[name] = evaluate(item.value, env, text=d.text)
+            except MopError as err:
+                failure = err
+        done.update(f[0] for f in frames)
+        if isinstance(failure, MopError) and not any(e.span == failure.span and e.message == failure.message
+                                                     for e in errors):
+            errors.append(failure)
     for name in d.global_items:
         if name not in d.globals:
             d.globals[name] = poisoned

@@ -243,26 +243,27 @@ def _program_inputs(path: Path, instructions) -> list[tuple[str, Path]]:
     MOTION files it READs (and theirs), as far as they can be read now; the
     run reports those that cannot."""
     from .runtime.source import folder_of
-    from .runtime.vm import load_instructions
+    from .runtime.vm import MAX_READ_DEPTH, load_instructions
 
     found = [("the program", path)]
     seen = {os.path.realpath(path)}
 
-    def visit(instructions, base: Path) -> None:
+    def visit(instructions, base: Path, depth: int) -> None:
         for ins in instructions:
             if ins.op.mnemonic == "LOAD":
                 found.append(("a body the program loads", base / ins.args[0]))
             elif ins.op.mnemonic == "READ":
                 named = base / ins.args[0]
                 found.append(("a file the program READs", named))
-                if os.path.realpath(named) not in seen:
+                # No deeper than a run goes: the run says why it stops there.
+                if os.path.realpath(named) not in seen and depth <= MAX_READ_DEPTH:
                     seen.add(os.path.realpath(named))
                     try:
-                        visit(load_instructions(named), folder_of(named))
+                        visit(load_instructions(named), folder_of(named), depth + 1)
                     except MopError:
                         pass
 
-    visit(instructions, folder_of(path))
+    visit(instructions, folder_of(path), 1)
     return found
 
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import lru_cache
 
-from lark import Lark, Token
+from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedInput, UnexpectedToken
 from lark.lexer import Lexer
 
@@ -241,6 +241,49 @@ def _classify(toks: list[Token], file: str, text: str, errors: list[MopError]) -
 
 # -------------------------------------------------------------------- parsing
 
+# How deep expressions and groups may nest (docs/limits.md): far past any
+# program written by hand, and well within what every pass that walks the
+# tree by recursion (transforming, checking, scheduling, formatting, the
+# language server) can take. The parse itself is LALR, with no recursion.
+MAX_NESTING = 100
+# The tree nodes that nest an expression one level deeper.
+_NESTING = frozenset({"add", "sub", "mul", "div", "pow", "neg", "pos", "func"})
+
+
+def _too_deep(tree: Tree) -> Tree | None:
+    """The first node of an expression in `tree` nested deeper than
+    MAX_NESTING, or None; found without recursion, however deep the tree."""
+    stack = [(tree, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if isinstance(node, Tree):
+            depth += node.data in _NESTING
+            if depth > MAX_NESTING:
+                return node
+            stack.extend((child, depth) for child in reversed(node.children))
+    return None
+
+
+def _nesting_error(node: Tree, file: str, text: str) -> MopError:
+    m = node.meta
+    return MopError(f"an expression may hold at most {MAX_NESTING} operations and functions one inside another "
+                    "(docs/limits.md); this one goes deeper here: split it, naming a part with a global",
+                    Span(file, m.line, m.column, m.end_line, m.end_column), text=text)
+
+
+def _shallow(tree: Tree, file: str, text: str, errors: list[MopError]) -> Tree:
+    """The parsed program without the statements nested too deep, each of
+    which is reported, so that no later pass meets a tree it cannot walk."""
+    kept = []
+    for child in tree.children:
+        deep = _too_deep(child)
+        if deep is None:
+            kept.append(child)
+        else:
+            errors.append(_nesting_error(deep, file, text))
+    return tree if len(kept) == len(tree.children) else Tree(tree.data, kept, tree.meta)
+
+
 def _parse_all(statements: list[list[Token]], file: str, text: str, errors: list[MopError]) -> list:
     """Parse all statements at once; on a syntax error, one by one so that
     every broken statement is reported and every good one kept."""
@@ -250,13 +293,15 @@ def _parse_all(statements: list[list[Token]], file: str, text: str, errors: list
     sep = Token("_SEP", "\n")
     stream = [tok for st in statements for tok in (*st, sep)]
     try:
-        return to_ast.transform(_parser().parse(stream))
+        tree = _parser().parse(stream)
     except UnexpectedInput:
         pass
+    else:
+        return to_ast.transform(_shallow(tree, file, text, errors))
     items = []
     for st in statements:
         try:
-            items.extend(to_ast.transform(_parser().parse(st)))
+            items.extend(to_ast.transform(_shallow(_parser().parse(st), file, text, errors)))
         except UnexpectedToken as err:
             errors.append(_syntax_error(err, st, file, text))
     return items
@@ -298,13 +343,25 @@ def nest_groups(items, file: str, text: str, errors: list[MopError]) -> list:
     are added to `errors`."""
     top: list = []
     stack: list[tuple[ast.Statement, list]] = []
+    # BEGINs past MAX_NESTING open no group: their members join the deepest
+    # group there is, and their ENDs close nothing (the first is reported).
+    flat = 0
     for item in items:
         members = stack[-1][1] if stack else top
         if _is(item, "BEGIN"):
             if item.args:
                 errors.append(MopError("BEGIN takes no arguments", item.args[0].span, text=text))
+            if len(stack) >= MAX_NESTING:
+                if not flat:
+                    errors.append(MopError(f"groups may nest at most {MAX_NESTING} deep (docs/limits.md); "
+                                           "this BEGIN goes deeper", item.instruction.span, text=text))
+                flat += 1
+                continue
             stack.append((item, []))
         elif _is(item, "END"):
+            if flat:
+                flat -= 1
+                continue
             if not stack:
                 errors.append(MopError("END without a BEGIN", item.span, text=text))
                 continue

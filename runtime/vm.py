@@ -26,6 +26,11 @@ from .source import folder_of
 from .pose import Pose
 
 
+# How deep READ may nest (a file READs one that READs one…): each level is a
+# few frames of Python's stack, which this keeps far from its limit.
+MAX_READ_DEPTH = 50
+
+
 @dataclass(frozen=True, slots=True)
 class Settings:
     """The picture settings: the MOTION instructions that are not object changes."""
@@ -171,6 +176,9 @@ class VM:
         self.scene.load_body(base / ins.args[0])
 
     def _op_read(self, ins: Instruction, base: Path) -> None:
+        if len(self._reading) > MAX_READ_DEPTH:
+            raise MopError(f"READ may nest files at most {MAX_READ_DEPTH} deep (docs/limits.md); this READ "
+                           "goes deeper")
         # A cycle (or a file that cannot be read) has no span of its own:
         # execute() gives it this READ's.
         self.run_file(base / ins.args[0])

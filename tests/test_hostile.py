@@ -638,3 +638,96 @@ def test_a_linked_program_takes_its_paths_from_the_file_it_points_to(work):
     clean(r)
     assert r.returncode == 0, r.stderr
     assert mopc("dis", "p.mob", cwd=work).stdout.startswith('LOAD "real/flaps.body"')
+
+
+# ---------------------------------------------------------------- nesting, at the limit and past it
+
+def _expression(kind: str, n: int) -> str:
+    """An expression nested n deep."""
+    return {"sum": lambda: "+".join(["1"] * (n + 1)), "sin": lambda: "SIN(" * n + "1" + ")" * n,
+            "neg": lambda: "-" * n + "1", "pow": lambda: "^".join(["1"] * (n + 1))}[kind]()
+
+
+def _groups(n: int) -> str:
+    return "G: BEGIN\n" + "BEGIN\n" * (n - 1) + 'ROTATE "FLAP2", 1, 1\n' + "END\n" * n
+
+
+@pytest.mark.parametrize("kind", ["sum", "sin", "neg", "pow"])
+def test_an_expression_nested_to_the_limit_works_in_every_tool(work, kind):
+    from mop.parse import MAX_NESTING
+
+    (work / "p.mop").write_text(f'LOAD "flaps.body"\n1, 2 ROTATE "FLAP2", 1, {_expression(kind, MAX_NESTING)}\n')
+    for args in (["check", "p.mop"], ["compile", "p.mop"], ["fmt", "p.mop"], ["timeline", "p.mop", "-o", "m.svg"]):
+        r = mopc(*args, cwd=work)
+        clean(r)
+        assert r.returncode == 0, (args, r.stderr)
+
+
+@pytest.mark.parametrize("kind", ["sum", "sin", "neg", "pow"])
+@pytest.mark.parametrize("depth", [101, 2000], ids=["one past", "far past"])
+def test_an_expression_nested_past_the_limit_is_one_error_at_its_line(work, kind, depth):
+    (work / "p.mop").write_text(f'LOAD "flaps.body"\n1, 2 ROTATE "FLAP2", 1, {_expression(kind, depth)}\n'
+                                '1, 2 ROTATE "FLAP2", 1, 1\n')
+    for command in ("check", "compile", "fmt"):
+        err = refused(mopc(command, "p.mop", cwd=work), r"p\.mop:2:\d+: error: an expression may hold at most 100 "
+                      "operations and functions one inside another", "docs/limits.md")
+        assert err.count(": error: ") == 1
+
+
+def test_groups_nest_to_the_limit_and_one_deeper_is_an_error_at_that_begin(work):
+    (work / "ok.mop").write_text('LOAD "flaps.body"\n' + _groups(100) + "1, 2 G\n")
+    for args in (["compile", "ok.mop"], ["fmt", "ok.mop"], ["timeline", "ok.mop", "-o", "m.svg"]):
+        r = mopc(*args, cwd=work)
+        clean(r)
+        assert r.returncode == 0, (args, r.stderr)
+    for n in (101, 1000):
+        (work / "deep.mop").write_text('LOAD "flaps.body"\n' + _groups(n) + "1, 2 G\n")
+        err = refused(mopc("check", "deep.mop", cwd=work), r"deep\.mop:102:1: error: groups may nest at most 100 deep",
+                      "this BEGIN goes deeper")
+        assert err.count(": error: ") == 1
+
+
+def test_a_chain_of_five_thousand_globals_is_evaluated(work):
+    text = "A0 = 1\n" + "".join(f"A{i} = A{i - 1} + 1\n" for i in range(1, 5000))
+    (work / "p.mop").write_text('LOAD "flaps.body"\n' + text + '1, 2 ROTATE "FLAP2", 1, A4999 / 1000\n')
+    r = mopc("compile", "p.mop", "--emit", "motion", "-o", "-", cwd=work)
+    clean(r)
+    assert r.returncode == 0 and "ROTATE FLAP2 1 2.5\n" in r.stdout, r.stderr
+    (work / "q.mop").write_text(text.replace("A0 = 1", "A0 = A4999") + '1, 2 ROTATE "FLAP2", 1, A7\nLOAD "flaps.body"\n')
+    refused(mopc("check", "q.mop", cwd=work), r"q\.mop:1:1: error: the globals depend on each other in a cycle: "
+            r"A0 → A4999 → A4998", "A1 → A0")
+
+
+def _read_chain(folder: Path, nested: int) -> None:
+    for i in range(nested + 1):
+        head = 'LOAD "flaps.body"\n' if i == 0 else ""
+        (folder / f"r{i}.motion").write_text(head + (f'READ "r{i + 1}.motion"\n' if i < nested else "ANGLE FLAP2 1\n"))
+
+
+def test_read_nests_to_the_limit_and_one_deeper_is_an_error_at_that_read(work):
+    from mop.runtime.vm import MAX_READ_DEPTH
+
+    _read_chain(work, MAX_READ_DEPTH)
+    r = mopc("run", "r0.motion", cwd=work)
+    clean(r)
+    assert r.returncode == 0 and r.stdout == "ANGLE FLAP2 1 = 0\n", r.stderr
+    for nested in (MAX_READ_DEPTH + 1, 2000):
+        for p in work.glob("r*.motion"):
+            p.unlink()
+        _read_chain(work, nested)
+        refused(mopc("run", "r0.motion", cwd=work), rf"r{MAX_READ_DEPTH}\.motion:1:1: error: READ may nest files at "
+                f"most {MAX_READ_DEPTH} deep", "this READ goes deeper")
+
+
+@pytest.mark.asyncio(loop_scope="module")
+async def test_the_language_server_reports_deep_nesting_and_goes_on(editor):
+    root = editor.root
+    shutil.copy(EXAMPLES / "flaps.body", root / "flaps.body")
+    text = ('LOAD "flaps.body"\n1, 2 ROTATE "FLAP2", 1, ' + _expression("sin", 2000) + "\n" + _groups(1000)
+            + "1, 2 G\n")
+    found = await _diagnostics(editor, root / "deep.mop", text)
+    messages = sorted(d.message for d in found)
+    assert len(messages) == 2, messages
+    assert messages[0].startswith("an expression may hold at most 100 operations")
+    assert messages[1].startswith("groups may nest at most 100 deep")
+    assert await _diagnostics(editor, root / "next.mop", 'LOAD "nothing.body"\n')

@@ -7,8 +7,10 @@ whole, so that it holds exactly the frames of the last run (runtime/atomic.py)."
 from __future__ import annotations
 
 import json
+import math
 import os
 from contextlib import ExitStack
+from fractions import Fraction
 from pathlib import Path
 from typing import IO
 
@@ -93,11 +95,6 @@ class PngFrames:
 
         Image.fromarray(rgb).save(self._tmp / f"{self.prefix}{number:04d}{self.suffix}", compress_level=3)
 
-    @property
-    def staging(self) -> Path:
-        """The folder being filled, which takes the place of `folder` at the end."""
-        return self._tmp
-
     def add_encoded(self, number: int, data: bytes) -> None:
         """A frame already encoded, by a render worker (runtime/parallel.py)."""
         (self._tmp / f"{self.prefix}{number:04d}{self.suffix}").write_bytes(data)
@@ -164,11 +161,31 @@ def _finish(stack: ExitStack, exc_type, exc, tb, write) -> bool:
     return bool(stack.__exit__(exc_type, exc, tb))
 
 
+# A GIF's delays are whole hundredths of a second, and players show a delay
+# under 2 as 10: a GIF cannot play faster than this.
+GIF_MOST_FPS = 50
+
+
+def gif_delays(count: int, fps: float) -> list[int]:
+    """Each frame's delay in hundredths of a second: frame k (from 0) is shown
+    from round(100·k/fps) to round(100·(k+1)/fps), so the delays add up to
+    the film's length (24 frames a second: 4, 4, 5, 4, 4, 4 — never drifting
+    as 4 each, 4 % fast, would), halves rounded up, in exact arithmetic."""
+    rate = Fraction(fps).limit_denominator(1001)
+    at = [math.floor(Fraction(100 * k) / rate + Fraction(1, 2)) for k in range(count + 1)]
+    return [b - a for a, b in zip(at, at[1:])]
+
+
 class Gif:
     """`-o film.gif`: an animated GIF that loops, each frame with its own
-    palette. Its file is opened on entry, as a still's is."""
+    palette, its delays adding up to the film's length (gif_delays). Its file
+    is opened on entry, as a still's is."""
 
     def __init__(self, path: str | os.PathLike, fps: float):
+        if fps > GIF_MOST_FPS:
+            raise MopError(f"a GIF plays at most {GIF_MOST_FPS} frames a second (its delays are whole hundredths "
+                           f"of a second, and players slow those under 2), not {fps:g}: give --fps {GIF_MOST_FPS} "
+                           "or less, or write an MP4")
         self.path, self.fps = Path(path), fps
         self._frames: list = []
         self._stack = ExitStack()
@@ -192,8 +209,11 @@ class Gif:
         if not self._frames:
             raise _Nothing()
         first, *rest = self._frames
+        # Pillow takes milliseconds and writes them as hundredths; identical
+        # frames it merges, adding their delays, so the length holds.
+        delays = [10 * d for d in gif_delays(len(self._frames), self.fps)]
         first.save(self._file, format="GIF", save_all=True, append_images=rest, loop=0,
-                   duration=max(20, round(1000 / self.fps)), disposal=1)
+                   duration=delays if rest else delays[0], disposal=1)
 
 
 def mp4_problem(width: int, height: int) -> str | None:

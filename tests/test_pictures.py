@@ -61,6 +61,38 @@ def test_gif_has_every_frame(work):
     assert gif.info["duration"] == 100
 
 
+def gif_length_ms(path) -> int:
+    """The sum of a GIF's frame delays, as Pillow reads them back."""
+    gif = Image.open(path)
+    total = 0
+    for k in range(gif.n_frames):
+        gif.seek(k)
+        total += gif.info["duration"]
+    return total
+
+
+@pytest.mark.parametrize("fps, length_ms", [(24, 2000), (30, 1600), (12, 4000), (25, 1920)])
+def test_a_gif_plays_as_long_as_the_film(work, fps, length_ms):
+    frames = "".join(f"ROTATE FLAP2 1 {3 + k % 5}\nDISPLAY\n" for k in range(48))
+    (work / "long.motion").write_text('LOAD "flaps.body"\nRESOLUTION 32 24\n' + frames)
+    r = run_mopc("run", "long.motion", "-o", "film.gif", "--fps", str(fps), cwd=work)
+    assert r.returncode == 0, r.stderr
+    assert gif_length_ms(work / "film.gif") == length_ms  # 48 frames at fps, to the hundredth
+    if fps == 24:
+        gif = Image.open(work / "film.gif")
+        delays = []
+        for k in range(6):
+            gif.seek(k)
+            delays.append(gif.info["duration"])
+        assert delays == [40, 40, 50, 40, 40, 40]
+
+
+def test_a_gif_faster_than_fifty_frames_a_second_is_refused(work):
+    r = run_mopc("run", "flaps.motion", "-o", "film.gif", "--fps", "60", cwd=work)
+    assert r.returncode == 1 and not (work / "film.gif").exists()
+    assert r.stderr.startswith("error: a GIF plays at most 50 frames a second")
+
+
 def test_mp4_is_h264_with_every_frame(work):
     import av
 

@@ -543,3 +543,13 @@ def test_the_minute_film_state_dump(tmp_path):
     assert r.returncode == 0, r.stderr
     first = json.loads(dump.read_text().splitlines()[0])
     assert set(first["objects"]) == {"PALM", *PARTS}
+
+
+def test_docs_name_the_palm_axes_and_positions_as_the_hand_has_them():
+    text = (ROOT / "docs" / "bodies.md").read_text(encoding="utf-8")
+    rows = re.findall(r"^\| (\d) \| [^|]+ \| (.+) \|$", text, re.M)
+    documented = {int(k): {name: float(v.replace("−", "-")) for name, v in re.findall(r"`(\w+)`=(−?\d+)", cells)}
+                  for k, cells in rows}
+    scene = Scene()
+    scene.load_body(HAND)
+    assert documented == {a.number: a.positions for a in scene.get("PALM").axes}

@@ -29,7 +29,7 @@ def test_the_programs_it_makes_check_clean_where_they_are(tmp_path):
     for name in STARTER:
         if name.endswith(".mop"):
             r = run_mopc("check", f"film/{name}", cwd=tmp_path)
-            assert (r.returncode, r.stdout, r.stderr) == (0, "", ""), name
+            assert (r.returncode, r.stdout, r.stderr) == (0, "", f"film/{name}: no problems\n"), name
 
 
 def test_new_adds_to_an_existing_folder_and_leaves_its_files(tmp_path):

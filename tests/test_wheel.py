@@ -150,7 +150,7 @@ def start_a_film(env: Env, work: Path) -> np.ndarray:
     assert r.stdout == "" and r.stderr == ("wrote proj/ (flaps.body, hand.body, first.mop, figure2.mop, "
                                            "hand-minute.mop)\n")
     r = env.run("mopc", "check", "proj/first.mop", cwd=work)
-    assert (r.returncode, r.stdout, r.stderr) == (0, "", "")
+    assert (r.returncode, r.stdout, r.stderr) == (0, "", "proj/first.mop: no problems\n")
     r = env.run("mopc", "run", "proj/first.mop", "--frames", "24:24", "-o", "still.png", cwd=work)
     assert r.returncode == 0, r.stderr
     with Image.open(work / "still.png") as picture:

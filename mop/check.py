@@ -562,6 +562,42 @@ def _check_statement(d: Definitions, st: ast.Statement, errors: list[MopError]) 
 
 def _check_names(d: Definitions, st: ast.Statement, word: str, errors: list[MopError]) -> None:
     """Object, axis and named-position literals against the loaded bodies."""
+    fixed = fixed_frames(d, routine.item) if st.period is not None else None
+    if fixed is not None:
+        error(f"{word} runs in frames of its own — every statement of it has a period of fixed frames "
+              f"(line {fixed.span.line}: {_source_text(d, fixed.period.span)}) — so the frames of this call "
+              f"would not apply: call it without a frame period, or write its periods from FIRST and LAST",
+              st.period.span)
+
+
+# Statements that define rather than run: they take no frames from a call.
+_DEFINING = ("TABLE", "RATE", "LOAD", "FRAMES")
+
+
+def fixed_frames(d: Definitions, item, fixed=None):
+    """The statement or group whose period shows that `item` runs in frames
+    of its own whatever calls it: every statement of it has, or takes from
+    its group, a period that uses nothing but globals. None when some
+    statement takes its frames from the call (no period, or one that uses
+    FIRST, LAST or a parameter)."""
+    if item.period is not None:
+        if any(v.name not in d.globals for e in (item.period.start, item.period.end) for v in variables(e)):
+            return None
+        fixed = fixed or item
+    if isinstance(item, ast.Statement):
+        return fixed
+    members = [m for m in item.members
+               if not isinstance(m, ast.Assign) and not (isinstance(m, ast.Statement)
+                                                         and m.instruction.text.upper() in _DEFINING)]
+    found = [fixed_frames(d, m, fixed) for m in members]
+    return found[0] if members and all(f is not None for f in found) else None
+
+
+def _source_text(d: Definitions, span) -> str:
+    """The words a span covers on its line, as written."""
+    line = d.text.split("\n")[span.line - 1]
+    end = span.end_col if span.end_line == span.line and span.end_col else len(line) + 1
+    return " ".join(line[span.col - 1:end - 1].split())
     # With no bodies (or bodies that failed to load), the names cannot be judged.
     if not d.scene.objects or word not in OBJECT_FIRST:
         return

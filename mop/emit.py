@@ -82,7 +82,7 @@ def _origins(s: Schedule) -> dict[tuple, tuple[SourceLoc, ...]]:
             continue  # settings carry their origin with them
         key = ("R" if total.kind == "ROTATE" else "M", total.index)
         loc = source_loc(inst.statement)
-        for f in range(inst.start, min(inst.end, s.frames) + 1):
+        for f in range(inst.applied[0], min(inst.applied[1], s.frames) + 1):
             where.setdefault((*key, f), []).append(loc)
     return {k: tuple(sorted(set(v), key=lambda l: (l.line, l.col))) for k, v in where.items()}
 

@@ -4,21 +4,27 @@ replaced by instances of the routine's statements, before anything is swept.
 It exists apart from the sweep (`schedule.py`) because it decides which
 statements run over which frames, and nothing yet about what they change:
 binding declared or implicit parameters and FIRST/LAST, members without a
-period taking the caller's period and rate, recursion bounded. An argument
+period taking the caller's period and rate, recursion bounded. A call bounds
+what it starts: an instance it makes (through any depth of calls, its own
+recursion included) moves nothing outside the call's frames, its change
+integrated over its own period at its rate and cut — not compressed — to
+them; what was cut is reported once, at the call that cut it. An argument
 that asks where an object is (ANGLE, TOGO) cannot be known yet; it is bound
 as a thunk, which the sweep evaluates against the compile-time pose when the
 routine's statement runs."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
+import numpy as np
+
 from . import ast
-from .check import INSTRUCTIONS, MAX_FRAMES, Definitions
+from .check import INSTRUCTIONS, MAX_FRAMES, Definitions, fixed_frames
 from .expr import Poisoned, evaluate, uses_query, variables
 from .rates import LINEAR, Rate
-from .runtime.errors import MopError
+from .runtime.errors import MopError, MopWarning
 
 MAX_DEPTH = 100_000  # calls within calls: a walk may call itself once a step, for as long as the film
 _REPEAT_WINDOW = 64  # how many enclosing calls are searched for one with the same routine and frames
@@ -51,6 +57,9 @@ class Call:
     period: tuple | None
     parent: Call | None
     depth: int
+    # The frames this call and every call around it allow (first, last):
+    # nothing they make moves outside them. None: no call with a period.
+    bound: tuple[int, int] | None = None
 
 
 @dataclass
@@ -66,6 +75,7 @@ class Instance:
     chain: Call | None  # the call that made it, and that call's caller…
     root: object = None  # the entry of the known list it came from: a statement or a group
     total: Total | None = None  # set by the sweep; None until it has run, or when it could not
+    bound: tuple[int, int] | None = field(default=None)  # its calls' frames (Call.bound)
 
     @property
     def calls(self) -> tuple[ast.Statement, ...]:
@@ -79,7 +89,28 @@ class Instance:
 
     @property
     def frames(self) -> int:
+        """The length of its period, over which its change is integrated."""
         return 0 if self.start is None else self.end - self.start + 1
+
+    @property
+    def applied(self) -> tuple[int, int] | None:
+        """The frames it moves anything on: its period, cut to the frames of
+        the calls that made it; None at set-up."""
+        if self.start is None:
+            return None
+        if self.bound is None:
+            return (self.start, self.end)
+        return (max(self.start, self.bound[0]), min(self.end, self.bound[1]))
+
+    def progress(self, frames: int) -> tuple[int, np.ndarray]:
+        """The first frame it moves anything on, and how far along its change
+        is (its rate's C) before that frame and at the end of it and of each
+        frame after, up to the last frame it moves on (its applied frames,
+        cut to the film's `frames`). The differences are the share of its
+        change on each of those frames."""
+        first, last = self.applied
+        c = self.rate.fractions(self.frames)
+        return first, c[first - self.start:max(min(last, frames) - self.start + 2, first - self.start)]
 
 
 def in_call(err: MopError, chain: Call | None) -> MopError:
@@ -87,8 +118,9 @@ def in_call(err: MopError, chain: Call | None) -> MopError:
     if chain is None or err.span is None or err.span.line == chain.statement.span.line:
         return err
     call = chain.statement
-    return MopError(f"{err.message} (in {call.instruction.text} called at line {call.span.line})",
-                    err.span, text=err.text)
+    kind = MopWarning if err.severity == "warning" else MopError
+    return kind(f"{err.message} (in {call.instruction.text} called at line {call.span.line})",
+                err.span, text=err.text)
 
 
 def expand(d: Definitions, report: Callable[[MopError], None], query: Query) -> list[Instance]:
@@ -108,6 +140,9 @@ class _Expander:
         self.report = report
         self.query = query
         self.instances: list[Instance] = []
+        # What calls cut, by (the call statement that cut, the side):
+        # [the call, whether it cut its own recursion, how far the cut ran, the frames it cut at].
+        self.cuts: dict[tuple, list] = {}
 
     def fail(self, message: str, node) -> MopError:
         return MopError(message, node.span, text=self.d.text)
@@ -133,6 +168,8 @@ class _Expander:
                     break
             else:
                 work.extend(self._call(item, env, period, calls, root))
+        for warning in self._cut_warnings():
+            self.report(warning)
         return self.instances
 
     def _instance(self, item: ast.Statement, env: dict, period, calls: Call | None, root) -> bool:
@@ -140,7 +177,10 @@ class _Expander:
         if item.instruction.text.upper() in _DEFINITIONS:
             return True
         start, end, rate = period if period else (None, None, LINEAR)
-        self.instances.append(Instance(item, env, start, end, rate, calls, root))
+        bound = calls.bound if calls is not None else None
+        if start is not None and bound is not None and not self._within(start, end, calls):
+            return True  # nothing of it is inside its calls' frames
+        self.instances.append(Instance(item, env, start, end, rate, calls, root, bound=bound))
         if len(self.instances) > MAX_INSTANCES:
             self.report(self.fail(f"the program makes more than {MAX_INSTANCES} instances; "
                                   "is a routine calling itself without end?", item))
@@ -154,6 +194,8 @@ class _Expander:
         routine = self.d.labels.get(word)
         if routine is None or len(item.args) != len(routine.params):
             return []  # reported by the checker
+        if item.period is not None and fixed_frames(self.d, routine.item) is not None:
+            return []  # a period for a routine that has frames of its own: reported by the checker
         depth = calls.depth + 1 if calls is not None else 1
         if depth > MAX_DEPTH or _repeats(calls, word, period):
             self.report(self.fail(f"runaway recursion: {word} calls itself over the same frames again and "
@@ -172,7 +214,58 @@ class _Expander:
             return []
         if period is not None:
             callee["FIRST"], callee["LAST"] = float(period[0]), float(period[1])
-        return [(routine.item, callee, period, Call(item, word, period, calls, depth), root)]
+        outer = calls.bound if calls is not None else None
+        if period is not None and outer is not None and not self._within(period[0], period[1], calls):
+            return []  # the call lies wholly outside its callers' frames
+        bound = outer if period is None else (period[0], period[1]) if outer is None else \
+            (max(outer[0], period[0]), min(outer[1], period[1]))
+        return [(routine.item, callee, period, Call(item, word, period, calls, depth, bound), root)]
+
+    def _within(self, start: int, end: int, calls: Call) -> bool:
+        """Whether frames start..end reach inside the frames the calls allow;
+        what they cut is recorded for its warning."""
+        first, last = calls.bound
+        if end > last:
+            self._cut(calls, "end", last, end)
+        if start < first:
+            self._cut(calls, "start", first, start)
+        return start <= last and end >= first
+
+    def _cut(self, calls: Call, side: str, at: int, reach: int) -> None:
+        """Record a cut at the call that set the bound: the outermost whose frames end (or start) there."""
+        index = 1 if side == "end" else 0
+        link, cutter = calls, calls
+        while link is not None and link.bound is not None and link.bound[index] == at:
+            cutter = link
+            link = link.parent
+        # A cut of the routine's own recursion (a call of it inside the call that cut) is its last cycle.
+        inner, cycle = calls, False
+        while inner is not cutter:
+            cycle = cycle or inner.routine == cutter.routine
+            inner = inner.parent
+        found = self.cuts.setdefault((id(cutter.statement), side), [cutter, False, reach, set()])
+        found[1] = found[1] or cycle
+        found[2] = max(found[2], reach) if side == "end" else min(found[2], reach)
+        found[3].add(at)
+
+    def _cut_warnings(self) -> list[MopWarning]:
+        """One warning a call that cut what it started, at its frame period."""
+        out = []
+        for (_, side), (cutter, cycle, farthest, ats) in self.cuts.items():
+            st = cutter.statement
+            what = f"the last cycle of {cutter.routine}" if cycle else cutter.routine
+            at = min(ats) if side == "end" else max(ats)
+            if side == "end":
+                message = (f"{what} is cut at frame {at}, where this call ends: its statements would run "
+                           f"to frame {farthest}")
+            else:
+                message = (f"{what} is cut before frame {at}, where this call starts: its statements would "
+                           f"start at frame {farthest}")
+            if len(ats) > 1:
+                message += f" (and it is cut so in {len(ats) - 1} more call{'s' if len(ats) > 2 else ''} of it)"
+            node = st.period if st.period is not None else st.instruction
+            out.append(in_call(MopWarning(message, node.span, text=self.d.text), cutter.parent))
+        return out
 
     def _period(self, period: ast.Period | None, env: dict, inherited):
         """(start, end, rate) of a frame period; a statement without one has its caller's."""

@@ -88,7 +88,8 @@ def _write(fade: Fade, start: tuple, frames: int, report: Report, loc, out: dict
     inst, op = fade.inst, fade.op
     name = fade.args[:1] if op.mnemonic == "COLOR" else ()
     v0, v1 = np.array(start[len(name):], dtype=float), np.array(fade.args[len(name):], dtype=float)
-    s = inst.rate.fractions(inst.frames)[1:min(inst.end, frames) - inst.start + 2]
+    first, along = inst.progress(frames)  # cut to the frames of its calls and the film's
+    s = along[1:]
     try:
         rows = turn(v0, v1, s) if op.mnemonic == "LIGHT" else straight(v0, v1, s)
     except PathError as err:
@@ -98,7 +99,7 @@ def _write(fade: Fade, start: tuple, frames: int, report: Report, loc, out: dict
     lo, hi = np.minimum(v0, v1), np.maximum(v0, v1)
     previous = tuple(float(v) for v in v0)
     origin = (loc(inst),)
-    for f, row in enumerate(rows.tolist(), start=inst.start):
+    for f, row in enumerate(rows.tolist(), start=first):
         args = (*name, *row)
         if np.any((np.asarray(row) < lo) | (np.asarray(row) > hi)) or op.mnemonic == "LIGHT":
             problem = oc.check_operands(op, args)

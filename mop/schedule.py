@@ -29,7 +29,7 @@ from .fades import GRADUAL, fades, write_fades
 from .paths import PathError, camera_problem, camera_row, orbit, straight, turns_over
 from .runtime import opcodes as oc
 from .runtime.camera import DEFAULT_HEIGHT, DEFAULT_WIDTH, CameraSpec, resolve_camera
-from .runtime.errors import MopError
+from .runtime.errors import MopError, MopWarning
 from .runtime.opcodes import Instruction, SourceLoc
 from .runtime.scene import SceneState, unknown_object
 from .runtime.vm import Settings
@@ -133,11 +133,13 @@ class _Scheduler:
 
     def run(self) -> Schedule:
         instances = expand(self.d, self.error, self.query)
-        last = max((i.end for i in instances if i.start is not None), default=0)
+        last = max((i.applied[1] for i in instances if i.start is not None), default=0)
         frames = self.d.frames if self.d.frames is not None else last
+        if self.d.frames is not None and last > frames:
+            self._cut_by_frames(instances, frames)
         film = _Film.empty(frames, len(self.slot_names), len(self.object_names))
         setup = [i for i in instances if i.start is None and not self._orbit_at_setup(i)]
-        timed = [i for i in instances if i.start is not None and i.start <= frames]
+        timed = [i for i in instances if i.start is not None and i.applied[0] <= frames]
         cameras = [i for i in timed if i.statement.instruction.text.upper() in _CAMERA_MOVES]
         timed = [i for i in timed if i.statement.instruction.text.upper() not in _CAMERA_MOVES]
         self._sweep_setup(setup, film)
@@ -155,6 +157,31 @@ class _Scheduler:
             written.sort(key=lambda ins: (ins.op.code, ins.args))
         return Schedule(frames, instances, setup_instr, film.rot, film.mov, event_instr, self.slot_names,
                         self.object_slots, self.object_names)
+
+    def _cut_by_frames(self, instances: list[Instance], frames: int) -> None:
+        """FRAMES n ends the film at frame n: a warning names the motions it
+        cuts while they still run (a call's by the call)."""
+        running: dict[int, tuple[ast.Statement, int]] = {}
+        for inst in instances:
+            if inst.start is None:
+                continue
+            word = inst.statement.instruction.text.upper()
+            # A switch (RESOLUTION, CLIP, SHADING) is done at its first frame; the rest run to their last.
+            lasting = word not in ("RESOLUTION", "CLIP", "SHADING")
+            first, last = inst.applied
+            if (last if lasting else first) > frames:
+                st = inst.calls[0] if inst.chain is not None else inst.statement
+                if id(st) not in running or running[id(st)][1] < last:
+                    running[id(st)] = (st, last)
+        if not running:
+            return
+        cut = sorted(running.values(), key=lambda sl: (sl[0].span.line, sl[0].span.col))
+        named = [f"{st.instruction.text}{' called' if st.instruction.text.upper() not in INSTRUCTIONS else ''} "
+                 f"at line {st.span.line} (to frame {last})" for st, last in cut[:5]]
+        more = f" and {len(cut) - 5} more" if len(cut) > 5 else ""
+        where = next(st for st in self.d.setup if st.instruction.text.upper() == "FRAMES")
+        self.error(MopWarning(f"FRAMES {frames} ends the film while {'these run' if len(cut) > 1 else 'this runs'}"
+                              f": {', '.join(named)}{more}", where.span, text=self.d.text))
 
     def _orbit_at_setup(self, inst: Instance) -> bool:
         """An ORBIT needs frames to go round in: at set-up it is an error."""
@@ -211,14 +238,14 @@ class _Scheduler:
             if c.kind == "SETTING":
                 self._setting(film.events.setdefault(inst.start, {}), c, inst, f"at frame {inst.start}")
                 continue
-            n = inst.frames
-            stop = min(inst.end, film.frames)
-            cut = stop - inst.start + 1
+            # Integrated over its whole period, applied only where its calls and the film let it move.
+            first, along = inst.progress(film.frames)
+            stop = first + len(along) - 1
             if c.kind == "ROTATE":
-                film.rot[c.index, inst.start:stop + 1] += inst.rate.changes(c.value, n)[:cut]
+                film.rot[c.index, first:stop] += np.diff(c.value * along)
             else:
                 for axis in range(3):
-                    film.mov[c.index, inst.start:stop + 1, axis] += inst.rate.changes(c.value[axis], n)[:cut]
+                    film.mov[c.index, first:stop, axis] += np.diff(c.value[axis] * along)
 
     def _check_magnitudes(self, film: _Film, instances: list[Instance]) -> None:
         """Every angle and translation stays within MAX_MAGNITUDE on every
@@ -247,7 +274,7 @@ class _Scheduler:
             obj, axis = self.slot_names[index] if kind == "ROTATE" else (self.object_names[index], None)
             active = [i for i in instances if i.total is not None and i.total.kind == kind
                       and i.total.index == index and (i.start is None if frame is None
-                                                      else i.start <= frame <= i.end)]
+                                                      else i.applied[0] <= frame <= i.applied[1])]
             if active:
                 # The one that began last pushed it over; among equals, the first written.
                 culprit = min(active, key=lambda i: (-(i.start or 0), i.statement.span.line, i.statement.span.col))
@@ -413,7 +440,7 @@ class _Scheduler:
         segments = []  # (first frame, the move's cameras, where it ends)
         before = None
         for inst in done:
-            if before is not None and inst.start <= before.end:
+            if before is not None and inst.applied[0] <= before.applied[1]:
                 self.error(self.fail(f"two camera moves overlap at frame {inst.start} (the other, "
                                      f"{before.statement.instruction.text.upper()}, is at line "
                                      f"{before.statement.span.line})", inst.statement))
@@ -421,11 +448,14 @@ class _Scheduler:
             before = inst
             target = CameraSpec.from_operands(inst.total.value, like=current)
             rows = self._camera_path(inst, current, target, film.frames)
-            if rows is not None:
+            if rows is not None and len(rows):
                 loc = (source_loc(inst.statement),)
-                for f, row in enumerate(rows.tolist(), start=inst.start):
+                for f, row in enumerate(rows.tolist(), start=inst.applied[0]):
                     events.setdefault(f, []).append(Instruction(_CAMERA10, tuple(row), loc))
-                segments.append((inst.start, rows, target))
+                if inst.applied[1] < inst.end:  # cut by its call: it stops where it is
+                    r = rows[-1]
+                    target = CameraSpec(tuple(r[0:3]), tuple(r[3:6]), float(r[6]), tuple(r[7:10]))
+                segments.append((inst.applied[0], rows, target))
             current = target
         return lambda f: _camera_after(f, first, segments)
 
@@ -433,7 +463,8 @@ class _Scheduler:
         """The camera of each frame of a move, as rows of CAMERA's ten
         operands; None, and an error, when a frame's camera cannot take a picture."""
         word = inst.statement.instruction.text.upper()
-        s = inst.rate.fractions(inst.frames)[1:min(inst.end, frames) - inst.start + 2]
+        first, along = inst.progress(frames)
+        s = along[1:]
         try:
             rows = orbit(current, target, s) if word == "ORBIT" else \
                 straight(camera_row(current), camera_row(target), s)
@@ -444,7 +475,7 @@ class _Scheduler:
         # A move (a period longer than a frame; one frame is a cut) is judged from the camera it starts from.
         over = turns_over(np.vstack([camera_row(current), rows])) if word == "CAMERA" and inst.frames > 1 else None
         if over is not None and (bad is None or over[0] <= bad[0]):
-            f = inst.start + over[0]
+            f = first + over[0]
             self.error(in_call(self.fail(
                 f"between frames {f - 1} and {f} the camera passes over or under its centre of interest, so the "
                 f"picture turns upside down from one frame to the next (its up turns {over[1]:.0f}°); a CAMERA "
@@ -455,7 +486,7 @@ class _Scheduler:
             return rows
         i, why = bad
         eye, centre, up = (", ".join(f"{v:g}" for v in rows[i, a:b]) for a, b in ((0, 3), (3, 6), (7, 10)))
-        message = (f"the camera at frame {inst.start + i} cannot take a picture: {why} "
+        message = (f"the camera at frame {first + i} cannot take a picture: {why} "
                    f"(eye {eye}, centre {centre}, up {up})")
         if word == "CAMERA" and i < len(rows) - 1:
             message += "; a CAMERA move takes the eye in a straight line, an ORBIT goes round the centre"

@@ -127,15 +127,18 @@ def layout(compiled: Compiled) -> tuple[int, int, list]:
             calls = inst.calls
             via = f"{calls[-1].instruction.text} › " if calls else ""
             label = _short(via + _source(text, inst.statement))
-            frames_text = "set-up" if inst.start is None else f"{inst.start}-{inst.end}"
+            # The frames it moves on: its period, cut to its calls' frames.
+            first, last = inst.applied or (None, None)
+            frames_text = "set-up" if inst.start is None else f"{first}-{last}"
             shapes.append(Text(MARGIN + 12, y + ROW - 5, label))
             shapes.append(Text(MARGIN + LABEL_WIDTH - 8, y + ROW - 5, frames_text, anchor="end"))
             if inst.start is None:
                 shapes.append(Box(x_of(1) - 3, y + 4, 6, ROW - 8, SETUP, "setup", f"{label}: set-up"))
             else:
-                x0, x1 = x_of(inst.start), x_of(min(inst.end, frames) + 1)
+                x0, x1 = x_of(first), x_of(min(last, frames) + 1)
+                cut = "" if (first, last) == (inst.start, inst.end) else f" (of {inst.start}–{inst.end}, cut by its call)"
                 shapes.append(Box(x0, y + 3, max(x1 - x0, 1.5), ROW - 6, color, "bar",
-                                  f"{label}: frames {inst.start}–{inst.end}"))
+                                  f"{label}: frames {first}–{last}{cut}"))
             y += ROW
         y += 4
     height = int(y + MARGIN)

@@ -306,6 +306,62 @@ def test_a_walk_that_calls_itself_runs_for_any_length():
     assert deepest == 1250
 
 
+WAVE = ('LOAD "finger.body"\nWAVE(A): BEGIN\n  FIRST, FIRST + 11, SINE ROTATE "F1", 1, A\n'
+        '  FIRST + 12, FIRST + 35, SINE ROTATE "F1", 1, -2 * A\n  FIRST + 36, FIRST + 47, SINE ROTATE "F1", 1, A\n'
+        '  FIRST + 48, LAST WAVE A\nEND\n')
+
+
+def test_a_call_bounds_its_recursion_and_cuts_the_last_cycle_where_it_stands():
+    result = analyse(WAVE + "1, 100 WAVE 15\n", "prog.mop", base=BODIES)
+    assert not result.errors
+    assert [w.format().splitlines()[0] for w in result.warnings] == [
+        "prog.mop:8:1: warning: the last cycle of WAVE is cut at frame 100, where this call ends: its statements "
+        "would run to frame 144"]
+    per_frame = rotations(result, "F1", 1)
+    assert result.schedule.frames == 100 and max(per_frame) == 100
+    # Two whole waves end where they began; the third's first stride (97-108, SINE) stops
+    # at frame 100, 4 of its 12 frames in: (1 - cos(pi/3)) / 2 = 1/4 of its 15 degrees.
+    assert math.fsum(per_frame[f] for f in range(1, 97)) == pytest.approx(0.0, abs=1e-9)
+    assert math.fsum(per_frame[f] for f in range(97, 101)) == pytest.approx(15 / 4, abs=1e-9)
+    # Cut, not compressed: the frames it runs are those of the whole stride.
+    whole = analyse(WAVE + "1, 144 WAVE 15\n", "prog.mop", base=BODIES)
+    assert not whole.diagnostics
+    assert [per_frame[f] for f in range(97, 101)] == [rotations(whole, "F1", 1)[f] for f in range(97, 101)]
+
+
+def test_a_call_inside_a_routine_is_cut_by_its_callers_frames_once_for_all_its_calls():
+    text = ('LOAD "finger.body"\nFLICK(A): BEGIN\n  FIRST, FIRST + 3 ROTATE "F2", 1, A\n'
+            '  FIRST + 4, FIRST + 7 ROTATE "F2", 1, -A\nEND\n'
+            'RIPPLE: BEGIN\n  FIRST, FIRST + 7 FLICK 10\n  FIRST + 6, LAST RIPPLE\nEND\n1, 20 RIPPLE\n')
+    result = analyse(text, "prog.mop", base=BODIES)
+    assert not result.errors
+    assert [w.message for w in result.warnings] == [
+        "the last cycle of RIPPLE is cut at frame 20, where this call ends: its statements would run to frame 26"]
+    # Flicks start at 1, 7, 13 and 19: the last one's first stride (19-22) moves on 19 and 20 only.
+    assert result.schedule.frames == 20
+    assert math.fsum(rotations(result, "F2", 1).values()) == pytest.approx(5.0, abs=1e-9)
+
+
+def test_frames_n_names_the_motions_it_cuts():
+    text = (WAVE + "FRAMES 60\n1, 144 WAVE 15\n1, 40 ROTATE \"F2\", 1, 5\n50, 70 MOVE \"PALM\", 1, 0, 0\n"
+            "80, 90 RESOLUTION 10, 10\n")
+    result = analyse(text, "prog.mop", base=BODIES)
+    assert [w.format().splitlines()[0] for w in result.warnings] == [
+        "prog.mop:8:1: warning: FRAMES 60 ends the film while these run: WAVE called at line 9 (to frame 144), "
+        "MOVE at line 11 (to frame 70), RESOLUTION at line 12 (to frame 90)"]
+    assert result.schedule.frames == 60
+    assert not analyse(WAVE + "FRAMES 200\n1, 144 WAVE 15\n", "prog.mop", base=BODIES).diagnostics
+
+
+def test_a_call_with_a_period_of_a_routine_in_frames_of_its_own_is_an_error():
+    text = 'LOAD "finger.body"\nLAB: 1, 10 ROTATE "F1", 1, 60\n50, 60 LAB\nLAB\n'
+    result = analyse(text, "prog.mop", base=BODIES)
+    assert [(e.span.line, e.span.col) for e in result.diagnostics] == [(3, 1)]
+    assert result.errors[0].message.startswith("LAB runs in frames of its own")
+    ok = compile_text('LOAD "finger.body"\nLAB: 1, 10 ROTATE "F1", 1, 60\nLAB\n')
+    assert math.fsum(rotations(ok, "F1", 1).values()) == pytest.approx(60.0)
+
+
 def test_recursion_over_the_same_frames_is_runaway():
     result = analyse('LOAD "finger.body"\nR: BEGIN\n  1, 2 ROTATE "F1", 1, 1\n  FIRST, LAST R\nEND\n1, 9 R\n',
                      "prog.mop", base=BODIES)

@@ -7,16 +7,18 @@ normalised cumulative area C(t) = ∫₀ᵗ r / ∫₀¹ r over that frame:
     change_i = A · (C(i/n) − C((i−1)/n)),   i = 1..n
 
 computed as differences of one array of cumulative values, so the n changes
-add up to A (C(1) is exactly 1), with no drift from accumulating: their sum
-in floating point is A to within a few units in the last place per frame
-(docs/mop.md gives the bound measured).
+add up to A (C(1) is exactly 1), with no drift from accumulating: added in
+order in floating point they give A bit for bit in practice, and within
+about n units in the last place of 2|A| whatever the rate (docs/mop.md,
+benchmarks/total_drift.py).
 
 A rate may dip below zero — anticipation: pull back, then go — as long as its
 net area is positive and C stays between −OVERSHOOT and 1 + OVERSHOOT: the
 change goes back before it starts, or past its end before it settles, by at
-most OVERSHOOT times itself. The bound keeps the net area at least a third of
-the rate's whole area, so that dividing by it never turns a small change of
-the curve into a large change of the motion.
+most OVERSHOOT times itself. The bound keeps the motion within one whole
+change of its ends; for one dip, at the start or at the end, it also keeps
+the net area at least a third of the rate's whole area, which dividing by it
+would otherwise magnify without limit.
 
 Built-in rates have closed-form areas; a TABLE is piecewise linear, integrated
 exactly; a RATE formula is integrated by Gauss–Legendre quadrature on each

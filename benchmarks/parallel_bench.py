@@ -1,0 +1,121 @@
+"""How `mopc run` scales with worker processes and a Dask cluster, in one run.
+
+1. The minute film (examples/hand-minute.mop, 1,440 frames) end to end, to an
+   MP4 and to a folder of PNG frames, with `--jobs 1` and `--jobs 2` taken in
+   turn, round by round (so that the load of the machine falls on both
+   alike): the wall time of each, their ratio, and the encoder's share (the
+   `encoding` row of `--timings`, against the wall time).
+2. A large film: one body of 20,000 polygons (render_bench.py's torus) at
+   1920×1080, turning over its frames (2,000 by default), into a folder of
+   PNG frames: frames a second with 1 and 2 worker processes and on a
+   LocalCluster of 2 workers on 127.0.0.1 (needs `mop-lang[cluster]`).
+
+    .venv/bin/python benchmarks/parallel_bench.py [--rounds 2] [--large-frames 2000] [--skip-large]
+
+Every render is a real `mopc run` in a process of its own, and every output
+is checked against `--jobs 1`'s, so a fast wrong answer cannot pass.
+"""
+
+from __future__ import annotations
+
+import argparse
+import filecmp
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+EXAMPLES = HERE.parent / "examples"
+sys.path.insert(0, str(HERE))
+
+
+def mopc(*args: str, cwd: Path) -> tuple[float, dict[str, float]]:
+    """Wall seconds of one `mopc run`, and its --timings rows."""
+    start = time.perf_counter()
+    r = subprocess.run([sys.executable, "-m", "mop", "run", *args, "--timings"], cwd=cwd,
+                       capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    if r.returncode != 0:
+        raise SystemExit(f"mopc run {' '.join(args)} failed:\n{r.stderr}")
+    rows = {}
+    for line in r.stderr.splitlines():
+        parts = line.rsplit(None, 2)
+        if len(parts) == 3 and parts[2] == "s":
+            rows[parts[0]] = float(parts[1])
+    return wall, rows
+
+
+def same_folders(a: Path, b: Path) -> bool:
+    names = sorted(p.name for p in a.iterdir())
+    _, mismatch, errors = filecmp.cmpfiles(a, b, names, shallow=False)
+    return names == sorted(p.name for p in b.iterdir()) and not mismatch and not errors
+
+
+def minute_film(work: Path, rounds: int) -> None:
+    for name in ("hand.body", "hand-minute.mop"):
+        shutil.copy(EXAMPLES / name, work)
+    for kind, out in (("MP4", "film{}.mp4"), ("PNG folder", "frames{}/")):
+        walls = {1: [], 2: []}
+        encoding = {1: [], 2: []}
+        for _ in range(rounds):
+            for jobs in (1, 2):
+                target = out.format(jobs)  # mopc replaces the last round's output whole
+                wall, rows = mopc("hand-minute.mop", "-o", target, "--jobs", str(jobs), cwd=work)
+                walls[jobs].append(wall)
+                encoding[jobs].append(rows.get("encoding", 0.0))
+        if kind == "MP4":
+            same = (work / "film1.mp4").read_bytes() == (work / "film2.mp4").read_bytes()
+        else:
+            same = same_folders(work / "frames1", work / "frames2")
+        one, two = min(walls[1]), min(walls[2])
+        print(f"minute film, {kind}: --jobs 1 {one:6.2f} s, --jobs 2 {two:6.2f} s, ratio {two / one:.2f} "
+              f"(best of {rounds}); encoder's share of the wall time: --jobs 1 {min(encoding[1]) / one:.0%}, "
+              f"--jobs 2 {min(encoding[2]) / two:.0%}; same bytes: {same}")
+
+
+def large_film(work: Path, frames: int) -> None:
+    from render_bench import torus_body_text
+
+    (work / "torus.body").write_text(torus_body_text(100, 100))
+    (work / "large.mop").write_text(f'LOAD "torus.body"\nFRAMES {frames}\nRESOLUTION 1920, 1080\n'
+                                    f'1, {frames} ROTATE "TORUS", 1, 360\n')
+    results = {}
+    for label, extra in (("1 process", ["--jobs", "1"]), ("2 processes", ["--jobs", "2"])):
+        wall, _ = mopc("large.mop", "-o", f"{label[0]}/", *extra, cwd=work)
+        results[label] = wall
+    try:
+        from distributed import LocalCluster
+    except ImportError:
+        print("large film: no LocalCluster (pip install 'mop-lang[cluster]')")
+    else:
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                          dashboard_address=":0") as cluster:
+            wall, _ = mopc("large.mop", "-o", "cluster/", "--scheduler", cluster.scheduler_address, cwd=work)
+            results["LocalCluster, 2 workers"] = wall
+        if not same_folders(work / "1", work / "cluster"):
+            raise SystemExit("the cluster's frames differ from --jobs 1's")
+    if not same_folders(work / "1", work / "2"):
+        raise SystemExit("--jobs 2's frames differ from --jobs 1's")
+    for label, wall in results.items():
+        print(f"large film (20,000 polygons, 1920×1080, {frames:,} frames), {label}: "
+              f"{frames / wall:6.2f} frames a second ({wall:.1f} s)")
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--rounds", type=int, default=2)
+    p.add_argument("--large-frames", type=int, default=2000)
+    p.add_argument("--skip-large", action="store_true")
+    args = p.parse_args()
+    with tempfile.TemporaryDirectory(prefix="mop-parallel-bench-") as tmp:
+        minute_film(Path(tmp), args.rounds)
+        if not args.skip_large:
+            large_film(Path(tmp), args.large_frames)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -750,7 +750,10 @@ class _BodyChecker:
         for cycle in cycles:
             k = min(range(len(cycle)), key=lambda j: first_seen[cycle[j].name])
             cycle = cycle[k:] + cycle[:k]
-            path = " → ".join(f"'{c.name}'" for c in [*cycle, cycle[0]])
+            shown = [f"'{c.name}'" for c in cycle]
+            if len(shown) > 8:  # a cycle of thousands is told by its ends
+                shown = [*shown[:4], f"… ({len(shown) - 7:,} more) …", *shown[-3:]]
+            path = " → ".join([*shown, shown[0]])
             self.error(f"father cycle: {path}", cycle[0].father.name_span)
             for c in cycle:
                 fathers.pop(c.name, None)

@@ -284,8 +284,8 @@ def test_a_chain_of_five_thousand_objects_loads_and_a_cycle_of_them_is_one_error
     assert r.returncode == 0, r.stderr
     (work / "cycle.body").write_text(_chain(5000, cycle=True))
     (work / "q.mop").write_text('LOAD "cycle.body"\n')
-    err = refused(mopc("check", "q.mop", cwd=work), r"cycle\.body:2:8: error: father cycle: 'O0' → 'O4999' → 'O4998'",
-                  "'O1' → 'O0'")
+    err = refused(mopc("check", "q.mop", cwd=work), r"cycle\.body:2:8: error: father cycle: 'O0' → 'O4999' → 'O4998' → "
+                  r"'O4997' → … \(4,993 more\) … → 'O3' → 'O2' → 'O1' → 'O0'$", "")
     assert err.count(": error: ") == 1
 
 

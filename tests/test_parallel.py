@@ -129,3 +129,24 @@ def test_ctrl_c_stops_every_worker_and_leaves_nothing(tmp_path: Path):
     time.sleep(0.5)
     assert not [w for w in workers if Path(f"/proc/{w}").exists() and
                 "zombie" not in Path(f"/proc/{w}/status").read_text()]
+
+
+def test_a_worker_waits_when_it_is_a_run_ahead(film: Path):
+    """Memory is bounded: a worker whose frames are not taken stops after
+    one run's worth, however long the film; taken in order, all come."""
+    from mop.compile import compile_file
+    from mop.runtime.parallel import RUN, Workers, job_for
+
+    (film / "long.mop").write_text(FILM.replace("RESOLUTION 160, 120", "RESOLUTION 32, 24\nFRAMES 400"))
+    compiled = compile_file(film / "long.mop")
+    job = job_for(compiled.instructions(), film / "long.mop", overrides={}, shading=None, first=None, last=None,
+                  picture="png", ids=False, dump=False, workers=2)
+    with Workers(job) as pool:
+        deadline = time.monotonic() + 60
+        while pool.queues[0].qsize() < RUN and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(1.0)  # long enough to draw many more frames, were it not waiting
+        assert [q.qsize() for q in pool.queues] == [RUN, RUN]
+        assert all(p.is_alive() for p in pool.procs)
+        numbers = [pool.take(n).number for n in range(1, 401)]
+    assert numbers == list(range(1, 401))

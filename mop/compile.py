@@ -83,8 +83,14 @@ def each_once(errors: list[MopError]) -> list[MopError]:
     return in_order({(e.span, e.message): e for e in errors}.values())
 
 
+# The largest MOP program read: 175 times the minute film's (a MOP statement
+# costs more to parse than a MOTION line, and this keeps it within about half
+# a minute, docs/limits.md).
+MAX_PROGRAM_BYTES = 1024 * 1024
+
+
 def read_program(path: str | os.PathLike) -> str:
-    return read_source(path, "program")
+    return read_source(path, "program", MAX_PROGRAM_BYTES)
 
 
 def compile_file(path: str | os.PathLike, relative_to: Path | None = None, werror: bool = False,

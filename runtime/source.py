@@ -113,6 +113,7 @@ def decode_text(data: bytes, file: str) -> str:
                        text=data.decode("utf-8", errors="replace")) from None
 
 
-def read_source(path: str | os.PathLike, what: str) -> str:
-    """The text of the file at `path`; `what` names it in messages ("body file")."""
-    return decode_text(read_bytes(path, what, MAX_TEXT_BYTES), os.fspath(path))
+def read_source(path: str | os.PathLike, what: str, limit: int = MAX_TEXT_BYTES) -> str:
+    """The text of the file at `path`, at most `limit` bytes; `what` names it
+    in messages ("body file")."""
+    return decode_text(read_bytes(path, what, limit), os.fspath(path))

@@ -731,3 +731,34 @@ async def test_the_language_server_reports_deep_nesting_and_goes_on(editor):
     assert messages[0].startswith("an expression may hold at most 100 operations")
     assert messages[1].startswith("groups may nest at most 100 deep")
     assert await _diagnostics(editor, root / "next.mop", 'LOAD "nothing.body"\n')
+
+
+# ---------------------------------------------------------------- a program's size, a film's length
+
+def test_a_program_at_its_size_limit_is_read_and_one_byte_more_is_refused(work):
+    from mop.compile import MAX_PROGRAM_BYTES
+
+    head = b'LOAD "flaps.body"\n1, 2 ROTATE "FLAP2", 1, 30\n'
+    (work / "at.mop").write_bytes(head + b"#" + b"x" * (MAX_PROGRAM_BYTES - len(head) - 2) + b"\n")
+    assert (work / "at.mop").stat().st_size == MAX_PROGRAM_BYTES
+    r = mopc("check", "at.mop", cwd=work)
+    clean(r)
+    assert r.returncode == 0, r.stderr
+    (work / "past.mop").write_bytes((work / "at.mop").read_bytes() + b"\n")
+    refused(mopc("check", "past.mop", cwd=work), r"error: cannot read program 'past\.mop': it is larger than 1 MiB",
+            "the most MOP reads of a program (docs/limits.md)")
+
+
+@pytest.mark.parametrize("frames, ok", [(1_000_000, True), (1_000_001, False)], ids=["at the limit", "one past"])
+def test_a_film_of_a_million_frames_and_one_more(work, frames, ok):
+    (work / "p.mop").write_text(f'LOAD "flaps.body"\nFRAMES {frames}\n1, 10 ROTATE "FLAP2", 1, 30\n')
+    (work / "q.mop").write_text(f'LOAD "flaps.body"\n1, {frames} ROTATE "FLAP2", 1, 30\n')
+    if ok:
+        for name in ("p.mop", "q.mop"):
+            r = mopc("check", name, cwd=work)
+            clean(r)
+            assert r.returncode == 0, r.stderr
+    else:
+        refused(mopc("check", "p.mop", cwd=work), r"p\.mop:2:8: error: FRAMES is a whole number of frames, "
+                "from 1 to 1000000", "")
+        refused(mopc("check", "q.mop", cwd=work), r"q\.mop:2:4: error: a film has at most 1000000 frames", "")

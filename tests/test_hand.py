@@ -476,7 +476,7 @@ def test_figure2_contact_sheet(tmp_path):
 def test_figure2_and_the_minute_film_check_clean():
     for program in (FIGURE2, MINUTE):
         r = run_mopc("check", program)
-        assert r.returncode == 0 and r.stderr == "", r.stderr
+        assert r.returncode == 0 and r.stderr == f"{program}: no problems\n", r.stderr
 
 
 # ---------------------------------------------------------------- the minute film

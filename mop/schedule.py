@@ -3,8 +3,10 @@
 It takes the instances that call expansion makes of the known list
 (`expand.py`) and sweeps them by their frame intervals — never testing every
 statement on every frame. Each instance's arguments are evaluated at the start
-of its period against the compile-time pose, so POSITION and the ANGLE()/TOGO()
-queries see where the objects are then. CAMERA or ORBIT over a period is a
+of its period against the compile-time pose, so the ANGLE()/TOGO() queries
+see where the objects are then. A POSITION is a goal (`goals.py`): its total
+is solved, once every other change of its axis over its period is known, so
+that it reaches its named angle on its last frame. CAMERA or ORBIT over a period is a
 move from the camera of the frame before, and a setting over a period a fade
 from the value in force (`fades.py`), both written out frame by frame.
 
@@ -16,7 +18,7 @@ fixed by what they are, not where they were written."""
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +28,7 @@ from .check import INSTRUCTIONS, Definitions, type_message
 from .expand import Instance, Total, expand, in_call
 from .expr import Poisoned, evaluate, uses_query, variables
 from .fades import GRADUAL, fades, write_fades
+from .goals import GOALS, Goal, clusters, solve
 from .paths import PathError, camera_problem, camera_row, orbit, straight, turns_over
 from .runtime import opcodes as oc
 from .runtime.camera import DEFAULT_HEIGHT, DEFAULT_WIDTH, CameraSpec, resolve_camera
@@ -96,6 +99,8 @@ class _Scheduler:
         self.object_names = [o.name for o in scene.objects]
         self.object_index = {n: i for i, n in enumerate(self.object_names)}
         self.angles_before = None  # (slot, frame) → angle at the end of frame − 1, during the sweep
+        self.goals: dict[int, Goal] = {}  # id of a goal's instance → its goal, once its arguments are known
+        self.contradictions: set[tuple[int, int]] = set()  # pairs of goal statements reported
 
     # -- diagnostics, each reported once however many instances hit it
 
@@ -202,50 +207,156 @@ class _Scheduler:
         return sorted(done, key=lambda it: _key(*it))
 
     def _sweep_setup(self, setup: list[Instance], film: _Film) -> None:
-        """Set-up: everything asks about the rest pose, then all is applied."""
+        """Set-up: everything asks about the rest pose, then all is applied;
+        a goal at set-up counts the rest of the set-up."""
         self.angles_before = lambda slot: 0.0
+        goals = []
         for inst, c in self._activated(setup):
-            if c.kind == "ROTATE":
+            if id(inst) in self.goals:
+                goals.append(self.goals[id(inst)])
+            elif c.kind == "ROTATE":
                 film.setup_rot[c.index] += c.value
             elif c.kind == "MOVE":
                 film.setup_mov[c.index] += c.value
             else:
                 self._setting(film.setup_settings, c, inst, "at set-up")
+        for group in clusters(goals, self._contradiction):
+            slot = group[0].channel[1]
+            totals = self._solved(group, lambda g: g.target - float(film.setup_rot[slot]))
+            for g in group:
+                if id(g.inst) in totals:
+                    film.setup_rot[slot] += totals[id(g.inst)]
 
     def _sweep_frames(self, timed: list[Instance], film: _Film) -> None:
-        """Timed instances: those that ask nothing of the pose first, then the
-        rest in order of their start, each group seeing the frames before it."""
-        pure = [i for i in timed if not self._asks(i)]
-        asking = sorted((i for i in timed if self._asks(i)), key=lambda i: i.start)
-        self._add_timed(pure, film)
-        i = 0
-        while i < len(asking):
-            j = i
-            while j < len(asking) and asking[j].start == asking[i].start:
-                j += 1
-            start = asking[i].start
-            self.angles_before = lambda slot, s=start: float(film.setup_rot[slot] + film.rot[slot, 1:s].sum())
-            self._add_timed(asking[i:j], film)
-            i = j
+        """Timed instances: those that ask nothing of the pose first; then, in
+        order of their start, those that ask (each batch seeing the frames
+        before it) and the goals, each solved at its first frame counting
+        everything known by then — which is all but the statements that ask
+        and start later, and those may not change a goal's axis within it."""
+        goals = [i for i in timed if i.statement.instruction.text.upper() in GOALS]
+        rest = [i for i in timed if i.statement.instruction.text.upper() not in GOALS]
+        asking: dict[int, list[Instance]] = {}
+        for inst in rest:
+            if self._asks(inst):
+                asking.setdefault(inst.start, []).append(inst)
+        self._add_timed([i for i in rest if not self._asks(i)], film)
+        groups: dict[int, list[list[Goal]]] = {}
+        for group in clusters(self._known_goals(goals), self._contradiction):
+            groups.setdefault(min(g.start for g in group), []).append(group)
+        solved: list[Goal] = []
+        for start in sorted(set(asking) | set(groups)):
+            if start in asking:
+                self.angles_before = lambda slot, s=start: float(film.setup_rot[slot] + film.rot[slot, 1:s].sum())
+                self._after_goals(self._add_timed(asking[start], film), solved)
+            for group in groups.get(start, ()):
+                self._reach(group, film)
+                solved.extend(group)
 
-    def _add_timed(self, batch: list[Instance], film: _Film) -> None:
+    def _known_goals(self, insts: list[Instance]) -> list[Goal]:
+        """The goals of these instances, their arguments evaluated before the
+        sweep: what a goal aims at cannot depend on where things are."""
+        found = []
+        for inst in insts:
+            if self._asks(inst):
+                self.error(in_call(self.fail(f"{inst.statement.instruction.text.upper()} is a goal, solved before "
+                                             "the film runs: its object, axis and named position cannot ask "
+                                             "ANGLE or TOGO", inst.statement), inst.chain))
+            elif self._activate(inst) is not None:
+                found.append(self.goals[id(inst)])
+        return found
+
+    def _reach(self, group: list[Goal], film: _Film) -> None:
+        """Solve a group of goals of one axis at its first frame and add them
+        in: each reaches its target at its last frame, every other change of
+        the axis known by then counted."""
+        slot, first = group[0].channel[1], min(g.start for g in group)
+        before = float(film.setup_rot[slot] + film.rot[slot, 1:first].sum())
+
+        def remaining(g: Goal) -> float:
+            return (g.target - before) - float(film.rot[slot, first:min(g.end, film.frames) + 1].sum())
+
+        totals = self._solved(group, remaining)
+        for g in sorted(group, key=lambda g: _key(g.inst, g.inst.total)):
+            if id(g.inst) in totals:
+                self._add(g.inst, g.inst.total, film)
+
+    def _solved(self, group: list[Goal], remaining) -> dict[int, float]:
+        """A group's totals, kept as each instance's total (empty when it
+        cannot be solved, which is reported)."""
+        totals = solve(group, remaining)
+        if totals is None:
+            g = group[0]
+            obj, k = self.slot_names[g.channel[1]]
+            self.error(in_call(self.fail(f"the POSITIONs of axis {k} of '{obj}' that overlap here cannot all "
+                                         f"reach '{g.name}' at their ends", g.inst.statement), g.inst.chain))
+            return {}
+        out = {}
+        for g in group:
+            try:
+                value = self._bounded(totals[id(g.inst)], g.inst.statement)
+            except MopError as err:
+                self.error(in_call(err, g.inst.chain))
+                continue
+            g.inst.total = replace(g.inst.total, value=value)
+            out[id(g.inst)] = value
+        return out
+
+    def _contradiction(self, a: Goal, b: Goal, shared: tuple[int, int] | None) -> None:
+        """Two goals of one axis that overlap and aim at different targets."""
+        pair = (id(a.inst.statement), id(b.inst.statement))
+        if pair in self.contradictions:
+            return
+        self.contradictions.add(pair)
+        obj, k = self.slot_names[a.channel[1]]
+        when = "at set-up" if shared is None else \
+            f"on frame {shared[0]}" if shared[0] == shared[1] else f"on frames {shared[0]} to {shared[1]}"
+        other = a.inst.statement
+        self.error(in_call(self.fail(
+            f"this {b.inst.statement.instruction.text.upper()} turns axis {k} of '{obj}' to '{b.name}' while the "
+            f"one at line {other.span.line} turns it to '{a.name}', {when}: the axis cannot reach both",
+            b.inst.statement), b.inst.chain))
+
+    def _after_goals(self, added: list[tuple[Instance, Total]], solved: list[Goal]) -> None:
+        """A statement that asks the pose is known only at its first frame: a
+        goal of the same axis that began before and still runs could not count it."""
+        for inst, c in added:
+            if c.kind != "ROTATE":
+                continue
+            for g in solved:
+                if g.channel == ("ROTATE", c.index) and g.start < inst.start <= g.end:
+                    obj, k = self.slot_names[c.index]
+                    self.error(in_call(self.fail(
+                        f"this {inst.statement.instruction.text.upper()} turns axis {k} of '{obj}' within the "
+                        f"POSITION at line {g.inst.statement.span.line} (frames {g.start} to {g.end}), which "
+                        f"must count it to reach '{g.name}'; but it asks where things are (ANGLE, TOGO) at frame "
+                        f"{inst.start}, after that POSITION began: start it no later than the POSITION, or "
+                        "after it", inst.statement), inst.chain))
+                    break
+
+    def _add_timed(self, batch: list[Instance], film: _Film) -> list[tuple[Instance, Total]]:
         """Each instance's change spread over its frames at its rate; a
-        setting at the first frame of its period."""
-        for inst, c in self._activated(batch):
-            if c.kind == "SETTING" and c.target.mnemonic in GRADUAL:
-                film.fades.append((inst, c))
-                continue
-            if c.kind == "SETTING":
-                self._setting(film.events.setdefault(inst.start, {}), c, inst, f"at frame {inst.start}")
-                continue
-            # Integrated over its whole period, applied only where its calls and the film let it move.
-            first, along = inst.progress(film.frames)
-            stop = first + len(along) - 1
-            if c.kind == "ROTATE":
-                film.rot[c.index, first:stop] += np.diff(c.value * along)
-            else:
-                for axis in range(3):
-                    film.mov[c.index, first:stop, axis] += np.diff(c.value[axis] * along)
+        setting at the first frame of its period. Returns what was added."""
+        added = self._activated(batch)
+        for inst, c in added:
+            self._add(inst, c, film)
+        return added
+
+    def _add(self, inst: Instance, c: Total, film: _Film) -> None:
+        """One instance's change added into the film."""
+        if c.kind == "SETTING" and c.target.mnemonic in GRADUAL:
+            film.fades.append((inst, c))
+            return
+        if c.kind == "SETTING":
+            self._setting(film.events.setdefault(inst.start, {}), c, inst, f"at frame {inst.start}")
+            return
+        # Integrated over its whole period, applied only where its calls and the film let it move.
+        first, along = inst.progress(film.frames)
+        stop = first + len(along) - 1
+        if c.kind == "ROTATE":
+            film.rot[c.index, first:stop] += np.diff(c.value * along)
+        else:
+            for axis in range(3):
+                film.mov[c.index, first:stop, axis] += np.diff(c.value[axis] * along)
 
     def _check_magnitudes(self, film: _Film, instances: list[Instance]) -> None:
         """Every angle and translation stays within MAX_MAGNITUDE on every
@@ -284,8 +395,6 @@ class _Scheduler:
 
     def _asks(self, inst: Instance) -> bool:
         st = inst.statement
-        if st.instruction.text.upper() == "POSITION":
-            return True
         return any(uses_query(a) or any(callable(inst.env.get(v.name)) for v in variables(a)) for a in st.args)
 
     def _activate(self, inst: Instance) -> Total | None:
@@ -340,7 +449,9 @@ class _Scheduler:
                 target = self.scene.named_position(args[0], int(args[1]), args[2])
             except MopError as err:
                 raise self.fail(err.message, a[2]) from None
-            return Total("ROTATE", self.slot_names[slot], target - self.angles_before(slot), slot)
+            # A goal: its total is solved when the sweep knows what else turns the axis (goals.py).
+            self.goals[id(inst)] = Goal(inst, ("ROTATE", slot), float(target), args[2])
+            return Total("ROTATE", self.slot_names[slot], 0.0, slot)
         if word == "MOVE":
             o = self._object(args[0], a[0])
             moved = [self._bounded(v, node) for v, node in zip(args[1:4], a[1:4])]

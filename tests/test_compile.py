@@ -362,6 +362,71 @@ def test_a_call_with_a_period_of_a_routine_in_frames_of_its_own_is_an_error():
     assert math.fsum(rotations(ok, "F1", 1).values()) == pytest.approx(60.0)
 
 
+def angle_after(result, obj: str, axis: int, frame: int) -> float:
+    """The angle of (obj, axis) on `frame` (set-up included), from the MOTION program."""
+    total, shown = 0.0, 0
+    for ins in result.instructions():
+        if ins.op.mnemonic == "DISPLAY":
+            shown += 1
+            if shown == frame:
+                return total
+        elif ins.op.mnemonic == "ROTATE" and ins.args[:2] == (obj, axis):
+            total += ins.args[2]
+    raise AssertionError(f"the film has no frame {frame}")
+
+
+_RATES = ["LINEAR", "SINE", "SLOWIN", "SLOWOUT", "B"]
+
+
+@given(st.data())
+@settings(max_examples=60, deadline=None)
+def test_a_position_reaches_its_named_angle_on_its_last_frame_whatever_else_turns_the_axis(data):
+    """Goals and turns of one axis at random: every POSITION is at CLOSED (90) on its last frame."""
+    lines = ['LOAD "finger.body"', "B: TABLE 0, 1, 3, 1, 0", 'ROTATE "F1", 1, ' + str(data.draw(st.integers(-40, 40)))]
+    goals = []
+    for _ in range(data.draw(st.integers(1, 3), label="goals")):
+        s = data.draw(st.integers(1, 40))
+        e = data.draw(st.integers(s, 60))
+        goals.append(e)
+        lines.append(f'{s}, {e}, {data.draw(st.sampled_from(_RATES))} POSITION "F1", 1, "CLOSED"')
+    for _ in range(data.draw(st.integers(0, 4), label="turns")):
+        s = data.draw(st.integers(1, 50))
+        e = data.draw(st.integers(s, 70))
+        lines.append(f'{s}, {e}, {data.draw(st.sampled_from(_RATES))} ROTATE "F1", 1, {data.draw(st.integers(-90, 90))}')
+    result = analyse("\n".join(lines) + "\n", "prog.mop", base=BODIES)
+    if result.errors:
+        # Only goals whose constraints cannot all hold (a rate done before its end) may be refused.
+        assert all("cannot all reach" in e.message for e in result.errors), [e.message for e in result.errors]
+        return
+    for e in goals:
+        assert angle_after(result, "F1", 1, e) == pytest.approx(90.0, abs=1e-7)
+
+
+GOAL_LINES = ['LOAD "finger.body"', 'B: TABLE 0, 1, 3, 1, 0', '1, 20 POSITION "F3", 1, "CLOSED"',
+              '11, 30, SINE POSITION "F3", 1, "CLOSED"', '21, 30 ROTATE "F3", 1, 10', 'POSITION "F2", 1, "CLOSED"',
+              'ROTATE "F2", 1, -10', '1, 20, B POSITION "F1", 1, "CLOSED"', '1, 20, B POSITION "F1", 1, "CLOSED"',
+              '5, 15, SLOWIN ROTATE "F1", 1, 10', '25, 40 POSITION "F1", 1, "OPEN"', '30, 35 ROTATE "F1", 1, 7',
+              'TOPOS(P, W): POSITION P, 1, W', '41, 50 TOPOS "F1", "CLOSED"', '45, 50 TOPOS "F1", "CLOSED"']
+
+
+@given(st.randoms(use_true_random=False))
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_shuffled_goals_give_identical_bytecode(rnd):
+    reference = encode(compile_text("\n".join(GOAL_LINES) + "\n").instructions())
+    lines = list(GOAL_LINES)
+    rnd.shuffle(lines)
+    assert encode(compile_text("\n".join(lines) + "\n").instructions()) == reference
+
+
+def test_goals_of_one_axis_that_overlap_with_different_targets_are_an_error_naming_both():
+    text = ('LOAD "finger.body"\nARM: BEGIN\n  FIRST, FIRST + 19 POSITION "F1", 1, "CLOSED"\nEND\n'
+            '1, 30 ARM\n10, 30 POSITION "F1", 1, "OPEN"\n5, 15 ROTATE "F1", 1, 10\n')
+    result = analyse(text, "prog.mop", base=BODIES)
+    assert [e.format().splitlines()[0] for e in result.errors] == [
+        "prog.mop:6:1: error: this POSITION turns axis 1 of 'F1' to 'OPEN' while the one at line 3 turns it to "
+        "'CLOSED', on frames 10 to 20: the axis cannot reach both"]
+
+
 def test_recursion_over_the_same_frames_is_runaway():
     result = analyse('LOAD "finger.body"\nR: BEGIN\n  1, 2 ROTATE "F1", 1, 1\n  FIRST, LAST R\nEND\n1, 9 R\n',
                      "prog.mop", base=BODIES)

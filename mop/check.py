@@ -558,10 +558,6 @@ def _check_statement(d: Definitions, st: ast.Statement, errors: list[MopError]) 
         params = ", ".join(routine.params) or "none"
         error(f"{word} takes {len(routine.params)} argument{'s' if len(routine.params) != 1 else ''} "
               f"({params}), not {len(st.args)}", st.instruction.span)
-
-
-def _check_names(d: Definitions, st: ast.Statement, word: str, errors: list[MopError]) -> None:
-    """Object, axis and named-position literals against the loaded bodies."""
     fixed = fixed_frames(d, routine.item) if st.period is not None else None
     if fixed is not None:
         error(f"{word} runs in frames of its own — every statement of it has a period of fixed frames "
@@ -598,6 +594,10 @@ def _source_text(d: Definitions, span) -> str:
     line = d.text.split("\n")[span.line - 1]
     end = span.end_col if span.end_line == span.line and span.end_col else len(line) + 1
     return " ".join(line[span.col - 1:end - 1].split())
+
+
+def _check_names(d: Definitions, st: ast.Statement, word: str, errors: list[MopError]) -> None:
+    """Object, axis and named-position literals against the loaded bodies."""
     # With no bodies (or bodies that failed to load), the names cannot be judged.
     if not d.scene.objects or word not in OBJECT_FIRST:
         return

@@ -1,4 +1,4 @@
-/* pose.h — the per-frame pose of DESIGN.md §3 in C: world transforms, posed
+/* pose.h — the per-frame pose of docs/design.md (Pose) in C: world transforms, posed
  * points, polygon normals and vertex normals, in one call a frame.
  *
  * WHAT

@@ -1,5 +1,5 @@
 /* raster.h — MOP's picture processor: a Watkins scan-line hidden-surface
- * renderer with Gouraud shading (DESIGN.md §6–7).
+ * renderer with Gouraud shading (docs/design.md, Camera, projection and light; docs/renderer.md).
  *
  * WHAT
  *   One call, mop_render(), turns a posed frame into pixels: it lights every

@@ -41,7 +41,7 @@ The axes. Every joint turns about an axis through the joint's centre: a point
 of the father that no polygon uses (as the paper's FLAP1 has point 5 only for
 FLAP2's axis). AXIS 1 of each part is its flexion, perpendicular to the plane
 of the joint's centre p2, the part's own palm-side point p1 and its father's
-palm-side point p3 (DESIGN §3: direction normalize((p1 − p2) × (p3 − p2)), a
+palm-side point p3 (docs/design.md, Pose: direction normalize((p1 − p2) × (p3 − p2)), a
 positive angle turns p1 toward p3), so positive angles curl the digit toward
 the palm; named positions OPEN=0 and CLOSED (a fist). The first part of each
 finger, and THUMB1, have AXIS 2, the spread: for a finger, about the palm's

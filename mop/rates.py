@@ -1,4 +1,4 @@
-"""Rates of change and the integration rule of DESIGN §5.
+"""Rates of change and the integration rule of docs/mop.md (Rates).
 
 A rate r(T) on 0 ≤ T ≤ 1 says how fast a change happens over its frame period.
 What is applied on frame i of n is the total times the growth of the

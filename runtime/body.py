@@ -1,4 +1,4 @@
-"""The body file format (DESIGN §2): reading a `*.body` file, saying in
+"""The body file format (docs/bodies.md): reading a `*.body` file, saying in
 words what is wrong with it, and checking it as a whole before any of it joins
 a scene.
 

@@ -1,5 +1,5 @@
 """The camera of a frame: where the eye is, what it looks at, and the default
-camera that frames the whole scene when a program sets none (DESIGN §6).
+camera that frames the whole scene when a program sets none (docs/design.md, Camera).
 
 The matrices follow OpenGL's conventions (right-handed look-at, the usual
 perspective matrix), so a picture can be checked pixel for pixel against an

@@ -1,7 +1,7 @@
 """Disassembly: MOTION instructions back to their canonical text.
 
 `mopc dis` prints a bytecode file as MOTION text, and the two forms must
-round-trip exactly (DESIGN.md §4), so every instruction has exactly one
+round-trip exactly (docs/motion.md, Canonical form), so every instruction has exactly one
 spelling: the mnemonic in capitals, single spaces, names bare when they read
 back as a bare word and quoted otherwise, paths always quoted, numbers in the
 shortest decimal that reads back as the same float, the shading mode as its

@@ -1,4 +1,4 @@
-"""The pose mathematics of DESIGN §3: where every point of a scene is, and which
+"""The pose mathematics of docs/design.md (Pose): where every point of a scene is, and which
 way every surface faces, for one state of the objects.
 
 The scene (`scene.py`) owns the state: a translation per object and an angle per

@@ -1,4 +1,4 @@
-"""The scene (DESIGN §3): every object of the bodies loaded so far, and the
+"""The scene (docs/design.md, Pose): every object of the bodies loaded so far, and the
 state that MOTION changes — a translation per object, an angle per axis.
 
 Loading a body file is `body.py`'s work up to the last check; the scene only

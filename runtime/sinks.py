@@ -46,7 +46,7 @@ class Fanout:
 
 
 class StateDump:
-    """`--dump-state FILE.jsonl`: one JSON object a line for every frame (DESIGN §8).
+    """`--dump-state FILE.jsonl`: one JSON object a line for every frame (docs/design.md, Outputs).
     Use as a context manager: the file appears only if the run completes."""
 
     def __init__(self, path: str | os.PathLike):

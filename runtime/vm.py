@@ -65,7 +65,7 @@ class Frame:
         return self.scene.pose()
 
     def to_json(self) -> dict:
-        """The frame as DESIGN §8's state dump describes it."""
+        """The frame as docs/design.md's state dump describes it."""
         points = self.pose.points
         objects = {}
         for obj in self.scene.objects:

@@ -183,7 +183,7 @@ def test_axes_and_named_positions(scene):
 
 
 def test_every_joint_turns_about_a_point_of_its_father(scene):
-    # DESIGN §3: the axis passes through p2 — here the joint's centre, held by the father.
+    # docs/design.md (Pose): the axis passes through p2 — here the joint's centre, held by the father.
     for name in PARTS:
         part = scene.get(name)
         father = part.father

@@ -1,4 +1,4 @@
-"""Body files: the paper's listing loads verbatim, every error of DESIGN §2 is
+"""Body files: the paper's listing loads verbatim, every error of docs/bodies.md is
 reported at its token with every other problem in the file, and a failed load
 changes nothing."""
 
@@ -159,7 +159,7 @@ def test_an_object_without_points_or_polygons():
     assert len(scene.pose().points) == 0
 
 
-# ---------------------------------------------------------------- every error of DESIGN §2
+# ---------------------------------------------------------------- every error of docs/bodies.md
 
 def test_unknown_father_with_did_you_mean():
     assert one_problem(FLAP1 + "NAME=F2\nFATHER=FLAPP1\nEND F2\n") == \

@@ -1,4 +1,4 @@
-"""The pose model of DESIGN §3: the flaps check, the tree carrying children and
+"""The pose model of docs/design.md: the flaps check, the tree carrying children and
 their borrowed vertices, named positions, MOVE in the father's frame, the order
 of several axes, normals, order-independence of the deltas, the pose against a
 slow per-point reference on random bodies, and the C pose against the same

@@ -69,6 +69,10 @@ INSTRUCTIONS["FRAMES"] = Signature("FRAMES", (("number",),), ("n",), "the film h
 INSTRUCTIONS["ORBIT"] = Signature("ORBIT", INSTRUCTIONS["CAMERA"].shapes, INSTRUCTIONS["CAMERA"].names,
                                   "over its period, takes the camera round its centre of interest to the eye "
                                   "given: direction and distance change, not the eye in a straight line")
+# The conflict check's exemption (mop/conflicts.py): it moves nothing, so MOTION has no opcode for it.
+INSTRUCTIONS["TOUCH"] = Signature("TOUCH", (("string", "string"),), ("object", "object"),
+                                  "the two objects are meant to touch, over the period (at set-up, all film "
+                                  "long): no conflict between them is reported")
 # The words that MOP itself provides (the frame loop) or that belong to the teletype.
 NOT_IN_MOP = {
     "DISPLAY": "the frame loop ends every frame with DISPLAY by itself",

@@ -17,8 +17,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import ast
+from .check import type_message
 from .expand import Instance
-from .runtime.errors import MopError, MopWarning, Span
+from .expr import Poisoned, evaluate
+from .runtime.errors import MopError, MopWarning, Span, did_you_mean
 from .runtime.limits import Ranged, angle_text, excursions, range_text
 from .schedule import Schedule
 
@@ -88,10 +90,12 @@ class Conflict:
 
     @property
     def message(self) -> str:
-        return f"{self.what}; {self.when}; {self.moved_by()}"
+        return "; ".join(part for part in (self.what, self.when, self.moved_by()) if part)
 
     def moved_by(self) -> str:
         if not self.blamed:
+            if self.kind == "contact":
+                return "no statement moves them there: they are so at rest, as the body files have them"
             return "no statement moves it there: it is so at rest, as the body file has it"
         names = [str(b) for b in sorted(self.blamed, key=lambda b: (b.line, b.statement.span.col))]
         listed = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
@@ -115,10 +119,14 @@ class Conflict:
 
 def find_conflicts(d, sched: Schedule, policy: Policy, errors: list[MopError]) -> list[Conflict]:
     """The conflicts of a scheduled film that `policy` asks for; each is
-    added to `errors` as a diagnostic at the statement that did most."""
+    added to `errors` as a diagnostic at the statement that did most. The
+    program's TOUCH statements are checked whatever the policy."""
     found: list[Conflict] = []
+    touches = exemptions(d, sched, errors)
     if policy.limits != "off":
         found += limit_conflicts(sched, d.scene, d.text, policy.limits)
+    if policy.contacts != "off":
+        found += contact_conflicts(sched, d.scene, d.text, policy.contacts, touches)
     errors.extend(c.diagnostic() for c in found)
     return found
 
@@ -140,6 +148,24 @@ def film_angles(sched: Schedule) -> np.ndarray:
     n_slots = len(sched.slot_names)
     start = setup_turns(sched, n_slots)
     return start[None, :] + np.cumsum(sched.rot[:, 1:sched.frames + 1], axis=1).T
+
+
+def film_moves(sched: Schedule) -> np.ndarray:
+    """(frames, objects, 3): every object's translation at every frame."""
+    index = {name: i for i, name in enumerate(sched.object_names)}
+    start = np.zeros((len(sched.object_names), 3))
+    for ins in sched.setup:
+        if ins.op.mnemonic == "MOVE":
+            start[index[ins.args[0]]] += ins.args[1:4]
+    return start[None] + np.cumsum(np.swapaxes(sched.mov[:, 1:sched.frames + 1], 0, 1), axis=0)
+
+
+def frames_of(inst: Instance) -> tuple[int, int] | None:
+    """The frames an instance moves anything on (None at set-up)."""
+    applied = getattr(inst, "applied", None)
+    if applied is not None or inst.start is None:
+        return applied
+    return (inst.start, inst.end)
 
 
 # ---------------------------------------------------------------- whom to blame
@@ -168,11 +194,13 @@ def quote(text: str, st: ast.Statement) -> str:
 def share_through(inst: Instance, frame: int) -> float:
     """How much of an instance's turn is done by the end of `frame`."""
     total = float(inst.total.value)
-    if inst.start is None or frame >= inst.end:
-        return total if inst.start is None or frame >= inst.start else 0.0
-    if frame < inst.start:
+    if inst.start is None:
+        return total
+    first, last = frames_of(inst)
+    if frame < first:
         return 0.0
-    return total * float(inst.rate.fractions(inst.frames)[frame - inst.start + 1])
+    c = inst.rate.fractions(inst.frames)
+    return total * float(c[min(frame, last) - inst.start + 1] - c[first - inst.start])
 
 
 def standing_turns(instances: list[Instance], slot: int, frame: int, sign: float) -> list[tuple[Instance, float]]:
@@ -262,3 +290,122 @@ def conflict_table(conflicts: list[Conflict]) -> str:
     for r in rows:
         out.append("  " + "  ".join(cell.ljust(w) for cell, w in zip(r, widths)).rstrip())
     return "\n".join(out)
+
+
+# ---------------------------------------------------------------- objects passing into each other
+
+def exemptions(d, sched: Schedule, errors: list[MopError]) -> dict[tuple[int, int], np.ndarray | None]:
+    """The pairs of objects a TOUCH statement exempts: a pair (object
+    indices, smaller first) → the frames it is exempt on (a mask over frames
+    1…F), or None for the whole film (a TOUCH at set-up). A TOUCH of an
+    unknown object is an error at the name."""
+    out: dict[tuple[int, int], np.ndarray | None] = {}
+    names = [o.name for o in d.scene.objects]
+    for inst in sched.instances:
+        st = inst.statement
+        if st.instruction.text.upper() != "TOUCH" or len(st.args) != 2:
+            continue
+        env = dict(inst.env)
+        if inst.start is not None:
+            env.setdefault("FIRST", float(inst.start))
+            env.setdefault("LAST", float(inst.end))
+        pair = []
+        try:
+            for arg in st.args:
+                name = evaluate(arg, env, text=d.text)
+                if not isinstance(name, str):  # worded as the checker words a literal, so it is said once
+                    raise MopError(type_message("TOUCH", "string", name), arg.span, text=d.text)
+                obj = d.scene.find(name)
+                if obj is None:
+                    raise MopError(f"TOUCH names an unknown object '{name}'{did_you_mean(name, names)}", arg.span,
+                                   text=d.text)
+                pair.append(obj.index)
+        except Poisoned:
+            continue
+        except MopError as err:
+            errors.append(err)
+            continue
+        if pair[0] == pair[1]:
+            errors.append(MopError(f"TOUCH names '{d.scene.objects[pair[0]].name}' twice: it exempts two objects "
+                                   "from each other", st.span, text=d.text))
+            continue
+        key = (min(pair), max(pair))
+        if inst.start is None or key in out and out[key] is None:
+            out[key] = None
+            continue
+        first, last = frames_of(inst)
+        mask = out.get(key)
+        if mask is None:
+            mask = out[key] = np.zeros(sched.frames, bool)
+        mask[max(first, 1) - 1:min(last, sched.frames)] = True
+    return out
+
+
+def contact_conflicts(sched: Schedule, scene, text: str, severity: str,
+                      touches: dict[tuple[int, int], np.ndarray | None]) -> list[Conflict]:
+    """Every stretch of frames in which one object passes into another,
+    blamed on the statements that moved either of them relative to the other
+    between the first frame of the stretch and its deepest."""
+    from .runtime.contacts import Check
+
+    if sched.frames < 1 or len(scene.objects) < 2:
+        return []
+    always = {frozenset(p) for p, mask in touches.items() if mask is None}
+    check = Check(scene, exempt=always)
+    found = check.run(film_moves(sched), film_angles(sched),
+                      {p: m for p, m in touches.items() if m is not None})
+    return [_contact(p, sched, scene, text, severity) for p in found]
+
+
+def _contact(p, sched: Schedule, scene, text: str, severity: str) -> Conflict:
+    frames = f"frame {p.first}" if p.first == p.last else f"frames {p.first}–{p.last}"
+    deep = f", {p.depth:.2g} inside" if p.depth > 0 else ""
+    what = f"{frames}: {p.subject} passes into {p.into} (deepest at frame {p.worst}{deep})"
+    blamed = blame_moves(text, sched.instances, {scene.objects[i].name for i in movers(scene, *p.pair)},
+                         p.first, p.worst)
+    return Conflict("contact", p.first, p.last, p.worst, what, "", f"{p.subject} passes into {p.into}",
+                    (p.subject, p.into), blamed, severity, text=text)
+
+
+def movers(scene, a: int, b: int) -> set[int]:
+    """The objects whose moves and turns change where two objects are
+    relative to each other: each one and its fathers, up to the first
+    father they share (whose motion carries both alike)."""
+    def chain(i: int) -> list[int]:
+        out = []
+        o = scene.objects[i]
+        while o is not None:
+            out.append(o.index)
+            o = o.father
+        return out
+
+    up_a, up_b = chain(a), chain(b)
+    shared = set(up_a) & set(up_b)
+    return {i for i in up_a + up_b if i not in shared}
+
+
+def blame_moves(text: str, instances: list[Instance], objects: set[str], first: int, worst: int) -> list[Blame]:
+    """The statements of the plan that turn or move one of `objects` on a
+    frame from `first` to `worst` (or, for a conflict from frame 1, at
+    set-up): those moving at `first` first, the latest begun first."""
+    moving = []
+    for inst in instances:
+        t = inst.total
+        if t is None or t.kind not in ("ROTATE", "MOVE") or not np.any(np.asarray(t.value) != 0):
+            continue
+        if (t.target if t.kind == "MOVE" else t.target[0]) not in objects:
+            continue
+        span = frames_of(inst)
+        if span is None:
+            if first == 1:
+                moving.append((inst, False, 0))
+        elif span[0] <= worst and span[1] >= first:
+            moving.append((inst, span[0] <= first, span[0]))
+    moving.sort(key=lambda m: (not m[1], -m[2], m[0].statement.span.line))
+    out, seen = [], set()
+    for inst, _, _ in moving:
+        root = root_statement(inst)
+        if id(root) not in seen:
+            seen.add(id(root))
+            out.append(Blame(root, quote(text, root) + (", at set-up" if inst.start is None else "")))
+    return out

@@ -38,6 +38,8 @@ from .runtime.scene import SceneState, unknown_object
 from .runtime.vm import Settings
 
 _OP = {m: oc.BY_MNEMONIC[m] for m in oc.MNEMONICS}
+# The statements the sweep leaves alone: they change nothing in the film.
+NOT_SWEPT = ("TOUCH",)
 _ROTATE, _MOVE, _CAMERA10 = _OP["ROTATE"][0], _OP["MOVE"][0], _OP["CAMERA"][2]
 # The statements that move the camera over a period: the sweep leaves them to _cameras.
 _DEFAULTS = Settings()  # the settings MOTION starts with, which a fade starts from when nothing set them
@@ -138,13 +140,15 @@ class _Scheduler:
 
     def run(self) -> Schedule:
         instances = expand(self.d, self.error, self.query)
-        last = max((i.applied[1] for i in instances if i.start is not None), default=0)
+        # TOUCH moves nothing: it exempts two objects from the conflict check (mop/conflicts.py).
+        moving = [i for i in instances if i.statement.instruction.text.upper() not in NOT_SWEPT]
+        last = max((i.applied[1] for i in moving if i.start is not None), default=0)
         frames = self.d.frames if self.d.frames is not None else last
         if self.d.frames is not None and last > frames:
-            self._cut_by_frames(instances, frames)
+            self._cut_by_frames(moving, frames)
         film = _Film.empty(frames, len(self.slot_names), len(self.object_names))
-        setup = [i for i in instances if i.start is None and not self._orbit_at_setup(i)]
-        timed = [i for i in instances if i.start is not None and i.applied[0] <= frames]
+        setup = [i for i in moving if i.start is None and not self._orbit_at_setup(i)]
+        timed = [i for i in moving if i.start is not None and i.applied[0] <= frames]
         cameras = [i for i in timed if i.statement.instruction.text.upper() in _CAMERA_MOVES]
         timed = [i for i in timed if i.statement.instruction.text.upper() not in _CAMERA_MOVES]
         self._sweep_setup(setup, film)

@@ -182,6 +182,35 @@ def test_axes_and_named_positions(scene):
     assert {"STRAIGHT", "BENT"} <= set(palm[1].positions) and {"STRAIGHT"} <= set(palm[2].positions)
 
 
+def test_every_joint_has_the_range_of_a_real_hand(scene):
+    for name in PARTS:
+        flex, *spread = scene.get(name).axes
+        low, high = flex.range
+        # Straight and a few degrees past it, no more; bent somewhat past the fist.
+        if name.startswith("THUMB"):
+            assert -15 <= low <= -5 and flex.positions["CLOSED"] < high <= 80, name
+        else:
+            assert -5 <= low < 0 and flex.positions["CLOSED"] < high <= 110, name
+        for axis in spread:  # the knuckles spread a little either way
+            assert axis.range[0] <= min(axis.positions.values()) and max(axis.positions.values()) <= axis.range[1]
+            assert axis.range[1] - axis.range[0] <= 60, name
+    turn, bend, swing = (a.range for a in scene.get("PALM").axes)
+    assert turn[0] <= 0 and 180 <= turn[1] <= 190  # palm down to palm up
+    assert bend == (-70, 80) and swing == (-35, 20)
+
+
+def test_the_hand_refuses_a_finger_bent_backwards(tmp_path):
+    import shutil
+
+    shutil.copy(HAND, tmp_path / "hand.body")
+    (tmp_path / "back.mop").write_text('LOAD "hand.body"\n1, 20 ROTATE "INDEX2", 1, -40\n', encoding="utf-8")
+    r = run_mopc("check", "back.mop", cwd=tmp_path)
+    assert r.returncode == 1
+    assert r.stderr.splitlines()[0] == (
+        'back.mop:2:1: error: INDEX2 axis 1 reaches -40° at frame 20 (its range is -5° to 110°); out from frame 3, '
+        'to the end of the film; moved there by line 2 (ROTATE "INDEX2", 1, -40: −40°)')
+
+
 def test_every_joint_turns_about_a_point_of_its_father(scene):
     # docs/design.md (Pose): the axis passes through p2 — here the joint's centre, held by the father.
     for name in PARTS:

@@ -87,9 +87,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--ids", type=Path, metavar="DIR/", help="write each frame's polygon-id buffer (frame_NNNN.npy)")
     run.add_argument("--timings", action="store_true",
                      help="say where the time went: compile, posing, rendering, encoding")
-    run.add_argument("--jobs", type=_jobs, default="auto", metavar="N",
-                     help="draw frames in N worker processes; 'auto' (the default): one a core this process "
-                          "may use, for a film long enough to gain from it (docs/performance.md)")
+    run.add_argument("--jobs", type=_jobs, default=1, metavar="N",
+                     help="draw frames in N worker processes (default 1: in mopc itself); 'auto': one a core "
+                          "this process may use, for a film long enough to gain from it (docs/cli.md)")
     run.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                      help="draw the frames on the Dask cluster of this scheduler (default: $MOPC_SCHEDULER; "
                           "needs pip install 'mop-lang[cluster]'; docs/cluster.md)")
@@ -340,7 +340,9 @@ def cmd_run(args) -> int:
                 take = _on_cluster(args, scheduler, stack, job, instructions, pictures and pictures.writer)
                 workers = 1
             else:
-                take = stack.enter_context(Workers(job)).take
+                pool = Workers(job)
+                stack.push(pool)  # before it starts: a signal at the end of its start still stops its workers
+                take = pool.__enter__().take
             gather = Gather(take, pictures and pictures.writer, pictures and pictures.ids, dump,
                             pictures and pictures.progress)
             pictures = gather if pictures is not None else None

@@ -143,7 +143,7 @@ class _Share:
             self.put(("frame", draw(frame, self.renderer, self.job)))
 
 
-def run_share(job: Job, index: int, put, stop_after: int | None = None) -> None:
+def run_share(job: Job, index: int, put) -> None:
     """Run the program in a VM of this process, drawing worker `index`'s share."""
     from .bytecode import decode
     from .vm import VM
@@ -189,18 +189,33 @@ class Workers:
     however, stops every worker."""
 
     def __init__(self, job: Job):
-        import multiprocessing
-
-        # spawn, not fork: the parent may hold threads (a progress bar, an encoder's).
-        self._ctx = multiprocessing.get_context("spawn")
         self.job = job
-        self.queues = [self._ctx.Queue(maxsize=job.run) for _ in range(job.workers)]
-        self.procs = [self._ctx.Process(target=_work, args=(job, k, q), daemon=True, name=f"mopc-worker-{k}")
-                      for k, q in enumerate(self.queues)]
+        self.queues: list = []
+        self.procs: list = []
 
     def __enter__(self) -> "Workers":
-        for p in self.procs:
-            p.start()
+        # The stopping signals wait while the workers start: raised inside the
+        # imports and the start-up of multiprocessing, one was once lost there
+        # and the render ran on. They are taken as soon as all have started,
+        # and leaving (see __exit__) stops every worker started by then.
+        held = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT} if hasattr(signal, "SIGHUP") else set()
+        before = signal.pthread_sigmask(signal.SIG_BLOCK, held) if held and hasattr(signal, "pthread_sigmask") else None
+        try:
+            import multiprocessing
+
+            # spawn, not fork: the parent may hold threads (a progress bar, an encoder's).
+            ctx = multiprocessing.get_context("spawn")
+            self.queues = [ctx.Queue(maxsize=self.job.run) for _ in range(self.job.workers)]
+            for k, q in enumerate(self.queues):
+                p = ctx.Process(target=_work, args=(self.job, k, q), daemon=True, name=f"mopc-worker-{k}")
+                p.start()
+                self.procs.append(p)
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
+        finally:
+            if before is not None:
+                signal.pthread_sigmask(signal.SIG_SETMASK, before)
         return self
 
     def __exit__(self, *exc) -> bool:

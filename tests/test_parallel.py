@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mop.runtime.parallel import cores
 from tests.conftest import run_mopc
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -63,15 +64,16 @@ def test_a_range_of_frames_on_three_workers(film: Path):
 def test_a_movie_has_the_same_frames(film: Path):
     import av
 
-    for jobs in ("1", "2"):
-        r = run_mopc("run", "film.mop", "-o", f"film{jobs}.mp4", "--jobs", jobs, cwd=film)
+    for jobs in ("1", "auto"):  # auto: two workers for 40 frames, on two cores or more
+        r = run_mopc("run", "film.mop", "-o", f"film{jobs}.mp4", "--jobs", jobs, "--timings", cwd=film)
         assert r.returncode == 0, r.stderr
+        assert ("workers" in r.stderr) == (jobs == "auto" and cores() > 1)
 
     def decoded(path: Path) -> list[np.ndarray]:
         with av.open(str(path)) as container:
             return [f.to_ndarray(format="rgb24") for f in container.decode(video=0)]
 
-    one, two = decoded(film / "film1.mp4"), decoded(film / "film2.mp4")
+    one, two = decoded(film / "film1.mp4"), decoded(film / "filmauto.mp4")
     assert len(one) == len(two) == 40
     assert all(np.array_equal(a, b) for a, b in zip(one, two))
 

@@ -657,55 +657,19 @@ def cmd_lsp(args) -> int:
     return 0
 
 
-class Stopped(BaseException):
-    """A signal asked mopc to stop. Raised where the program is, so that every
-    output being written is removed on the way out, as for Ctrl-C; a
-    BaseException, so that no `except Exception` stops it on the way."""
-
-    def __init__(self, signum: int):
-        super().__init__(signum)
-        self.signum = signum
-
-
-# Every signal that ends a process by default and can be caught: a render
-# stopped by any of them leaves no hidden .NAME.*.part file behind.
-_STOP_SIGNALS = ("SIGTERM", "SIGHUP", "SIGQUIT", "SIGXCPU", "SIGXFSZ", "SIGUSR1", "SIGUSR2", "SIGALRM",
-                 "SIGVTALRM", "SIGPROF")
-
-
-def _stop_on_signals() -> dict:
-    """Turn the stopping signals into `Stopped`; returns the handlers they
-    had, to be put back (main() may run inside another program, a test)."""
-    import signal
-    import threading
-
-    def stop(signum, frame):
-        raise Stopped(signum)
-
-    if threading.current_thread() is not threading.main_thread():
-        return {}  # only the main thread may set handlers, and only it receives signals
-    before = {}
-    for name in _STOP_SIGNALS:
-        sig = getattr(signal, name, None)
-        if sig is not None and signal.getsignal(sig) in (signal.SIG_DFL, None):
-            before[sig] = signal.signal(sig, stop)
-    return before
-
-
 def main(argv: list[str] | None = None) -> int:
-    import signal
+    from .runtime.atomic import stop_on_signals
 
     args = _parser().parse_args(argv)
-    # The language server writes no files, and a signal may simply end it.
-    before = _stop_on_signals() if args.handler is not cmd_lsp else {}
-    try:
+    if args.handler is cmd_lsp:  # the server writes no files, and a signal may simply end it
         return _run(args)
-    finally:
-        for sig, handler in before.items():
-            signal.signal(sig, handler)
+    with stop_on_signals():
+        return _run(args)
 
 
 def _run(args) -> int:
+    from .runtime.atomic import Stopped
+
     try:
         return args.handler(args)
     except Stopped as stopped:

@@ -25,6 +25,63 @@ MARKER_HEADER = ("# mopc wrote this folder. The next run that writes here replac
                  "# so it refuses to when the folder holds a file not listed below.\n")
 
 
+# ------------------------------------------------------------------ stopping signals
+
+
+class Stopped(BaseException):
+    """A signal asked mopc to stop. Raised where the program is, so that every
+    output being written is removed on the way out, as for Ctrl-C; a
+    BaseException, so that no `except Exception` stops it on the way."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+# Every signal that ends a process by default and can be caught: a render
+# stopped by any of them leaves no hidden .NAME.*.part file behind.
+STOP_SIGNALS = ("SIGTERM", "SIGHUP", "SIGQUIT", "SIGXCPU", "SIGXFSZ", "SIGUSR1", "SIGUSR2", "SIGALRM",
+                "SIGVTALRM", "SIGPROF")
+_stop_asked: int | None = None  # the signal that asked, once one has
+
+
+@contextmanager
+def stop_on_signals() -> Iterator[None]:
+    """Within: the stopping signals raise `Stopped`, and their handlers are
+    put back after (the caller may be another program, a test). Signals that
+    were ignored stay ignored (`nohup`)."""
+    import signal
+    import threading
+
+    global _stop_asked
+
+    def stop(signum, frame):
+        global _stop_asked
+        _stop_asked = signum
+        raise Stopped(signum)
+
+    before = {}
+    if threading.current_thread() is threading.main_thread():  # only it may set handlers, and it gets signals
+        for name in STOP_SIGNALS:
+            sig = getattr(signal, name, None)
+            if sig is not None and signal.getsignal(sig) in (signal.SIG_DFL, None):
+                before[sig] = signal.signal(sig, stop)
+    try:
+        yield
+    finally:
+        for sig, handler in before.items():
+            signal.signal(sig, handler)
+        _stop_asked = None
+
+
+def raise_if_stopped() -> None:
+    """`Stopped` again, if a signal asked to stop: a library may swallow the
+    exception a handler raises inside its callbacks (PyAV does, in the file
+    writes of a movie), and then nothing may be committed all the same."""
+    if _stop_asked is not None:
+        raise Stopped(_stop_asked)
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
@@ -54,6 +111,7 @@ def atomic_output(path: str | os.PathLike, mode: str = "wb", *, replace: bool = 
             yield f
         # mkstemp makes the file private; the output is an ordinary file.
         os.chmod(tmp, 0o666 & ~_umask() if permissions is None else permissions)
+        raise_if_stopped()
         if replace:
             os.replace(tmp, path)
         else:
@@ -181,6 +239,7 @@ def atomic_directory(path: str | os.PathLike) -> Iterator[Path]:
         os.chmod(tmp, 0o777 & ~_umask())
         # A file may have been put into the folder while the frames were drawn.
         check_replaceable(shown)
+        raise_if_stopped()
         _swap_in(tmp, path)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -22,6 +22,7 @@ from .errors import MopError, Span
 from .limits import LimitWatch
 from .opcodes import Instruction
 from .scene import Scene
+from .atomic import raise_if_stopped
 from .source import folder_of
 from .pose import Pose
 
@@ -155,6 +156,7 @@ class VM:
             # could not be taken uses up no frame number. (A READ's own
             # instructions that ran stay done: each undid its own failure.)
             taken = self.frame_number, self._first_bounds
+            raise_if_stopped()  # a stop that a library swallowed is not waited out to the end of the film
             try:
                 self._dispatch[ins.op.code](ins, base)
             except MopError as err:

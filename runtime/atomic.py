@@ -9,8 +9,10 @@ output of a command is one of its inputs, or another of its outputs."""
 
 from __future__ import annotations
 
+import errno
 import os
 import shutil
+import stat
 import sys
 import tempfile
 from contextlib import contextmanager
@@ -102,6 +104,10 @@ def atomic_output(path: str | os.PathLike, mode: str = "wb", *, replace: bool = 
     path = Path(path)
     if path.is_dir():  # found now, not by the rename after all the work is done
         raise MopError(f"cannot write '{path}': it is a folder")
+    if _special(path):
+        with _write_through(path, mode) as f:
+            yield f
+        return
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=_folder_of(path))
     except OSError as err:
@@ -122,6 +128,35 @@ def atomic_output(path: str | os.PathLike, mode: str = "wb", *, replace: bool = 
         except OSError:
             pass
         raise
+
+
+def _special(path: Path) -> bool:
+    """An output that is not a file to replace: a device, a FIFO or a socket
+    (`--dump-state /dev/stdout`), or any name under /dev or /proc. Renaming
+    a temporary file over one would replace the name itself (as root, the
+    link /dev/stdout), not write to what it stands for."""
+    if os.path.realpath(path).startswith(("/dev/", "/proc/")) or os.path.abspath(path).startswith(("/dev/", "/proc/")):
+        return True
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return False
+    return not (stat.S_ISREG(mode) or stat.S_ISDIR(mode))
+
+
+@contextmanager
+def _write_through(path: Path, mode: str) -> Iterator[IO]:
+    """Write straight into a device or a FIFO, as it is made: such an output
+    cannot be taken back, so it is the one kind that is not written whole.
+    A FIFO that no program reads is refused, not waited on."""
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_NONBLOCK | os.O_APPEND | getattr(os, "O_CLOEXEC", 0))
+    except OSError as err:
+        reason = "no program is reading it" if err.errno == errno.ENXIO else (err.strerror or str(err))
+        raise MopError(f"cannot write '{path}': {reason}") from None
+    os.set_blocking(fd, True)  # opened without waiting; written as any output is
+    with os.fdopen(fd, mode.replace("x", "w"), **({} if "b" in mode else {"encoding": "utf-8"})) as f:
+        yield f
 
 
 def rewrite(path: str | os.PathLike, text: str) -> Path:

@@ -762,3 +762,44 @@ def test_a_film_of_a_million_frames_and_one_more(work, frames, ok):
         refused(mopc("check", "p.mop", cwd=work), r"p\.mop:2:8: error: FRAMES is a whole number of frames, "
                 "from 1 to 1000000", "")
         refused(mopc("check", "q.mop", cwd=work), r"q\.mop:2:4: error: a film has at most 1000000 frames", "")
+
+
+# ---------------------------------------------------------------- outputs that are devices or FIFOs
+
+def test_an_output_to_a_device_is_written_through_and_the_device_stays(work):
+    """Renaming a temporary file over /dev/stdout would replace the link
+    itself (as root, in /dev); devices and FIFOs are written straight into."""
+    r = mopc("run", "flaps.motion", "--dump-state", "/dev/stdout", cwd=work)
+    clean(r)
+    assert r.returncode == 0 and r.stdout.count('{"frame":') == 5, r.stderr
+    assert os.path.islink("/dev/stdout") and not list(Path("/dev").glob(".stdout.*"))
+    r = mopc("run", "flaps.motion", "--dump-state", "/dev/null", cwd=work)
+    clean(r)
+    assert r.returncode == 0 and "wrote /dev/null (5 frames)" in r.stderr
+    assert Path("/dev/null").is_char_device()
+
+
+def test_an_output_fifo_is_written_to_its_reader_and_one_without_a_reader_is_refused(work):
+    import threading
+
+    fifo = _fifo(work, "dump.fifo")
+    refused(mopc("run", "flaps.motion", "--dump-state", "dump.fifo", cwd=work, timeout=60),
+            r"error: cannot write 'dump\.fifo': no program is reading it", "")
+    got = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_text()))
+    reader.start()
+    try:
+        deadline = 0
+        while not reader.is_alive() and deadline < 100:  # the reader is waiting on the FIFO
+            deadline += 1
+        import time
+
+        time.sleep(0.2)
+        r = mopc("run", "flaps.motion", "--dump-state", "dump.fifo", cwd=work)
+    finally:
+        if reader.is_alive() and not got:
+            with open(fifo, "w"):
+                pass  # never leave the reader waiting
+        reader.join(timeout=HANG_GUARD)
+    clean(r)
+    assert r.returncode == 0 and got and got[0].count('{"frame":') == 5, r.stderr

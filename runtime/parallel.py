@@ -194,10 +194,10 @@ class Workers:
         self.procs: list = []
 
     def __enter__(self) -> "Workers":
-        # The stopping signals wait while the workers start: raised inside the
-        # imports and the start-up of multiprocessing, one was once lost there
-        # and the render ran on. They are taken as soon as all have started,
-        # and leaving (see __exit__) stops every worker started by then.
+        # The stopping signals wait while the workers start, so that none is
+        # raised inside the imports and start-up of multiprocessing, code not
+        # written to be interrupted. They are taken as soon as all have
+        # started, and leaving (see __exit__) stops every worker started by then.
         held = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT} if hasattr(signal, "SIGHUP") else set()
         before = signal.pthread_sigmask(signal.SIG_BLOCK, held) if held and hasattr(signal, "pthread_sigmask") else None
         try:

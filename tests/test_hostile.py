@@ -780,26 +780,14 @@ def test_an_output_to_a_device_is_written_through_and_the_device_stays(work):
 
 
 def test_an_output_fifo_is_written_to_its_reader_and_one_without_a_reader_is_refused(work):
-    import threading
-
     fifo = _fifo(work, "dump.fifo")
     refused(mopc("run", "flaps.motion", "--dump-state", "dump.fifo", cwd=work, timeout=60),
             r"error: cannot write 'dump\.fifo': no program is reading it", "")
-    got = []
-    reader = threading.Thread(target=lambda: got.append(fifo.read_text()))
-    reader.start()
+    reader = os.open(fifo, os.O_RDONLY | os.O_NONBLOCK)  # a reader there before mopc opens it
     try:
-        deadline = 0
-        while not reader.is_alive() and deadline < 100:  # the reader is waiting on the FIFO
-            deadline += 1
-        import time
-
-        time.sleep(0.2)
         r = mopc("run", "flaps.motion", "--dump-state", "dump.fifo", cwd=work)
+        got = os.read(reader, 1 << 20).decode()  # the pipe holds the whole dump (a few KB)
     finally:
-        if reader.is_alive() and not got:
-            with open(fifo, "w"):
-                pass  # never leave the reader waiting
-        reader.join(timeout=HANG_GUARD)
+        os.close(reader)
     clean(r)
-    assert r.returncode == 0 and got and got[0].count('{"frame":') == 5, r.stderr
+    assert r.returncode == 0 and got.count('{"frame":') == 5, r.stderr

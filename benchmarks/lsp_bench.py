@@ -36,7 +36,8 @@ from lsprotocol import types
 from pygls.lsp.client import LanguageClient
 from pygls.uris import from_fs_path
 
-from mop.lsp.analysis import Parser, analyse
+from mop.lsp.analysis import analyse
+from mop.lsp.incremental import Parser
 
 ROOT = Path(__file__).resolve().parent.parent
 BODY = ROOT / "tests" / "golden" / "_bodies" / "finger.body"

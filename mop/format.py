@@ -18,6 +18,8 @@ from __future__ import annotations
 from bisect import bisect_left
 from dataclasses import dataclass
 
+from lark import Token
+
 from . import ast
 from .check import RESERVED
 from .parse import Comment, nest_groups, parse_statements

@@ -1,8 +1,8 @@
 """The MOP language server (pygls): protocol glue only. Every answer comes
-from `analysis.py`; this module turns protocol positions into the compiler's
-places and the answers into LSP types, keeps one analysis per open document,
-and publishes diagnostics — a program's own, and those of the bodies it loads
-under the body file's URI.
+from `analysis.py` (and the modules it names); this module turns protocol
+positions into the compiler's places and the answers into LSP types, keeps
+one analysis per open document, and publishes diagnostics — a program's own,
+and those of the bodies it loads under the body file's URI.
 
 It speaks on standard input and output, or over a connection it makes to
 an editor that listens (`mopc lsp --socket=PORT`, `--pipe=NAME`).
@@ -27,8 +27,14 @@ from pygls.uris import from_fs_path, to_fs_path
 from .. import __version__
 from ..runtime.errors import MopError, Span
 from ..runtime.source import read_bytes
-from .analysis import (TOKEN_MODIFIERS, TOKEN_TYPES, Analysis, BodyAnalysis, Fix, Lines, Parser, RenameError,
-                       Symbol, analyse, analyse_body, direct_fix)
+from .analysis import Analysis, analyse
+from .bodies import BodyAnalysis, analyse_body
+from .fixes import Fix, direct_fix
+from .incremental import Parser
+from .navigation import RenameError
+from .outline import Symbol
+from .positions import Lines
+from .tokens import TOKEN_MODIFIERS, TOKEN_TYPES
 
 _REQUEST_FAILED = -32803  # LSP's RequestFailed
 

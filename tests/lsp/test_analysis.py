@@ -4,18 +4,24 @@ golden programs and on a program that uses every kind of name."""
 from __future__ import annotations
 
 import random
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
 from mop.check import RESERVED
 from mop.compile import analyse as compiler_analyse
-from mop.lsp.analysis import (STATEMENT_WORDS, FUNCTIONS, Lines, Parser, RenameError, analyse, analyse_body,
-                              signature, sparkline)
-from mop.expr import ARITY
+from mop.expr import ARITY, FUNCTIONS
+from mop.lsp.analysis import analyse
+from mop.lsp.bodies import analyse_body
+from mop.lsp.incremental import Parser, shifted
+from mop.lsp.navigation import RenameError
+from mop.lsp.positions import Lines
+from mop.lsp.vocabulary import STATEMENT_WORDS, signature, sparkline
 from mop.parse import parse
 from mop.rates import BUILTIN
 from mop.runtime.dis import disassemble
+from mop.runtime.errors import Span
 
 from .conftest import FINGER, HAND, PROGRAMS, place
 
@@ -74,6 +80,23 @@ def test_a_continued_line_makes_one_unit():
     _, errors, units = parser.parse(text, "p.mop")
     assert errors == []
     assert [(u.start, u.end) for u in units if u.items] == [(1, 5), (6, 6)]
+
+
+def test_places_move_by_the_fields_of_any_node():
+    # A node class the parser does not have yet: its spans move with no change to the shifter.
+    @dataclass(frozen=True, slots=True)
+    class Note:
+        text: str
+        span: Span
+        about: tuple
+        extra: object = None
+
+    inner = parse("A = 1 + B\n", "p.mop")[0].items[0]
+    note = Note("n", Span("p.mop", 1, 1, 1, 4), (inner,), Span("p.mop", 2, 3))
+    moved = shifted(note, 10)
+    assert (moved.span.line, moved.span.end_line, moved.extra.line, moved.extra.end_line) == (11, 11, 12, None)
+    assert moved.about == (parse("\n" * 10 + "A = 1 + B\n", "p.mop")[0].items[0],)
+    assert moved.text == "n" and note.span.line == 1
 
 
 # ---------------------------------------------------------------- positions
@@ -292,7 +315,7 @@ def test_a_compiler_failure_is_kept_to_the_analysis(monkeypatch, work):
 
 def test_the_quick_fixes_read_the_suggestion_the_checker_writes():
     from mop.runtime.errors import did_you_mean as suggest
-    from mop.lsp.analysis import suggestion
+    from mop.lsp.fixes import suggestion
 
     assert suggestion("unknown object 'PALMM'" + suggest("PALMM", ["PALM", "F1"])) == ("PALMM", "PALM")
     assert suggestion("axis 2 of 'PALM' has no named position 'TURNEDD'" + suggest("TURNEDD", ["TURNED"])

@@ -15,7 +15,8 @@ from lsprotocol import types
 from pygls.uris import from_fs_path
 from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities
 
-from mop.lsp.analysis import Parser, analyse
+from mop.lsp.analysis import analyse
+from mop.lsp.incremental import Parser
 
 from .conftest import FINGER, PROGRAMS
 

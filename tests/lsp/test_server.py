@@ -15,7 +15,7 @@ from lsprotocol import types
 from pygls.uris import from_fs_path
 from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities
 
-from mop.lsp.analysis import TOKEN_TYPES
+from mop.lsp.tokens import TOKEN_TYPES
 
 from .conftest import FINGER, HAND, place
 

@@ -1,0 +1,85 @@
+"""What the language server knows of one program, which every answer reads:
+its text and lines, the compiler's result (program, definitions, schedule,
+diagnostics), the units of its incremental parse, and — worked out the first
+time an answer needs them — its symbol table and the schedule's instances by
+statement.
+
+The answers (`hover.py`, `completion.py`, `navigation.py`, `outline.py`,
+`tokens.py`, `hints.py`, `fixes.py`) are functions of a `Document`;
+`analysis.py` makes one and puts the answers on it."""
+
+from __future__ import annotations
+
+import bisect
+from functools import cached_property
+from pathlib import Path
+
+from .. import ast
+from ..check import Definitions
+from ..compile import Compiled
+from ..expand import Instance
+from ..runtime.scene import Scene, SceneObject
+from .incremental import Unit
+from .positions import Lines
+from .symbols import Ref, SymbolTable, object_named
+
+
+class Document:
+    """One program's analysis, built once per text; what it works out lazily,
+    it works out once."""
+
+    def __init__(self, text: str, file: str, base: Path, compiled: Compiled, units: list[Unit],
+                 internal_error: str | None = None, encoding: str = "utf-16"):
+        self.text = text
+        self.file = file
+        self.base = base  # the folder LOAD paths are relative to
+        self.compiled = compiled
+        self.units = units
+        self.internal_error = internal_error  # a failure inside the compiler, in words
+        self.lines = Lines(text, encoding)
+        self._unit_starts = [u.start for u in units]
+
+    @property
+    def definitions(self) -> Definitions:
+        return self.compiled.definitions
+
+    @property
+    def program(self) -> ast.Program:
+        return self.compiled.program
+
+    @property
+    def scene(self) -> Scene:
+        return self.definitions.scene
+
+    @cached_property
+    def table(self) -> SymbolTable:
+        return SymbolTable(self.program, self.definitions, self.base)
+
+    @property
+    def refs(self) -> list[Ref]:
+        return self.table.refs
+
+    def ref_at(self, line: int, col: int) -> Ref | None:
+        """The name, number or string at a place (or just before it: the
+        cursor at the end of a word is on that word)."""
+        return self.table.ref_at(line, col)
+
+    def object(self, name: str) -> SceneObject | None:
+        return object_named(self.scene, name)
+
+    @cached_property
+    def instances(self) -> dict[int, list[Instance]]:
+        """The schedule's instances by the statement they are of (its id)."""
+        out: dict[int, list[Instance]] = {}
+        if self.compiled.schedule is not None:
+            for inst in self.compiled.schedule.instances:
+                out.setdefault(id(inst.statement), []).append(inst)
+        return out
+
+    def unit_at(self, line: int) -> Unit | None:
+        """The unit of the incremental parse that holds a line."""
+        i = bisect.bisect_right(self._unit_starts, line) - 1
+        if i < 0:
+            return None
+        u = self.units[i]
+        return u if u.start <= line <= u.end else None

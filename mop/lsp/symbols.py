@@ -1,0 +1,274 @@
+"""The symbol table of a program: every name, number and string in it, and
+what each refers to — a label, a rate, a global, a routine's parameter, an
+object or a named position of the loaded bodies, a body file.
+
+The compiler's checker has decided what every name means (`Definitions`);
+this gathers where each one is written, which the hovers, definitions,
+references, renames, highlighting and quick fixes all look up. The strings
+passed to routines are followed into the routine: a string that reaches the
+object operand of a ROTATE is an object name, one that reaches a POSITION's
+last operand a named position, through any chain of calls."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+from .. import ast
+from ..check import FRAME_NAMES, OBJECT_FIRST, RESERVED, Definitions, Routine, statements_of
+from ..expr import CONSTANTS, QUERIES
+from ..runtime.errors import MopError, Span
+from ..runtime.scene import Scene, SceneObject
+
+
+@dataclass(frozen=True, slots=True)
+class Ref:
+    """A name, number or string of the program and what it refers to.
+
+    kind: instruction (a reserved word), call (a label as an instruction),
+    label, rate, global, param, frame (FIRST, LAST), constant (PI, T),
+    variable (bound by nothing), function, object, position, string, number."""
+
+    kind: str
+    name: str
+    span: Span
+    definition: bool = False
+    scope: str | None = None  # the routine of a parameter
+    item: object = None  # the statement or item it belongs to
+    extra: tuple = ()  # a position's (object, axis); a string's slot
+
+
+def object_named(scene: Scene, name: str) -> SceneObject | None:
+    """The object of that name in the loaded bodies, or None."""
+    try:
+        return scene.get(name)
+    except MopError:
+        return None
+
+
+class SymbolTable:
+    """The refs of one program, found once, with the lookups made of them."""
+
+    def __init__(self, program: ast.Program, definitions: Definitions, base: Path):
+        self.program = program
+        self.definitions = definitions
+        self.base = base
+        self.refs: list[Ref] = self._collect()
+
+    def object(self, name: str) -> SceneObject | None:
+        return object_named(self.definitions.scene, name)
+
+    @cached_property
+    def _refs_by_line(self) -> dict[int, list[Ref]]:
+        out: dict[int, list[Ref]] = {}
+        for r in self.refs:
+            out.setdefault(r.span.line, []).append(r)
+        for v in out.values():
+            v.sort(key=lambda r: r.span.col)
+        return out
+
+    @cached_property
+    def refs_at(self) -> dict[tuple[int, int], Ref]:
+        """The refs by the place (line, column) each starts at."""
+        return {(r.span.line, r.span.col): r for r in self.refs}
+
+    def ref_at(self, line: int, col: int) -> Ref | None:
+        """The name, number or string at a place (or just before it: the
+        cursor at the end of a word is on that word)."""
+        row = self._refs_by_line.get(line, ())
+        for r in row:
+            if r.span.col <= col < r.span.end_col:
+                return r
+        for r in row:
+            if r.span.end_col == col:
+                return r
+        return None
+
+    def callers(self, name: str) -> list[ast.Statement]:
+        """The statements that call the routine `name`."""
+        return [r.item for r in self.refs if r.kind == "call" and r.name == name]
+
+    def _collect(self) -> list[Ref]:
+        """Every ref of the program, in the order the tree holds them."""
+        d = self.definitions
+        refs: list[Ref] = []
+        add = refs.append
+
+        def var(v: ast.Var, scopes: tuple[Routine, ...], in_rate: bool, st) -> None:
+            for r in reversed(scopes):
+                if v.name in r.params:
+                    add(Ref("param", v.name, v.span, scope=r.name, item=st))
+                    return
+            if v.name in FRAME_NAMES:
+                add(Ref("frame", v.name, v.span, item=st))
+            elif v.name in d.global_items:
+                add(Ref("global", v.name, v.span, item=st))
+            elif v.name in CONSTANTS or (in_rate and v.name == "T"):
+                add(Ref("constant", v.name, v.span, item=st))
+            else:
+                add(Ref("variable", v.name, v.span, scope=scopes[-1].name if scopes else None, item=st))
+
+        def string(s: ast.String, slot: str, st, extra: tuple = ()) -> None:
+            add(Ref(slot, s.value, s.span, item=st, extra=extra))
+
+        def expr(e, scopes, in_rate, st) -> None:
+            if isinstance(e, ast.Number):
+                add(Ref("number", "", e.span, item=st))
+            elif isinstance(e, ast.String):
+                string(e, "string", st)
+            elif isinstance(e, ast.Var):
+                var(e, scopes, in_rate, st)
+            elif isinstance(e, ast.Func):
+                add(Ref("function", e.name, e.name_span, item=st))
+                for i, a in enumerate(e.args):
+                    if isinstance(a, ast.String) and e.name in QUERIES and i in (0, 2):
+                        string(a, "object" if i == 0 else "position", st, _position_of(e.args) if i else ())
+                    else:
+                        expr(a, scopes, in_rate, st)
+            elif isinstance(e, ast.Unary):
+                expr(e.operand, scopes, in_rate, st)
+            elif isinstance(e, ast.Binary):
+                expr(e.left, scopes, in_rate, st)
+                expr(e.right, scopes, in_rate, st)
+
+        def item(it, scopes) -> None:
+            if isinstance(it, ast.Assign):
+                add(Ref("global", it.name.text, it.name.span, definition=True, item=it))
+                expr(it.value, scopes, False, it)
+                return
+            word = it.instruction.text.upper() if isinstance(it, ast.Statement) else None
+            is_rate = word in ("TABLE", "RATE")
+            if it.label is not None:
+                name = it.label.name.text
+                add(Ref("rate" if is_rate else "label", name, it.label.name.span, definition=True, item=it))
+                routine = d.labels.get(name)
+                if routine is not None and routine.item is it:
+                    scopes = (*scopes, routine)
+                    for p in it.label.params or ():
+                        add(Ref("param", p.text, p.span, definition=True, scope=name, item=it))
+            if it.period is not None:
+                expr(it.period.start, scopes, False, it)
+                expr(it.period.end, scopes, False, it)
+                if it.period.rate is not None:
+                    add(Ref("rate", it.period.rate.text, it.period.rate.span, item=it))
+            if isinstance(it, ast.Group):
+                for m in it.members:
+                    item(m, scopes)
+                return
+            instr = it.instruction
+            if instr.text.upper() in RESERVED:
+                add(Ref("instruction", instr.text.upper(), instr.span, item=it))
+            else:
+                add(Ref("call", instr.text, instr.span, item=it))
+            for i, a in enumerate(it.args):
+                object_or_position = (word in OBJECT_FIRST and i == 0) or (word == "POSITION" and i == 2)
+                if isinstance(a, ast.String) and object_or_position:
+                    string(a, "object" if i == 0 else "position", it, _position_of(it.args) if i else ())
+                elif isinstance(a, ast.String) and word == "LOAD" and i == 0:
+                    string(a, "file", it, (str(self.base / a.value),))
+                elif isinstance(a, ast.String) and word not in RESERVED and (given := self._argument(it, i)):
+                    string(a, given[0], it, given[1])
+                else:
+                    expr(a, scopes, word == "RATE", it)
+
+        for top in self.program.items:
+            item(top, ())
+        return refs
+
+    @cached_property
+    def _slots(self) -> dict[tuple[str, int], tuple]:
+        """What each routine parameter stands for where the routine passes it
+        on, by (routine, parameter index): ("object",), or ("position",
+        object, axis) with the object a name, ("param", k) — the call's
+        argument k — or None. Followed through calls to a fixed point, so
+        FAN's WHERE is a named position because FINGER's is."""
+        routines = [r for r in self.definitions.labels.values() if r.is_routine and r.params]
+        slots: dict[tuple[str, int], tuple] = {}
+        grew = True
+        while grew:
+            grew = False
+            for r in routines:
+                for st in statements_of(r.item):
+                    for key, slot in _slots_of(st, r, slots):
+                        if key not in slots:
+                            slots[key] = slot
+                            grew = True
+        return slots
+
+    def _argument(self, call: ast.Statement, i: int) -> tuple[str, tuple] | None:
+        """The kind of ref (object, position) and its extra for the string
+        argument i of a call: from what the routine does with it, or, when
+        the routine does not tell, an object when the string names one."""
+        slot = self._slots.get((call.instruction.text, i))
+        if slot is None:
+            a = call.args[i]
+            return ("object", ()) if isinstance(a, ast.String) and self.object(a.value) is not None else None
+        if slot[0] == "object":
+            return "object", ()
+        obj = slot[1]
+        if isinstance(obj, tuple):
+            k = obj[1]
+            obj = call.args[k].value if k < len(call.args) and isinstance(call.args[k], ast.String) else None
+        return "position", (obj, slot[2])
+
+
+def _queries(e):
+    """The ANGLE and TOGO calls inside an expression."""
+    if isinstance(e, ast.Func):
+        if e.name in QUERIES:
+            yield e
+        for a in e.args:
+            yield from _queries(a)
+    elif isinstance(e, ast.Unary):
+        yield from _queries(e.operand)
+    elif isinstance(e, ast.Binary):
+        yield from _queries(e.left)
+        yield from _queries(e.right)
+
+
+def _slots_of(st: ast.Statement, r: Routine, slots: dict) -> list[tuple[tuple[str, int], tuple]]:
+    """The parameters of `r` that `st` passes where an object or a named
+    position goes: straight to an instruction, to ANGLE or TOGO, or to a
+    routine whose slot is known."""
+    def param(e) -> int | None:
+        return r.params.index(e.name) if isinstance(e, ast.Var) and e.name in r.params else None
+
+    def obj(e):
+        if isinstance(e, ast.String):
+            return e.value
+        k = param(e)
+        return None if k is None else ("param", k)
+
+    def axis(e) -> int | None:
+        return int(e.value) if isinstance(e, ast.Number) and e.value == int(e.value) else None
+
+    word, args = st.instruction.text.upper(), st.args
+    out = []
+    uses = [(word, args)] if word in OBJECT_FIRST else []
+    uses += [(f.name, f.args) for a in args for f in _queries(a)]
+    for name, a in uses:
+        if a and param(a[0]) is not None:
+            out.append(((r.name, param(a[0])), ("object",)))
+        if name in ("POSITION", "TOGO") and len(a) > 2 and param(a[2]) is not None:
+            out.append(((r.name, param(a[2])), ("position", obj(a[0]), axis(a[1]))))
+    if word not in RESERVED:
+        for j, a in enumerate(args):
+            k, slot = param(a), slots.get((st.instruction.text, j))
+            if k is None or slot is None:
+                continue
+            if slot[0] == "position" and isinstance(slot[1], tuple):
+                m = slot[1][1]
+                slot = ("position", obj(args[m]) if m < len(args) else None, slot[2])
+            out.append(((r.name, k), slot))
+    return out
+
+
+def _position_of(args) -> tuple:
+    """(object, axis) of a POSITION or TOGO, as far as literals tell."""
+    obj = args[0].value if args and isinstance(args[0], ast.String) else None
+    axis = int(args[1].value) if len(args) > 1 and isinstance(args[1], ast.Number) and \
+        args[1].value == int(args[1].value) else None
+    return (obj, axis)
+
+

@@ -1,7 +1,9 @@
 """Robustness: random edits (deletions, insertions of random characters,
 truncations) of the golden programs, and after each one every question the
 editor asks — first of `analysis.py` directly (many edits, fast), then
-through the server (fewer), which must go on answering."""
+through the server (fewer), which must go on answering. Every diagnostic
+must point at a place that exists in the text the editor holds, and every
+answer must be one the editor can use."""
 
 from __future__ import annotations
 
@@ -37,8 +39,27 @@ def mutate(text: str, rng: random.Random) -> str:
     return text[:rng.randrange(len(text))]
 
 
+def units(line: str) -> int:
+    """The length of a line in UTF-16 code units, as the protocol counts it."""
+    return len(line.encode("utf-16-le")) // 2
+
+
+def check_range(start: tuple[int, int], end: tuple[int, int], lines: list[str], what) -> None:
+    """A protocol range that lies in the text: start before end, both on lines
+    the text has and no further along them than their ends."""
+    assert start <= end, what
+    for line, char in (start, end):
+        assert 0 <= line < len(lines) and 0 <= char <= units(lines[line]), (what, lines[line:line + 1])
+
+
+def check_diagnostics(a) -> None:
+    lines = a.text.split("\n")
+    for e in a.diagnostics()[a.file]:
+        check_range(*a.lines.range(e.span), lines, e.message)
+
+
 def ask_everything(a, rng: random.Random) -> None:
-    a.diagnostics()
+    check_diagnostics(a)
     a.symbols()
     a.semantic_tokens()
     a.encoded_semantic_tokens()
@@ -128,15 +149,33 @@ async def test_the_server_answers_after_every_random_edit(client):
             if params.uri == uri and params.version == version:
                 break
         lines = text.split("\n")
+        for d in params.diagnostics:
+            check_range(place(d.range.start), place(d.range.end), lines, d.message)
         line = rng.randrange(len(lines))
         at = types.Position(line=line, character=rng.randrange(len(lines[line]) + 1))
-        await client.text_document_hover_async(types.HoverParams(text_document=doc, position=at))
-        await client.text_document_completion_async(types.CompletionParams(text_document=doc, position=at))
-        await client.text_document_document_symbol_async(types.DocumentSymbolParams(text_document=doc))
-        await client.text_document_semantic_tokens_full_async(types.SemanticTokensParams(text_document=doc))
-        await client.text_document_folding_range_async(types.FoldingRangeParams(text_document=doc))
-        await client.text_document_document_link_async(types.DocumentLinkParams(text_document=doc))
-        await client.text_document_code_action_async(types.CodeActionParams(
+        # Each request is answered, not failed (a failure raises here), with an answer that fits the text.
+        hover = await client.text_document_hover_async(types.HoverParams(text_document=doc, position=at))
+        if hover is not None and hover.range is not None:
+            check_range(place(hover.range.start), place(hover.range.end), lines, "hover")
+        completions = await client.text_document_completion_async(types.CompletionParams(text_document=doc,
+                                                                                        position=at))
+        assert completions is not None and all(item.label for item in completions.items)
+        symbols = await client.text_document_document_symbol_async(types.DocumentSymbolParams(text_document=doc))
+        for s in symbols:
+            check_range(place(s.range.start), place(s.range.end), lines, s.name)
+        tokens = await client.text_document_semantic_tokens_full_async(types.SemanticTokensParams(text_document=doc))
+        assert len(tokens.data) % 5 == 0
+        folds = await client.text_document_folding_range_async(types.FoldingRangeParams(text_document=doc))
+        assert all(0 <= f.start_line <= f.end_line < len(lines) for f in folds)
+        links = await client.text_document_document_link_async(types.DocumentLinkParams(text_document=doc))
+        for link in links or ():
+            check_range(place(link.range.start), place(link.range.end), lines, link.target)
+        actions = await client.text_document_code_action_async(types.CodeActionParams(
             text_document=doc, range=types.Range(start=at, end=at),
             context=types.CodeActionContext(diagnostics=list(params.diagnostics))))
+        assert actions is not None
     assert not [m for m in client.log_messages if m.type == types.MessageType.Error]
+
+
+def place(position: types.Position) -> tuple[int, int]:
+    return position.line, position.character

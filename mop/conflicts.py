@@ -161,11 +161,9 @@ def film_moves(sched: Schedule) -> np.ndarray:
 
 
 def frames_of(inst: Instance) -> tuple[int, int] | None:
-    """The frames an instance moves anything on (None at set-up)."""
-    applied = getattr(inst, "applied", None)
-    if applied is not None or inst.start is None:
-        return applied
-    return (inst.start, inst.end)
+    """The frames an instance moves anything on (None at set-up): its
+    period, cut to the frames of the calls that made it."""
+    return inst.applied
 
 
 # ---------------------------------------------------------------- whom to blame
@@ -201,6 +199,23 @@ def share_through(inst: Instance, frame: int) -> float:
         return 0.0
     c = inst.rate.fractions(inst.frames)
     return total * float(c[min(frame, last) - inst.start + 1] - c[first - inst.start])
+
+
+class Moves:
+    """The instances of a film that turn or move something, by the axis
+    they turn and by the object they turn or move: a long film has many
+    instances, and each conflict asks about a few of them."""
+
+    def __init__(self, instances: list[Instance]):
+        self.by_slot: dict[int, list[Instance]] = {}
+        self.by_object: dict[str, list[Instance]] = {}
+        for inst in instances:
+            t = inst.total
+            if t is None or t.kind not in ("ROTATE", "MOVE"):
+                continue
+            if t.kind == "ROTATE":
+                self.by_slot.setdefault(t.index, []).append(inst)
+            self.by_object.setdefault(t.target if t.kind == "MOVE" else t.target[0], []).append(inst)
 
 
 def standing_turns(instances: list[Instance], slot: int, frame: int, sign: float) -> list[tuple[Instance, float]]:
@@ -256,11 +271,12 @@ def limit_conflicts(sched: Schedule, scene, text: str, severity: str,
         return []
     angles = film_angles(sched) if angles is None else angles
     slot_of = {name: int(slot) for name, slot in zip(ranged.names, ranged.slots)}
+    moves = Moves(sched.instances)
     out = []
     for e in excursions(ranged, angles):
         slot = slot_of[(e.object, e.axis)]
         sign = 1.0 if e.above else -1.0
-        blamed = blame_turns(text, standing_turns(sched.instances, slot, e.worst, sign), sign)
+        blamed = blame_turns(text, standing_turns(moves.by_slot.get(slot, []), slot, e.worst, sign), sign)
         summary = f"{e.object} axis {e.axis} reaches {angle_text(e.worst_angle)} (range {range_text(e.low, e.high)})"
         out.append(Conflict("limit", e.first, e.last, e.worst, e.what(), e.when(), summary, (e.object,), blamed,
                             severity, where=_load_of(scene, e.object), text=text))
@@ -354,14 +370,16 @@ def contact_conflicts(sched: Schedule, scene, text: str, severity: str,
     check = Check(scene, exempt=always)
     found = check.run(film_moves(sched), film_angles(sched),
                       {p: m for p, m in touches.items() if m is not None})
-    return [_contact(p, sched, scene, text, severity) for p in found]
+    moves = Moves(sched.instances)
+    return [_contact(p, moves, scene, text, severity) for p in found]
 
 
-def _contact(p, sched: Schedule, scene, text: str, severity: str) -> Conflict:
+def _contact(p, moves: Moves, scene, text: str, severity: str) -> Conflict:
     frames = f"frame {p.first}" if p.first == p.last else f"frames {p.first}–{p.last}"
     deep = f", {p.depth:.2g} inside" if p.depth > 0 else ""
     what = f"{frames}: {p.subject} passes into {p.into} (deepest at frame {p.worst}{deep})"
-    blamed = blame_moves(text, sched.instances, {scene.objects[i].name for i in movers(scene, *p.pair)},
+    movers_ = [scene.objects[i].name for i in sorted(movers(scene, *p.pair))]
+    blamed = blame_moves(text, [inst for name in movers_ for inst in moves.by_object.get(name, [])],
                          p.first, p.worst)
     return Conflict("contact", p.first, p.last, p.worst, what, "", f"{p.subject} passes into {p.into}",
                     (p.subject, p.into), blamed, severity, text=text)
@@ -384,16 +402,14 @@ def movers(scene, a: int, b: int) -> set[int]:
     return {i for i in up_a + up_b if i not in shared}
 
 
-def blame_moves(text: str, instances: list[Instance], objects: set[str], first: int, worst: int) -> list[Blame]:
-    """The statements of the plan that turn or move one of `objects` on a
-    frame from `first` to `worst` (or, for a conflict from frame 1, at
-    set-up): those moving at `first` first, the latest begun first."""
+def blame_moves(text: str, instances: list[Instance], first: int, worst: int) -> list[Blame]:
+    """The statements of the plan among `instances` (those that turn or move
+    the objects concerned) that move something on a frame from `first` to
+    `worst` (or, for a conflict from frame 1, at set-up): those moving at
+    `first` first, the latest begun first."""
     moving = []
     for inst in instances:
-        t = inst.total
-        if t is None or t.kind not in ("ROTATE", "MOVE") or not np.any(np.asarray(t.value) != 0):
-            continue
-        if (t.target if t.kind == "MOVE" else t.target[0]) not in objects:
+        if not np.any(np.asarray(inst.total.value) != 0):
             continue
         span = frames_of(inst)
         if span is None:

@@ -345,16 +345,35 @@ class _Frame:
 
     world: np.ndarray  # (objects, 4, 4)
     points: np.ndarray  # (points, 3)
-    soft_keys: dict[int, bytes]  # object → the pose of the objects it borrows from, relative to it
-    sub_boxes: list  # per rigid or soft part: (low corner, high corner) as lists
+    sub_lo: np.ndarray  # (rigid and soft parts, 3): the boxes round each
+    sub_hi: np.ndarray
+    obj_lo: np.ndarray  # (objects with triangles, 3)
+    obj_hi: np.ndarray
     transforms: dict[int, fcl.Transform] = field(default_factory=dict)
     closed: dict[int, np.ndarray] = field(default_factory=dict)
+    boxes: dict[int, tuple] = field(default_factory=dict)
+    soft_keys: dict[int, bytes] = field(default_factory=dict)
+
+    def soft_key(self, s: Surface) -> bytes:
+        """The pose of the objects a surface borrows points from, relative to it."""
+        key = self.soft_keys.get(s.index)
+        if key is None:
+            key = self.soft_keys[s.index] = Check._keys(self.world[None], np.zeros(1, int),
+                                                        (s.index, *sorted(s.borrows)))[0]
+        return key
 
     def transform(self, obj: int) -> fcl.Transform:
         t = self.transforms.get(obj)
         if t is None:
             t = self.transforms[obj] = _transform(self.world[obj])
         return t
+
+    def box(self, sub: int) -> tuple:
+        """A part's box as lists, for comparing in Python."""
+        b = self.boxes.get(sub)
+        if b is None:
+            b = self.boxes[sub] = (self.sub_lo[sub].tolist(), self.sub_hi[sub].tolist())
+        return b
 
 
 class Check:
@@ -399,77 +418,99 @@ class Check:
         translations (F, objects, 3) and angles (F, axes), frame `first_frame`
         in row 0. `exempt_frames` maps a pair (indices, smaller first) to a
         mask over the F frames on which it is not checked."""
-        n_frames = len(translations)
-        exempt_frames = exempt_frames or {}
-        found = {p: (np.zeros(n_frames, bool), np.zeros(n_frames), np.zeros(n_frames, bool)) for p in self.pairs}
-        seen: list[dict[bytes, tuple[bool, float, bool]]] = [{} for _ in self.pairs]
-        for lo in range(0, n_frames, CHUNK):
-            hi = min(n_frames, lo + CHUNK)
-            world = world_transforms(self.tree, translations[lo:hi], angles[lo:hi])
-            points = _place(world, self.spans, self.rest)
-            gathered = points[:, self.sub_points]
-            sub_lo = np.minimum.reduceat(gathered, self.sub_at, axis=1)
-            sub_hi = np.maximum.reduceat(gathered, self.sub_at, axis=1)
-            obj_lo = np.minimum.reduceat(sub_lo, self.obj_at, axis=1)
-            obj_hi = np.maximum.reduceat(sub_hi, self.obj_at, axis=1)
-            all_frames = np.arange(hi - lo)
-            soft_keys = {s.index: self._keys(world, all_frames, (s.index, *sorted(s.borrows)))
-                         for s in self.parts if len(s.soft)}
-            frames: dict[int, _Frame] = {}
-            for k, (a, b) in enumerate(self.pairs):
-                ia, ib = self.row[a], self.row[b]
-                near = np.all(obj_lo[:, ia] <= obj_hi[:, ib], axis=1) & np.all(obj_lo[:, ib] <= obj_hi[:, ia], axis=1)
-                mask = exempt_frames.get((a, b))
-                if mask is not None:
-                    near &= ~mask[lo:hi]
-                candidates = np.flatnonzero(near)
-                if not len(candidates):
-                    continue
-                hits, depths, deeper = found[(a, b)]
-                for f, key in zip(candidates.tolist(), self._keys(world, candidates, self.pair_objects[k])):
-                    result = seen[k].get(key)
-                    if result is None:
-                        frame = frames.get(f)
-                        if frame is None:
-                            frame = frames[f] = _Frame(world[f], points[f],
-                                                       {o: keys[f] for o, keys in soft_keys.items()},
-                                                       list(zip(sub_lo[f].tolist(), sub_hi[f].tolist())))
-                        result = seen[k][key] = self._test(a, b, frame, sub_lo[f], sub_hi[f], obj_lo[f], obj_hi[f])
-                    hits[lo + f], depths[lo + f], deeper[lo + f] = result
-        return self._stretches(found, first_frame)
+        hits = self._hits(translations, angles, exempt_frames or {})
+        return self._stretches(hits, translations, angles, first_frame)
+
+    def _hits(self, translations: np.ndarray, angles: np.ndarray, exempt_frames) -> np.ndarray:
+        """(pairs, F): whether each pair is in conflict on each frame."""
+        n_frames, n_pairs = len(translations), len(self.pairs)
+        hits = np.zeros((n_pairs, n_frames), bool)
+        if not n_pairs:
+            return hits
+        row_a = np.array([self.row[a] for a, _ in self.pairs])
+        row_b = np.array([self.row[b] for _, b in self.pairs])
+        exempt = [(k, exempt_frames[p]) for k, p in enumerate(self.pairs) if p in exempt_frames]
+        seen: list[dict[bytes, bool]] = [{} for _ in self.pairs]
+        # Frames a block: the boxes of every pair on every frame of a block are compared at once.
+        chunk = int(np.clip(2_000_000 // n_pairs, 16, CHUNK))
+        for lo in range(0, n_frames, chunk):
+            hi = min(n_frames, lo + chunk)
+            frames, near, which = self._block(translations[lo:hi], angles[lo:hi], row_a, row_b)
+            for k, mask in exempt:
+                at = np.searchsorted(which, k)
+                if at < len(which) and which[at] == k:
+                    near[:, at] &= ~mask[lo:hi]
+            column, frame_of = np.nonzero(near.T)
+            if not len(column):
+                continue
+            pair_of = which[column]
+            cuts = np.flatnonzero(np.diff(pair_of)) + 1
+            for ks, fs in zip(np.split(pair_of, cuts), np.split(frame_of, cuts)):
+                k = int(ks[0])
+                a, b = self.pairs[k]
+                for f, key in zip(fs.tolist(), self._keys(frames.world, fs, self.pair_objects[k])):
+                    hit = seen[k].get(key)
+                    if hit is None:
+                        hit = seen[k][key] = self._test(a, b, frames.frame(f))
+                    hits[k, lo + f] = hit
+        return hits
+
+    def _block(self, translations: np.ndarray, angles: np.ndarray, row_a, row_b):
+        """A block of frames posed; the pairs (of `row_a`, `row_b`) whose boxes
+        meet on some frame of it, and on which frames: (F, those pairs)."""
+        world = world_transforms(self.tree, translations, angles)
+        points = _place(world, self.spans, self.rest)
+        gathered = points[:, self.sub_points]
+        sub_lo = np.minimum.reduceat(gathered, self.sub_at, axis=1)
+        sub_hi = np.maximum.reduceat(gathered, self.sub_at, axis=1)
+        obj_lo = np.minimum.reduceat(sub_lo, self.obj_at, axis=1)
+        obj_hi = np.maximum.reduceat(sub_hi, self.obj_at, axis=1)
+        # First the boxes round all the frames of the block: most pairs never come near.
+        all_lo, all_hi = obj_lo.min(axis=0), obj_hi.max(axis=0)
+        which = np.flatnonzero(np.all(all_lo[row_a] <= all_hi[row_b], axis=1) &
+                               np.all(all_lo[row_b] <= all_hi[row_a], axis=1))
+        ra, rb = row_a[which], row_b[which]
+        near = np.ones((len(world), len(which)), bool)
+        for axis in range(3):
+            lo_, hi_ = obj_lo[:, :, axis], obj_hi[:, :, axis]
+            near &= (lo_[:, ra] <= hi_[:, rb]) & (lo_[:, rb] <= hi_[:, ra])
+        return _Block(self, world, points, sub_lo, sub_hi, obj_lo, obj_hi), near, which
 
     @staticmethod
     def _keys(world: np.ndarray, frames: np.ndarray, objects: tuple[int, ...]) -> list[bytes]:
         """For each frame, the pose of some objects relative to the first of them."""
-        w = world[frames]
-        base = w[:, objects[0]]
+        w = world[np.ix_(frames, objects)]
+        base = w[:, 0]
         r_t = np.swapaxes(base[:, :3, :3], 1, 2)
-        rel = [np.zeros((len(frames), 0))]
-        for o in objects[1:]:
-            other = w[:, o]
-            rot = r_t @ other[:, :3, :3]
-            move = (r_t @ (other[:, :3, 3] - base[:, :3, 3])[:, :, None])[:, :, 0]
-            rel.append(np.concatenate([rot.reshape(len(frames), 9), move], axis=1))
-        keys = np.round(np.concatenate(rel, axis=1), KEY_DECIMALS) + 0.0  # + 0.0: no −0 beside 0
+        rot = r_t[:, None] @ w[:, 1:, :3, :3]
+        move = (r_t[:, None] @ (w[:, 1:, :3, 3] - base[:, None, :3, 3])[..., None])[..., 0]
+        rel = np.concatenate([rot.reshape(len(frames), -1), move.reshape(len(frames), -1)], axis=1)
+        keys = np.round(rel, KEY_DECIMALS) + 0.0  # + 0.0: no −0 beside 0
         return [row.tobytes() for row in keys]
 
     # -- one pair on one frame
 
-    def _test(self, a: int, b: int, frame: _Frame, sub_lo, sub_hi, obj_lo, obj_hi):
-        """(hit, depth, whether b passes into a deeper than a into b)."""
+    def _test(self, a: int, b: int, frame: _Frame) -> bool:
+        """Whether two objects are in conflict on a frame: their surfaces cross,
+        or one's closed surface holds the other."""
         self.tests += 1
         sa, sb = self.by_index[a], self.by_index[b]
-        hit = self._cross(sa, sb, frame)
+        if self._cross(sa, sb, frame):
+            return True
         ra, rb = self.row[a], self.row[b]
-        if not hit:
-            inside = lambda x, y: bool(np.all(obj_lo[x] >= obj_lo[y]) and np.all(obj_hi[x] <= obj_hi[y]))
-            hit = (sb.closed and inside(ra, rb) and self._holds(sb, frame, frame.points[sa.used[:1]])) or \
-                  (sa.closed and inside(rb, ra) and self._holds(sa, frame, frame.points[sb.used[:1]]))
-        if not hit:
-            return (False, 0.0, False)
-        into_b = self._reach(sa, sb, frame, obj_lo[rb], obj_hi[rb])
-        into_a = self._reach(sb, sa, frame, obj_lo[ra], obj_hi[ra])
-        return (True, max(into_a, into_b), into_a > into_b)
+        lo, hi = frame.obj_lo, frame.obj_hi
+        inside = lambda x, y: bool(np.all(lo[x] >= lo[y]) and np.all(hi[x] <= hi[y]))
+        return bool((sb.closed and inside(ra, rb) and self._holds(sb, frame, frame.points[sa.used[:1]])) or
+                    (sa.closed and inside(rb, ra) and self._holds(sa, frame, frame.points[sb.used[:1]])))
+
+    def _depth(self, a: int, b: int, frame: _Frame) -> tuple[float, bool]:
+        """How deep a conflict goes on a frame, and whether b is the one that
+        reaches deeper into a."""
+        sa, sb = self.by_index[a], self.by_index[b]
+        ra, rb = self.row[a], self.row[b]
+        into_b = self._reach(sa, sb, frame, frame.obj_lo[rb], frame.obj_hi[rb])
+        into_a = self._reach(sb, sa, frame, frame.obj_lo[ra], frame.obj_hi[ra])
+        return max(into_a, into_b), into_a > into_b
 
     def _sub_object(self, s: Surface, kind: str, frame: _Frame) -> fcl.CollisionObject:
         """An object's rigid or soft FCL tree, placed by its transform for the
@@ -479,7 +520,7 @@ class Check:
         if kind == "rigid":
             obj = s.rigid
         else:
-            key = frame.soft_keys[s.index]
+            key = frame.soft_key(s)
             obj = self.soft_trees[s.index].get(key)
             if obj is None:
                 w = frame.world[s.index]
@@ -493,14 +534,13 @@ class Check:
         """Whether the two surfaces cross: each rigid or soft tree of one
         against each of the other whose boxes meet."""
         request = fcl.CollisionRequest()
-        boxes = frame.sub_boxes
         for ka in ("rigid", "soft"):
             x = self.sub_row.get((sa.index, ka))
             if x is None:
                 continue
             for kb in ("rigid", "soft"):
                 y = self.sub_row.get((sb.index, kb))
-                if y is None or not _meet(boxes[x], boxes[y]):
+                if y is None or not _meet(frame.box(x), frame.box(y)):
                     continue
                 if fcl.collide(self._sub_object(sa, ka, frame), self._sub_object(sb, kb, frame), request,
                                fcl.CollisionResult()):
@@ -545,22 +585,87 @@ class Check:
 
     # -- stretches
 
-    def _stretches(self, found, first_frame: int) -> list[Penetration]:
+    def _stretches(self, hits: np.ndarray, translations: np.ndarray, angles: np.ndarray,
+                   first_frame: int) -> list[Penetration]:
+        """Each pair's stretches of frames in conflict, with the deepest frame
+        of each. A stretch of up to `GRID` frames is measured on every frame;
+        a longer one on `GRID` frames evenly spread over it, and then on every
+        frame between the two grid frames either side of the deepest of them
+        (a conflict deepens and then eases, so the deepest frame is there)."""
         from .limits import stretches
 
+        runs = [(k, lo, hi) for k in range(len(self.pairs)) for lo, hi in stretches(hits[k])]
+        depth: dict[tuple[int, int], tuple[float, bool]] = {}  # (pair, frame) → (depth, the second deeper)
+        for refine in (False, True):
+            need: dict[int, list[int]] = {}  # frame → the pairs to measure on it
+            for k, lo, hi in runs:
+                grid = _grid(lo, hi)
+                if refine:
+                    if len(grid) == hi - lo + 1:
+                        continue
+                    m = max(range(len(grid)), key=lambda i: (round(depth[(k, grid[i])][0], 9), -i))
+                    grid = range(grid[max(m - 1, 0)], grid[min(m + 1, len(grid) - 1)] + 1)
+                for f in grid:
+                    if (k, f) not in depth:
+                        need.setdefault(f, []).append(k)
+            self._measure(need, translations, angles, depth)
         names = {o.index: o.name for o in self.scene.objects}
         out = []
-        for a, b in self.pairs:
-            hits, depths, deeper = found[(a, b)]
-            for lo, hi in stretches(hits):
-                d = depths[lo:hi + 1]
-                # The first of the deepest frames, depths equal to nine places being equal.
-                w = lo + int(np.argmax(np.round(d, 9)))
-                if d[w - lo] > 0.0:
-                    subject_is_b = bool(deeper[w])
-                else:  # no depth to go by: the one lower in the tree moved into the other
-                    subject_is_b = self.by_index[b].depth > self.by_index[a].depth
-                s, t = (b, a) if subject_is_b else (a, b)
-                out.append(Penetration(names[s], names[t], lo + first_frame, hi + first_frame, w + first_frame,
-                                       float(d[w - lo]), (s, t)))
+        for k, lo, hi in runs:
+            a, b = self.pairs[k]
+            measured = [(round(depth[(k, f)][0], 9), -f) for f in range(lo, hi + 1) if (k, f) in depth]
+            d, w = max(measured)
+            w = -w
+            if d > 0.0:
+                subject_is_b = depth[(k, w)][1]
+            else:  # no depth to go by: the one lower in the tree moved into the other
+                subject_is_b = self.by_index[b].depth > self.by_index[a].depth
+            s, t = (b, a) if subject_is_b else (a, b)
+            out.append(Penetration(names[s], names[t], lo + first_frame, hi + first_frame, w + first_frame,
+                                   float(depth[(k, w)][0]), (s, t)))
         return sorted(out, key=lambda p: (p.first, p.last, p.subject, p.into))
+
+    def _measure(self, need: dict[int, list[int]], translations, angles, depth) -> None:
+        """The depth of each pair on each frame asked for, frames posed a block at a time."""
+        frames = sorted(need)
+        seen: dict[tuple[int, bytes], tuple[float, bool]] = {}
+        for lo in range(0, len(frames), CHUNK):
+            block_frames = np.array(frames[lo:lo + CHUNK])
+            block = self._block(translations[block_frames], angles[block_frames], np.zeros(0, int), np.zeros(0, int))[0]
+            for i, f in enumerate(block_frames.tolist()):
+                for k in need[f]:
+                    a, b = self.pairs[k]
+                    key = (k, self._keys(block.world, np.array([i]), self.pair_objects[k])[0])
+                    if key not in seen:
+                        seen[key] = self._depth(a, b, block.frame(i))
+                    depth[(k, f)] = seen[key]
+
+
+GRID = 16  # a stretch longer than this is measured on a grid of frames, then around its deepest
+
+
+def _grid(lo: int, hi: int) -> list[int]:
+    if hi - lo + 1 <= GRID:
+        return list(range(lo, hi + 1))
+    return sorted(set(np.linspace(lo, hi, GRID).round().astype(int).tolist()))
+
+
+@dataclass
+class _Block:
+    """A block of frames posed: what a frame of it is made from."""
+
+    check: Check
+    world: np.ndarray
+    points: np.ndarray
+    sub_lo: np.ndarray
+    sub_hi: np.ndarray
+    obj_lo: np.ndarray
+    obj_hi: np.ndarray
+    made: dict[int, _Frame] = field(default_factory=dict)
+
+    def frame(self, i: int) -> _Frame:
+        f = self.made.get(i)
+        if f is None:
+            f = self.made[i] = _Frame(self.world[i], self.points[i], self.sub_lo[i], self.sub_hi[i],
+                                      self.obj_lo[i], self.obj_hi[i])
+        return f

@@ -1,0 +1,200 @@
+"""How fast the compiler finds a film's conflicts: axes outside their ranges
+and objects passing into each other (mop/conflicts.py, runtime/contacts.py).
+
+Every time is the CPU time of this one thread (`time.thread_time`), the best
+of several runs: the machines are shared, and wall-clock time swings with
+whatever else runs. Interpreter start-up and compiling are left out; the
+check starts from the compiled film.
+
+1. The minute film (examples/hand-minute.mop: 1,440 frames, 16 objects): the
+   whole conflict check, side by side with a plain one that tests, on every
+   frame, every pair of objects that may meet, every triangle of one against
+   every triangle of the other (numpy, each edge of one against each
+   triangle of the other, Möller and Trumbore). The plain check is timed on
+   every 24th frame and scaled to the film. So that the two are also seen to
+   agree on something, the same is done for the film with the fist's thumb
+   swung in instead of out, which passes into the fingers: on the frames the
+   plain check sees, both must find the same pairs.
+2. A program of 100 objects over 10,000 frames: six hands (their objects
+   renamed H1_PALM, H1_INDEX1, …) making fists, fans and waves in routines
+   that call themselves, and four boxes that fly through them now and then.
+
+    .venv/bin/python benchmarks/conflicts_bench.py [--runs 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from mop.compile import analyse  # noqa: E402
+from mop.conflicts import Policy, film_angles, film_moves, find_conflicts  # noqa: E402
+from mop.runtime.contacts import Check, Tree, rest_points, surfaces, world_transforms  # noqa: E402
+
+EXAMPLES = ROOT / "examples"
+
+
+def best(runs: int, work) -> tuple[float, object]:
+    times, result = [], None
+    for _ in range(runs):
+        start = time.thread_time()
+        result = work()
+        times.append(time.thread_time() - start)
+    return min(times), result
+
+
+# ---------------------------------------------------------------- the plain check
+
+def _segments_cross(p0: np.ndarray, p1: np.ndarray, tris: np.ndarray) -> bool:
+    """Whether any segment p0→p1 crosses any triangle (Möller–Trumbore)."""
+    d = p1 - p0
+    e1, e2 = tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
+    h = np.cross(d[:, None, :], e2[None, :, :])
+    a = np.einsum("tk,mtk->mt", e1, h)
+    ok = np.abs(a) > 1e-12
+    f = np.where(ok, 1.0 / np.where(ok, a, 1.0), 0.0)
+    s = p0[:, None, :] - tris[None, :, 0]
+    u = f * np.einsum("mtk,mtk->mt", s, h)
+    q = np.cross(s, e1[None, :, :])
+    v = f * np.einsum("mk,mtk->mt", d, q)
+    t = f * np.einsum("tk,mtk->mt", e2, q)
+    return bool(np.any(ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t <= 1)))
+
+
+def _edges(tris: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return tris.reshape(-1, 3), np.roll(tris, -1, axis=1).reshape(-1, 3)
+
+
+def plain_check(scene, moves: np.ndarray, angles: np.ndarray, frames: np.ndarray) -> set[tuple[int, str, str]]:
+    """(frame, object, object) for each pair whose triangles cross, testing
+    every pair on every given frame, all triangles against all."""
+    check = Check(scene)
+    parts = {s.index: s for s in surfaces(scene)}
+    rest = rest_points(scene)
+    world = world_transforms(Tree.of(scene), moves[frames], angles[frames])
+    owner = np.repeat(np.arange(len(scene.objects)), [o.count for o in scene.objects])
+    names = {o.index: o.name for o in scene.objects}
+    found = set()
+    for i, f in enumerate(frames.tolist()):
+        w = world[i][owner]
+        points = np.einsum("pij,pj->pi", w[:, :3, :3], rest) + w[:, :3, 3]
+        for a, b in check.pairs:
+            ta, tb = points[parts[a].tris], points[parts[b].tris]
+            if _segments_cross(*_edges(ta), tb) or _segments_cross(*_edges(tb), ta):
+                found.add((f + 1, *sorted((names[a], names[b]))))
+    return found
+
+
+# ---------------------------------------------------------------- the minute film
+
+def minute(runs: int, text: str, label: str, folder: Path) -> None:
+    (folder / "hand.body").write_text((EXAMPLES / "hand.body").read_text(encoding="utf-8"), encoding="utf-8")
+    compiled = analyse(text, str(folder / "film.mop"), policy=Policy(limits="off", contacts="off"))
+    sched, scene = compiled.schedule, compiled.definitions.scene
+    seconds, conflicts = best(runs, lambda: find_conflicts(compiled.definitions, sched, Policy(), []))
+    moves, angles = film_moves(sched), film_angles(sched)
+    check = Check(scene)
+    check.run(moves, angles)
+    sample = np.arange(0, sched.frames, 24)
+    plain_seconds, plain = best(1, lambda: plain_check(scene, moves, angles, sample))
+    plain_film = plain_seconds * sched.frames / len(sample)
+    ours = {(f, *sorted(c.objects)) for c in conflicts if c.kind == "contact"
+            for f in range(c.first, c.last + 1) if (f - 1) % 24 == 0}
+    agree = "agree" if ours == plain else f"DISAGREE: only ours {sorted(ours - plain)}, only plain {sorted(plain - ours)}"
+    print(f"{label}: {sched.frames} frames, {len(scene.objects)} objects, {len(check.pairs)} pairs that may meet")
+    print(f"  the conflict check:  {seconds:7.3f} s   ({len(conflicts)} conflicts; {check.tests} FCL tests, "
+          f"{check.trees_made} soft trees)")
+    print(f"  the plain check:     {plain_film:7.1f} s   (measured on {len(sample)} frames: {plain_seconds:.1f} s); "
+          f"{plain_film / seconds:,.0f} times as long")
+    print(f"  on the {len(sample)} frames both look at, they {agree} ({len(plain)} pairs and frames in conflict)")
+
+
+# ---------------------------------------------------------------- 100 objects, 10,000 frames
+
+def renamed_hand(prefix: str) -> str:
+    text = (EXAMPLES / "hand.body").read_text(encoding="utf-8")
+    return re.sub(r"^(NAME=|FATHER=|END )(\w+)$", lambda m: f"{m[1]}{prefix}{m[2]}", text, flags=re.M)
+
+
+def box_body(name: str, size: float) -> str:
+    s = size / 2
+    corners = [(x, y, z) for z in (-s, s) for y in (-s, s) for x in (-s, s)]
+    points = "\n".join(f"{i} {x:g} {y:g} {z:g}" for i, (x, y, z) in enumerate(corners, start=1))
+    return (f"NAME={name}\nPOINTS\n{points}\nPOLYGONS\n1 3 4 2\n5 6 8 7\n1 2 6 5\n3 7 8 4\n1 5 7 3\n2 4 8 6\n"
+            f"END {name}\n")
+
+
+def crowd_program(hands: int = 6, boxes: int = 4, frames: int = 10_000) -> str:
+    fingers = ("INDEX", "MIDDLE", "RING", "LITTLE")
+    lines = [f'LOAD "h{k}.body"' for k in range(1, hands + 1)] + ['LOAD "boxes.body"', f"FRAMES {frames}"]
+    for k in range(1, hands + 1):
+        h = f"H{k}_"
+        lines.append(f"FIST{k}: BEGIN")
+        lines += [f'  POSITION "{h}{f}{j}", 1, "CLOSED"' for f in fingers for j in (1, 2, 3)]
+        lines += [f'  FIRST, FIRST + 20 POSITION "{h}THUMB1", 2, "SPREAD"']
+        lines += [f'  LAST - 30, LAST POSITION "{h}THUMB{j}", 1, "CLOSED"' for j in (1, 2, 3)]
+        lines.append("END")
+        lines.append(f"OPEN{k}: BEGIN")
+        lines += [f'  POSITION "{h}{f}{j}", 1, "OPEN"' for f in (*fingers, "THUMB") for j in (1, 2, 3)]
+        lines += [f'  POSITION "{h}THUMB1", 2, "TOGETHER"']
+        lines.append("END")
+        lines.append(f"CYCLE{k}: BEGIN")
+        lines += [f"  FIRST, FIRST + 59, SINE FIST{k}", f"  FIRST + 60, FIRST + 119, SINE OPEN{k}",
+                  f'  FIRST + 120, FIRST + 179, SINE ROTATE "{h}PALM", 3, 15',
+                  f'  FIRST + 180, FIRST + 239, SINE ROTATE "{h}PALM", 3, -15',
+                  f"  FIRST + 240, LAST CYCLE{k}", "END"]
+        lines += [f'MOVE "{h}PALM", {30 * (k - 1)}, 0, 0', f"{1 + 17 * k}, {frames} CYCLE{k}"]
+    for j in range(1, boxes + 1):
+        # Across the row of hands and back, at the height of the fingers, every 2,500 frames.
+        lines += [f'MOVE "BOX{j}", -20, {4 + 3 * j}, {2 * j - 5}']
+        for lap in range(0, frames, 2500):
+            a = lap + 1 + 300 * j
+            lines += [f'{a}, {a + 999}, SINE MOVE "BOX{j}", {30 * hands + 20}, 0, 0',
+                      f'{a + 1000}, {a + 1999}, SINE MOVE "BOX{j}", {-(30 * hands + 20)}, 0, 0']
+    return "\n".join(lines) + "\n"
+
+
+def crowd(runs: int, folder: Path) -> None:
+    for k in range(1, 7):
+        (folder / f"h{k}.body").write_text(renamed_hand(f"H{k}_"), encoding="utf-8")
+    (folder / "boxes.body").write_text("".join(box_body(f"BOX{j}", 2.0) for j in range(1, 5)), encoding="utf-8")
+    text = crowd_program()
+    start = time.thread_time()
+    compiled = analyse(text, str(folder / "crowd.mop"), policy=Policy(limits="off", contacts="off"))
+    compile_seconds = time.thread_time() - start
+    assert not compiled.errors, [e.format() for e in compiled.errors[:3]]
+    sched, scene = compiled.schedule, compiled.definitions.scene
+    seconds, conflicts = best(runs, lambda: find_conflicts(compiled.definitions, sched, Policy(), []))
+    check = Check(scene)
+    check.run(film_moves(sched), film_angles(sched))
+    print(f"crowd: {sched.frames:,} frames, {len(scene.objects)} objects, {len(check.pairs):,} pairs that may meet "
+          f"({len(text.splitlines())} lines of MOP, compiled in {compile_seconds:.1f} s)")
+    print(f"  the conflict check:  {seconds:7.2f} s   ({len(conflicts)} conflicts; {check.tests:,} FCL tests, "
+          f"{check.trees_made:,} soft trees)")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=3)
+    args = parser.parse_args()
+    film = (EXAMPLES / "hand-minute.mop").read_text(encoding="utf-8")
+    swung_in = film.replace('  LAST - 35, LAST - 18, SINE POSITION "THUMB1", 2, "SPREAD"\n', "")
+    assert swung_in != film
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        minute(args.runs, film, "the minute film", folder)
+        minute(args.runs, swung_in, "the minute film, the fist's thumb swung in", folder)
+        crowd(args.runs, folder)
+
+
+if __name__ == "__main__":
+    main()

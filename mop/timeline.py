@@ -2,6 +2,11 @@
 the frame axis, grouped under the routine call or group of the known list that
 made it, each labelled, with frame numbers along the top.
 
+The film's conflicts (mop/conflicts.py) are marked on it: a band of their
+colour across the whole map over the frames of each, and a row for each at
+the top that names it, so that the bars under a band are the statements
+that were moving then.
+
 The picture is laid out once, as rectangles, lines and text, then written as
 SVG or drawn into a PNG, so both formats show the same map."""
 
@@ -28,6 +33,9 @@ AXIS_HEIGHT = 30
 FONT_SIZE = 12
 COLORS = ["#4e79a7", "#f28e2b", "#59a14f", "#e15759", "#76b7b2", "#edc948", "#b07aa1", "#ff9da7", "#9c755f"]
 INK, GRID, SHEET, SETUP = "#222222", "#dddddd", "#ffffff", "#888888"
+# Conflicts by severity: the row's bar, and the band across the map (drawn see-through).
+CONFLICT = {"error": "#d62728", "warning": "#ff9f1c"}
+BAND_OPACITY = 0.18
 
 
 @dataclass
@@ -37,8 +45,9 @@ class Box:
     w: float
     h: float
     fill: str
-    kind: str  # "bar", "setup", "band"
+    kind: str  # "bar", "setup", "band", "conflict" (a conflict's row), "conflict-frames" (its band)
     title: str = ""
+    opacity: float = 1.0
 
 
 @dataclass
@@ -117,6 +126,8 @@ def layout(compiled: Compiled) -> tuple[int, int, list]:
 
     shapes: list = []
     y = MARGIN + AXIS_HEIGHT
+    top = y
+    y = _conflict_rows(compiled, shapes, y, x_of, frames)
     for gi, group in enumerate(ordered):
         title = "statements of the known list" if group is plain else _group_title(text, group[0].root)
         shapes.append(Box(MARGIN, y, LABEL_WIDTH + PLOT_WIDTH, HEADER, "#f0f0f0", "band"))
@@ -143,6 +154,8 @@ def layout(compiled: Compiled) -> tuple[int, int, list]:
         y += 4
     height = int(y + MARGIN)
     width = MARGIN * 2 + LABEL_WIDTH + PLOT_WIDTH
+    bands = [Box(x_of(c.first), top, max(x_of(c.last + 1) - x_of(c.first), 1.5), y - top, CONFLICT[c.severity],
+                 "conflict-frames", f"{c.frames}: {c.summary}", BAND_OPACITY) for c in compiled.conflicts]
     step = _nice_step(frames)
     ticks = [1] + list(range(step, frames + 1, step))
     if ticks[-1] != frames:
@@ -152,9 +165,29 @@ def layout(compiled: Compiled) -> tuple[int, int, list]:
         x = x_of(f)
         grid.append(Line(x, MARGIN + AXIS_HEIGHT - 6, x, height - MARGIN, GRID))
         grid.append(Text(x, MARGIN + AXIS_HEIGHT - 10, str(f), anchor="middle"))
+    conflicts = f", {len(compiled.conflicts)} conflict{'s' if len(compiled.conflicts) != 1 else ''}" \
+        if compiled.conflicts else ""
     grid.append(Text(MARGIN, MARGIN + 12, f"action map: {sched.frames} frames, "
-                                          f"{len(sched.instances)} instances", bold=True))
-    return width, height, grid + shapes
+                                          f"{len(sched.instances)} instances{conflicts}", bold=True))
+    return width, height, grid + bands + shapes
+
+
+def _conflict_rows(compiled: Compiled, shapes: list, y: float, x_of, frames: int) -> float:
+    """A group at the top of the map, a row for each conflict: what it is,
+    its frames, and a bar over them with the whole message as its title."""
+    found = sorted(compiled.conflicts, key=lambda c: (c.first, c.last, c.summary))
+    if not found:
+        return y
+    shapes.append(Box(MARGIN, y, LABEL_WIDTH + PLOT_WIDTH, HEADER, "#fbe9e7", "band"))
+    shapes.append(Text(MARGIN + 4, y + HEADER - 6, "conflicts (mopc check lists them)", bold=True))
+    y += HEADER
+    for c in found:
+        shapes.append(Text(MARGIN + 12, y + ROW - 5, _short(c.summary)))
+        shapes.append(Text(MARGIN + LABEL_WIDTH - 8, y + ROW - 5, f"{c.first}-{c.last}", anchor="end"))
+        x0, x1 = x_of(c.first), x_of(min(c.last, frames) + 1)
+        shapes.append(Box(x0, y + 3, max(x1 - x0, 1.5), ROW - 6, CONFLICT[c.severity], "conflict", c.message))
+        y += ROW
+    return y + 4
 
 
 def to_svg(width: int, height: int, shapes: list) -> str:
@@ -164,8 +197,9 @@ def to_svg(width: int, height: int, shapes: list) -> str:
     for s in shapes:
         if isinstance(s, Box):
             title = f"<title>{escape(s.title)}</title>" if s.title else ""
+            opacity = f' fill-opacity="{s.opacity:g}"' if s.opacity < 1 else ""
             out.append(f'<rect class="{s.kind}" x="{s.x:.1f}" y="{s.y:.1f}" width="{s.w:.1f}" '
-                       f'height="{s.h:.1f}" fill="{s.fill}">{title}</rect>')
+                       f'height="{s.h:.1f}" fill="{s.fill}"{opacity}>{title}</rect>')
         elif isinstance(s, Line):
             out.append(f'<line x1="{s.x1:.1f}" y1="{s.y1:.1f}" x2="{s.x2:.1f}" y2="{s.y2:.1f}" stroke="{s.color}"/>')
         else:
@@ -187,12 +221,26 @@ def to_png(width: int, height: int, shapes: list):
         if isinstance(s, Line):
             draw.line([(s.x1, s.y1), (s.x2, s.y2)], fill=s.color)
     for s in shapes:
-        if isinstance(s, Box):
+        if isinstance(s, Box) and s.opacity < 1:
+            image = _see_through(image, s)
+            draw = ImageDraw.Draw(image)
+        elif isinstance(s, Box):
             draw.rectangle([s.x, s.y, s.x + s.w - 1, s.y + s.h - 1], fill=s.fill)
         elif isinstance(s, Text):
             anchor = {"start": "ls", "middle": "ms", "end": "rs"}[s.anchor]
             draw.text((s.x, s.y), s.text, fill=INK, font=bold if s.bold else font, anchor=anchor)
     return image
+
+
+def _see_through(image, box: Box):
+    """The picture with a box laid over it at the box's opacity."""
+    from PIL import Image, ImageColor, ImageDraw
+
+    layer = Image.new("RGBA", image.size, (0, 0, 0, 0))
+    r, g, b = ImageColor.getrgb(box.fill)
+    ImageDraw.Draw(layer).rectangle([box.x, box.y, box.x + box.w - 1, box.y + box.h - 1],
+                                    fill=(r, g, b, round(255 * box.opacity)))
+    return Image.alpha_composite(image.convert("RGBA"), layer).convert("RGB")
 
 
 def write(compiled: Compiled, path: str | os.PathLike) -> None:

@@ -66,3 +66,26 @@ def test_a_program_with_errors_has_no_map(tmp_path):
     r = run_mopc("timeline", str(GOLDEN / "err_arity" / "prog.mop"), "-o", str(tmp_path / "map.svg"))
     assert r.returncode == 1 and not (tmp_path / "map.svg").exists()
     assert "error: TURN takes 2 arguments" in r.stderr
+
+
+def test_the_conflicts_are_marked_over_their_frames(tmp_path):
+    # A unit cube flying through a wall, frames 33 to 44 (tests/test_contacts.py works them out).
+    from .test_contacts import CUBE, WALL
+
+    (tmp_path / "boxes.body").write_text(WALL + CUBE, encoding="utf-8")
+    (tmp_path / "prog.mop").write_text('LOAD "boxes.body"\n1,100 MOVE "CUBE",-25,0,0\n', encoding="utf-8")
+    r = run_mopc("timeline", "prog.mop", "-o", "map.svg", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    root = ET.fromstring((tmp_path / "map.svg").read_text())
+    ns = "{http://www.w3.org/2000/svg}"
+    rects = {kind: [e for e in root.iter(ns + "rect") if e.get("class") == kind]
+             for kind in ("conflict", "conflict-frames")}
+    (row,), (band,) = rects["conflict"], rects["conflict-frames"]
+    x_of = lambda frame: MARGIN + LABEL_WIDTH + (frame - 1) / 100 * PLOT_WIDTH
+    for mark in (row, band):
+        assert float(mark.get("x")) == pytest.approx(x_of(33), abs=0.1)
+        assert float(mark.get("width")) == pytest.approx(x_of(45) - x_of(33), abs=0.2)
+    assert row.find(ns + "title").text.startswith("frames 33–44: CUBE passes into WALL (deepest at frame 39")
+    assert band.get("fill-opacity") is not None  # the bars under it show through
+    texts = [t.text for t in root.iter(ns + "text")]
+    assert "CUBE passes into WALL" in texts and "action map: 100 frames, 1 instances, 1 conflict" in texts

@@ -95,6 +95,11 @@ class PngFrames:
 
         Image.fromarray(rgb).save(self._tmp / f"{self.prefix}{number:04d}{self.suffix}", compress_level=3)
 
+    @property
+    def staging(self) -> Path:
+        """The folder being filled, which takes the place of `folder` at the end."""
+        return self._tmp
+
     def add_encoded(self, number: int, data: bytes) -> None:
         """A frame already encoded, by a render worker (runtime/parallel.py)."""
         (self._tmp / f"{self.prefix}{number:04d}{self.suffix}").write_bytes(data)

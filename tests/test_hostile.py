@@ -278,10 +278,12 @@ def _chain(n: int, cycle: bool) -> str:
 def test_a_chain_of_five_thousand_objects_loads_and_a_cycle_of_them_is_one_error(work):
     """The father-cycle check was cubic in the length of the chain."""
     (work / "chain.body").write_text(_chain(5000, cycle=False))
-    (work / "p.mop").write_text('LOAD "chain.body"\n1, 2 MOVE "O4999", 1, 0, 0\n')
-    r = mopc("check", "p.mop", cwd=work)
+    # Through MOTION: the objects of this chain all lie in one place, and a
+    # MOP program's check would go on to report every pair of them touching.
+    (work / "p.motion").write_text('LOAD "chain.body"\nMOVE O4999 1 0 0\nWHERE O4999\n')
+    r = mopc("run", "p.motion", cwd=work)
     clean(r)
-    assert r.returncode == 0, r.stderr
+    assert r.returncode == 0 and r.stdout.startswith("WHERE O4999 = MOVE 1 0 0"), r.stderr
     (work / "cycle.body").write_text(_chain(5000, cycle=True))
     (work / "q.mop").write_text('LOAD "cycle.body"\n')
     err = refused(mopc("check", "q.mop", cwd=work), r"cycle\.body:2:8: error: father cycle: 'O0' → 'O4999' → 'O4998' → "

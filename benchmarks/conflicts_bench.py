@@ -18,6 +18,10 @@ check starts from the compiled film.
 2. A program of 100 objects over 10,000 frames: six hands (their objects
    renamed H1_PALM, H1_INDEX1, …) making fists, fans and waves in routines
    that call themselves, and four boxes that fly through them now and then.
+3. The language server's second round on the 2,000-line program of
+   benchmarks/lsp_bench.py: the first round of an edit without the check
+   for objects passing into each other, and the second round alone (what
+   the server runs in a thread once the typing stops).
 
     .venv/bin/python benchmarks/conflicts_bench.py [--runs 3]
 """
@@ -182,6 +186,25 @@ def crowd(runs: int, folder: Path) -> None:
           f"{check.trees_made:,} soft trees)")
 
 
+def second_round(runs: int, folder: Path) -> None:
+    import shutil
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import lsp_bench
+
+    from mop.lsp.analysis import analyse as analyse_in_editor
+    from mop.lsp.incremental import Parser
+
+    shutil.copy(lsp_bench.BODY, folder / "finger.body")
+    text, file, parser = lsp_bench.program(), str(folder / "big.mop"), Parser()
+    analyse_in_editor(text, file, folder, parser)
+    edited = lsp_bench.edits(text, 1)[0][0]
+    first, a = best(runs, lambda: analyse_in_editor(edited, file, folder, parser))
+    seconds, found = best(runs, lambda: a.contact_check().run())
+    print(f"the language server, {text.count(chr(10))} lines: first round {first * 1000:.0f} ms, "
+          f"second round {seconds * 1000:.0f} ms ({len(found)} conflicts)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3)
@@ -194,6 +217,7 @@ def main() -> None:
         minute(args.runs, film, "the minute film", folder)
         minute(args.runs, swung_in, "the minute film, the fist's thumb swung in", folder)
         crowd(args.runs, folder)
+        second_round(args.runs, folder)
 
 
 if __name__ == "__main__":

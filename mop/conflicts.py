@@ -357,21 +357,46 @@ def exemptions(d, sched: Schedule, errors: list[MopError]) -> dict[tuple[int, in
     return out
 
 
+class ContactCheck:
+    """The check for objects passing into each other, made ready — the
+    scene's geometry read, the film's poses added up — so that `run` can go
+    on elsewhere: the language server runs it in a thread of its own, as a
+    second round of diagnostics, and that thread never touches the scene."""
+
+    def __init__(self, sched: Schedule, scene, text: str, severity: str,
+                 touches: dict[tuple[int, int], np.ndarray | None]):
+        from .runtime.contacts import Check
+
+        self.sched, self.scene, self.text, self.severity = sched, scene, text, severity
+        self.check = None
+        if sched.frames < 1 or len(scene.objects) < 2:
+            return
+        self.check = Check(scene, exempt={frozenset(p) for p, mask in touches.items() if mask is None})
+        self.exempt = {p: m for p, m in touches.items() if m is not None}
+        self.moves, self.angles = film_moves(sched), film_angles(sched)
+
+    def run(self, stop=None) -> list[Conflict]:
+        """Every stretch of frames in which one object passes into another,
+        blamed on the statements that moved either of them relative to the
+        other between the first frame of the stretch and its deepest. `stop`
+        is asked now and then; when it says so, `runtime.contacts.Stopped`
+        is raised."""
+        if self.check is None:
+            return []
+        found = self.check.run(self.moves, self.angles, self.exempt, stop=stop)
+        moves = Moves(self.sched.instances)
+        return [_contact(p, moves, self.scene, self.text, self.severity) for p in found]
+
+
+def contact_check(d, sched: Schedule, severity: str = "warning") -> ContactCheck:
+    """The contact check of a program's film alone, made ready to run (the
+    language server's second round; the first has reported the TOUCHes)."""
+    return ContactCheck(sched, d.scene, d.text, severity, exemptions(d, sched, []))
+
+
 def contact_conflicts(sched: Schedule, scene, text: str, severity: str,
                       touches: dict[tuple[int, int], np.ndarray | None]) -> list[Conflict]:
-    """Every stretch of frames in which one object passes into another,
-    blamed on the statements that moved either of them relative to the other
-    between the first frame of the stretch and its deepest."""
-    from .runtime.contacts import Check
-
-    if sched.frames < 1 or len(scene.objects) < 2:
-        return []
-    always = {frozenset(p) for p, mask in touches.items() if mask is None}
-    check = Check(scene, exempt=always)
-    found = check.run(film_moves(sched), film_angles(sched),
-                      {p: m for p, m in touches.items() if m is not None})
-    moves = Moves(sched.instances)
-    return [_contact(p, moves, scene, text, severity) for p in found]
+    return ContactCheck(sched, scene, text, severity, touches).run()
 
 
 def _contact(p, moves: Moves, scene, text: str, severity: str) -> Conflict:

@@ -49,7 +49,7 @@ another object (a finger's end, the palm's rings) are capped. docs/mop.md
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 import fcl
 import numpy as np
@@ -65,6 +65,10 @@ KEY_DECIMALS = 9
 CHUNK = 512
 # A point is inside a closed surface when the surface winds round it at least half a time.
 INSIDE = 0.5
+
+
+class Stopped(Exception):
+    """The check was asked to stop (the language server: the text changed)."""
 
 
 # ---------------------------------------------------------------- the objects as collision geometry
@@ -413,11 +417,14 @@ class Check:
     # -- the film
 
     def run(self, translations: np.ndarray, angles: np.ndarray,
-            exempt_frames: dict[tuple[int, int], np.ndarray] | None = None, first_frame: int = 1) -> list[Penetration]:
+            exempt_frames: dict[tuple[int, int], np.ndarray] | None = None, first_frame: int = 1,
+            stop: Callable[[], bool] | None = None) -> list[Penetration]:
         """Every penetration over the frames whose states are given:
         translations (F, objects, 3) and angles (F, axes), frame `first_frame`
         in row 0. `exempt_frames` maps a pair (indices, smaller first) to a
-        mask over the F frames on which it is not checked."""
+        mask over the F frames on which it is not checked. `stop` is asked
+        now and then; when it says so, the check raises `Stopped`."""
+        self.stop = stop or (lambda: False)
         hits = self._hits(translations, angles, exempt_frames or {})
         return self._stretches(hits, translations, angles, first_frame)
 
@@ -446,6 +453,8 @@ class Check:
             pair_of = which[column]
             cuts = np.flatnonzero(np.diff(pair_of)) + 1
             for ks, fs in zip(np.split(pair_of, cuts), np.split(frame_of, cuts)):
+                if self.stop():
+                    raise Stopped()
                 k = int(ks[0])
                 a, b = self.pairs[k]
                 for f, key in zip(fs.tolist(), self._keys(frames.world, fs, self.pair_objects[k])):
@@ -633,6 +642,8 @@ class Check:
             block_frames = np.array(frames[lo:lo + CHUNK])
             block = self._block(translations[block_frames], angles[block_frames], np.zeros(0, int), np.zeros(0, int))[0]
             for i, f in enumerate(block_frames.tolist()):
+                if self.stop():
+                    raise Stopped()
                 for k in need[f]:
                     a, b = self.pairs[k]
                     key = (k, self._keys(block.world, np.array([i]), self.pair_objects[k])[0])

@@ -13,7 +13,14 @@ worked out by the modules named for them — `hover.py`, `completion.py`,
 The answers take and give places as the compiler does — 1-based lines and
 columns counted in characters, ends exclusive (`Span`); `positions.Lines`
 converts them to and from the protocol's positions. `server.py` only wraps
-them in LSP types."""
+them in LSP types.
+
+Conflicts (mop/conflicts.py) come in two rounds, so that an edit is answered
+at once: the analysis has the axes out of their ranges (cheap: a sum per
+axis), and the objects passing into each other come later, from
+`contact_check`, which the server runs in a thread once the typing stops and
+puts in `Analysis.contacts`. Each conflict is a diagnostic at every
+statement it blames."""
 
 from __future__ import annotations
 
@@ -21,8 +28,9 @@ from pathlib import Path
 
 from ..check import Definitions, check
 from ..compile import Compiled, each_once
+from ..conflicts import ContactCheck, Policy, contact_check, find_conflicts
 from ..format import format_program
-from ..runtime.errors import MopError, MopErrors, Span
+from ..runtime.errors import MopError, MopErrors, Span, in_order
 from ..schedule import schedule
 from . import completion, fixes, hints, hover, navigation, outline, tokens
 from .document import Document
@@ -44,22 +52,40 @@ def analyse(text: str, file: str, base: Path | None = None, parser: Parser | Non
         definitions, check_errors = check(program, base)
         errors.extend(check_errors)
         result = schedule(definitions, errors, base) if definitions.bodies_ok else None
+        conflicts = find_conflicts(definitions, result, FIRST_ROUND, errors) if result is not None else []
     except Exception as err:  # a compiler bug: reported, never fatal to the editor
         internal = f"{type(err).__name__}: {err}"
+        conflicts = []
         if definitions is None:
             definitions = Definitions(file, text)
-    compiled = Compiled(program, definitions, result, each_once(errors))
+    compiled = Compiled(program, definitions, result, each_once(errors), conflicts)
     return Analysis(text, file, base, compiled, units, internal, encoding)
+
+
+# The first round of diagnostics: everything but objects passing into each other.
+FIRST_ROUND = Policy(contacts="off")
 
 
 class Analysis(Document):
     """One program's analysis and every answer it gives."""
 
+    def contact_check(self) -> ContactCheck | None:
+        """The second round, ready to run in a thread; None when the film
+        could not be scheduled."""
+        if self.compiled.schedule is None or self.internal_error:
+            return None
+        return contact_check(self.definitions, self.compiled.schedule)
+
     def diagnostics(self) -> dict[str, list[MopError]]:
         """Every error and warning, by the file it points into: this
-        program's own, and those of the bodies it loads."""
+        program's own, and those of the bodies it loads. A conflict is shown
+        at each statement it blames, not only at the one the command line
+        names."""
         out: dict[str, list[MopError]] = {self.file: []}
-        for e in self.compiled.diagnostics:
+        once = {(d.span, d.message) for c in self.compiled.conflicts for d in [c.diagnostic()]}
+        found = [e for e in self.compiled.diagnostics if (e.span, e.message) not in once]
+        found += [e for c in self.conflicts for e in c.diagnostics()]
+        for e in in_order(found):
             out.setdefault(e.span.file if e.span else self.file, []).append(e)
         return out
 

@@ -17,6 +17,7 @@ from pathlib import Path
 from .. import ast
 from ..check import Definitions
 from ..compile import Compiled
+from ..conflicts import Conflict
 from ..expand import Instance
 from ..runtime.scene import Scene, SceneObject
 from .incremental import Unit
@@ -38,6 +39,8 @@ class Document:
         self.internal_error = internal_error  # a failure inside the compiler, in words
         self.lines = Lines(text, encoding)
         self._unit_starts = [u.start for u in units]
+        # Objects passing into each other: the server's second round puts them here when they come.
+        self.contacts: list[Conflict] = []
 
     @property
     def definitions(self) -> Definitions:
@@ -50,6 +53,12 @@ class Document:
     @property
     def scene(self) -> Scene:
         return self.definitions.scene
+
+    @property
+    def conflicts(self) -> list[Conflict]:
+        """The film's conflicts known so far: the first round's, and the
+        second's once it has come."""
+        return self.compiled.conflicts + self.contacts
 
     @cached_property
     def table(self) -> SymbolTable:

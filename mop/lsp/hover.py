@@ -3,8 +3,9 @@
 An instruction shows its signature, what it does and — from the compiler's
 schedule — every frame it runs in and what it changes there; a routine its
 parameters and callers; a rate its definition and its curve; an object its
-axes and named positions; a global its value. Everything comes from the
-compiler's own check and schedule of the program."""
+axes and named positions; a global its value. On a statement blamed for a
+conflict (mop/conflicts.py), the hover also tells the conflict's frames.
+Everything comes from the compiler's own check and schedule of the program."""
 
 from __future__ import annotations
 
@@ -24,6 +25,34 @@ from .vocabulary import instruction_doc, number_text, rate_doc, signature, spark
 
 def hover(doc: Document, line: int, col: int) -> str | None:
     """Markdown about what is at a place, or None."""
+    said = _word(doc, line, col)
+    conflicts = _conflicts(doc, line, col)
+    if said is None:
+        return conflicts
+    return f"{said}\n\n{conflicts}" if conflicts else said
+
+
+def _conflicts(doc: Document, line: int, col: int) -> str | None:
+    """The conflicts blamed on the statement at a place: when, and what."""
+    found = []
+    for c in doc.conflicts:
+        for b in c.blamed:
+            s = b.statement.span
+            if (s.line, s.col) <= (line, col) and (line, col) <= (s.end_line or s.line, s.end_col or s.col):
+                found.append(c)
+                break
+    if not found:
+        return None
+    lines = [f"- **{c.severity}**, {_frames(c)}: {c.summary}; {c.moved_by()}" for c in found]
+    return "**Conflicts this statement takes part in**\n\n" + "\n".join(lines)
+
+
+def _frames(c) -> str:
+    frames = f"frame {c.first}" if c.first == c.last else f"frames {c.first}–{c.last}"
+    return f"{frames} (worst at {c.worst})" if c.first != c.last else frames
+
+
+def _word(doc: Document, line: int, col: int) -> str | None:
     r = doc.ref_at(line, col)
     if r is None:
         return None

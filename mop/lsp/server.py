@@ -9,10 +9,17 @@ an editor that listens (`mopc lsp --socket=PORT`, `--pipe=NAME`).
 
 Each handler stands alone: an exception in one is logged to the client
 (window/logMessage) and becomes the error answer of that request, and the
-server goes on answering the next."""
+server goes on answering the next.
+
+A program's diagnostics come in two rounds. The first answers the edit at
+once; the second adds the objects that pass into each other
+(`Analysis.contact_check`), which takes longer: it starts in a thread when
+the typing has stopped for `SECOND_ROUND_AFTER` seconds, is stopped if the
+text changes meanwhile, and publishes the program's diagnostics again."""
 
 from __future__ import annotations
 
+import asyncio
 import functools
 import socket
 import traceback
@@ -25,6 +32,7 @@ from pygls.lsp.server import LanguageServer
 from pygls.uris import from_fs_path, to_fs_path
 
 from .. import __version__
+from ..runtime.contacts import Stopped
 from ..runtime.errors import MopError, Span
 from ..runtime.source import read_bytes
 from .analysis import Analysis, analyse
@@ -53,6 +61,10 @@ _SYMBOL_KIND = {
 }
 
 
+# Seconds without an edit before the second round of diagnostics starts.
+SECOND_ROUND_AFTER = 0.3
+
+
 class MopLanguageServer(LanguageServer):
     def __init__(self) -> None:
         super().__init__("mop-lsp", __version__, text_document_sync_kind=types.TextDocumentSyncKind.Full)
@@ -63,6 +75,7 @@ class MopLanguageServer(LanguageServer):
         # URI → (range, message) of a published diagnostic → its quick fixes, for
         # a client that does not send a diagnostic's data back with codeAction
         self.fixes: dict[str, dict[tuple, list[dict]]] = {}
+        self.second_rounds: dict[str, asyncio.Task] = {}  # URI → its second round, waiting or running
 
     # -- documents
 
@@ -105,12 +118,14 @@ class MopLanguageServer(LanguageServer):
         except MopError:
             return Lines("", self.encoding)
 
-    def publish(self, uri: str) -> None:
+    def publish(self, uri: str, second_round: bool = False) -> None:
         doc = self.workspace.get_text_document(uri)
         a = self.analysis(uri)
         if isinstance(a, BodyAnalysis):
             self.publish_body(uri)
             return
+        if not second_round:
+            self.start_second_round(uri, a)
         found = a.diagnostics()
         own = [diagnostic(e, a.lines, a.quick_fixes(e)) for e in found.pop(a.file, [])]
         self.send_diagnostics(uri, doc.version, own)
@@ -125,6 +140,34 @@ class MopLanguageServer(LanguageServer):
             else:
                 reports.pop(uri, None)
             self.publish_body(body_uri)
+
+    def start_second_round(self, uri: str, a: Analysis) -> None:
+        """After the first round: the second, once the typing stops."""
+        waiting = self.second_rounds.pop(uri, None)
+        if waiting is not None:
+            waiting.cancel()
+        try:
+            loop = asyncio.get_running_loop()
+        except RuntimeError:  # not serving (a test that calls the server's methods)
+            return
+        self.second_rounds[uri] = loop.create_task(self._second_round(uri, a))
+
+    async def _second_round(self, uri: str, a: Analysis) -> None:
+        await asyncio.sleep(SECOND_ROUND_AFTER)
+        current = lambda: self.analyses.get(uri, (None, None))[1] is a
+        try:
+            check = a.contact_check()  # here, where the scene lives; the thread only reads what it made
+            if check is None or not current():
+                return
+            found = await asyncio.get_running_loop().run_in_executor(None, check.run, lambda: not current())
+        except Stopped:
+            return
+        except Exception as err:  # a bug in the check: said, never fatal to the editor
+            self.log(f"the conflict check failed on {uri}: {err!r}\n{traceback.format_exc()}")
+            return
+        if found and current() and uri in self.workspace.text_documents:
+            a.contacts = found
+            self.publish(uri, second_round=True)
 
     def publish_body(self, uri: str) -> None:
         """A body's diagnostics: its own when it is open (its text may be
@@ -151,6 +194,9 @@ class MopLanguageServer(LanguageServer):
             types.PublishDiagnosticsParams(uri=uri, version=version, diagnostics=diagnostics))
 
     def forget(self, uri: str) -> None:
+        waiting = self.second_rounds.pop(uri, None)
+        if waiting is not None:
+            waiting.cancel()
         self.analyses.pop(uri, None)
         self.parsers.pop(uri, None)
         self.fixes.pop(uri, None)

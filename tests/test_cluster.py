@@ -94,7 +94,11 @@ def test_a_worker_killed_mid_render_is_made_good(cluster, tmp_path: Path):
         if proc.poll() is None:
             proc.kill()
     assert killed_while_running
-    assert (proc.returncode, err) == (0, "wrote out/ (480 frames)\n")
+    assert proc.returncode == 0, err
+    # Dask's client says, in its own log lines, that it sends the lost frames elsewhere.
+    *said, last = err.splitlines()
+    assert last == "wrote out/ (480 frames)"
+    assert all("distributed" in line and "rescheduling" in line for line in said), err
     one = run_mopc("run", *film, "-o", "one/", "--jobs", "1", cwd=tmp_path)
     assert one.returncode == 0, one.stderr
     assert files(tmp_path / "out") == files(tmp_path / "one")

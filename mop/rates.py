@@ -95,6 +95,11 @@ SLOWOUT = Rate("SLOWOUT", lambda t: (lambda t: t * (2.0 - t))(np.asarray(t, dtyp
 BUILTIN: dict[str, Rate] = {r.name: r for r in (LINEAR, SINE, SLOWIN, SLOWOUT)}
 
 
+# A rate's net area counts as none when it is below this fraction of the area
+# of |r|: rounding can leave that much of a rate whose area is exactly zero.
+_NO_AREA = 1e-9
+
+
 def table_rate(name: str, values: list[float]) -> Rate:
     """An empirical rate: samples at equally spaced times over the period,
     linear between samples (a single value is a constant rate)."""
@@ -118,7 +123,7 @@ def table_rate(name: str, values: list[float]) -> Rate:
     # Area of each trapezoid, then the running total at each sample.
     seg = (v[:-1] + v[1:]) * h / 2.0
     total = float(seg.sum())
-    if total <= 0:
+    if total <= _NO_AREA * float(np.abs(seg).sum()):
         raise RateError("a rate needs a positive area: " + ("every value is zero" if not v.any() else
                                                             "its part below zero outweighs the rest"))
     at = np.concatenate([[0.0], np.cumsum(seg)])
@@ -193,7 +198,11 @@ def formula_rate(name: str, r: Callable[[np.ndarray], np.ndarray]) -> Rate:
         area = np.concatenate([[0.0], np.cumsum(seg)])
         if not np.all(np.isfinite(area)):
             raise RateError("the rate is not a finite number over the period")
-        if area[-1] <= 0:
+        # A net area within rounding of zero (RATE T - 0.5) is zero on every
+        # CPU: it must not come out a hair positive on one and be judged a
+        # huge overshoot there, and "no area" on another.
+        size = float(((np.abs(y) @ _GL_W) * (hi - lo)).sum())
+        if area[-1] <= _NO_AREA * size:
             raise RateError("a rate needs a positive area" + (": its part below zero outweighs the rest"
                                                               if signed else ""))
         return area / area[-1] if signed else _clip01(area / area[-1])

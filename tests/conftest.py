@@ -37,3 +37,27 @@ def pytest_addoption(parser):
 @pytest.fixture
 def update_golden(request) -> bool:
     return request.config.getoption("--update-golden")
+
+
+# A short film of the hand (40 frames at 160×120) for the tests that render
+# one film several ways and compare the bytes: parallel, resumed, on a cluster.
+SHORT_FILM = """\
+LOAD "hand.body"
+RESOLUTION 160, 120
+1, 40 POSITION "INDEX1", 1, "CLOSED"
+10, 30 ROTATE "PALM", 2, 60
+"""
+
+
+@pytest.fixture
+def film(tmp_path: Path) -> Path:
+    """A folder holding hand.body and SHORT_FILM as film.mop."""
+    (tmp_path / "hand.body").write_bytes((EXAMPLES / "hand.body").read_bytes())
+    (tmp_path / "film.mop").write_text(SHORT_FILM)
+    return tmp_path
+
+
+def files(folder: Path, pattern: str = "*") -> dict[str, bytes]:
+    """The bytes of every file in a folder (or those matching pattern), by name."""
+    return {p.name: p.read_bytes() for p in sorted(folder.glob(pattern))}
+

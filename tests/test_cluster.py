@@ -14,18 +14,13 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import run_mopc
+from tests.conftest import SHORT_FILM, files, run_mopc
 
 distributed = pytest.importorskip("distributed")
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
-FILM = """\
-LOAD "hand.body"
-RESOLUTION 160, 120
-1, 40 POSITION "INDEX1", 1, "CLOSED"
-10, 30 ROTATE "PALM", 2, 60
-"""
+FILM = SHORT_FILM
 
 
 @pytest.fixture(scope="module")
@@ -33,17 +28,6 @@ def cluster():
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=":0") as local, distributed.Client(local) as client:
         yield local.scheduler_address, client
-
-
-@pytest.fixture
-def film(tmp_path: Path) -> Path:
-    shutil.copy(EXAMPLES / "hand.body", tmp_path)
-    (tmp_path / "film.mop").write_text(FILM)
-    return tmp_path
-
-
-def files(folder: Path) -> dict[str, bytes]:
-    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
 
 
 def test_the_cluster_draws_the_same_bytes(cluster, film: Path):

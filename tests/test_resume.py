@@ -14,27 +14,15 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import run_mopc
+from tests.conftest import SHORT_FILM, files, run_mopc
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
-FILM = """\
-LOAD "hand.body"
-RESOLUTION 160, 120
-1, 40 POSITION "INDEX1", 1, "CLOSED"
-10, 30 ROTATE "PALM", 2, 60
-"""
-
-
-@pytest.fixture
-def film(tmp_path: Path) -> Path:
-    shutil.copy(EXAMPLES / "hand.body", tmp_path)
-    (tmp_path / "film.mop").write_text(FILM)
-    return tmp_path
+FILM = SHORT_FILM
 
 
 def frames(folder: Path) -> dict[str, bytes]:
-    return {p.name: p.read_bytes() for p in sorted(folder.glob("frame_*.png"))}
+    return files(folder, "frame_*.png")
 
 
 @pytest.fixture

@@ -4,9 +4,14 @@
 from __future__ import annotations
 
 import shutil
+import sys
 from pathlib import Path
 
 import pytest
+import pytest_lsp
+from lsprotocol import types
+from pygls.uris import from_fs_path
+from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities
 
 GOLDEN = Path(__file__).resolve().parent.parent / "golden"
 FINGER = GOLDEN / "_bodies" / "finger.body"
@@ -42,3 +47,16 @@ def work(tmp_path: Path) -> Path:
     shutil.copy(FINGER, tmp_path / "finger.body")
     (tmp_path / "hand.mop").write_text(HAND, encoding="utf-8")
     return tmp_path
+
+
+# One server a test module, started as the editor starts it and opened on an
+# empty workspace folder that the module's tests fill (lsp_client.root).
+@pytest_lsp.fixture(scope="module", config=ClientServerConfig(server_command=[sys.executable, "-m", "mop.lsp"]))
+async def client(lsp_client: LanguageClient, request):
+    root = request.getfixturevalue("tmp_path_factory").mktemp("workspace").resolve()
+    lsp_client.root = root
+    await lsp_client.initialize_session(types.InitializeParams(
+        capabilities=client_capabilities("visual-studio-code"), root_uri=from_fs_path(str(root)),
+        workspace_folders=[types.WorkspaceFolder(uri=from_fs_path(str(root)), name="workspace")]))
+    yield
+    await lsp_client.shutdown_session()

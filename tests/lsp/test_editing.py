@@ -24,16 +24,6 @@ pytestmark = pytest.mark.asyncio(loop_scope="module")
 EXAMPLES = Path(__file__).resolve().parent.parent.parent / "examples"
 
 
-@pytest_lsp.fixture(scope="module", config=ClientServerConfig(server_command=[sys.executable, "-m", "mop.lsp"]))
-async def client(lsp_client: LanguageClient, request):
-    root = request.getfixturevalue("tmp_path_factory").mktemp("workspace").resolve()
-    lsp_client.root = root
-    await lsp_client.initialize_session(types.InitializeParams(
-        capabilities=client_capabilities("visual-studio-code"), root_uri=from_fs_path(str(root)),
-        workspace_folders=[types.WorkspaceFolder(uri=from_fs_path(str(root)), name="workspace")]))
-    yield
-    await lsp_client.shutdown_session()
-
 
 def apply(text: str, edits: list[types.TextEdit]) -> str:
     """The text after the edits (ASCII text: characters are UTF-16 units)."""

@@ -18,16 +18,6 @@ from .test_server import change_doc, folder, open_doc
 pytestmark = pytest.mark.asyncio(loop_scope="module")
 
 
-@pytest_lsp.fixture(scope="module", config=ClientServerConfig(server_command=[sys.executable, "-m", "mop.lsp"]))
-async def client(lsp_client: LanguageClient, request):
-    root = request.getfixturevalue("tmp_path_factory").mktemp("workspace").resolve()
-    lsp_client.root = root
-    await lsp_client.initialize_session(types.InitializeParams(
-        capabilities=client_capabilities("visual-studio-code"), root_uri=from_fs_path(str(root)),
-        workspace_folders=[types.WorkspaceFolder(uri=from_fs_path(str(root)), name="workspace")]))
-    yield
-    await lsp_client.shutdown_session()
-
 
 TYPO = '''\
 LOAD "finger.body"

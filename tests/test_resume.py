@@ -5,6 +5,7 @@ render from scratch makes; a changed program, body or option is refused."""
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -111,7 +112,13 @@ def test_an_interrupted_render_goes_on(tmp_path: Path):
     assert 20 <= kept < 400
     r = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    assert r.stderr == f"wrote out/ (400 frames: {400 - kept} drawn now, {kept} there already)\n"
+    said = re.fullmatch(r"wrote out/ \(400 frames: (\d+) drawn now, (\d+) there already\)\n", r.stderr)
+    assert said, r.stderr
+    drawn, there = int(said[1]), int(said[2])
+    # The frame being written as the signal came may be in place but not yet
+    # in the manifest (runtime/resume.py renames, then records): it is not
+    # vouched for, so it is drawn again.
+    assert drawn + there == 400 and kept - 1 <= there <= kept
     whole = run_mopc("run", "hand-minute.mop", "--frames", "1:400", "--size", "160x120", "-o", "whole/",
                      "--jobs", "1", cwd=tmp_path)
     assert whole.returncode == 0, whole.stderr

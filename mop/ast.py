@@ -8,7 +8,6 @@ statement is known or a routine, and what it does are decided in `check.py` and
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Union
 
 from .runtime.errors import Span
 
@@ -38,7 +37,7 @@ class Func:
     """A built-in function (SIN, MAX, ANGLE, TOGO…) applied to arguments."""
 
     name: str
-    args: tuple["Expr", ...]
+    args: tuple[Expr, ...]
     span: Span
     name_span: Span
 
@@ -46,19 +45,19 @@ class Func:
 @dataclass(frozen=True, slots=True)
 class Unary:
     op: str  # "-" or "+"
-    operand: "Expr"
+    operand: Expr
     span: Span
 
 
 @dataclass(frozen=True, slots=True)
 class Binary:
     op: str  # + - * / ^
-    left: "Expr"
-    right: "Expr"
+    left: Expr
+    right: Expr
     span: Span
 
 
-Expr = Union[Number, String, Var, Func, Unary, Binary]
+Expr = Number | String | Var | Func | Unary | Binary
 
 
 # ----------------------------------------------------------------- statements
@@ -112,11 +111,11 @@ class Group:
 
     label: Label | None
     period: Period | None
-    members: tuple["Item", ...]
+    members: tuple[Item, ...]
     span: Span  # from the BEGIN statement to its END
 
 
-Item = Union[Statement, Assign, Group]
+Item = Statement | Assign | Group
 
 
 @dataclass(frozen=True, slots=True)

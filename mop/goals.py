@@ -24,7 +24,7 @@ rule; `Goal.channel` names which."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from collections.abc import Callable
 
 from .expand import Instance
 

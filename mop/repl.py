@@ -23,7 +23,8 @@ import re
 import sys
 from datetime import datetime
 from pathlib import Path
-from typing import IO, Iterable, Iterator
+from collections.abc import Iterable, Iterator
+from typing import IO
 
 from .runtime import opcodes as oc
 from .runtime.dis import format_instruction
@@ -357,7 +358,7 @@ def run(bodies: Iterable[Path], log: Path | None, lines: Iterable[str] | None = 
                 ins = parse_motion_line(line, "<teletype>", number)
                 if ins is None:
                     continue
-                vm.executed = (lambda done, base: ran.append((done, base))) if ins.op is oc.READ else None
+                vm.executed = (lambda done, base, ran=ran: ran.append((done, base))) if ins.op is oc.READ else None
                 vm.step(ins)
             except MopError as e:
                 failed = True

@@ -226,7 +226,7 @@ class _Scheduler:
                 self._setting(film.setup_settings, c, inst, "at set-up")
         for group in clusters(goals, self._contradiction):
             slot = group[0].channel[1]
-            totals = self._solved(group, lambda g: g.target - float(film.setup_rot[slot]))
+            totals = self._solved(group, lambda g, slot=slot: g.target - float(film.setup_rot[slot]))
             for g in group:
                 if id(g.inst) in totals:
                     film.setup_rot[slot] += totals[id(g.inst)]

@@ -23,7 +23,7 @@ class Symbol:
     span: Span
     selection: Span
     detail: str = ""
-    children: list["Symbol"] = field(default_factory=list)
+    children: list[Symbol] = field(default_factory=list)
 
 
 @dataclass(frozen=True, slots=True)

@@ -12,7 +12,6 @@ the objects of a body loaded before it as fathers and brothers."""
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, field
 from functools import cache

@@ -139,7 +139,7 @@ class ClusterFrames:
         self.next_first = 1
         self.ready: dict[int, Drawn] = {}
 
-    def __enter__(self) -> "ClusterFrames":
+    def __enter__(self) -> ClusterFrames:
         self._fill()
         return self
 

@@ -96,7 +96,7 @@ class ContactSheet:
             draw.text((x + w / 2, y + h + LABEL_HEIGHT / 2), f"frame {number}", fill=INK, font=font, anchor="mm")
         return sheet
 
-    def __enter__(self) -> "ContactSheet":
+    def __enter__(self) -> ContactSheet:
         """Open the sheet's file (under a temporary name) before any frame is
         drawn, so that an output that cannot be written is said at once."""
         self._stack = ExitStack()

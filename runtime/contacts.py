@@ -49,7 +49,8 @@ another object (a finger's end, the palm's rings) are capped. docs/mop.md
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Callable
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import fcl
 import numpy as np

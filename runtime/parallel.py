@@ -95,7 +95,7 @@ def draw(frame, renderer, job: Job) -> Drawn:
     t0 = perf_counter()
     if job.dump:
         drawn.state = json.dumps(frame.to_json(), separators=(",", ":")) + "\n"
-    frame.pose
+    _ = frame.pose
     t1 = perf_counter()
     if job.picture is not None or job.ids:
         rgb, ids = render(frame, renderer, shading=job.shading, ids=job.ids)
@@ -193,7 +193,7 @@ class Workers:
         self.queues: list = []
         self.procs: list = []
 
-    def __enter__(self) -> "Workers":
+    def __enter__(self) -> Workers:
         # The stopping signals wait while the workers start, so that none is
         # raised inside the imports and start-up of multiprocessing, code not
         # written to be interrupted. They are taken as soon as all have

@@ -59,7 +59,7 @@ class ResumableFrames:
     def name(self, number: int) -> str:
         return f"{self.prefix}{number:04d}{self.suffix}"
 
-    def __enter__(self) -> "ResumableFrames":
+    def __enter__(self) -> ResumableFrames:
         self._drop_partial()
         check_replaceable(self.shown)
         try:

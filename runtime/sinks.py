@@ -55,7 +55,7 @@ class StateDump:
         self._out = None
         self._file: IO | None = None
 
-    def __enter__(self) -> "StateDump":
+    def __enter__(self) -> StateDump:
         self._out = atomic_output(self.path, "w")
         self._file = self._out.__enter__()
         return self
@@ -339,7 +339,7 @@ class Pictures:
         if check is not None:
             check(frame.number, frame.settings.width, frame.settings.height)
         t0 = perf_counter()
-        frame.pose  # posed here, so that its time is told apart from rendering's
+        _ = frame.pose  # posed here, so that its time is told apart from rendering's
         t1 = perf_counter()
         rgb, ids = render(frame, self.renderer, shading=self.shading, ids=self.ids is not None)
         t2 = perf_counter()

@@ -16,7 +16,8 @@ then the first of the same state."""
 
 from __future__ import annotations
 
-from typing import Callable, Mapping, TypeVar
+from collections.abc import Callable, Mapping
+from typing import TypeVar
 
 from lark.exceptions import UnexpectedEOF, UnexpectedInput, UnexpectedToken
 

@@ -50,7 +50,7 @@ def test_the_scheduler_comes_from_the_environment(cluster, film: Path):
     r = subprocess.run([sys.executable, "-m", "mop", "run", "film.mop", "--frames", "3:9", "-o", "out/"],
                        cwd=film, env=env, capture_output=True, text=True, timeout=120)
     assert (r.returncode, r.stderr) == (0, "wrote out/ (7 frames)\n")
-    one = run_mopc("run", "film.mop", "--frames", "3:9", "-o", "one/", "--jobs", "1", cwd=film)
+    run_mopc("run", "film.mop", "--frames", "3:9", "-o", "one/", "--jobs", "1", cwd=film)
     assert files(film / "out") == files(film / "one")
 
 

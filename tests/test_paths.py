@@ -44,7 +44,7 @@ def per_frame(result, mnemonic: str, obj: str | None = None) -> dict[int, tuple]
 def test_an_orbit_to_the_other_side_keeps_height_and_distance_and_ends_exactly():
     cams = per_frame(compile_text("CAMERA 0, -20, 5, 0, 0, 0\n1, 24, SINE ORBIT 0, 20, 5, 0, 0, 0\n"), "CAMERA")
     assert sorted(cams) == list(range(1, 25))
-    for f, args in cams.items():
+    for args in cams.values():
         eye = np.array(args[0:3])
         assert math.hypot(*eye) == pytest.approx(math.hypot(20, 5), rel=1e-12)
         assert eye[2] == pytest.approx(5.0, rel=1e-12)

@@ -213,7 +213,7 @@ def test_the_same_wheel_on_every_python_the_classifiers_name(dist, env, tmp_path
     found = [v for v in others if interpreter(v) is not None]
     missing = [f"{a}.{b}" for a, b in others if (a, b) not in found]
     if missing:
-        warnings.warn(f"no CPython {', '.join(missing)} on this machine to try the wheel on")
+        warnings.warn(f"no CPython {', '.join(missing)} on this machine to try the wheel on", stacklevel=1)
     for version in found:
         name = f"{version[0]}.{version[1]}"
         other = make_env(interpreter(version), tmp_path / f"venv-{name}", dist.wheel)

@@ -7,14 +7,12 @@ routines."""
 from __future__ import annotations
 
 import shutil
-import sys
 from pathlib import Path
 
 import pytest
-import pytest_lsp
 from lsprotocol import types
 from pygls.uris import from_fs_path
-from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities
+from pytest_lsp import LanguageClient
 
 from .conftest import FINGER, HAND
 from .test_server import change_doc, doc, folder, open_doc, pos

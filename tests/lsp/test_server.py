@@ -10,10 +10,10 @@ import sys
 from pathlib import Path
 
 import pytest
-import pytest_lsp
 from lsprotocol import types
+from pygls.exceptions import JsonRpcException
 from pygls.uris import from_fs_path
-from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities
+from pytest_lsp import LanguageClient
 
 from mop.lsp.tokens import TOKEN_TYPES
 
@@ -320,7 +320,7 @@ async def test_formatting(client):
 
 async def test_a_failing_request_is_answered_with_an_error_and_the_server_goes_on(client):
     missing = from_fs_path(str(client.root / "never-opened" / "nothing.mop"))
-    with pytest.raises(Exception):
+    with pytest.raises(JsonRpcException):
         await client.text_document_hover_async(types.HoverParams(
             text_document=doc(missing), position=types.Position(line=0, character=0)))
     assert any("hover failed" in m.message for m in client.log_messages)

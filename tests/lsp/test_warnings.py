@@ -4,13 +4,9 @@ errors, and a warning's "did you mean" has its quick fix as an error's does."""
 
 from __future__ import annotations
 
-import sys
 
 import pytest
-import pytest_lsp
 from lsprotocol import types
-from pygls.uris import from_fs_path
-from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities
 
 from .test_editing import apply, edits_of, quick_fixes
 from .test_server import change_doc, folder, open_doc

@@ -55,12 +55,12 @@ def main() -> None:
         data = encode(program)
         n = len(program)
         runs = 20 if n < 100_000 else 5
-        decode_s = best(lambda: decode(data), runs)
-        encode_s = best(lambda: encode(program), max(runs // 4, 2))
+        decode_s = best(lambda data=data: decode(data), runs)
+        encode_s = best(lambda program=program: encode(program), max(runs // 4, 2))
         parse = "-"
         if parse_runs:
             text = disassemble(program)
-            parse = f"{n / best(lambda: parse_motion(text, 'film.motion'), parse_runs):12,.0f}"
+            parse = f"{n / best(lambda text=text: parse_motion(text, 'film.motion'), parse_runs):12,.0f}"
         print(f"{label:<10} {n:>12,} {len(data):>11,} {n / decode_s:12,.0f} {n / encode_s:12,.0f} {parse:>12}")
         if n / decode_s < TARGET:
             print(f"  below the target of {TARGET:,} decoded instructions a second")

@@ -99,7 +99,7 @@ def bench_analysis(work: Path, text: str, n_edits: int, n_hovers: int) -> dict[s
     assert not a.compiled.errors, a.compiled.errors[:3]
     results: dict[str, list[float]] = {"first open": [first], "diagnostics after an edit": [],
                                        "diagnostics after a new line": [], "hover after an edit": [], "hover": []}
-    for version, (new, (line, col)) in enumerate(edits(text, n_edits)):
+    for new, (line, col) in edits(text, n_edits):
         t = time.perf_counter()
         a = analyse(new, file, work, parser)
         a.diagnostics()

@@ -447,7 +447,7 @@ def body_text(hand: Hand) -> str:
         "",
     ]
     for part in hand.parts.values():
-        def ref(h: Handle) -> str:
+        def ref(h: Handle, part: Part = part) -> str:
             if h[0] == part.name:
                 return str(h[1])
             assert h[0] == part.father, (part.name, h)

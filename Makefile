@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 BUILT  := $(VENV)/.built-c
 CSRC   := $(wildcard csrc/*)
 
-.PHONY: test demo bench asan scalar othercpu vscode clean
+.PHONY: test lint demo bench asan scalar othercpu vscode clean
 
 $(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -21,11 +21,17 @@ $(BUILT): $(STAMP) $(CSRC)
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $(BUILT)
 
-# The whole suite, then the tests of the C modules (renderer and pose) again on
+# The lint (ruff) of every Python file, configured in pyproject.toml; it
+# takes seconds, so make test runs it first.
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+
+# The lint, the whole suite, then the tests of the C modules (renderer and pose) again on
 # a build with AddressSanitizer and UBSan, the renderer's and the picture tests
 # on its scalar build, then the VS Code extension: its npm dependencies, its
 # grammar tests and its .vsix.
 test: $(BUILT)
+	$(MAKE) lint
 	$(PY) -m pytest -q
 	$(MAKE) othercpu
 	$(MAKE) asan

@@ -15,8 +15,9 @@ routine's statement runs."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -28,7 +29,11 @@ from .runtime.errors import MopError, MopWarning
 
 MAX_DEPTH = 100_000  # calls within calls: a walk may call itself once a step, for as long as the film
 _REPEAT_WINDOW = 64  # how many enclosing calls are searched for one with the same routine and frames
-MAX_INSTANCES = 1_000_000
+# Every statement, group and call the expansion takes up is a step. A call
+# that makes two calls doubles the work at each level, so a few lines can ask
+# for 2^100 steps; this bound stops them within seconds, and is 700 times the
+# minute film's 689 steps (docs/limits.md).
+MAX_STEPS = 500_000
 # Statements that define rather than run: the checker has done them.
 _DEFINITIONS = ("TABLE", "RATE", "FRAMES", "LOAD")
 
@@ -60,9 +65,10 @@ class Call:
     # The frames this call and every call around it allow (first, last):
     # nothing they make moves outside them. None: no call with a period.
     bound: tuple[int, int] | None = None
+    frames: tuple[int, int] | None = None  # (start, end) of its period, which _repeats compares
 
 
-@dataclass
+@dataclass(slots=True)
 class Instance:
     """One statement made to run: by being known, or by a call (the chain of
     call statements that made it, outermost first)."""
@@ -75,7 +81,7 @@ class Instance:
     chain: Call | None  # the call that made it, and that call's caller…
     root: object = None  # the entry of the known list it came from: a statement or a group
     total: Total | None = None  # set by the sweep; None until it has run, or when it could not
-    bound: tuple[int, int] | None = field(default=None)  # its calls' frames (Call.bound)
+    bound: tuple[int, int] | None = None  # its calls' frames (Call.bound)
 
     @property
     def calls(self) -> tuple[ast.Statement, ...]:
@@ -130,6 +136,20 @@ def expand(d: Definitions, report: Callable[[MopError], None], query: Query) -> 
     return _Expander(d, report, query).run()
 
 
+# What an item of the known list or of a routine is, for the expansion (a
+# group is its members, in the order they are taken from the work list).
+_DEFINITION, _INSTRUCTION, _CALL = "definition", "instruction", "call"
+
+
+def _kind(item):
+    if isinstance(item, ast.Group):
+        return tuple(m for m in reversed(item.members) if not isinstance(m, ast.Assign))
+    word = item.instruction.text.upper()
+    if word in _DEFINITIONS:
+        return _DEFINITION
+    return _INSTRUCTION if word in INSTRUCTIONS else _CALL
+
+
 class _Reported(Exception):
     """A problem the checker has already reported: the instance is dropped."""
 
@@ -143,49 +163,78 @@ class _Expander:
         # What calls cut, by (the call statement that cut, the side):
         # [the call, whether it cut its own recursion, how far the cut ran, the frames it cut at].
         self.cuts: dict[tuple, list] = {}
+        self.steps = 0  # statements, groups and calls taken up, against MAX_STEPS
+        self.fixed: dict[int, object] = {}  # id of a routine's item → fixed_frames of it
 
     def fail(self, message: str, node) -> MopError:
         return MopError(message, node.span, text=self.d.text)
 
     def run(self) -> list[Instance]:
         work = [(item, dict(self.d.globals), None, None, item) for item in self.d.known]
+        pop, push = work.pop, work.append
+        kinds: dict[int, object] = {}  # id of an item → what it is: its members if a group
         while work:
-            item, env, inherited, calls, root = work.pop()
-            try:
-                period = self._period(item.period, env, inherited)
-            except (_Reported, Poisoned):
+            item, env, inherited, calls, root = pop()
+            self.steps += 1
+            if self.steps > MAX_STEPS:
+                # A film cut short at an arbitrary step would be wrong; none is made.
+                self.report(self._too_many_steps(item, calls, root))
+                return []
+            kind = kinds.get(id(item))
+            if kind is None:
+                kind = kinds[id(item)] = _kind(item)
+            if kind is _DEFINITION:
                 continue
-            except MopError as err:
-                self.report(in_call(err, calls))
-                continue
-            if period is not None and period[0] > period[1]:
-                continue  # an empty period: the instance is not made
-            if isinstance(item, ast.Group):
-                work.extend((m, env, period, calls, root) for m in reversed(item.members)
-                            if not isinstance(m, ast.Assign))
-            elif item.instruction.text.upper() in INSTRUCTIONS:
-                if not self._instance(item, env, period, calls, root):
-                    break
+            if item.period is None:
+                period = inherited
             else:
+                try:
+                    period = self._period(item.period, env)
+                except (_Reported, Poisoned):
+                    continue
+                except MopError as err:
+                    self.report(in_call(err, calls))
+                    continue
+                if period[0] > period[1]:
+                    continue  # an empty period: the instance is not made
+            if kind is _INSTRUCTION:
+                self._instance(item, env, period, calls, root)
+            elif kind is _CALL:
                 work.extend(self._call(item, env, period, calls, root))
+            else:
+                for m in kind:
+                    push((m, env, period, calls, root))
         for warning in self._cut_warnings():
             self.report(warning)
         return self.instances
 
-    def _instance(self, item: ast.Statement, env: dict, period, calls: Call | None, root) -> bool:
-        """Make an instance of an instruction; False once there are too many."""
-        if item.instruction.text.upper() in _DEFINITIONS:
-            return True
+    def _instance(self, item: ast.Statement, env: dict, period, calls: Call | None, root) -> None:
+        """Make an instance of an instruction."""
         start, end, rate = period if period else (None, None, LINEAR)
         bound = calls.bound if calls is not None else None
         if start is not None and bound is not None and not self._within(start, end, calls):
-            return True  # nothing of it is inside its calls' frames
+            return  # nothing of it is inside its calls' frames
         self.instances.append(Instance(item, env, start, end, rate, calls, root, bound=bound))
-        if len(self.instances) > MAX_INSTANCES:
-            self.report(self.fail(f"the program makes more than {MAX_INSTANCES} instances; "
-                                  "is a routine calling itself without end?", item))
-            return False
-        return True
+
+    def _too_many_steps(self, item, calls: Call | None, root) -> MopError:
+        """The one error of a program that expands past MAX_STEPS, at the
+        entry of the known list being expanded, naming the calls it was in."""
+        names = []
+        link = calls
+        while link is not None:
+            names.append(link.routine)
+            link = link.parent
+        names.reverse()
+        if isinstance(item, ast.Statement) and item.instruction.text.upper() not in INSTRUCTIONS:
+            names.append(item.instruction.text)  # the call about to be expanded
+        if isinstance(root, ast.Group) and root.label is not None:
+            names.insert(0, root.label.name.text)
+        chain = fold_chain(names)
+        if "×" in chain:
+            chain += " (×n: n calls one inside another)"
+        chain = f" in the calls {chain}" if names else ""
+        return self.fail(f"the program expands past {MAX_STEPS:,} steps (docs/limits.md){chain}: "
+                         "a routine that calls routines twice or more doubles the work at each level", root)
 
     def _call(self, item: ast.Statement, env: dict, period, calls: Call | None, root) -> list:
         """The routine's statement to expand for a call, with the callee's
@@ -194,7 +243,7 @@ class _Expander:
         routine = self.d.labels.get(word)
         if routine is None or len(item.args) != len(routine.params):
             return []  # reported by the checker
-        if item.period is not None and fixed_frames(self.d, routine.item) is not None:
+        if item.period is not None and self._fixed_frames(routine.item) is not None:
             return []  # a period for a routine that has frames of its own: reported by the checker
         depth = calls.depth + 1 if calls is not None else 1
         if depth > MAX_DEPTH or _repeats(calls, word, period):
@@ -219,7 +268,14 @@ class _Expander:
             return []  # the call lies wholly outside its callers' frames
         bound = outer if period is None else (period[0], period[1]) if outer is None else \
             (max(outer[0], period[0]), min(outer[1], period[1]))
-        return [(routine.item, callee, period, Call(item, word, period, calls, depth, bound), root)]
+        return [(routine.item, callee, period, Call(item, word, period, calls, depth, bound, period[:2] if period else None), root)]
+
+    def _fixed_frames(self, item):
+        """fixed_frames of a routine's item, worked out once for all its calls."""
+        key = id(item)
+        if key not in self.fixed:
+            self.fixed[key] = fixed_frames(self.d, item)
+        return self.fixed[key]
 
     def _within(self, start: int, end: int, calls: Call) -> bool:
         """Whether frames start..end reach inside the frames the calls allow;
@@ -267,13 +323,13 @@ class _Expander:
             out.append(in_call(MopWarning(message, node.span, text=self.d.text), cutter.parent))
         return out
 
-    def _period(self, period: ast.Period | None, env: dict, inherited):
-        """(start, end, rate) of a frame period; a statement without one has its caller's."""
-        if period is None:
-            return inherited
+    def _period(self, period: ast.Period, env: dict):
+        """(start, end, rate) of a frame period."""
         bounds = []
         for e in (period.start, period.end):
-            v = evaluate(e, env, text=self.d.text)
+            v = _frame_number(e, env)
+            if v is None:
+                v = evaluate(e, env, text=self.d.text)
             if isinstance(v, str):
                 raise self.fail("a frame number is a number, not a string", e)
             if abs(v - round(v)) > 1e-9:
@@ -297,6 +353,54 @@ class _Expander:
         return evaluate(arg, env, text=self.d.text)
 
 
+def _frame_number(e: ast.Expr, env: dict):
+    """The value of the frame numbers most periods are written with — a
+    number, a variable, `FIRST + 12` — without the general evaluator, which
+    costs most of a step; None for anything else, which it then evaluates."""
+    if isinstance(e, ast.Number):
+        return e.value if math.isfinite(e.value) else None
+    if isinstance(e, ast.Var):
+        v = env.get(e.name)
+        return v if isinstance(v, float) else None
+    if isinstance(e, ast.Binary) and e.op in ("+", "-") and isinstance(e.left, ast.Var) \
+            and isinstance(e.right, ast.Number):
+        v = env.get(e.left.name)
+        if not isinstance(v, float) or not math.isfinite(e.right.value):
+            return None
+        v = v + e.right.value if e.op == "+" else v - e.right.value
+        return v if math.isfinite(v) else None  # the evaluator says where it overflowed
+    return None
+
+
+def fold_chain(names: list[str], shown: int = 8) -> str:
+    """A chain of calls, outermost first, written short: a routine, or a few
+    routines, repeated one inside another is written once with the count of
+    the repeats (`W ×98`: W in W, 98 deep; `(A calls B) ×40`), and a long
+    chain keeps its two ends."""
+    parts = []
+    i = 0
+    while i < len(names):
+        best_k, best_r = 1, 1
+        for k in range(1, 5):
+            block = names[i:i + k]
+            r = 1
+            while names[i + r * k:i + (r + 1) * k] == block:
+                r += 1
+            if r > 1 and r * k > best_r * best_k:
+                best_k, best_r = k, r
+        block = names[i:i + best_k]
+        if best_r == 1:
+            parts.append(block[0])
+        else:
+            inner = block[0] if best_k == 1 else f"({' calls '.join(block)})"
+            parts.append(f"{inner} ×{best_r}")
+        i += best_k * best_r
+    if len(parts) > shown:
+        parts = parts[:shown // 2] + ["…"] + parts[-(shown // 2):]
+        return " calls ".join(parts) + f" ({len(names)} calls deep)"
+    return " calls ".join(parts)
+
+
 def _repeats(chain: Call | None, routine: str, period) -> bool:
     """A call of a routine over the frames an enclosing call of it already
     covers: with no conditionals in MOP, it would do so forever."""
@@ -304,7 +408,7 @@ def _repeats(chain: Call | None, routine: str, period) -> bool:
     for _ in range(_REPEAT_WINDOW):
         if chain is None:
             return False
-        if chain.routine == routine and (chain.period[:2] if chain.period else None) == key:
+        if chain.frames == key and chain.routine == routine:
             return True
         chain = chain.parent
     return False

@@ -735,6 +735,106 @@ async def test_the_language_server_reports_deep_nesting_and_goes_on(editor):
     assert await _diagnostics(editor, root / "next.mop", 'LOAD "nothing.body"\n')
 
 
+# ---------------------------------------------------------------- calls within calls: the expansion's steps
+
+def _doubling_groups(levels: int, leaf: str) -> str:
+    """`levels` labelled groups, each calling the next twice over its own
+    frames: 2^levels leaves, each `leaf` (a member of the last group)."""
+    lines = ['LOAD "flaps.body"']
+    for i in range(levels):
+        lines += [f"G{i}: BEGIN", f"  FIRST, LAST G{i + 1}", f"  FIRST, LAST G{i + 1}", "END"]
+    lines += [f"G{levels}: BEGIN", *([f"  {leaf}"] if leaf else []), "END", "1, 100 G0"]
+    return "\n".join(lines) + "\n"
+
+
+# Found by fuzzing: each hung check, compile, run and the language server, or
+# made a million instances in a minute and a gigabyte before a traceback.
+RUNAWAY = {
+    "a routine calling itself twice": ('LOAD "flaps.body"\nW: BEGIN\n  FIRST, LAST ROTATE "FLAP2", 1, 1\n'
+                                       "  FIRST+1, LAST W\n  FIRST+2, LAST W\nEND\n1, 100 W\n", 7, "W ×"),
+    "twenty groups calling the next twice": (_doubling_groups(20, 'FIRST, LAST ROTATE "FLAP2", 1, 1'), 85,
+                                             "G0 calls G1 calls G2 calls G3 calls … calls G"),
+    "the leaf an empty group": (_doubling_groups(20, ""), 84, "G0 calls G1 calls G2 calls G3 calls … calls G"),
+    "the leaf outside its call's frames": (_doubling_groups(20, 'FIRST+200, LAST+200 ROTATE "FLAP2", 1, 1'), 85,
+                                           "G0 calls G1 calls G2 calls G3 calls … calls G"),
+}
+
+
+@pytest.mark.parametrize("case", RUNAWAY)
+def test_a_program_that_expands_without_end_is_one_error_naming_its_calls(work, case):
+    text, line, chain = RUNAWAY[case]
+    (work / "p.mop").write_text(text)
+    err = refused(mopc("check", "p.mop", cwd=work), rf"p\.mop:{line}:1: error: the program expands past 500,000 "
+                  r"steps \(docs/limits\.md\) in the calls ", chain)
+    assert err.count(": error: ") == 1
+    assert "a routine that calls routines twice or more doubles the work at each level" in err
+
+
+def test_compile_and_run_of_a_runaway_program_say_so_and_write_nothing(work):
+    text, line, _ = RUNAWAY["a routine calling itself twice"]
+    (work / "p.mop").write_text(text)
+    for args in (["compile", "p.mop", "-o", "p.mob"], ["run", "p.mop", "-o", "film.gif"],
+                 ["timeline", "p.mop", "-o", "map.svg"]):
+        err = refused(mopc(*args, cwd=work), rf"p\.mop:{line}:1: error: the program expands past 500,000 steps",
+                      "in the calls W ×")
+        assert err.count(": error: ") == 1, args
+    assert sorted(p.name for p in work.iterdir() if p.suffix in (".mob", ".gif", ".svg")) == []
+
+
+def _program_of_steps(steps: int, levels: int = 18) -> str:
+    """A program that expands in exactly `steps` steps: calls into a tree of
+    groups, each calling the next twice, down to an empty one. A call of the
+    group k levels above the bottom takes 2^(k+2) - 2 steps (itself, its
+    group, and the calls and groups below); plain statements make up the rest."""
+    lines = ['LOAD "flaps.body"']
+    for i in range(levels):
+        lines += [f"G{i}: BEGIN", f"  FIRST, LAST G{i + 1}", f"  FIRST, LAST G{i + 1}", "END"]
+    lines += [f"G{levels}: BEGIN", "END"]
+    left = steps
+    for i in range(levels + 1):
+        cost = 2 ** (levels - i + 2) - 2
+        while left >= cost:
+            lines.append(f"1, 2 G{i}")
+            left -= cost
+    lines += ['1, 2 ROTATE "FLAP2", 1, 1'] * left
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("extra, fits", [(0, True), (1, False)], ids=["at the limit", "one past"])
+def test_the_expansion_limit_is_its_count_of_steps(work, extra, fits):
+    from mop.expand import MAX_STEPS
+
+    (work / "p.mop").write_text(_program_of_steps(MAX_STEPS + extra))
+    r = mopc("check", "p.mop", cwd=work)
+    if fits:
+        clean(r)
+        assert r.returncode == 0, r.stderr
+    else:
+        refused(r, r"p\.mop:\d+:1: error: the program expands past 500,000 steps", "")
+
+
+def test_a_chain_of_calls_is_written_short():
+    from mop.expand import fold_chain
+
+    assert fold_chain(["W"] * 93) == "W ×93"
+    assert fold_chain(["MAIN", *["A", "B"] * 40, "C"]) == "MAIN calls (A calls B) ×40 calls C"
+    assert fold_chain(["A", "B", "C"]) == "A calls B calls C"
+    assert fold_chain([f"G{i}" for i in range(20)]) == \
+        "G0 calls G1 calls G2 calls G3 calls … calls G16 calls G17 calls G18 calls G19 (20 calls deep)"
+
+
+@pytest.mark.asyncio(loop_scope="module")
+async def test_the_language_server_reports_a_runaway_program_and_goes_on(editor):
+    root = editor.root
+    shutil.copy(EXAMPLES / "flaps.body", root / "flaps.body")
+    text, line, _ = RUNAWAY["a routine calling itself twice"]
+    found = await _diagnostics(editor, root / "runaway.mop", text)
+    assert [(d.range.start.line + 1, d.message.split(" in the calls ")[0]) for d in found] == [
+        (line, "the program expands past 500,000 steps (docs/limits.md)")]
+    assert "W ×" in found[0].message
+    assert await _diagnostics(editor, root / "after.mop", 'LOAD "nothing.body"\n')
+
+
 # ---------------------------------------------------------------- a program's size, a film's length
 
 def test_a_program_at_its_size_limit_is_read_and_one_byte_more_is_refused(work):

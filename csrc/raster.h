@@ -56,12 +56,13 @@
  *   The workspace can be reused for every frame whose counts are no larger.
  *   Every pixel of the canvas (and of the id buffer) is written, so it need
  *   not be cleared.  mop_render() checks the polygon table (offsets and
- *   point indices), that every number given is finite, and every buffer
- *   length before it writes anything, and returns a status code instead of
- *   writing outside a buffer; non-finite results of the arithmetic (from
- *   absurd but finite coordinates) drop the polygon.  runtime/raster.py is
- *   the Python wrapper: it leaves those checks to C on every frame and, when
- *   C refuses one, finds the exact fault for its MopError.
+ *   point indices; once, if mop_prepare_mesh() sealed it), that every
+ *   number given is finite, and every buffer length before it writes
+ *   anything, and returns a status code instead of writing outside a
+ *   buffer; non-finite results of the arithmetic (from absurd but finite
+ *   coordinates) drop the polygon.  runtime/raster.py is the Python
+ *   wrapper: it leaves the number checks to C on every frame and, when C
+ *   refuses one, finds the exact fault for its MopError.
  */
 #ifndef MOP_RASTER_H
 #define MOP_RASTER_H
@@ -71,7 +72,7 @@
 
 /* Bumped whenever a struct or a signature below changes; runtime/raster.py
  * refuses to run against a module built from another version. */
-#define MOP_RASTER_ABI_VERSION 2
+#define MOP_RASTER_ABI_VERSION 3
 
 /* The largest width or height accepted. */
 #define MOP_MAX_SIZE 16384
@@ -112,7 +113,17 @@ typedef struct mop_canvas {
  * not scanned (raster_back_faces.c) whenever the whole surface is in
  * front of the near plane; the picture is the same as with every face drawn,
  * as long as the surface does not pass through itself.  runtime/solids.py
- * finds them; a wrong table gives a wrong picture, never a crash. */
+ * finds them; a wrong table gives a wrong picture, never a crash.
+ *
+ * A film renders one polygon table frame after frame: mop_prepare_mesh()
+ * checks the table (poly_vertices, poly_start, poly_solid and the counts)
+ * once and seals the struct, and mop_render() then checks only the frame's
+ * own numbers (points, normals, colours).  The seal is a hash of the table's
+ * pointers and counts, so a struct whose table was swapped or recounted
+ * since is checked in full again; the arrays themselves must not change
+ * while sealed (runtime/raster.py's Mesh owns read-only copies).  A struct
+ * that was never prepared (max_corners and seal zero) is checked in full on
+ * every call. */
 typedef struct mop_mesh {
     const double *points;         /* n_points × 3 */
     const double *normals;        /* n_points × 3 vertex normals; may be NULL unless MOP_SMOOTH */
@@ -122,6 +133,8 @@ typedef struct mop_mesh {
     int32_t n_points, n_corners, n_polys;
     const int32_t *poly_solid;    /* n_polys entries in −1..n_solids−1; may be NULL */
     int32_t n_solids;
+    int32_t max_corners;          /* set by mop_prepare_mesh: the most corners of any polygon */
+    uint64_t seal;                /* set by mop_prepare_mesh; 0: not prepared */
 } mop_mesh;
 
 /* How the frame is seen and lit. */
@@ -147,6 +160,11 @@ int32_t mop_abi_version(void);
  * mesh's); 0 when a count is negative or the size does not fit in a size_t. */
 size_t mop_workspace_size(int32_t n_points, int32_t n_corners, int32_t n_polys,
                           int32_t max_poly_corners, int32_t n_solids, int32_t width, int32_t height);
+
+/* Check the mesh's polygon table and seal it (see mop_mesh); returns MOP_OK
+ * or the status mop_render() would give for that table, and leaves the seal
+ * 0 on an error.  The frame's numbers need not be set yet. */
+int mop_prepare_mesh(mop_mesh *mesh);
 
 /* Render one frame; returns MOP_OK or an enum mop_status code.  On an error
  * nothing has been written to the canvas. */

@@ -1,7 +1,8 @@
 /* raster_checks.c — part of raster.c (included by it, one translation
  * unit): C never trusts its input.  Every buffer length, the polygon table,
  * the closed-surface numbers and the finiteness of every number given are
- * checked before anything is written. */
+ * checked before anything is written; a table sealed by mop_prepare_mesh()
+ * is checked when it is sealed instead of on every frame. */
 
 #include "raster_internal.h"
 
@@ -46,15 +47,13 @@ static int all_finite_doubles(const double *v, size_t n)
     return (bad >> 63) == 0;
 }
 
-static int check_mesh(const mop_mesh *mesh, int shading, int32_t *max_corners)
+/* The polygon table: counts, offsets, point indices and closed-surface
+ * numbers, and the most corners of any polygon. */
+static int check_table(const mop_mesh *mesh, int32_t *max_corners)
 {
     if (mesh->n_points < 0 || mesh->n_corners < 0 || mesh->n_polys < 0) return MOP_ERR_ARGUMENT;
     if (mesh->poly_start == NULL) return MOP_ERR_ARGUMENT;
-    if ((mesh->n_points > 0 && mesh->points == NULL) ||
-        (mesh->n_points > 0 && shading == MOP_SMOOTH && mesh->normals == NULL) ||
-        (mesh->n_corners > 0 && mesh->poly_vertices == NULL) ||
-        (mesh->n_polys > 0 && mesh->poly_colors == NULL))
-        return MOP_ERR_ARGUMENT;
+    if (mesh->n_corners > 0 && mesh->poly_vertices == NULL) return MOP_ERR_ARGUMENT;
     if (mesh->poly_start[0] != 0 || mesh->poly_start[mesh->n_polys] != mesh->n_corners) return MOP_ERR_POLYGON;
     /* Each check is a reduction with no branch inside, which the compiler
      * vectorises: a table of 60,000 corners is checked in microseconds. */
@@ -72,10 +71,6 @@ static int check_mesh(const mop_mesh *mesh, int shading, int32_t *max_corners)
     for (int32_t k = 0; k < mesh->n_corners; ++k)
         outside |= (uint32_t)((uint32_t)mesh->poly_vertices[k] >= (uint32_t)mesh->n_points);
     if (outside) return MOP_ERR_INDEX;
-    if (!all_finite_doubles(mesh->points, 3 * (size_t)mesh->n_points) ||
-        (mesh->normals != NULL && !all_finite_doubles(mesh->normals, 3 * (size_t)mesh->n_points)) ||
-        !all_finite_doubles(mesh->poly_colors, 3 * (size_t)mesh->n_polys))
-        return MOP_ERR_NONFINITE;
     if (mesh->n_solids < 0 || (mesh->n_solids > 0 && mesh->poly_solid == NULL)) return MOP_ERR_ARGUMENT;
     if (mesh->poly_solid != NULL) {
         uint32_t wrong = 0;
@@ -84,5 +79,70 @@ static int check_mesh(const mop_mesh *mesh, int shading, int32_t *max_corners)
         if (wrong) return MOP_ERR_SOLID;
     }
     *max_corners = (int32_t)most;
+    return MOP_OK;
+}
+
+/* The frame's own numbers: present where needed, and finite. */
+static int check_numbers(const mop_mesh *mesh, int shading)
+{
+    if ((mesh->n_points > 0 && mesh->points == NULL) ||
+        (mesh->n_points > 0 && shading == MOP_SMOOTH && mesh->normals == NULL) ||
+        (mesh->n_polys > 0 && mesh->poly_colors == NULL))
+        return MOP_ERR_ARGUMENT;
+    if (!all_finite_doubles(mesh->points, 3 * (size_t)mesh->n_points) ||
+        (mesh->normals != NULL && !all_finite_doubles(mesh->normals, 3 * (size_t)mesh->n_points)) ||
+        !all_finite_doubles(mesh->poly_colors, 3 * (size_t)mesh->n_polys))
+        return MOP_ERR_NONFINITE;
+    return MOP_OK;
+}
+
+static uint64_t mix64(uint64_t h, uint64_t v)
+{
+    /* splitmix64's finaliser over the running value: every input bit moves
+     * every output bit, so a changed pointer or count cannot keep the seal. */
+    h ^= v + 0x9e3779b97f4a7c15u + (h << 6) + (h >> 2);
+    h ^= h >> 30; h *= 0xbf58476d1ce4e5b9u;
+    h ^= h >> 27; h *= 0x94d049bb133111ebu;
+    return h ^ (h >> 31);
+}
+
+/* The seal of a checked table: a hash of what check_table() read the table
+ * through (its pointers and counts) and of what it found, never 0. */
+static uint64_t mesh_seal(const mop_mesh *mesh)
+{
+    uint64_t h = 0x6d6f702d6d657368u;   /* "mop-mesh" */
+    h = mix64(h, (uint64_t)(uintptr_t)mesh->poly_vertices);
+    h = mix64(h, (uint64_t)(uintptr_t)mesh->poly_start);
+    h = mix64(h, (uint64_t)(uintptr_t)mesh->poly_solid);
+    h = mix64(h, (uint64_t)(uint32_t)mesh->n_points);
+    h = mix64(h, (uint64_t)(uint32_t)mesh->n_corners);
+    h = mix64(h, (uint64_t)(uint32_t)mesh->n_polys);
+    h = mix64(h, (uint64_t)(uint32_t)mesh->n_solids);
+    h = mix64(h, (uint64_t)(uint32_t)mesh->max_corners);
+    return h != 0 ? h : 1;
+}
+
+/* The whole mesh: its table once if it is sealed, else every time; its
+ * numbers every time. */
+static int check_mesh(const mop_mesh *mesh, int shading, int32_t *max_corners)
+{
+    if (mesh->seal != 0 && mesh->seal == mesh_seal(mesh)) {
+        *max_corners = mesh->max_corners;
+    } else {
+        int status = check_table(mesh, max_corners);
+        if (status != MOP_OK) return status;
+    }
+    return check_numbers(mesh, shading);
+}
+
+int mop_prepare_mesh(mop_mesh *mesh)
+{
+    if (mesh == NULL) return MOP_ERR_ARGUMENT;
+    mesh->seal = 0;
+    int32_t most = 0;
+    int status = check_table(mesh, &most);
+    if (status != MOP_OK) return status;
+    mesh->max_corners = most;
+    mesh->seal = mesh_seal(mesh);
     return MOP_OK;
 }

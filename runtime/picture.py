@@ -23,7 +23,6 @@ def render(frame: Frame, renderer: Renderer, *, shading: str | None = None,
     buffer. `shading` overrides the program's SHADING (the command line's choice)."""
     s = frame.settings
     pose = frame.pose
-    return renderer.render(pose.points, pose.normals, pose.poly_vertices, pose.poly_start,
-                           polygon_colors(frame), frame.camera, light=s.light, ambient=s.ambient,
-                           intensity=s.intensity, background=s.background,
-                           shading=shading or s.shading, ids=ids)
+    return renderer.draw(frame.scene.mesh(), pose.points, pose.normals, polygon_colors(frame), frame.camera,
+                         light=s.light, ambient=s.ambient, intensity=s.intensity, background=s.background,
+                         shading=shading or s.shading, ids=ids)

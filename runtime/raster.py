@@ -1,12 +1,18 @@
 """The picture processor: the Python side of the C scan-line renderer
 (csrc/raster.h, built by cffi into `mop.runtime._raster`).
 
-`Renderer.render` validates a posed frame (shapes, dtypes, finite numbers,
-indices in range, picture size), hands it to one C call that does all the
-per-point and per-pixel work, and turns the C status codes into `MopError`s.
-A `Renderer` keeps its scratch workspace between frames and grows it when a
-larger scene comes; every frame's image and id buffer are new arrays that the
-caller may keep (C writes straight into them, so this costs no copy)."""
+A film draws one polygon table frame after frame, so the table is prepared
+once as a `Mesh`: checked in Python (for a message that names the fault) and
+by C, which seals it, its closed surfaces found when first needed.
+`Renderer.draw` takes a Mesh and the frame's own numbers (posed points,
+normals, colours) and the camera, validates those (shapes, dtypes, picture
+size; C checks that they are finite), hands them to one C call that does all
+the per-point and per-pixel work, and turns the C status codes into
+`MopError`s; `Renderer.render` takes a bare table and prepares it for that
+one frame. A `Renderer` keeps its scratch workspace between frames and grows
+it when a larger scene comes; every frame's image and id buffer are new
+arrays that the caller may keep (C writes straight into them, so this costs
+no copy)."""
 
 from __future__ import annotations
 
@@ -21,7 +27,7 @@ from .errors import MopError
 from .solids import closed_surfaces
 
 # The ABI this wrapper was written for; the module says which one it was built with.
-ABI_VERSION = 2
+ABI_VERSION = 3
 ffi, lib = load("_raster", "renderer", "csrc/raster.c", ABI_VERSION, "mop_abi_version", "MOP_RASTER_ABI_VERSION")
 
 MAX_SIZE = int(lib.MOP_MAX_SIZE)
@@ -45,21 +51,29 @@ class Renderer:
         self._headlight: list[float] = []
         self._lighting: tuple | None = None     # the arguments that set the view's lighting
         self._counts: tuple | None = None       # the counts the workspace was last sized for
-        self._table: _Table | None = None   # the last polygon table, checked
 
-    def render(self, points, normals, poly_vertices, poly_start, poly_colors, camera: Camera, *,
-               light: Sequence[float] | None = None, ambient: float = 0.2, intensity: float = 0.8,
-               background: Sequence[float] = (0.0, 0.0, 0.0), shading: str = "SMOOTH",
-               ids: bool = False, cull: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
-        """One frame: an (H, W, 3) uint8 RGB image, row 0 at the top, and when
+    def render(self, points, normals, poly_vertices, poly_start, poly_colors, camera: Camera,
+               **options) -> tuple[np.ndarray, np.ndarray | None]:
+        """`draw` with a polygon table given as arrays, checked for this frame
+        alone: a caller that draws one table in many frames prepares a `Mesh`
+        once instead. poly_vertices: point indices of every polygon, one after
+        the other; poly_start: (P + 1,) offsets into poly_vertices, from 0 to
+        its length."""
+        pts = _float_rows("points", points)
+        return self.draw(Mesh(poly_vertices, poly_start, pts.shape[0]), pts, normals, poly_colors, camera,
+                         **options)
+
+    def draw(self, mesh: Mesh, points, normals, poly_colors, camera: Camera, *,
+             light: Sequence[float] | None = None, ambient: float = 0.2, intensity: float = 0.8,
+             background: Sequence[float] = (0.0, 0.0, 0.0), shading: str = "SMOOTH",
+             ids: bool = False, cull: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+        """One frame of `mesh`: an (H, W, 3) uint8 RGB image, row 0 at the top, and when
         `ids` is true an (H, W) int32 array of the polygon visible at each
         pixel (−1: background; in WIRE, the polygon whose edge was drawn last).
 
-        points: (N, 3) world coordinates; normals: (N, 3) vertex normals (needed
-        for SMOOTH only, may be None otherwise; they need not be unit length);
-        poly_vertices: point indices of every polygon, one after the other;
-        poly_start: (P + 1,) offsets into poly_vertices, from 0 to its length;
-        poly_colors: (P, 3) r g b. light: the direction toward the light, or
+        points: (N, 3) world coordinates, N the mesh's; normals: (N, 3) vertex
+        normals (needed for SMOOTH only, may be None otherwise; they need not
+        be unit length); poly_colors: (P, 3) r g b. light: the direction toward the light, or
         None for a headlight from the centre of interest toward the eye.
         background: r g b in 0..1 (clamped). cull: leave out the back faces of
         closed surfaces (runtime/solids.py), which never show; the picture is
@@ -68,9 +82,11 @@ class Renderer:
         mode = _shading(shading)
         width, height = _picture_size(camera)
         # Finiteness is checked by C as it reads the numbers (MOP_ERR_NONFINITE),
-        # the polygon table once while it stays the same (_topology).
+        # the polygon table once, when the Mesh was made.
         pts = _float_rows("points", points)
         n_points = pts.shape[0]
+        if n_points != mesh.n_points:
+            raise MopError(f"the mesh has {mesh.n_points} points but {n_points} were given")
         if normals is None:
             if mode == lib.MOP_SMOOTH:
                 raise MopError("SMOOTH shading needs vertex normals")
@@ -79,8 +95,7 @@ class Renderer:
             nrm = _float_rows("normals", normals)
             if nrm.shape[0] != n_points:
                 raise MopError(f"there are {n_points} points but {nrm.shape[0]} normals")
-        table = self._topology(poly_vertices, poly_start, n_points)
-        n_polys = len(table.starts) - 1
+        n_polys = mesh.n_polys
         colors = _float_rows("poly_colors", poly_colors)
         if colors.shape[0] != n_polys:
             raise MopError(f"there are {n_polys} polygons but {colors.shape[0]} polygon colours")
@@ -101,10 +116,8 @@ class Renderer:
         view.shading = mode
 
         cull = cull and mode != lib.MOP_WIRE
-        if cull:
-            table.find_closed_surfaces()
-        n_solids = table.n_solids if cull else 0
-        counts = (n_points, len(table.verts), n_polys, table.max_corners, n_solids, width, height)
+        prepared = mesh.prepared(cull)
+        counts = (n_points, mesh.n_corners, n_polys, mesh.max_corners, prepared.n_solids, width, height)
         if counts != self._counts:
             need = lib.mop_workspace_size(*counts)
             if need == 0:
@@ -116,28 +129,28 @@ class Renderer:
         id_buffer = np.empty((height, width), dtype=np.int32) if ids else None
 
         # cffi keeps a buffer exported only while its cdata lives: hold the
-        # frame's own arrays until the call returns (the table's and the
-        # workspace's cdata live beside them in the Renderer).
+        # frame's own arrays until the call returns (the table's cdata lives
+        # in the Mesh, the workspace's in the Renderer).
         buffers = (ffi.from_buffer("double[]", pts), ffi.from_buffer("double[]", nrm) if nrm is not None else ffi.NULL,
                    ffi.from_buffer("double[]", colors))
         image = ffi.from_buffer("uint8_t[]", rgb, require_writable=True)
         id_cdata = ffi.from_buffer("int32_t[]", id_buffer, require_writable=True) if id_buffer is not None else ffi.NULL
 
-        mesh = self._mesh
-        mesh.points, mesh.normals, mesh.poly_colors = buffers
-        mesh.poly_vertices, mesh.poly_start = table.verts_cdata, table.starts_cdata
-        mesh.poly_solid = table.solid_cdata if cull else ffi.NULL
-        mesh.n_points, mesh.n_corners, mesh.n_polys, mesh.n_solids = n_points, len(table.verts), n_polys, n_solids
+        # The sealed table, copied into the Renderer's own struct (a Mesh may
+        # serve several Renderers), and the frame's numbers beside it.
+        frame_mesh = self._mesh
+        frame_mesh[0] = prepared[0]
+        frame_mesh.points, frame_mesh.normals, frame_mesh.poly_colors = buffers
         canvas = self._canvas
         canvas.rgb, canvas.rgb_size = image, rgb.nbytes
         canvas.ids, canvas.ids_size = id_cdata, id_buffer.size if id_buffer is not None else 0
         canvas.width, canvas.height, canvas.stride = width, height, width
 
-        status = lib.mop_render(canvas[0], mesh, view, self._workspace_struct[0])
+        status = lib.mop_render(canvas[0], frame_mesh, view, self._workspace_struct[0])
         # The structs outlive this call but the frame's arrays need not: leave
         # no raw pointer to them behind.
         canvas.rgb = canvas.ids = ffi.NULL
-        mesh.points = mesh.normals = mesh.poly_colors = ffi.NULL
+        frame_mesh.points = frame_mesh.normals = frame_mesh.poly_colors = ffi.NULL
         del buffers, image, id_cdata
         if status != lib.MOP_OK:
             if status == lib.MOP_ERR_NONFINITE:
@@ -146,23 +159,6 @@ class Renderer:
                         _check_finite(name, a)
             raise MopError("renderer: " + ffi.string(lib.mop_status_text(status)).decode())
         return rgb, id_buffer
-
-    def _topology(self, poly_vertices, poly_start, n_points: int) -> _Table:
-        """The polygon table, checked. A movie renders one table frame after
-        frame, so it is checked once (and its closed surfaces found once) and
-        kept while it stays the same: comparing costs far less than checking
-        it again, let alone finding its surfaces."""
-        verts = _int_vector("poly_vertices", poly_vertices)
-        starts = _int_vector("poly_start", poly_start)
-        # The table as given, as bytes: comparing those is several times
-        # quicker than comparing arrays, and a copy, so the caller may change
-        # its arrays after this frame.
-        key = (n_points, verts.dtype.str, verts.shape, verts.tobytes(), starts.dtype.str, starts.tobytes())
-        t = self._table
-        if t is None or t.key != key:
-            checked_verts, checked_starts, max_corners = _polygon_table(verts, starts, n_points)
-            t = self._table = _Table(key, checked_verts.copy(), checked_starts.copy(), max_corners, n_points)
-        return t
 
     def _set_camera(self, camera: Camera, view) -> None:
         """The camera into the view struct, which keeps it while it stays the same."""
@@ -191,21 +187,52 @@ class Renderer:
             self._workspace_struct.size = self._workspace.nbytes
 
 
-class _Table:
-    """A checked polygon table (int32 copies) with its cffi views, made once;
-    its closed surfaces when first asked for."""
+class Mesh:
+    """A polygon table prepared for the renderer, once for many frames: read-only
+    int32 copies of poly_vertices and poly_start (so the caller may change its
+    own arrays), checked against `n_points` points; C checks it again and seals
+    it (csrc/raster.h, mop_prepare_mesh), so that drawing a frame checks only
+    the frame's numbers. The closed surfaces, for culling, are found the first
+    time a frame is culled.
 
-    def __init__(self, key: tuple, verts: np.ndarray, starts: np.ndarray, max_corners: int, n_points: int):
-        self.key, self.verts, self.starts, self.max_corners = key, verts, starts, max_corners
-        self.n_points = n_points
-        self.verts_cdata, self.starts_cdata = ffi.from_buffer("int32_t[]", verts), ffi.from_buffer("int32_t[]", starts)
-        self.n_solids, self.solid_cdata = 0, None
+    Several Renderers may draw one Mesh."""
+
+    def __init__(self, poly_vertices, poly_start, n_points: int):
+        verts, starts, max_corners = _polygon_table(poly_vertices, poly_start, n_points)
+        self.poly_vertices, self.poly_start = _frozen(verts.copy()), _frozen(starts.copy())
+        self.n_points, self.max_corners = int(n_points), max_corners
+        self.n_corners, self.n_polys = len(verts), len(starts) - 1
+        self._cdata = (ffi.from_buffer("int32_t[]", self.poly_vertices),
+                       ffi.from_buffer("int32_t[]", self.poly_start))
         self._solid: np.ndarray | None = None
+        self._n_solids, self._solid_cdata = 0, ffi.NULL
+        self._prepared: dict[bool, object] = {}   # cull → a sealed mop_mesh
 
-    def find_closed_surfaces(self) -> None:
-        if self._solid is None:
-            self._solid, self.n_solids = closed_surfaces(self.verts, self.starts, self.n_points)
-            self.solid_cdata = ffi.from_buffer("int32_t[]", self._solid)
+    def prepared(self, cull: bool):
+        """The sealed `mop_mesh *` for frames drawn with or without culling
+        (with it, the table names its closed surfaces)."""
+        struct = self._prepared.get(cull)
+        if struct is None:
+            struct = ffi.new("mop_mesh *")
+            struct.poly_vertices, struct.poly_start = self._cdata
+            struct.n_points, struct.n_corners, struct.n_polys = self.n_points, self.n_corners, self.n_polys
+            struct.poly_solid, struct.n_solids = ffi.NULL, 0
+            if cull:
+                if self._solid is None:
+                    solid, n_solids = closed_surfaces(self.poly_vertices, self.poly_start, self.n_points)
+                    self._solid, self._n_solids = _frozen(solid), n_solids
+                    self._solid_cdata = ffi.from_buffer("int32_t[]", self._solid)
+                struct.poly_solid, struct.n_solids = self._solid_cdata, self._n_solids
+            status = lib.mop_prepare_mesh(struct)
+            if status != lib.MOP_OK:   # unreachable after _polygon_table, kept as C's word
+                raise MopError("renderer: " + ffi.string(lib.mop_status_text(status)).decode())
+            self._prepared[cull] = struct
+        return struct
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
 
 
 def _shading(shading: str) -> int:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,6 +21,9 @@ from .body import Draft, Ref, check_body, parse_body, read_body_text
 from .errors import MopError, Span, did_you_mean
 from .opcodes import MAGNITUDE, MAX_MAGNITUDE, check_operand
 from .pose import Pose, PoseModel, axis_direction
+
+if TYPE_CHECKING:
+    from .raster import Mesh
 
 
 def unknown_object(name: str, names) -> str:
@@ -103,6 +107,7 @@ class Scene:
         self._poly_start = np.zeros(1, dtype=np.int32)
         self._poly_object = np.zeros(0, dtype=np.int32)
         self._model = self._build_model()
+        self._mesh: Mesh | None = None
         self._pose: Pose | None = None
         self._posed_state: tuple[bytes, bytes] | None = None
 
@@ -184,6 +189,7 @@ class Scene:
         self._poly_start = np.concatenate([self._poly_start, starts.astype(np.int32)])
         self._poly_object = np.concatenate([self._poly_object, np.array(poly_object, dtype=np.int32)])
         self._model = self._build_model()
+        self._mesh = None
         self._pose = None
 
     @staticmethod
@@ -284,6 +290,17 @@ class Scene:
         return {a.number: float(self.axis_angles[a.slot]) for a in self.get(name).axes}
 
     # -- the picture
+
+    def mesh(self) -> Mesh:
+        """The polygon table prepared for the renderer (runtime/raster.py): made
+        and checked once a scene, and again after a LOAD, so that drawing a
+        frame hands C only the posed points."""
+        if self._mesh is None:
+            # Here, not at the top: the compiler uses scenes and never draws.
+            from .raster import Mesh
+
+            self._mesh = Mesh(self._model.poly_vertices, self._model.poly_start, self._model.n_points)
+        return self._mesh
 
     def pose(self) -> Pose:
         """The current pose. It is kept until the state changes (a Pose is

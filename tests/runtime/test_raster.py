@@ -167,7 +167,7 @@ def test_the_compiled_module_imports_and_its_abi_matches():
 def test_a_module_built_from_another_header_is_refused():
     from mop.runtime.cmodules import load
 
-    with pytest.raises(ImportError, match="has ABI 2, this wrapper needs 99: reinstall the project"):
+    with pytest.raises(ImportError, match=f"has ABI {raster.ABI_VERSION}, this wrapper needs 99: reinstall the project"):
         load("_raster", "renderer", "csrc/raster.c", 99, "mop_abi_version", "MOP_RASTER_ABI_VERSION")
     with pytest.raises(ImportError, match="mop.runtime._nothing is not built; reinstall the project"):
         load("_nothing", "nothing", "csrc/nothing.c", 1, "f", "C")
@@ -923,6 +923,81 @@ def test_c_checks_the_mesh_pointers_and_counts():
     d.patch = patch
     assert d.run() == (lib.MOP_ERR_ARGUMENT, lib.MOP_OK, lib.MOP_ERR_ARGUMENT)
     assert lib.mop_render(d.canvas[0], ffi.NULL, d.view, d.ws[0]) == lib.MOP_ERR_ARGUMENT
+
+
+@pytest.mark.parametrize("breakage, status", [
+    (lambda d: setattr(d, "verts", np.array([0, 1, 3], dtype=np.int32)), lib.MOP_ERR_INDEX),
+    (lambda d: setattr(d, "starts", np.array([0, 2], dtype=np.int32)), lib.MOP_ERR_POLYGON),
+    (lambda d: setattr(d, "solid", np.array([1], dtype=np.int32)), lib.MOP_ERR_SOLID),
+])
+def test_preparing_a_mesh_refuses_a_broken_table_and_leaves_it_unsealed(breakage, status):
+    d = Direct()
+    breakage(d)
+
+    def patch():
+        return lib.mop_prepare_mesh(d.mesh), d.mesh.seal, lib.mop_render(d.canvas[0], d.mesh, d.view, d.ws[0])
+
+    d.patch = patch
+    assert d.run() == (status, 0, status)
+    assert lib.mop_prepare_mesh(ffi.NULL) == lib.MOP_ERR_ARGUMENT
+
+
+def test_a_sealed_mesh_draws_the_same_and_is_checked_again_once_its_table_is_changed():
+    d = Direct()
+
+    def patch():
+        plain = lib.mop_render(d.canvas[0], d.mesh, d.view, d.ws[0]), d.rgb.copy(), d.ids.copy()
+        assert lib.mop_prepare_mesh(d.mesh) == lib.MOP_OK and d.mesh.seal != 0 and d.mesh.max_corners == 3
+        d.rgb[:] = d.ids[:] = 7
+        sealed = lib.mop_render(d.canvas[0], d.mesh, d.view, d.ws[0]), d.rgb.copy(), d.ids.copy()
+        # Each is a change that would let C read outside the points, the
+        # offsets or the workspace if it trusted the seal.
+        answers = []
+        for field, value in (("n_points", 2), ("n_polys", 2), ("max_corners", 1)):
+            saved = getattr(d.mesh, field)
+            setattr(d.mesh, field, value)
+            answers.append(lib.mop_render(d.canvas[0], d.mesh, d.view, d.ws[0]))
+            setattr(d.mesh, field, saved)
+        other = np.array([0, 1, 2], dtype=np.int32)
+        d.mesh.poly_vertices = d.buffer("int32_t[]", other)
+        other[2] = 3   # a new table is read through a new pointer: checked again
+        answers.append(lib.mop_render(d.canvas[0], d.mesh, d.view, d.ws[0]))
+        return plain, sealed, answers
+
+    d.patch = patch
+    plain, sealed, answers = d.run()
+    assert plain[0] == sealed[0] == lib.MOP_OK
+    np.testing.assert_array_equal(plain[1], sealed[1])
+    np.testing.assert_array_equal(plain[2], sealed[2])
+    # n_points 2: point 2 is outside; n_polys 2: offset 2 is past the table;
+    # max_corners 1: recomputed as 3, which the workspace holds, so it draws.
+    assert answers == [lib.MOP_ERR_INDEX, lib.MOP_ERR_POLYGON, lib.MOP_OK, lib.MOP_ERR_INDEX]
+
+
+def test_a_mesh_is_checked_once_and_draws_what_the_bare_table_draws():
+    rng = np.random.default_rng(11)
+    cam = Camera(eye=(0.0, -9.0, 3.0), center=(0.0, 0.0, 0.0), up=(0.0, 0.0, 1.0), fov=45.0,
+                 near=0.5, far=30.0, width=80, height=60)
+    points, polygons = random_scene(rng, 40)
+    verts, starts = table(polygons)
+    normals = vertex_normals(points, verts, starts)
+    colors = rng.uniform(0.2, 1.0, (len(starts) - 1, 3))
+    mesh = raster.Mesh(verts, starts, len(points))
+    verts[0] = len(points) + 5   # the mesh keeps its own copy
+    assert not mesh.poly_vertices.flags.writeable and not mesh.poly_start.flags.writeable
+    verts[0] = mesh.poly_vertices[0]
+    renderer = Renderer()
+    for shading in ("SMOOTH", "FLAT", "WIRE", "SMOOTH"):
+        for cull in (True, False):
+            want = Renderer().render(points, normals, verts, starts, colors, cam, shading=shading, ids=True,
+                                     cull=cull)
+            got = renderer.draw(mesh, points, normals, colors, cam, shading=shading, ids=True, cull=cull)
+            np.testing.assert_array_equal(got[0], want[0])
+            np.testing.assert_array_equal(got[1], want[1])
+    with pytest.raises(MopError, match=f"the mesh has {len(points)} points but 3 were given"):
+        renderer.draw(mesh, points[:3], normals[:3], colors, cam)
+    with pytest.raises(MopError, match="polygon 0 refers to point 9"):
+        raster.Mesh([0, 1, 9], [0, 3], 4)
 
 
 def test_a_refused_frame_leaves_a_renderer_as_it_was():

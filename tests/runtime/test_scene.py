@@ -99,3 +99,17 @@ def test_pose_is_cached_until_the_state_changes(flaps):
     np.testing.assert_array_equal(flaps.pose().points, first.points)
     flaps.translations[1] = (0.0, 0.0, 1.0)
     assert flaps.pose().points[5].tolist() == [2.0, 0.0, 2.0]
+
+
+def test_the_renderers_mesh_is_made_once_a_scene_and_again_after_a_load(flaps):
+    mesh = flaps.mesh()
+    flaps.rotate("FLAP2", 1, 30)
+    pose = flaps.pose()
+    assert flaps.mesh() is mesh
+    np.testing.assert_array_equal(mesh.poly_vertices, pose.poly_vertices)
+    np.testing.assert_array_equal(mesh.poly_start, pose.poly_start)
+    assert mesh.n_points == len(pose.points) == 7
+    flaps.load_body(EXAMPLES / "hand.body")
+    bigger = flaps.mesh()
+    assert bigger is not mesh and bigger.n_points == len(flaps.pose().points) > 7
+    np.testing.assert_array_equal(bigger.poly_start, flaps.pose().poly_start)

@@ -15,6 +15,10 @@ other from the working tree's csrc/. Before timing, the two are checked to
 paint the same bytes on the benchmark's frames.
 
     .venv/bin/python benchmarks/render_ab.py REV [--rounds 5] [--seconds 2] [--scenes hand torus]
+
+With --wrapper, each build is driven through its own revision's
+runtime/raster.py instead (what a film pays for a frame: the Python checks,
+the structs and the C call), the same frames drawn by both.
 """
 
 from __future__ import annotations
@@ -60,6 +64,43 @@ def build(csrc: Path, out: Path, name: str):
     return module.ffi, module.lib
 
 
+def wrapper(source: str, name: str, c_module):
+    """The module runtime/raster.py of `source` bound to the C build `c_module`
+    ((ffi, lib)), loaded as mop.runtime.<name> so that its own imports are
+    the working tree's modules."""
+    from mop.runtime import cmodules
+
+    spec = importlib.util.spec_from_loader(f"mop.runtime.{name}", loader=None)
+    module = importlib.util.module_from_spec(spec)
+    module.__package__ = "mop.runtime"
+    sys.modules[spec.name] = module
+    real = cmodules.load
+    cmodules.load = lambda *args: c_module   # the wrapper's `load(...)` at import
+    try:
+        exec(compile(source, f"{name}/runtime/raster.py", "exec"), module.__dict__)
+    finally:
+        cmodules.load = real
+    return module
+
+
+def wrapper_step(module, scene, poses, colors, camera):
+    """step(i): one frame of pose i through the wrapper `module`, as a film
+    draws it: a prepared Mesh where the wrapper has one, else the table of
+    the scene given every frame."""
+    renderer, first = module.Renderer(), poses[0]
+    if hasattr(module, "Mesh"):
+        mesh = module.Mesh(first.poly_vertices, first.poly_start, len(first.points))
+
+        def step(i):
+            p = poses[i % len(poses)]
+            return renderer.draw(mesh, p.points, p.normals, colors, camera)[0]
+    else:
+        def step(i):
+            p = poses[i % len(poses)]
+            return renderer.render(p.points, p.normals, p.poly_vertices, p.poly_start, colors, camera)[0]
+    return step
+
+
 def revision_csrc(rev: str, into: Path) -> Path:
     archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "csrc"], capture_output=True, check=True)
     with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
@@ -73,6 +114,8 @@ def main() -> int:
     parser.add_argument("--rounds", type=int, default=5, help="rounds of timing, each giving a ratio")
     parser.add_argument("--seconds", type=float, default=2.0, help="length of one round, for each build")
     parser.add_argument("--scenes", nargs="+", choices=rb.SCENES, default=list(rb.SCENES), help="which scenes")
+    parser.add_argument("--wrapper", action="store_true",
+                        help="drive each build through its own revision's runtime/raster.py")
     parser.add_argument("--wall", action="store_true",
                         help="time by the wall clock, not by the CPU time of the benchmark's thread")
     args = parser.parse_args()
@@ -84,7 +127,18 @@ def main() -> int:
         before = build(revision_csrc(args.rev, tmp / "rev"), tmp / "rev-build", "before")
         shutil.copytree(ROOT / "csrc", tmp / "work" / "csrc")
         after = build(tmp / "work" / "csrc", tmp / "work-build", "after")
-        print(f"{rb.WIDTH}x{rb.HEIGHT}, smooth shaded, the C scan-line pass alone (frames/s), "
+        make_step = rb.bare_c_call
+        if args.wrapper:
+            old = subprocess.run(["git", "-C", str(ROOT), "show", f"{args.rev}:runtime/raster.py"],
+                                 capture_output=True, check=True, text=True).stdout
+            modules = {"before": wrapper(old, "_raster_before", before),
+                       "after": wrapper((ROOT / "runtime" / "raster.py").read_text(), "_raster_after", after)}
+            before, after = ("before",), ("after",)
+
+            def make_step(scene, poses, colors, camera, which):
+                return wrapper_step(modules[which], scene, poses, colors, camera)
+        what = "a frame through runtime/raster.py" if args.wrapper else "the C scan-line pass alone"
+        print(f"{rb.WIDTH}x{rb.HEIGHT}, smooth shaded, {what} (frames/s), "
               f"{args.rev} against the working tree, {args.rounds} rounds")
         verdicts = []
         for name in args.scenes:
@@ -93,7 +147,7 @@ def main() -> int:
             camera = rb.camera_for(scene)
             colors = rb.colors_of(scene, poses[0])
             builds = {"before": before, "after": after}
-            steps = {k: rb.bare_c_call(scene, poses, colors, camera, *build) for k, build in builds.items()}
+            steps = {k: make_step(scene, poses, colors, camera, *build) for k, build in builds.items()}
             same = all(np.array_equal(steps["before"](i), steps["after"](i)) for i in range(len(poses)))
             ratios = []
             print(f"\n{name}:{'' if same else '  THE PICTURES DIFFER'}")
@@ -102,7 +156,7 @@ def main() -> int:
                 # in each window and in making its buffers afresh (where they
                 # fall in memory moves a figure by a few per cent).
                 order = ("before", "after") if round_ % 2 == 0 else ("after", "before")
-                steps = {k: rb.bare_c_call(scene, poses, colors, camera, *builds[k]) for k in order}
+                steps = {k: make_step(scene, poses, colors, camera, *builds[k]) for k in order}
                 fps = rb.timed_together(steps, args.seconds, clock=clock)
                 ratios.append(fps["after"] / fps["before"])
                 print(f"  round {round_ + 1}: before {fps['before']:8.1f}  after {fps['after']:8.1f}  "

@@ -5,7 +5,7 @@ every frame, the picture read back into a numpy array):
 
 * MOP's Watkins scan-line renderer in C — the C scan-line pass alone (one
   `mop_render` call on posed points, through cffi, as the target names it),
-  `Renderer.render` (the same with the Python wrapper's checks and buffers),
+  `Renderer.draw` (the same with the Python wrapper's checks and buffers, on the scene's prepared Mesh),
   and the full frame (pose, project, clip, render, through the wrapper);
 * a straightforward z-buffer written in numpy (the baseline any Python
   programmer would write first);
@@ -144,7 +144,7 @@ def timed_together(steps: dict, seconds: float, least: int = 3, windows: int = 5
 def bare_c_call(scene: Scene, poses, colors, camera, ffi=ffi, lib=lib):
     """step(i) calling mop_render alone on pose i: the structs, the closed
     surfaces and the workspace made once, a new picture array each frame as
-    Renderer.render makes, and nothing checked in Python. `ffi` and `lib`
+    Renderer.draw makes, and nothing checked in Python. `ffi` and `lib`
     may be another build of the module (benchmarks/render_ab.py); step(i)
     returns the picture."""
     first = poses[0]
@@ -159,6 +159,10 @@ def bare_c_call(scene: Scene, poses, colors, camera, ffi=ffi, lib=lib):
     mesh = ffi.new("mop_mesh *")
     mesh.poly_vertices, mesh.poly_start, mesh.poly_colors, mesh.poly_solid = keep
     mesh.n_points, mesh.n_corners, mesh.n_polys, mesh.n_solids = len(first.points), len(verts), len(starts) - 1, n_solids
+    # The table checked once, as a film's Mesh is (a build from before
+    # prepared meshes checks it every frame).
+    if hasattr(lib, "mop_prepare_mesh") and lib.mop_prepare_mesh(mesh) != lib.MOP_OK:
+        raise RuntimeError("mop_prepare_mesh refused the benchmark's table")
     view = ffi.new("mop_view *")
     view.clip_from_world = list((camera.projection_matrix() @ camera.view_matrix()).ravel())
     view.eye = list(camera.eye)
@@ -190,12 +194,12 @@ def bench_mop(scene: Scene, poses, seconds: float) -> dict:
     renderer = Renderer()
     camera = camera_for(scene)
     colors = colors_of(scene, poses[0])
-    first = poses[0]
     c_alone = bare_c_call(scene, poses, colors, camera)
+    mesh = scene.mesh()
 
     def c_pass(i):
         p = poses[i % len(poses)]
-        renderer.render(p.points, p.normals, first.poly_vertices, first.poly_start, colors, camera)
+        renderer.draw(mesh, p.points, p.normals, colors, camera)
 
     rng = np.random.default_rng(7)
     angles = rng.uniform(0, 60, (POSES, len(scene.axis_angles)))
@@ -203,9 +207,9 @@ def bench_mop(scene: Scene, poses, seconds: float) -> dict:
     def full(i):
         scene.axis_angles[:] = angles[i % POSES]
         p = scene.pose()
-        renderer.render(p.points, p.normals, p.poly_vertices, p.poly_start, colors, camera)
+        renderer.draw(scene.mesh(), p.points, p.normals, colors, camera)
 
-    return timed_together({"C scan-line pass": c_alone, "Renderer.render": c_pass, "full frame": full}, seconds)
+    return timed_together({"C scan-line pass": c_alone, "Renderer.draw": c_pass, "full frame": full}, seconds)
 
 
 # ------------------------------------------------------------- numpy z-buffer

@@ -21,10 +21,20 @@ $(BUILT): $(STAMP) $(CSRC)
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $(BUILT)
 
-# The lint (ruff) of every Python file, configured in pyproject.toml; it
-# takes seconds, so make test runs it first.
+# The lint (ruff) of every Python file and the type check (mypy) of the
+# package, both configured in pyproject.toml; they take a minute at most, so
+# make test runs them first. mypy reads the package as it is installed
+# (runtime/ as mop/runtime and so on, as setup.py maps it), laid out in links.
+TYPECHECK := build/typecheck
+
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
+	rm -rf $(TYPECHECK) && mkdir -p $(TYPECHECK)/mop
+	for f in mop/*; do ln -s "$(CURDIR)/$$f" $(TYPECHECK)/mop/; done
+	ln -s $(CURDIR)/runtime $(TYPECHECK)/mop/runtime
+	ln -s $(CURDIR)/grammar $(TYPECHECK)/mop/grammar
+	ln -s $(CURDIR)/examples $(TYPECHECK)/mop/examples
+	$(VENV)/bin/mypy
 
 # The lint, the whole suite, then the tests of the C modules (renderer and pose) again on
 # a build with AddressSanitizer and UBSan, the renderer's and the picture tests

@@ -138,7 +138,7 @@ class Scene:
         and the rest positions of those points."""
         n_obj, n_pts = len(self.objects), len(self._rest)
         new: list[SceneObject] = []
-        rest = []
+        rest: list[tuple[float, float, float]] = []
         for i, d in enumerate(drafts):
             numbers = list(d.points)
             new.append(SceneObject(name=d.name, index=n_obj + i, father=None, brother=None,
@@ -155,7 +155,9 @@ class Scene:
         """Give the new objects their fathers, brothers, axes and polygons;
         returns the polygons' vertices, vertex counts and objects."""
         n_poly, n_ax = len(self._poly_object), len(self.axis_angles)
-        poly_vertices, poly_counts, poly_object = [], [], []
+        poly_vertices: list[int] = []
+        poly_counts: list[int] = []
+        poly_object: list[int] = []
         for d, obj in zip(drafts, new):
             obj.father = by_name[d.father.name] if d.father else None
             obj.brother = by_name[d.brother.name] if d.brother else None
@@ -168,8 +170,9 @@ class Scene:
             obj.polygons = slice(start, n_poly + len(poly_counts))
             for a in d.axes:
                 p1, p2, p3 = (all_rest[self._global_index(obj, r)] for r in a.line.refs)
-                obj.axes.append(Axis(number=a.line.number, origin=p2.copy(),
-                                     direction=axis_direction(p1, p2, p3),
+                direction = axis_direction(p1, p2, p3)
+                assert direction is not None, "check_body refuses an axis on three points in a line"
+                obj.axes.append(Axis(number=a.line.number, origin=p2.copy(), direction=direction,
                                      positions={k: v.degrees for k, v in a.positions.items()},
                                      slot=n_ax, span=a.line.span, range=a.limits))
                 n_ax += 1
@@ -195,6 +198,7 @@ class Scene:
     @staticmethod
     def _global_index(obj: SceneObject, ref: Ref) -> int:
         owner = {"own": obj, "father": obj.father, "brother": obj.brother}[ref.kind]
+        assert owner is not None, "check_body refuses a reference to a father or brother there is not"
         return owner.point_index[ref.number]
 
     def _build_model(self) -> PoseModel:

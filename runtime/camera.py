@@ -48,8 +48,8 @@ class CameraSpec:
         (the camera a move starts from), or the default."""
         a = tuple(operands)
         fov = a[6] if len(a) >= 7 else (like.fov if like is not None else DEFAULT_FOV)
-        up = tuple(a[7:10]) if len(a) == 10 else (like.up if like is not None else DEFAULT_UP)
-        return cls(tuple(a[0:3]), tuple(a[3:6]), fov, up)
+        up = (a[7], a[8], a[9]) if len(a) == 10 else (like.up if like is not None else DEFAULT_UP)
+        return cls((a[0], a[1], a[2]), (a[3], a[4], a[5]), fov, up)
 
 
 @dataclass(frozen=True, slots=True)

@@ -27,6 +27,7 @@ import uuid
 from collections import deque
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Literal
 
 from .errors import MopError
 from .parallel import RUN, Drawn, Job, draw
@@ -143,7 +144,7 @@ class ClusterFrames:
         self._fill()
         return self
 
-    def __exit__(self, *exc) -> bool:
+    def __exit__(self, *exc) -> Literal[False]:
         self.client.cancel([f for _, f in self.pending], force=True)
         self.pending.clear()
         return False

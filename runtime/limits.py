@@ -52,11 +52,11 @@ class Ranged:
 
     @classmethod
     def of(cls, scene: Scene) -> Ranged:
-        axes = [(o.name, a) for o in scene.objects for a in o.axes if a.range is not None]
-        return cls(np.array([a.slot for _, a in axes], dtype=np.intp),
-                   np.array([a.range[0] for _, a in axes], dtype=float),
-                   np.array([a.range[1] for _, a in axes], dtype=float),
-                   tuple((name, a.number) for name, a in axes))
+        axes = [(o.name, a, a.range) for o in scene.objects for a in o.axes if a.range is not None]
+        return cls(np.array([a.slot for _, a, _ in axes], dtype=np.intp),
+                   np.array([r[0] for _, _, r in axes], dtype=float),
+                   np.array([r[1] for _, _, r in axes], dtype=float),
+                   tuple((name, a.number) for name, a, _ in axes))
 
     def __len__(self) -> int:
         return len(self.slots)

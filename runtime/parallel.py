@@ -28,6 +28,7 @@ import queue
 import signal
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -105,6 +106,7 @@ def draw(frame, renderer, job: Job) -> Drawn:
         elif job.picture == "rgb":
             drawn.picture = rgb
         if job.ids:
+            assert ids is not None, "render gives the id buffer it was asked for"
             drawn.ids = npy_bytes(ids)
     else:
         t2 = perf_counter()
@@ -218,7 +220,7 @@ class Workers:
                 signal.pthread_sigmask(signal.SIG_SETMASK, before)
         return self
 
-    def __exit__(self, *exc) -> bool:
+    def __exit__(self, *exc) -> Literal[False]:
         for p in self.procs:
             if p.is_alive():
                 p.terminate()

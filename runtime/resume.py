@@ -20,6 +20,7 @@ import hashlib
 import json
 import os
 from pathlib import Path
+from typing import Literal
 
 from .atomic import MARKER, MARKER_HEADER, check_replaceable
 from .errors import MopError
@@ -77,7 +78,7 @@ class ResumableFrames:
         self._write_marker_and_manifest()
         return self
 
-    def __exit__(self, *exc) -> bool:
+    def __exit__(self, *exc) -> Literal[False]:
         self._drop_partial()
         return False  # whatever happened, the whole frames stay: a later --resume goes on from them
 

@@ -953,7 +953,7 @@ def test_a_sealed_mesh_draws_the_same_and_is_checked_again_once_its_table_is_cha
         # Each is a change that would let C read outside the points, the
         # offsets or the workspace if it trusted the seal.
         answers = []
-        for field, value in (("n_points", 2), ("n_polys", 2), ("max_corners", 1)):
+        for field, value in (("n_points", 2), ("n_polys", 0), ("max_corners", 1)):
             saved = getattr(d.mesh, field)
             setattr(d.mesh, field, value)
             answers.append(lib.mop_render(d.canvas[0], d.mesh, d.view, d.ws[0]))
@@ -969,7 +969,7 @@ def test_a_sealed_mesh_draws_the_same_and_is_checked_again_once_its_table_is_cha
     assert plain[0] == sealed[0] == lib.MOP_OK
     np.testing.assert_array_equal(plain[1], sealed[1])
     np.testing.assert_array_equal(plain[2], sealed[2])
-    # n_points 2: point 2 is outside; n_polys 2: offset 2 is past the table;
+    # n_points 2: point 2 is outside; n_polys 0: the offsets end at 0, not 3;
     # max_corners 1: recomputed as 3, which the workspace holds, so it draws.
     assert answers == [lib.MOP_ERR_INDEX, lib.MOP_ERR_POLYGON, lib.MOP_OK, lib.MOP_ERR_INDEX]
 

@@ -123,3 +123,14 @@ class Program:
     file: str
     items: tuple[Item, ...]
     text: str = field(repr=False, default="")
+
+
+def without_places(node):
+    """A node as nested tuples without its spans: two spellings of one
+    statement (classic and in words) give the same."""
+    if isinstance(node, tuple):
+        return tuple(without_places(n) for n in node)
+    if isinstance(node, (Number, String, Var, Func, Unary, Binary, Name, Label, Period, Statement, Assign, Group)):
+        return (type(node).__name__,) + tuple(without_places(getattr(node, f)) for f in node.__slots__
+                                              if f not in ("span", "name_span"))
+    return node

@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import ast
+from . import ast, bare
 from .expr import CONSTANTS, FUNCTIONS, Poisoned, evaluate, poisoned, uses_query, variables
 from .rates import BUILTIN, Rate, RateError, formula_rate, table_rate
 from .runtime import opcodes as oc
@@ -119,6 +119,7 @@ class Definitions:
     known: list[ast.Statement | ast.Group] = field(default_factory=list)
     setup: list[ast.Statement] = field(default_factory=list)  # LOAD, FRAMES, TABLE, RATE: done here
     bodies_ok: bool = True  # False: a body failed to load, so object names cannot be judged
+    program: ast.Program | None = None  # as checked: bare names resolved (mop/bare.py)
 
 
 def type_message(word: str, want: str, got) -> str:
@@ -183,6 +184,19 @@ def check(program: ast.Program, base: Path | None = None) -> tuple[Definitions, 
 
     base = base if base is not None else Path(program.file).parent
 
+    # -- bodies, which the object names are checked against and bare names resolved by
+    for item in program.items:
+        if isinstance(item, ast.Statement) and item.instruction.text.upper() == "LOAD":
+            _load(d, item, base, errors)
+    before = len(errors)
+    load_bodies(d, errors)
+    d.bodies_ok = len(errors) == before
+    first_bindings: dict[str, ast.Assign] = {}
+    for item in walk(program.items):
+        if isinstance(item, ast.Assign):
+            first_bindings.setdefault(item.name.text, item)
+    program = d.program = bare.resolve(program, d.scene, first_bindings, errors)
+
     # -- definitions: labels, globals, set-up statements
     for item in walk(program.items):
         if isinstance(item, ast.Assign):
@@ -237,13 +251,6 @@ def check(program: ast.Program, base: Path | None = None) -> tuple[Definitions, 
         else:
             r.params = tuple(n for n in r.free if n not in FRAME_NAMES)
 
-    # -- bodies, which the object names are checked against
-    for item in program.items:
-        if isinstance(item, ast.Statement) and item.instruction.text.upper() == "LOAD":
-            _load(d, item, base, errors)
-    before = len(errors)
-    load_bodies(d, errors)
-    d.bodies_ok = len(errors) == before
     for item in walk(program.items):
         if isinstance(item, ast.Group):
             for m in walk(item.members):
@@ -453,6 +460,18 @@ def _load(d: Definitions, st: ast.Statement, base: Path, errors: list[MopError])
     d.loads.append((path, st))
 
 
+def scene_of(program: ast.Program, base: Path) -> Scene | None:
+    """The bodies a program LOADs, or None if one of them cannot be loaded
+    (the formatter judges bare names by them)."""
+    d = Definitions(program.file, program.text)
+    errors: list[MopError] = []
+    for item in program.items:
+        if isinstance(item, ast.Statement) and item.instruction.text.upper() == "LOAD":
+            _load(d, item, base, errors)
+    load_bodies(d, errors)
+    return None if errors else d.scene
+
+
 def load_bodies(d: Definitions, errors: list[MopError]) -> None:
     """Load the bodies in the order of their paths, so that the order of the
     LOAD statements never matters."""
@@ -534,6 +553,8 @@ def _check_statement(d: Definitions, st: ast.Statement, errors: list[MopError]) 
         if upper == "LOAD":
             return
         counts = [len(s) for s in sig.shapes]
+        if upper == "POSITION" and len(st.args) == 2:
+            return  # an axis mop/bare.py could not find, reported there
         if len(st.args) not in counts:
             error(f"{upper} takes {sig.counts} arguments ({sig.operands}), not {len(st.args)}", st.instruction.span)
             return

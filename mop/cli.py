@@ -144,6 +144,9 @@ def _parser() -> argparse.ArgumentParser:
     how = fmt.add_mutually_exclusive_group()
     how.add_argument("--check", action="store_true", help="print nothing; exit 1 if the program is not formatted")
     how.add_argument("-i", "--in-place", action="store_true", help="rewrite the file in place")
+    fmt.add_argument("--style", choices=("classic", "natural"),
+                     help="write every statement classic (commas, quoted names) or in words; "
+                          "by default each keeps its own")
     fmt.set_defaults(handler=cmd_fmt)
 
     # The transports are the flags LSP clients append to the server's command
@@ -616,7 +619,7 @@ def cmd_fmt(args) -> int:
     from .runtime.atomic import rewrite
 
     text = read_program(args.input)
-    formatted = format_program(text, str(args.input))
+    formatted = format_program(text, str(args.input), style=args.style)
     if args.check:
         if formatted != text:
             print(f"{args.input}: not formatted (mopc fmt -i {args.input} rewrites it)", file=sys.stderr)

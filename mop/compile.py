@@ -74,7 +74,7 @@ def analyse(text: str, file: str, base: Path | None = None, relative_to: Path | 
     result = schedule(definitions, errors, relative_to if relative_to is not None else base) \
         if definitions.bodies_ok else None
     conflicts = find_conflicts(definitions, result, policy, errors) if result is not None else []
-    return Compiled(program, definitions, result, each_once(errors), conflicts)
+    return Compiled(definitions.program or program, definitions, result, each_once(errors), conflicts)
 
 
 def each_once(errors: list[MopError]) -> list[MopError]:

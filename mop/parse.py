@@ -16,6 +16,7 @@ cut where `continues` says a statement cannot go on."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -23,7 +24,7 @@ from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedInput, UnexpectedToken
 from lark.lexer import Lexer
 
-from . import ast
+from . import ast, natural
 from .rates import BUILTIN
 from .runtime.errors import MopError, Span, in_order
 from .transform import ToAst
@@ -32,8 +33,8 @@ from .transform import ToAst
 _CONTINUES = frozenset({"COMMA", "PLUS", "MINUS", "STAR", "SLASH", "CIRCUMFLEX", "COLON", "LPAR"})
 # Tokens that can end an expression: a word right after one is an instruction.
 _ENDS_EXPR = frozenset({"NUMBER", "NAME", "RPAR", "STRING"})
-# The types `classify` gives the words it finds.
-_CLASSIFIED = frozenset({"LABEL", "INSTR", "RATE"})
+# The types `classify` gives the words it finds (KEYWORD: a word of a statement written in words).
+_CLASSIFIED = frozenset({"LABEL", "INSTR", "RATE", "KEYWORD"})
 
 
 def parse(text: str, file: str = "<program>") -> tuple[ast.Program, list[MopError]]:
@@ -53,22 +54,69 @@ class Statements:
     errors: tuple[MopError, ...]
     tokens: tuple[Token, ...]  # every token but the separators, typed as classified (INSTR, LABEL, RATE)
     comments: tuple[Comment, ...]
+    # Where each statement written in words starts (line, column): the formatter keeps them in words.
+    in_words: frozenset[tuple[int, int]] = frozenset()
 
 
 def parse_statements(text: str, file: str = "<program>") -> Statements:
     """Every statement of a text that parses, and the errors of those that do
-    not; `nest_groups` makes the program's items of them."""
+    not; `nest_groups` makes the program's items of them. Statements written
+    in words (mop/natural.py) are read as the classic ones they spell."""
     tokens, comments = lex(text)
     errors: list[MopError] = []
     statements = []
+    words: list[Token] = []
+    starts: dict[tuple[int, int], Token] = {}  # a statement in words: where its classic tokens start → its first word
+    in_words: set[tuple[int, int]] = set()
     for toks in _split(tokens, file, text, errors):
-        classified = _classify(toks, file, text, errors)
-        if classified is not None:
-            statements.append(classified)
+        read = _read(toks, file, text, errors)
+        if read is None:
+            continue
+        classified, keywords, natural_form = read
+        statements.append(classified)
+        words.extend(keywords)
+        if natural_form:
+            in_words.add((toks[0].line, toks[0].column))
+            if (classified[0].line, classified[0].column) != (toks[0].line, toks[0].column):
+                starts[(classified[0].line, classified[0].column)] = toks[0]
     items = _parse_all(statements, file, text, errors)
+    if starts:
+        items = [_from_first_word(item, starts) for item in items]
     retyped = {(t.line, t.column): t for st in statements for t in st if t.type in _CLASSIFIED}
+    retyped.update({(t.line, t.column): t for t in words})
     typed = tuple(retyped.get((t.line, t.column), t) for t in tokens if t.type != "_SEP")
-    return Statements(tuple(items), tuple(errors), typed, tuple(comments))
+    return Statements(tuple(items), tuple(errors), typed, tuple(comments), frozenset(in_words))
+
+
+def _read(toks: list[Token], file: str, text: str, errors: list[MopError]):
+    """One statement's tokens classified, its words (if it is written in
+    words) read into the classic tokens they spell: (tokens, the words, whether
+    any part was in words); None after an error."""
+    head = natural.read_head(toks, file, text, errors)
+    if head is None:
+        return None
+    classified = _classify(head.tokens, file, text, errors)
+    if classified is None:
+        return None
+    at = next((i for i, t in enumerate(classified) if t.type == "INSTR"), None)
+    if at is None:
+        return classified, head.keywords, head.natural  # an assignment
+    from .check import RESERVED  # the checker owns the reserved words; it never imports the parser
+    operands = natural.read_operands(classified[at], classified[at + 1:], RESERVED, file, text, errors)
+    if operands is None:
+        return None
+    instr, args, keywords = operands
+    return [*classified[:at], instr, *args], head.keywords + keywords, head.natural or bool(keywords)
+
+
+def _from_first_word(item, starts: dict[tuple[int, int], Token]):
+    """A statement in words spans from its first word (`IN`, `DEFINE`), which
+    the classic tokens it was read into leave out."""
+    first = starts.get((item.span.line, item.span.col))
+    if first is None:
+        return item
+    s = item.span
+    return dataclasses.replace(item, span=Span(s.file, first.line, first.column, s.end_line, s.end_col))
 
 
 def continues(line: str) -> bool | None:
@@ -82,7 +130,8 @@ def continues(line: str) -> bool | None:
 def classify(tokens: list[Token]) -> list[Token] | None:
     """One statement's tokens with its label, rate and instruction retyped
     LABEL, RATE and INSTR; None when it has no instruction where one must be."""
-    return _classify(tokens, "", "", [])
+    head = natural.read_head(tokens, "", "", [])
+    return None if head is None else _classify(head.tokens, "", "", [])
 
 
 # ------------------------------------------------------------------ lexing
@@ -210,8 +259,12 @@ def _classify(toks: list[Token], file: str, text: str, errors: list[MopError]) -
     depth, commas, instr = 0, [], None
     for j in range(p, n):
         tok = out[j]
-        if tok.type == "NAME" and depth == 0 and j > p and commas and out[j - 1].type in _ENDS_EXPR:
-            instr = j
+        if tok.type == "NAME" and depth == 0 and j > p and out[j - 1].type in _ENDS_EXPR:
+            # The first word that follows a phrase: after a period, the
+            # instruction; with no period, the operands of the first word
+            # written in words (`ROTATE PALM 1 BY 30`).
+            if commas:
+                instr = j
             break
         if tok.type == "LPAR":
             depth += 1

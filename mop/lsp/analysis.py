@@ -58,7 +58,7 @@ def analyse(text: str, file: str, base: Path | None = None, parser: Parser | Non
         conflicts = []
         if definitions is None:
             definitions = Definitions(file, text)
-    compiled = Compiled(program, definitions, result, each_once(errors), conflicts)
+    compiled = Compiled(definitions.program or program, definitions, result, each_once(errors), conflicts)
     return Analysis(text, file, base, compiled, units, internal, encoding)
 
 

@@ -28,7 +28,6 @@ from dataclasses import dataclass
 
 from lark import Token
 
-import dataclasses
 import re
 from pathlib import Path
 
@@ -52,7 +51,7 @@ _BINARY_PREC = {"+": _SUM, "-": _SUM, "*": _PRODUCT, "/": _PRODUCT}
 
 
 class _Printer:
-    def __init__(self, text: str, names: "_Names | None" = None):
+    def __init__(self, text: str, names: _Names | None = None):
         self.text = text
         self.names = names
         self.words = False  # writing the statement at hand in words

@@ -23,13 +23,12 @@ the tree, so formatting it would lose it."""
 
 from __future__ import annotations
 
+import re
 from bisect import bisect_left
 from dataclasses import dataclass
+from pathlib import Path
 
 from lark import Token
-
-import re
-from pathlib import Path
 
 from . import ast, bare, natural
 from .check import RESERVED, scene_of

@@ -103,7 +103,9 @@ def atomic_output(path: str | os.PathLike, mode: str = "wb", *, replace: bool = 
     an existing `path` is never replaced: FileExistsError instead. The file
     gets `permissions`, or an ordinary new file's."""
     path = Path(path)
-    if path.is_dir():  # found now, not by the rename after all the work is done
+    # Found now, not by the rename after all the work is done; os.path's test,
+    # as Path.is_dir raises for a name too long to look up.
+    if os.path.isdir(path):
         raise MopError(f"cannot write '{path}': it is a folder")
     if _special(path):
         with _write_through(path, mode) as f:

@@ -104,14 +104,16 @@ class Renderer:
         self._set_camera(camera, view)
         # The view struct keeps the lighting of the last frame (a movie seldom
         # changes it); a new camera brings a new headlight, so it forgets it.
-        lighting = (light if light is None else tuple(light), ambient, intensity, tuple(background))
+        # All checked before any is set, so a refused frame leaves the struct
+        # as it was; checked every frame, as the key they are compared by is
+        # made of them (a `background` of None must be refused, not iterated).
+        lighting = (None if light is None else tuple(_triple("light direction", light)),
+                    _finite("ambient", ambient), _finite("intensity", intensity),
+                    tuple(_triple("background", background)))
         if lighting != self._lighting:
-            # All checked before any is set, so a refused frame leaves the struct as it was.
-            direction = self._headlight if light is None else _unit("light direction",
-                                                                    _triple("light direction", light))
-            values = (_finite("ambient", ambient), _finite("intensity", intensity), _triple("background", background))
+            direction = self._headlight if light is None else _unit("light direction", list(lighting[0]))
             view.light = direction
-            view.ambient, view.intensity, view.background = values
+            view.ambient, view.intensity, view.background = lighting[1], lighting[2], list(lighting[3])
             self._lighting = lighting
         view.shading = mode
 

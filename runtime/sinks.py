@@ -297,7 +297,8 @@ def names_a_folder(path: str | os.PathLike) -> bool:
     """Whether `-o` names a folder of frames: a trailing /, an existing
     folder, or a name without a suffix."""
     text = os.fspath(path)
-    return text.endswith(("/", os.sep)) or Path(text).is_dir() or Path(text).suffix == ""
+    # os.path.isdir, which is False where Path.is_dir raises (a name too long to look up).
+    return text.endswith(("/", os.sep)) or os.path.isdir(text) or Path(text).suffix == ""
 
 
 def picture_writer(path: str | os.PathLike, fps: float):

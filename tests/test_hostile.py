@@ -893,3 +893,20 @@ def test_an_output_fifo_is_written_to_its_reader_and_one_without_a_reader_is_ref
         os.close(reader)
     clean(r)
     assert r.returncode == 0 and got.count('{"frame":') == 5, r.stderr
+
+
+# ---------------------------------------------------------------- names too long to look up
+
+LONG = "x" * 300  # past NAME_MAX (255): the system refuses even to look it up
+
+
+@pytest.mark.parametrize("args", [
+    ["run", "flaps.motion", "-o", LONG + ".gif"],
+    ["run", "flaps.motion", "-o", LONG],
+    ["run", "flaps.motion", "--dump-state", LONG + ".jsonl"],
+    ["asm", "flaps.motion", "-o", LONG + ".mob"],
+], ids=["gif", "folder", "dump", "asm"])
+def test_an_output_name_too_long_is_refused_before_the_work(work, args):
+    """Found by the fuzzing: Path.is_dir raises for such a name, which was a traceback."""
+    refused(mopc(*args, cwd=work), r"error: cannot write '" + LONG, "File name too long")
+    assert sorted(p.name for p in work.iterdir()) == ["figure2.mop", "flaps.body", "flaps.motion", "hand.body"]

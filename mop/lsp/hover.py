@@ -9,6 +9,7 @@ Everything comes from the compiler's own check and schedule of the program."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from .. import ast
@@ -175,7 +176,8 @@ def _object(doc: Document, name: str) -> str:
 
 def _file(doc: Document, r: Ref) -> str:
     path = Path(r.extra[0])
-    if not path.is_file():
+    # os.path's test, not Path's: Path.is_file raises for a name too long to look up.
+    if not os.path.isfile(path):
         return f"**{r.name}** — body file, not found (looked for {path})"
     try:
         names = [o.name for o in doc.scene.objects if Path(o.file).resolve() == path.resolve()]

@@ -8,6 +8,7 @@ find a routine's calls and a global's uses wherever they are."""
 
 from __future__ import annotations
 
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -60,7 +61,8 @@ def definition(doc: Document, line: int, col: int) -> list[Location]:
         return [found] if found else []
     if r.kind == "file":
         path = Path(r.extra[0])
-        return [Location(str(path), Span(str(path), 1, 1, 1, 1))] if path.is_file() else []
+        # os.path's test, not Path's: Path.is_file raises for a name too long to look up.
+        return [Location(str(path), Span(str(path), 1, 1, 1, 1))] if os.path.isfile(path) else []
     return []
 
 
@@ -152,4 +154,4 @@ def rename(doc: Document, line: int, col: int, new_name: str) -> dict[str, list[
 def document_links(doc: Document) -> list[tuple[Span, str]]:
     """The path of each LOAD (inside its quotes) and the body file it names."""
     return [(string_inner(r.span), str(Path(r.extra[0]).resolve()))
-            for r in doc.refs if r.kind == "file" and Path(r.extra[0]).is_file()]
+            for r in doc.refs if r.kind == "file" and os.path.isfile(r.extra[0])]

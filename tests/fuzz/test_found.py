@@ -1,0 +1,51 @@
+"""What the fuzz targets found, each kept as the smallest input that showed
+it and the message it now gets."""
+
+from __future__ import annotations
+
+import pytest
+
+from mop.runtime.camera import Camera
+from mop.runtime.errors import MopError
+from mop.runtime.raster import Renderer
+
+CAMERA = Camera(eye=(0.0, -10.0, 0.0), center=(0.0, 0.0, 0.0), up=(0.0, 0.0, 1.0), fov=30.0, near=0.1,
+                far=100.0, width=4, height=3)
+TRIANGLE = dict(points=[(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 1.0)], normals=None,
+                poly_vertices=[0, 1, 2], poly_start=[0, 3], poly_colors=[(1.0, 1.0, 1.0)], camera=CAMERA)
+
+
+@pytest.mark.parametrize("settings, says", [
+    # Once a TypeError: the key the lighting is remembered by iterated the background before it was checked.
+    ({"background": None}, "the background must be three numbers, not None"),
+    ({"light": 3}, "the light direction must be three numbers, not 3"),
+    ({"light": (0.0, 0.0, 0.0)}, "the light direction is zero"),
+    ({"ambient": "x"}, "the ambient must be a number, not 'x'"),
+])
+def test_the_renderer_refuses_bad_lighting(settings, says):
+    with pytest.raises(MopError) as refused:
+        Renderer().render(**TRIANGLE, shading="FLAT", **settings)
+    assert says in str(refused.value)
+
+
+def test_a_refused_lighting_leaves_the_next_frame_as_it_would_be():
+    renderer = Renderer()
+    before, _ = renderer.render(**TRIANGLE, shading="FLAT")
+    with pytest.raises(MopError):
+        renderer.render(**TRIANGLE, shading="FLAT", background=None)
+    after, _ = renderer.render(**TRIANGLE, shading="FLAT")
+    assert after.tobytes() == before.tobytes()
+
+
+def test_the_editor_answers_about_a_body_name_too_long_to_look_up(tmp_path):
+    """Found by the fuzzing: Path.is_file raises for a name past NAME_MAX, so
+    hover, go-to-definition and the document's links failed on such a LOAD."""
+    from mop.lsp.analysis import analyse
+
+    name = "x" * 300 + ".body"
+    a = analyse(f'LOAD "{name}"\n', str(tmp_path / "prog.mop"), tmp_path)
+    assert a.internal_error is None
+    assert f"cannot read body file '{name}'" in a.diagnostics()[str(tmp_path / "prog.mop")][0].message
+    assert "body file, not found" in a.hover(1, 8)
+    assert a.definition(1, 8) == []
+    assert a.document_links() == []

@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 BUILT  := $(VENV)/.built-c
 CSRC   := $(wildcard csrc/*)
 
-.PHONY: test lint demo bench asan scalar othercpu vscode clean
+.PHONY: test lint demo bench fuzz asan scalar othercpu vscode clean
 
 $(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -73,6 +73,21 @@ bench: $(BUILT)
 	$(PY) benchmarks/bytecode_bench.py
 	$(PY) benchmarks/compile_bench.py
 	$(PY) benchmarks/render_bench.py
+
+# The fuzz targets (tests/fuzz/) for FUZZ_MINUTES each, one after another at
+# low priority, from random seeds; what breaks the promise is shrunk and saved
+# under tests/fuzz/found/ (docs/testing.md). `make test` runs a few seconds of
+# each from a fixed seed.
+FUZZ_MINUTES ?= 10
+FUZZ_TARGETS ?= body motion mop mob lsp raster
+
+fuzz: $(BUILT)
+	@failed=; for t in $(FUZZ_TARGETS); do \
+	  echo "fuzz: $$t for $(FUZZ_MINUTES) min"; \
+	  MOP_FUZZ_MINUTES=$(FUZZ_MINUTES) nice $(PY) -m pytest -q -s -p no:cacheprovider \
+	    "tests/fuzz/test_targets.py::test_fuzz_target[$$t]" || failed="$$failed $$t"; \
+	done; \
+	if [ -n "$$failed" ]; then echo "fuzz: findings in$$failed, saved under tests/fuzz/found/"; exit 1; fi
 
 # The tests of the C modules, the renderer's and the pose's, against a build
 # with AddressSanitizer and UBSan (MOP_ASAN=1, read by csrc/build_c.py). It gets a venv of its own under build/, so .venv keeps

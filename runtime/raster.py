@@ -107,13 +107,12 @@ class Renderer:
         # All checked before any is set, so a refused frame leaves the struct
         # as it was; checked every frame, as the key they are compared by is
         # made of them (a `background` of None must be refused, not iterated).
-        lighting = (None if light is None else tuple(_triple("light direction", light)),
-                    _finite("ambient", ambient), _finite("intensity", intensity),
-                    tuple(_triple("background", background)))
+        toward = None if light is None else _triple("light direction", light)
+        shade = (_finite("ambient", ambient), _finite("intensity", intensity), _triple("background", background))
+        lighting = (None if toward is None else tuple(toward), shade[0], shade[1], tuple(shade[2]))
         if lighting != self._lighting:
-            direction = self._headlight if light is None else _unit("light direction", list(lighting[0]))
-            view.light = direction
-            view.ambient, view.intensity, view.background = lighting[1], lighting[2], list(lighting[3])
+            view.light = self._headlight if toward is None else _unit("light direction", toward)
+            view.ambient, view.intensity, view.background = shade
             self._lighting = lighting
         view.shading = mode
 

@@ -20,7 +20,8 @@ from ..parse import classify, lex
 from ..runtime import opcodes as oc
 from ..runtime.scene import SceneObject
 from .document import Document
-from .vocabulary import STATEMENT_WORDS, instruction_doc, number_text, rate_doc, signature
+from .. import natural
+from .vocabulary import STATEMENT_WORDS, WORD_DOCS, instruction_doc, number_text, rate_doc, signature
 
 
 @dataclass(frozen=True, slots=True)
@@ -128,11 +129,17 @@ def _general_completions(doc: Document, tokens: list[Token], partial: Token | No
     if slot != "rate":
         for w in STATEMENT_WORDS:
             out.append(Completion(w, "keyword", signature(w), instruction_doc(w)))
+        if slot == "instruction" and not tokens:
+            for w in ("IN FRAMES", "AT FRAME", "DEFINE"):
+                out.append(Completion(w, "keyword", "in words", WORD_DOCS[w.split()[0]]))
         for name, r in d.labels.items():
             detail = "(" + ", ".join(r.params) + ")" if r.params else ""
             out.append(Completion(name, "routine", f"{name}{detail}" + (" — routine" if r.is_routine else "")))
     for name in d.rates:
         out.append(Completion(name, "rate", rate_doc(name) or "rate"))
+    if slot == "instruction" and tokens:
+        for adverb, rate in natural.ADVERBS.items():  # a rate in words, after a period in words
+            out.append(Completion(adverb, "rate", f"the rate {rate}", WORD_DOCS[adverb]))
     if slot == "rate":
         return [_sorted(c, first) for c in out]
     for name in d.global_items:
@@ -145,6 +152,8 @@ def _general_completions(doc: Document, tokens: list[Token], partial: Token | No
                 out.append(Completion(p, "param", f"parameter of {r.name}"))
     for f in FUNCTIONS.values():
         out.append(Completion(f.name, "function", f.signature, f.doc))
+    for o in doc.scene.objects:  # an object's name may be written bare (docs/mop.md)
+        out.append(Completion(o.name, "object", _object_detail(o)))
     for name in (*CONSTANTS, *FRAME_NAMES):
         out.append(Completion(name, "constant", "the caller's frame" if name in FRAME_NAMES else "constant"))
     return [_sorted(c, first) for c in out]

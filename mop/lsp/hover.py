@@ -21,7 +21,7 @@ from ..rates import BUILTIN
 from ..runtime import opcodes as oc
 from .document import Document
 from .symbols import Ref
-from .vocabulary import instruction_doc, number_text, rate_doc, signature, sparkline
+from .vocabulary import WORD_DOCS, in_words, instruction_doc, number_text, rate_doc, signature, sparkline
 
 
 def hover(doc: Document, line: int, col: int) -> str | None:
@@ -56,7 +56,7 @@ def _frames(c) -> str:
 def _word(doc: Document, line: int, col: int) -> str | None:
     r = doc.ref_at(line, col)
     if r is None:
-        return None
+        return _words_word(doc, line, col)
     d = doc.definitions
     if r.kind == "instruction":
         return _instruction(doc, r)
@@ -100,9 +100,24 @@ def _word(doc: Document, line: int, col: int) -> str | None:
     return None
 
 
+def _words_word(doc: Document, line: int, col: int) -> str | None:
+    """A word of a statement written in words (IN, BY, SMOOTHLY …): what it says."""
+    u = doc.unit_at(line)
+    if u is None:
+        return None
+    at = line - u.start + 1
+    for t in u.parsed.tokens:
+        if t.type == "KEYWORD" and t.line == at and t.column <= col <= t.end_column:
+            return f"**{t.value.upper()}** (in words)\n\n{WORD_DOCS.get(t.value.upper(), '')}".rstrip()
+    return None
+
+
 def _instruction(doc: Document, r: Ref) -> str:
     word = r.name
     parts = [f"**{signature(word)}**"]
+    words = in_words(word)
+    if words:
+        parts.append(f"In words: {words}")
     what = instruction_doc(word)
     if what:
         parts.append(what)

@@ -71,7 +71,8 @@ def encoded(doc: Document) -> list[int]:
     return data
 
 
-_TOKEN_KIND = {"NUMBER": "number", "STRING": "string", "BAD_STRING": "string"}
+# KEYWORD: a word of a statement written in words (IN, FRAMES, BY, DEFINE …).
+_TOKEN_KIND = {"NUMBER": "number", "STRING": "string", "BAD_STRING": "string", "KEYWORD": "keyword"}
 
 
 def _classify_token(t: Token, r: Ref | None, d: Definitions) -> tuple[str | None, tuple[str, ...]]:
@@ -95,6 +96,8 @@ def _classify_token(t: Token, r: Ref | None, d: Definitions) -> tuple[str | None
             return "function", ("defaultLibrary",)
         if r.kind == "variable":
             return "variable", ()
+        if r.kind in ("object", "position", "string"):
+            return "string", ()  # a name written bare, as its quoted spelling is coloured
     # In a statement that did not parse: by the compiler's classification alone.
     if t.type == "INSTR" or t.value.upper() in ("BEGIN", "END"):
         return ("keyword" if t.value.upper() in RESERVED else "function"), ()

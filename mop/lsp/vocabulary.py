@@ -9,6 +9,7 @@ and END, which are the parser's and no instruction's, are described here."""
 
 from __future__ import annotations
 
+from .. import natural
 from ..check import INSTRUCTIONS, NOT_IN_MOP, RESERVED
 from ..rates import BUILTIN, LINEAR, Rate
 
@@ -50,6 +51,32 @@ def signature(word: str) -> str:
         out += " [, " + ", ".join(names[before:now])
         closing += "]"
     return f"{word} {out}{closing}"
+
+
+def in_words(word: str) -> str | None:
+    """How an instruction is written in words (mop/natural.py), or None
+    when it is written as it is classic."""
+    forms = natural.FORMS_OF.get(word.upper())
+    return " or ".join(f"`{f}`" for f in forms) if forms else None
+
+
+# What each word of the forms in words does, for the hovers and completions.
+WORD_DOCS = {
+    "IN": "`IN FRAMES start TO end`: the frame period, first and last frame",
+    "FRAMES": "`IN FRAMES start TO end`: the frame period, first and last frame",
+    "AT": "`AT FRAME n`: a period of one frame (in CAMERA and ORBIT, `AT` gives the eye)",
+    "FRAME": "`AT FRAME n`: a period of one frame",
+    "WITH": "`WITH rate`: the rate of the period — a built-in rate or the label of a TABLE or RATE",
+    "DEFINE": "`DEFINE name [OF parameters] AS statement`: the label, which calls name",
+    "OF": "`DEFINE name OF p1, p2 AS …`: the routine's declared parameters",
+    "AS": "`DEFINE name … AS statement`: what the label names",
+    "TO": "before a goal (`MOVE obj TO position`), the last frame of a period, the far clipping plane, "
+          "or the last argument of a call",
+    **{adverb: f"at the built-in rate {rate}: {BUILTIN[rate].feel}" for adverb, rate in natural.ADVERBS.items()},
+}
+for _form in natural.FORMS:
+    for _w in _form.words:
+        WORD_DOCS.setdefault(_w, f"a word of `{_form}`")
 
 
 def instruction_doc(word: str) -> str:

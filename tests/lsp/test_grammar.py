@@ -61,3 +61,14 @@ def test_the_extension_contributes_both_languages():
     assert settings["mop.trace.server"]["enum"] == ["messages", "verbose"]
     assert package["icon"].endswith(".png") and (EXTENSION / package["icon"]).is_file()
     assert package["engines"]["vscode"] == "^1.91.0"
+
+
+def test_the_mop_grammar_knows_the_words_of_statements_in_words():
+    from mop import natural
+
+    repo = grammar("mop.tmLanguage.json")["repository"]
+    define = re.findall(r"\(([A-Z]+)\)", repo["define"]["match"])
+    assert words(repo["words"]["match"]) | set(define) == natural.WORDS - set(natural.ADVERBS)
+    assert set(define) == set(natural.LABEL_WORDS)
+    assert words(repo["adverbs"]["match"]) == set(natural.ADVERBS)
+    assert repo["words"]["match"].startswith("(?i)") and repo["adverbs"]["match"].startswith("(?i)")

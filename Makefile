@@ -73,6 +73,7 @@ bench: $(BUILT)
 	$(PY) benchmarks/bytecode_bench.py
 	$(PY) benchmarks/compile_bench.py
 	$(PY) benchmarks/render_bench.py
+	$(PY) benchmarks/hostile_bench.py
 
 # The fuzz targets (tests/fuzz/) for FUZZ_MINUTES each, one after another at
 # low priority, from random seeds; what breaks the promise is shrunk and saved

@@ -12,8 +12,15 @@ reads 4, a cubic one 8). docs/limits.md lists the limits these inputs meet.
    hung the cubic cycle check); the tree depths of a chain of n objects.
 4. A chain of n globals, each using the one before (990 was a RecursionError).
 5. MOP error recovery: n statements, each a syntax error.
+6. The action map of n statements (50,000 took 111 s), laid out and written
+   as SVG; the program is compiled beforehand, outside the time.
+7. The expansion of calls: a tree of calls of n steps in all (each group
+   calling the next twice); then, alone, the time that three programs which
+   would expand without end take to be refused at the limit of steps.
 
-Each time is the best of several runs in this one process.
+Each time is the best of several runs in this one process, in seconds of
+CPU (the process's own time), which a shared machine's other work disturbs
+far less than the time on the clock.
 
     .venv/bin/python benchmarks/hostile_bench.py [--runs 3] [--scale 1]
 """
@@ -22,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -30,15 +38,19 @@ from mop.runtime.body import check_body, parse_body
 from mop.runtime.errors import MopError, MopErrors
 from mop.runtime.motion import parse_motion
 from mop.runtime.pose import tree_depths
+from mop.timeline import layout, to_svg
+
+# The programs LOAD the flaps from here, as if they stood beside them.
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 from mop.runtime.scene import Scene
 
 
 def best(fn, runs: int) -> float:
     times = []
     for _ in range(runs):
-        t = time.perf_counter()
+        t = time.process_time()
         fn()
-        times.append(time.perf_counter() - t)
+        times.append(time.process_time() - t)
     return min(times)
 
 
@@ -98,6 +110,57 @@ def mop_errors(n: int):
     return lambda: analyse(text, "bad.mop")
 
 
+def timeline(n: int):
+    text = 'LOAD "flaps.body"\n' + "".join(f'{1 + i % 1000},{9 + i % 1000} ROTATE "FLAP2",1,{i % 7 - 3}\n'
+                                           for i in range(n))
+    compiled = analyse(text, str(EXAMPLES / "timeline.mop"))
+    assert not compiled.errors, compiled.errors[:3]
+    return lambda: to_svg(*layout(compiled))
+
+
+def tree_of_calls(steps: int, levels: int = 20) -> str:
+    """A program that expands in `steps` steps: calls into groups that each
+    call the next twice, down to an empty one (tests/test_hostile.py)."""
+    lines = ['LOAD "flaps.body"']
+    for i in range(levels):
+        lines += [f"G{i}: BEGIN", f"  FIRST, LAST G{i + 1}", f"  FIRST, LAST G{i + 1}", "END"]
+    lines += [f"G{levels}: BEGIN", "END"]
+    for i in range(levels + 1):
+        cost = 2 ** (levels - i + 2) - 2  # the call, its group, and the calls and groups below
+        while steps >= cost:
+            lines.append(f"1, 2 G{i}")
+            steps -= cost
+    lines += ['1, 2 ROTATE "FLAP2", 1, 1'] * steps
+    return "\n".join(lines) + "\n"
+
+
+def expansion(n: int):
+    text = tree_of_calls(n)
+    return lambda: analyse(text, str(EXAMPLES / "tree.mop"))
+
+
+def doubling(levels: int, leaf: str) -> str:
+    lines = ['LOAD "flaps.body"']
+    for i in range(levels):
+        lines += [f"G{i}: BEGIN", f"  FIRST, LAST G{i + 1}", f"  FIRST, LAST G{i + 1}", "END"]
+    return "\n".join(lines + [f"G{levels}: BEGIN", leaf, "END", "1, 100 G0"]) + "\n"
+
+
+RUNAWAY = {
+    "a routine calling itself twice": 'LOAD "flaps.body"\nW: BEGIN\n  FIRST, LAST ROTATE "FLAP2", 1, 1\n'
+                                      "  FIRST+1, LAST W\n  FIRST+2, LAST W\nEND\n1, 100 W\n",
+    "20 groups, each calling the next twice": doubling(20, '  FIRST, LAST ROTATE "FLAP2", 1, 1'),
+    "the same, the leaf an empty group": doubling(20, ""),
+}
+
+
+def runaway(text: str):
+    def refused_at_the_limit():
+        errors = analyse(text, str(EXAMPLES / "runaway.mop")).errors
+        assert any("expands past" in e.message for e in errors), errors
+    return refused_at_the_limit
+
+
 CASES = [
     ("MOTION: bad lines", motion_errors, 10_000),
     ("report: junk characters", report_of_junk, 20_000),
@@ -106,6 +169,8 @@ CASES = [
     ("pose: tree depths of a chain", depths, 200_000),
     ("MOP: chain of globals", globals_chain, 5_000),
     ("MOP: bad statements", mop_errors, 5_000),
+    ("timeline: statements", timeline, 25_000),
+    ("expansion: steps of a tree of calls", expansion, 100_000),
 ]
 
 
@@ -123,6 +188,10 @@ def main() -> None:
     for n in (10_000, 60_000):
         size = report_of_junk(n)()
         print(f"report of {n:,} junk characters: {size:,} bytes of diagnostics")
+    from mop.expand import MAX_STEPS
+    for name, text in RUNAWAY.items():
+        t = best(runaway(text), 1)
+        print(f"refused at {MAX_STEPS:,} steps: {name} ({len(text):,} bytes) in {t:.2f} s")
 
 
 if __name__ == "__main__":

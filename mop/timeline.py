@@ -68,10 +68,9 @@ class Line:
     color: str
 
 
-def _source(text: str, node) -> str:
+def _source(lines: list[str], node) -> str:
     """What the program says at a node's span (one line of it)."""
     s = node.span
-    lines = text.split("\n")
     if not 1 <= s.line <= len(lines):
         return ""
     line = lines[s.line - 1]
@@ -83,7 +82,7 @@ def _short(text: str, width: int = 38) -> str:
     return text if len(text) <= width else text[:width - 1] + "…"
 
 
-def _group_title(text: str, root) -> str:
+def _group_title(text: list[str], root) -> str:
     if isinstance(root, ast.Group):
         name = f"{root.label.name.text}: " if root.label else ""
         period = f"{_source(text, root.period)} " if root.period else ""
@@ -104,7 +103,7 @@ def layout(compiled: Compiled) -> tuple[int, int, list]:
     """The map's size and its shapes."""
     if compiled.errors:
         raise MopError("the program has errors; `mopc check` lists them")
-    text = compiled.program.text
+    text = compiled.program.text.split("\n")  # split once: a label is a line of it
     sched = compiled.schedule
     frames = max(sched.frames, 1)
     groups: dict[int, list[Instance]] = {}

@@ -66,6 +66,9 @@ class Call:
     # nothing they make moves outside them. None: no call with a period.
     bound: tuple[int, int] | None = None
     frames: tuple[int, int] | None = None  # (start, end) of its period, which _repeats compares
+    # The values its arguments were bound to, in order (a thunk for one that
+    # asks where an object is): what the action map shows the call with.
+    args: tuple = ()
 
 
 @dataclass(slots=True)
@@ -268,7 +271,9 @@ class _Expander:
             return []  # the call lies wholly outside its callers' frames
         bound = outer if period is None else (period[0], period[1]) if outer is None else \
             (max(outer[0], period[0]), min(outer[1], period[1]))
-        return [(routine.item, callee, period, Call(item, word, period, calls, depth, bound, period[:2] if period else None), root)]
+        link = Call(item, word, period, calls, depth, bound, period[:2] if period else None,
+                    tuple(callee[name] for name in routine.params))
+        return [(routine.item, callee, period, link, root)]
 
     def _fixed_frames(self, item):
         """fixed_frames of a routine's item, worked out once for all its calls."""

@@ -18,12 +18,19 @@ check starts from the compiled film.
 2. A program of 100 objects over 10,000 frames: six hands (their objects
    renamed H1_PALM, H1_INDEX1, …) making fists, fans and waves in routines
    that call themselves, and four boxes that fly through them now and then.
-3. The language server's second round on the 2,000-line program of
+3. The broad phase: 1,000 and 5,000 unit cubes on a grid over 10 frames,
+   every tenth moved into its neighbour. The check with its sweep and prune,
+   side by side with the same check given FCL's dynamic AABB tree
+   (DynamicAABBTreeCollisionManager) and given a plain all-pairs comparison
+   of the boxes, as the check made before it had a broad phase: the whole
+   check's time and its broad phase's alone, and the three must find the
+   same conflicts.
+4. The language server's second round on the 2,000-line program of
    benchmarks/lsp_bench.py: the first round of an edit without the check
    for objects passing into each other, and the second round alone (what
    the server runs in a thread once the typing stops).
 
-    .venv/bin/python benchmarks/conflicts_bench.py [--runs 3]
+    .venv/bin/python benchmarks/conflicts_bench.py [--runs 3] [--boxes 1000 5000] [--only-boxes]
 """
 
 from __future__ import annotations
@@ -42,7 +49,8 @@ sys.path.insert(0, str(ROOT))
 
 from mop.compile import analyse  # noqa: E402
 from mop.conflicts import Policy, film_angles, film_moves, find_conflicts  # noqa: E402
-from mop.runtime.contacts import Check, Tree, rest_points, surfaces, world_transforms  # noqa: E402
+from mop.runtime.contacts import (BLOCK_ELEMENTS, Check, Tree, rest_points, surfaces,  # noqa: E402
+                                  sweep_and_prune, world_transforms)
 
 EXAMPLES = ROOT / "examples"
 
@@ -91,7 +99,7 @@ def plain_check(scene, moves: np.ndarray, angles: np.ndarray, frames: np.ndarray
     for i, f in enumerate(frames.tolist()):
         w = world[i][owner]
         points = np.einsum("pij,pj->pi", w[:, :3, :3], rest) + w[:, :3, 3]
-        for a, b in check.pairs:
+        for a, b in check.all_pairs():
             ta, tb = points[parts[a].tris], points[parts[b].tris]
             if _segments_cross(*_edges(ta), tb) or _segments_cross(*_edges(tb), ta):
                 found.add((f + 1, *sorted((names[a], names[b]))))
@@ -114,7 +122,7 @@ def minute(runs: int, text: str, label: str, folder: Path) -> None:
     ours = {(f, *sorted(c.objects)) for c in conflicts if c.kind == "contact"
             for f in range(c.first, c.last + 1) if (f - 1) % 24 == 0}
     agree = "agree" if ours == plain else f"DISAGREE: only ours {sorted(ours - plain)}, only plain {sorted(plain - ours)}"
-    print(f"{label}: {sched.frames} frames, {len(scene.objects)} objects, {len(check.pairs)} pairs that may meet")
+    print(f"{label}: {sched.frames} frames, {len(scene.objects)} objects, {check.pair_count} pairs that may meet")
     print(f"  the conflict check:  {seconds:7.3f} s   ({len(conflicts)} conflicts; {check.tests} FCL tests, "
           f"{check.trees_made} soft trees)")
     print(f"  the plain check:     {plain_film:7.1f} s   (measured on {len(sample)} frames: {plain_seconds:.1f} s); "
@@ -180,10 +188,105 @@ def crowd(runs: int, folder: Path) -> None:
     seconds, conflicts = best(runs, lambda: find_conflicts(compiled.definitions, sched, Policy(), []))
     check = Check(scene)
     check.run(film_moves(sched), film_angles(sched))
-    print(f"crowd: {sched.frames:,} frames, {len(scene.objects)} objects, {len(check.pairs):,} pairs that may meet "
+    print(f"crowd: {sched.frames:,} frames, {len(scene.objects)} objects, {check.pair_count:,} pairs that may meet "
           f"({len(text.splitlines())} lines of MOP, compiled in {compile_seconds:.1f} s)")
     print(f"  the conflict check:  {seconds:7.2f} s   ({len(conflicts)} conflicts; {check.tests:,} FCL tests, "
           f"{check.trees_made:,} soft trees)")
+
+
+# ---------------------------------------------------------------- many small boxes: the broad phase
+
+def all_pairs(lo: np.ndarray, hi: np.ndarray, limit: int):
+    """The broad phase as it was: every pair of boxes compared (in numpy, in
+    batches of BLOCK_ELEMENTS pairs so that memory stays bounded)."""
+    n = len(lo)
+    a_all, b_all = np.triu_indices(n, 1)
+    out_a, out_b, found = [], [], 0
+    for at in range(0, len(a_all), BLOCK_ELEMENTS):
+        a, b = a_all[at:at + BLOCK_ELEMENTS], b_all[at:at + BLOCK_ELEMENTS]
+        ok = np.all(lo[a] <= hi[b], axis=1) & np.all(lo[b] <= hi[a], axis=1)
+        found += int(ok.sum())
+        if found > limit:
+            return None, None
+        out_a.append(a[ok])
+        out_b.append(b[ok])
+    return np.concatenate(out_a), np.concatenate(out_b)
+
+
+def fcl_tree(lo: np.ndarray, hi: np.ndarray, limit: int):
+    """The broad phase by FCL's dynamic AABB tree
+    (DynamicAABBTreeCollisionManager): a box object for each box, the pairs
+    whose boxes meet handed to a Python callback one by one (for boxes with
+    distinct centres, as the benchmark's are)."""
+    import fcl
+
+    centres = (lo + hi) / 2
+    objects = [fcl.CollisionObject(fcl.Box(*np.maximum(h - l, 1e-12)), fcl.Transform(c))
+               for l, h, c in zip(lo, hi, centres)]
+    # The callback is handed new wrappers of the objects, not these: each box is known by its centre.
+    row = {tuple(c): i for i, c in enumerate(centres.tolist())}
+    assert len(row) == len(objects), "fcl_tree needs boxes with distinct centres"
+    manager = fcl.DynamicAABBTreeCollisionManager()
+    manager.registerObjects(objects)
+    manager.setup()
+    found = []
+
+    def met(o1, o2, _data) -> bool:
+        found.append((row[tuple(o1.getTranslation())], row[tuple(o2.getTranslation())]))
+        return len(found) > limit
+
+    manager.collide(None, met)
+    if len(found) > limit:
+        return None, None
+    pairs = np.array(sorted((min(p), max(p)) for p in found), dtype=np.intp).reshape(-1, 2)
+    return pairs[:, 0], pairs[:, 1]
+
+
+def boxes_program(count: int, frames: int = 10) -> tuple[str, str]:
+    """`count` unit cubes 3 apart on a square grid (a body file), and a
+    program in which every tenth one moves 2.5 along the row over `frames`
+    frames, into the next one from frame 0.8 · frames on."""
+    side = int(np.ceil(np.sqrt(count)))
+    names = [f"B{i}" for i in range(count)]
+    body = "".join(box_body(name, 1.0) for name in names)  # each at the origin, moved to its place at set-up
+    lines = ['LOAD "many.body"']
+    for i, name in enumerate(names):
+        lines.append(f'MOVE "{name}", {3 * (i % side)}, {3 * (i // side)}, 0')
+    for i in range(0, count, 10):
+        lines.append(f'1, {frames} MOVE "{names[i]}", 2.5, 0, 0')
+    return body, "\n".join(lines) + "\n"
+
+
+def many_boxes(runs: int, count: int, folder: Path) -> None:
+    body, text = boxes_program(count)
+    (folder / "many.body").write_text(body, encoding="utf-8")
+    compiled = analyse(text, str(folder / "many.mop"), policy=Policy(limits="off", contacts="off"))
+    assert not compiled.errors, [e.format() for e in compiled.errors[:3]]
+    sched, scene = compiled.schedule, compiled.definitions.scene
+    moves, angles = film_moves(sched), film_angles(sched)
+    found, seconds, broad = {}, {}, {}
+    for name, meeting in (("sweep and prune", sweep_and_prune), ("FCL's AABB tree", fcl_tree),
+                          ("all pairs", all_pairs)):
+        spent = [0.0]
+
+        def timed(lo, hi, limit, meeting=meeting, spent=spent):
+            start = time.thread_time()
+            try:
+                return meeting(lo, hi, limit)
+            finally:
+                spent[0] += time.thread_time() - start
+
+        check = Check(scene, meeting=timed)
+        n = runs if name != "all pairs" else 1
+        seconds[name], result = best(n, lambda: check.run(moves, angles))
+        broad[name] = spent[0] / n
+        found[name] = [(p.subject, p.into, p.first, p.last, p.worst) for p in result]
+    same = "the same conflicts" if len({tuple(v) for v in found.values()}) == 1 else "DIFFERENT conflicts"
+    print(f"{count:,} boxes: {sched.frames} frames, {check.pair_count:,} pairs that may meet, "
+          f"{check.pair_frames:,} pair-frames whose boxes meet, {len(found['all pairs'])} conflicts ({same})")
+    for name in seconds:
+        print(f"  {name:16} the check {seconds[name]:7.2f} s ({seconds['all pairs'] / seconds[name]:5.1f}×), "
+              f"its broad phase {broad[name]:7.3f} s ({broad['all pairs'] / broad[name]:6.1f}×)")
 
 
 def second_round(runs: int, folder: Path) -> None:
@@ -208,16 +311,23 @@ def second_round(runs: int, folder: Path) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--boxes", type=int, nargs="*", default=[1000, 5000],
+                        help="the scenes of many boxes to run (default: 1000 5000)")
+    parser.add_argument("--only-boxes", action="store_true", help="run only the scenes of many boxes")
     args = parser.parse_args()
     film = (EXAMPLES / "hand-minute.mop").read_text(encoding="utf-8")
     swung_in = film.replace('  LAST - 35, LAST - 18, SINE POSITION "THUMB1", 2, "SPREAD"\n', "")
     assert swung_in != film
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        minute(args.runs, film, "the minute film", folder)
-        minute(args.runs, swung_in, "the minute film, the fist's thumb swung in", folder)
-        crowd(args.runs, folder)
-        second_round(args.runs, folder)
+        if not args.only_boxes:
+            minute(args.runs, film, "the minute film", folder)
+            minute(args.runs, swung_in, "the minute film, the fist's thumb swung in", folder)
+            crowd(args.runs, folder)
+        for count in args.boxes:
+            many_boxes(args.runs, count, folder)
+        if not args.only_boxes:
+            second_round(args.runs, folder)
 
 
 if __name__ == "__main__":

@@ -126,7 +126,10 @@ def find_conflicts(d, sched: Schedule, policy: Policy, errors: list[MopError]) -
     if policy.limits != "off":
         found += limit_conflicts(sched, d.scene, d.text, policy.limits)
     if policy.contacts != "off":
-        found += contact_conflicts(sched, d.scene, d.text, policy.contacts, touches)
+        check = ContactCheck(sched, d.scene, d.text, policy.contacts, touches, file=d.file)
+        found += check.run()
+        if check.skipped is not None:
+            errors.append(check.skipped)
     errors.extend(c.diagnostic() for c in found)
     return found
 
@@ -364,11 +367,12 @@ class ContactCheck:
     second round of diagnostics, and that thread never touches the scene."""
 
     def __init__(self, sched: Schedule, scene, text: str, severity: str,
-                 touches: dict[tuple[int, int], np.ndarray | None]):
+                 touches: dict[tuple[int, int], np.ndarray | None], file: str | None = None):
         from .runtime.contacts import Check
 
-        self.sched, self.scene, self.text, self.severity = sched, scene, text, severity
+        self.sched, self.scene, self.text, self.severity, self.file = sched, scene, text, severity, file
         self.check = None
+        self.skipped: MopWarning | None = None  # what the check left out, when it reached its limit
         if sched.frames < 1 or len(scene.objects) < 2:
             return
         self.check = Check(scene, exempt={frozenset(p) for p, mask in touches.items() if mask is None})
@@ -384,19 +388,26 @@ class ContactCheck:
         if self.check is None:
             return []
         found = self.check.run(self.moves, self.angles, self.exempt, stop=stop)
+        if self.check.unchecked is not None:
+            self.skipped = self._skipped(self.check.unchecked)
         moves = Moves(self.sched.instances)
         return [_contact(p, moves, self.scene, self.text, self.severity) for p in found]
+
+    def _skipped(self, frame: int) -> MopWarning:
+        """The warning that the check stopped at its limit before `frame`."""
+        from .runtime.contacts import MAX_PAIR_FRAMES
+
+        rest = f"frame {frame}" if frame == self.sched.frames else f"frames {frame}–{self.sched.frames}"
+        return MopWarning(f"objects passing into each other were not looked for on {rest}: by then the check had "
+                          f"looked at pairs of objects close enough to meet on {self.check.pair_frames:,} frames "
+                          f"(a pair on a frame counts once), and it looks at no more than {MAX_PAIR_FRAMES:,} "
+                          "(docs/limits.md)", place=self.file)
 
 
 def contact_check(d, sched: Schedule, severity: str = "warning") -> ContactCheck:
     """The contact check of a program's film alone, made ready to run (the
     language server's second round; the first has reported the TOUCHes)."""
-    return ContactCheck(sched, d.scene, d.text, severity, exemptions(d, sched, []))
-
-
-def contact_conflicts(sched: Schedule, scene, text: str, severity: str,
-                      touches: dict[tuple[int, int], np.ndarray | None]) -> list[Conflict]:
-    return ContactCheck(sched, scene, text, severity, touches).run()
+    return ContactCheck(sched, d.scene, d.text, severity, exemptions(d, sched, []), file=d.file)
 
 
 def _contact(p, moves: Moves, scene, text: str, severity: str) -> Conflict:

@@ -25,8 +25,15 @@ test is staged so that the expensive part runs rarely.
 
 1. The world transform of every object on every frame, in numpy, a block of
    frames at a time (`world_transforms`, the pose model of DESIGN §3).
-2. A box round each object's posed points; pairs whose boxes do not overlap
-   are done with for that frame.
+2. A box round each object's posed points. The broad phase: the boxes
+   round a whole block of frames, sorted along one axis (`sweep_and_prune`),
+   give the pairs that may meet in the block — never the list of all pairs,
+   which for 5,000 objects is 12 million — and those pairs' boxes are then
+   compared frame by frame. A pair whose boxes do not meet on a frame is done
+   with for that frame. Memory stays bounded: a block holds at most
+   BLOCK_ELEMENTS numbers of a kind, and after MAX_PAIR_FRAMES pair-frames
+   whose boxes meet the check stops, saying from which frame on it did not
+   look (docs/limits.md).
 3. A pair's geometry is fixed by the transforms of its objects (and of the
    objects they borrow points from) relative to the first of them. Frames
    whose relative transforms agree to `KEY_DECIMALS` places give the same
@@ -64,6 +71,18 @@ if TYPE_CHECKING:
 KEY_DECIMALS = 9
 # Frames posed at once: enough to keep numpy busy, few enough to keep memory small.
 CHUNK = 512
+# The most elements (points of a block of frames, pairs of boxes compared at
+# once) an array of the check holds: a scene of many objects is posed fewer
+# frames at a time, so memory stays bounded whatever the scene.
+BLOCK_ELEMENTS = 2_000_000
+# The check looks at pairs of objects whose boxes meet, frame by frame, up to
+# this many such pair-frames in all (docs/limits.md); past it, it stops and
+# says from which frame on it did not look.
+MAX_PAIR_FRAMES = 2_000_000
+# The poses remembered (a pair's pose already tested) and the soft trees kept:
+# past these, the memory is let go and a pose seen again is tested again.
+MAX_POSES = 200_000
+MAX_SOFT_TREES = 20_000
 # A point is inside a closed surface when the surface winds round it at least half a time.
 INSIDE = 0.5
 
@@ -383,37 +402,62 @@ class _Frame:
 
 class Check:
     """The interpenetration check of one scene: its geometry, built once,
-    then `run` over the states of a film."""
+    then `run` over the states of a film. `meeting` is the broad phase: it
+    finds the pairs of boxes that meet (`sweep_and_prune`; the benchmark
+    puts an all-pairs one beside it)."""
 
-    def __init__(self, scene: Scene, exempt: set[frozenset[int]] = frozenset()):
+    def __init__(self, scene: Scene, exempt: set[frozenset[int]] = frozenset(), meeting=None):
         self.scene = scene
+        self.meeting = meeting or sweep_and_prune
         self.tree = Tree.of(scene)
         self.rest = rest_points(scene)
         self.spans = [(o.index, o.first, o.first + o.count) for o in scene.objects if o.count]
         self.parts = surfaces(scene)
         self.by_index = {s.index: s for s in self.parts}
+        self.row = {s.index: i for i, s in enumerate(self.parts)}
         names = {o.name: o.index for o in scene.objects}
         touching = {frozenset((o.index, names[t])) for o in scene.objects for t in o.touches if t in names}
         skip = joined(self.parts) | touching | set(exempt)
-        self.pairs = [(a.index, b.index) for i, a in enumerate(self.parts) for b in self.parts[i + 1:]
-                      if frozenset((a.index, b.index)) not in skip]
-        # The objects whose transforms fix each pair's geometry, the first of the pair first.
-        self.pair_objects = [(a, *sorted(({b} | self.by_index[a].borrows | self.by_index[b].borrows) - {a}))
-                             for a, b in self.pairs]
+        # The pairs never tested, as codes of their rows (smaller row × rows + larger), sorted.
+        n = len(self.parts)
+        rows = sorted((min(r), max(r)) for r in ([self.row.get(i) for i in p] for p in skip if len(p) == 2)
+                      if None not in r)
+        self.skip_codes = np.unique(np.array([a * n + b for a, b in rows], dtype=np.int64))
+        self.pair_count = n * (n - 1) // 2 - len(self.skip_codes)  # the pairs that may meet
+        self._pair_objects: dict[tuple[int, int], tuple[int, ...]] = {}
         # Boxes are kept for each object's rigid and soft triangles apart: a
         # soft tree is made, and tested, only where its box meets the other's.
         self.subs = [(s.index, kind) for s in self.parts for kind, n in (("rigid", s.n_rigid),
                                                                           ("soft", len(s.soft))) if n]
         self.sub_row = {sub: i for i, sub in enumerate(self.subs)}
         lists = [self.by_index[o].rigid_used if kind == "rigid" else self.by_index[o].soft_used for o, kind in self.subs]
-        self.sub_points = np.concatenate(lists)
-        self.sub_at = np.concatenate([[0], np.cumsum([len(x) for x in lists])[:-1]])
-        self.row = {s.index: i for i, s in enumerate(self.parts)}
+        self.sub_points = np.concatenate(lists) if lists else np.zeros(0, np.intp)
+        self.sub_at = np.concatenate([[0], np.cumsum([len(x) for x in lists])[:-1]]).astype(np.intp)
         self.obj_at = np.array([self.sub_row[sub] for sub in self.subs
-                                if sub[1] == "rigid" or self.by_index[sub[0]].n_rigid == 0])
+                                if sub[1] == "rigid" or self.by_index[sub[0]].n_rigid == 0], dtype=np.intp)
+        # Frames posed at once: CHUNK, or fewer when the scene has many points.
+        self.chunk = int(np.clip(BLOCK_ELEMENTS // max(len(self.rest), len(self.sub_points), 1), 1, CHUNK))
         self.soft_trees: dict[int, dict[bytes, fcl.CollisionObject]] = {s.index: {} for s in self.parts}
         self.tests = 0  # pairs tested on a frame by FCL (for the benchmarks)
         self.trees_made = 0  # soft trees made
+        self.trees_dropped = 0  # of those, let go (MAX_SOFT_TREES)
+        self.pair_frames = 0  # frames on which a pair's boxes met and the pair was looked at
+        self.unchecked: int | None = None  # the first frame not checked, when MAX_PAIR_FRAMES stopped the check
+
+    def all_pairs(self) -> list[tuple[int, int]]:
+        """Every pair that may meet, as object indices (for small scenes: tests, the plain check)."""
+        n = len(self.parts)
+        codes = set(self.skip_codes.tolist())
+        return [(self.parts[i].index, self.parts[j].index) for i in range(n) for j in range(i + 1, n)
+                if i * n + j not in codes]
+
+    def pair_objects(self, a: int, b: int) -> tuple[int, ...]:
+        """The objects whose transforms fix a pair's geometry, the first of the pair first."""
+        objects = self._pair_objects.get((a, b))
+        if objects is None:
+            objects = self._pair_objects[(a, b)] = (
+                a, *sorted(({b} | self.by_index[a].borrows | self.by_index[b].borrows) - {a}))
+        return objects
 
     # -- the film
 
@@ -424,50 +468,106 @@ class Check:
         translations (F, objects, 3) and angles (F, axes), frame `first_frame`
         in row 0. `exempt_frames` maps a pair (indices, smaller first) to a
         mask over the F frames on which it is not checked. `stop` is asked
-        now and then; when it says so, the check raises `Stopped`."""
+        now and then; when it says so, the check raises `Stopped`. When the
+        pairs that meet add up to more than MAX_PAIR_FRAMES pair-frames, the
+        check ends before the frame that passes it: `unchecked` is then
+        that frame, and what was found before it is returned."""
         self.stop = stop or (lambda: False)
-        hits = self._hits(translations, angles, exempt_frames or {})
-        return self._stretches(hits, translations, angles, first_frame)
+        runs = self._hits(translations, angles, exempt_frames or {}, first_frame)
+        return self._stretches(runs, translations, angles, first_frame)
 
-    def _hits(self, translations: np.ndarray, angles: np.ndarray, exempt_frames) -> np.ndarray:
-        """(pairs, F): whether each pair is in conflict on each frame."""
-        n_frames, n_pairs = len(translations), len(self.pairs)
-        hits = np.zeros((n_pairs, n_frames), bool)
-        if not n_pairs:
-            return hits
-        row_a = np.array([self.row[a] for a, _ in self.pairs])
-        row_b = np.array([self.row[b] for _, b in self.pairs])
-        exempt = [(k, exempt_frames[p]) for k, p in enumerate(self.pairs) if p in exempt_frames]
-        seen: list[dict[bytes, bool]] = [{} for _ in self.pairs]
-        # Frames a block: the boxes of every pair on every frame of a block are compared at once.
-        chunk = int(np.clip(2_000_000 // n_pairs, 16, CHUNK))
-        for lo in range(0, n_frames, chunk):
-            hi = min(n_frames, lo + chunk)
-            frames, near, which = self._block(translations[lo:hi], angles[lo:hi], row_a, row_b)
-            for k, mask in exempt:
-                at = np.searchsorted(which, k)
-                if at < len(which) and which[at] == k:
-                    near[:, at] &= ~mask[lo:hi]
+    def _hits(self, translations: np.ndarray, angles: np.ndarray, exempt_frames,
+              first_frame: int) -> dict[tuple[int, int], list[list[int]]]:
+        """Each pair's runs of frames in conflict, [first, last] rows."""
+        n_frames = len(translations)
+        runs: dict[tuple[int, int], list[list[int]]] = {}
+        self.pair_frames, self.unchecked = 0, None
+        if not self.pair_count:
+            return runs
+        exempt = {(self.row[a], self.row[b]): m for (a, b), m in exempt_frames.items()
+                  if a in self.row and b in self.row}
+        seen: dict[tuple[int, int], dict[bytes, bool]] = {}
+        self.seen_count = 0
+        lo, size = 0, self.chunk
+        while lo < n_frames:
+            hi = min(n_frames, lo + size)
+            block = self._pose(translations[lo:hi], angles[lo:hi])
+            met = self._met(block, exempt, lo, MAX_PAIR_FRAMES - self.pair_frames)
+            if met is None:  # past the limit within these frames: look again at fewer, down to the one that passes
+                if hi - lo > 1:
+                    size = (hi - lo) // 2
+                    continue
+                self.unchecked = lo + first_frame
+                break
+            self.pair_frames += len(met[2])
+            self._test_met(block, met, lo, seen, runs)
+            lo, size = hi, min(self.chunk, 2 * size)
+        return runs
+
+    def _met(self, block: _Block, exempt, lo: int, limit: int):
+        """The pairs whose boxes meet on some frame of a block, and on which
+        frames: (rows a, rows b, frame in the block, pair of each), sorted by
+        pair and frame; None when they meet on more than `limit` pair-frames.
+        First the boxes round all the frames of the block: most pairs never
+        come near."""
+        n = len(self.parts)
+        ra, rb = self.meeting(block.obj_lo.min(axis=0), block.obj_hi.max(axis=0), limit)
+        if ra is None:
+            return None
+        keep = ~np.isin(ra.astype(np.int64) * n + rb, self.skip_codes)
+        ra, rb = ra[keep], rb[keep]
+        f_count = len(block.world)
+        batch = max(1, BLOCK_ELEMENTS // f_count)
+        frames, pairs, total = [], [], 0
+        for at in range(0, len(ra), batch):
+            a, b = ra[at:at + batch], rb[at:at + batch]
+            near = np.ones((f_count, len(a)), bool)
+            for axis in range(3):
+                lo_, hi_ = block.obj_lo[:, :, axis], block.obj_hi[:, :, axis]
+                near &= (lo_[:, a] <= hi_[:, b]) & (lo_[:, b] <= hi_[:, a])
+            for j in (np.flatnonzero([(x, y) in exempt for x, y in zip(a.tolist(), b.tolist())])
+                      if exempt else ()):
+                near[:, j] &= ~exempt[(int(a[j]), int(b[j]))][lo:lo + f_count]
             column, frame_of = np.nonzero(near.T)
-            if not len(column):
-                continue
-            pair_of = which[column]
-            cuts = np.flatnonzero(np.diff(pair_of)) + 1
-            for ks, fs in zip(np.split(pair_of, cuts), np.split(frame_of, cuts)):
-                if self.stop():
-                    raise Stopped()
-                k = int(ks[0])
-                a, b = self.pairs[k]
-                for f, key in zip(fs.tolist(), self._keys(frames.world, fs, self.pair_objects[k])):
-                    hit = seen[k].get(key)
-                    if hit is None:
-                        hit = seen[k][key] = self._test(a, b, frames.frame(f))
-                    hits[k, lo + f] = hit
-        return hits
+            total += len(column)
+            if total > limit:
+                return None
+            pairs.append(column + at)
+            frames.append(frame_of)
+        pair_of = np.concatenate(pairs) if pairs else np.zeros(0, np.intp)
+        return ra, rb, np.concatenate(frames) if frames else np.zeros(0, np.intp), pair_of
 
-    def _block(self, translations: np.ndarray, angles: np.ndarray, row_a, row_b):
-        """A block of frames posed; the pairs (of `row_a`, `row_b`) whose boxes
-        meet on some frame of it, and on which frames: (F, those pairs)."""
+    def _test_met(self, block: _Block, met, lo: int, seen, runs) -> None:
+        """The exact test of each pair on each frame its boxes meet: once for
+        each pose of the pair (its objects' transforms relative to the first)."""
+        ra, rb, frame_of, pair_of = met
+        if not len(pair_of):
+            return
+        cuts = np.flatnonzero(np.diff(pair_of)) + 1
+        for ps, fs in zip(np.split(pair_of, cuts), np.split(frame_of, cuts)):
+            if self.stop():
+                raise Stopped()
+            a, b = self.parts[ra[ps[0]]].index, self.parts[rb[ps[0]]].index
+            keys = self._key_rows(block.world, fs, self.pair_objects(a, b))
+            poses, first, which = np.unique(keys.view(np.dtype((np.void, keys.dtype.itemsize * keys.shape[1]))).ravel(),
+                                            return_index=True, return_inverse=True)
+            known = seen.setdefault((a, b), {})
+            hit = np.zeros(len(poses), bool)
+            for u in np.argsort(first, kind="stable").tolist():  # in the order of the frames, as they come
+                key = poses[u].tobytes()
+                h = known.get(key)
+                if h is None:
+                    h = known[key] = self._test(a, b, block.frame(int(fs[first[u]])))
+                    self.seen_count += 1
+                hit[u] = h
+            _extend(runs.setdefault((a, b), []), lo + fs[hit[which.ravel()]])
+            if self.seen_count > MAX_POSES:  # memory stays bounded; a pose seen again is tested again
+                seen.clear()
+                self.seen_count = 0
+
+    def _pose(self, translations: np.ndarray, angles: np.ndarray) -> _Block:
+        """A block of frames posed, with the box round each object's rigid
+        and soft triangles and round each object on each frame."""
         world = world_transforms(self.tree, translations, angles)
         points = _place(world, self.spans, self.rest)
         gathered = points[:, self.sub_points]
@@ -475,28 +575,24 @@ class Check:
         sub_hi = np.maximum.reduceat(gathered, self.sub_at, axis=1)
         obj_lo = np.minimum.reduceat(sub_lo, self.obj_at, axis=1)
         obj_hi = np.maximum.reduceat(sub_hi, self.obj_at, axis=1)
-        # First the boxes round all the frames of the block: most pairs never come near.
-        all_lo, all_hi = obj_lo.min(axis=0), obj_hi.max(axis=0)
-        which = np.flatnonzero(np.all(all_lo[row_a] <= all_hi[row_b], axis=1) &
-                               np.all(all_lo[row_b] <= all_hi[row_a], axis=1))
-        ra, rb = row_a[which], row_b[which]
-        near = np.ones((len(world), len(which)), bool)
-        for axis in range(3):
-            lo_, hi_ = obj_lo[:, :, axis], obj_hi[:, :, axis]
-            near &= (lo_[:, ra] <= hi_[:, rb]) & (lo_[:, rb] <= hi_[:, ra])
-        return _Block(self, world, points, sub_lo, sub_hi, obj_lo, obj_hi), near, which
+        return _Block(self, world, points, sub_lo, sub_hi, obj_lo, obj_hi)
 
     @staticmethod
-    def _keys(world: np.ndarray, frames: np.ndarray, objects: tuple[int, ...]) -> list[bytes]:
-        """For each frame, the pose of some objects relative to the first of them."""
+    def _key_rows(world: np.ndarray, frames: np.ndarray, objects: tuple[int, ...]) -> np.ndarray:
+        """For each frame, the pose of some objects relative to the first of
+        them, rounded to KEY_DECIMALS: one row a frame."""
         w = world[np.ix_(frames, objects)]
         base = w[:, 0]
         r_t = np.swapaxes(base[:, :3, :3], 1, 2)
         rot = r_t[:, None] @ w[:, 1:, :3, :3]
         move = (r_t[:, None] @ (w[:, 1:, :3, 3] - base[:, None, :3, 3])[..., None])[..., 0]
         rel = np.concatenate([rot.reshape(len(frames), -1), move.reshape(len(frames), -1)], axis=1)
-        keys = np.round(rel, KEY_DECIMALS) + 0.0  # + 0.0: no −0 beside 0
-        return [row.tobytes() for row in keys]
+        return np.ascontiguousarray(np.round(rel, KEY_DECIMALS) + 0.0)  # + 0.0: no −0 beside 0
+
+    @staticmethod
+    def _keys(world: np.ndarray, frames: np.ndarray, objects: tuple[int, ...]) -> list[bytes]:
+        """The rows of `_key_rows` as bytes."""
+        return [row.tobytes() for row in Check._key_rows(world, frames, objects)]
 
     # -- one pair on one frame
 
@@ -533,6 +629,10 @@ class Check:
             key = frame.soft_key(s)
             obj = self.soft_trees[s.index].get(key)
             if obj is None:
+                if self.trees_made - self.trees_dropped >= MAX_SOFT_TREES:
+                    for trees in self.soft_trees.values():
+                        trees.clear()
+                    self.trees_dropped = self.trees_made
                 w = frame.world[s.index]
                 local = (frame.points[s.soft_used] - w[:3, 3]) @ w[:3, :3]
                 obj = self.soft_trees[s.index][key] = fcl.CollisionObject(_tree(local, s.soft_faces), fcl.Transform())
@@ -595,34 +695,38 @@ class Check:
 
     # -- stretches
 
-    def _stretches(self, hits: np.ndarray, translations: np.ndarray, angles: np.ndarray,
-                   first_frame: int) -> list[Penetration]:
+    def _stretches(self, runs: dict[tuple[int, int], list[list[int]]], translations: np.ndarray,
+                   angles: np.ndarray, first_frame: int) -> list[Penetration]:
         """Each pair's stretches of frames in conflict, with the deepest frame
         of each. A stretch of up to `GRID` frames is measured on every frame;
         a longer one on `GRID` frames evenly spread over it, and then on every
         frame between the two grid frames either side of the deepest of them
-        (a conflict deepens and then eases, so the deepest frame is there)."""
-        from .limits import stretches
-
-        runs = [(k, lo, hi) for k in range(len(self.pairs)) for lo, hi in stretches(hits[k])]
-        depth: dict[tuple[int, int], tuple[float, bool]] = {}  # (pair, frame) → (depth, the second deeper)
-        for refine in (False, True):
-            need: dict[int, list[int]] = {}  # frame → the pairs to measure on it
-            for k, lo, hi in runs:
-                grid = _grid(lo, hi)
-                if refine:
-                    if len(grid) == hi - lo + 1:
-                        continue
-                    m = max(range(len(grid)), key=lambda i: (round(depth[(k, grid[i])][0], 9), -i))
-                    grid = range(grid[max(m - 1, 0)], grid[min(m + 1, len(grid) - 1)] + 1)
-                for f in grid:
+        (a conflict deepens and then eases, so the deepest frame is there) —
+        or, when those are more than `WHOLE` frames apart, on a grid between
+        them again, and so on."""
+        stretches = [(k, lo, hi) for k in sorted(runs) for lo, hi in runs[k]]
+        depth: dict[tuple[tuple[int, int], int], tuple[float, bool]] = {}  # (pair, frame) → (depth, b deeper)
+        windows = [(k, lo, hi, hi - lo + 1 <= GRID) for k, lo, hi in stretches]  # (pair, frames, measure all)
+        while windows:
+            need: dict[int, list[tuple[int, int]]] = {}  # frame → the pairs to measure on it
+            plans = [range(lo, hi + 1) if whole else _grid(lo, hi) for _, lo, hi, whole in windows]
+            for (k, *_), frames in zip(windows, plans):
+                for f in frames:
                     if (k, f) not in depth:
                         need.setdefault(f, []).append(k)
             self._measure(need, translations, angles, depth)
+            narrower = []
+            for (k, lo, hi, whole), grid in zip(windows, plans):
+                if whole:
+                    continue
+                m = max(range(len(grid)), key=lambda i: (round(depth[(k, grid[i])][0], 9), -i))
+                lo, hi = grid[max(m - 1, 0)], grid[min(m + 1, len(grid) - 1)]
+                narrower.append((k, lo, hi, hi - lo + 1 <= WHOLE))
+            windows = narrower
         names = {o.index: o.name for o in self.scene.objects}
         out = []
-        for k, lo, hi in runs:
-            a, b = self.pairs[k]
+        for k, lo, hi in stretches:
+            a, b = k
             measured = [(round(depth[(k, f)][0], 9), -f) for f in range(lo, hi + 1) if (k, f) in depth]
             d, w = max(measured)
             w = -w
@@ -635,31 +739,92 @@ class Check:
                                    float(depth[(k, w)][0]), (s, t)))
         return sorted(out, key=lambda p: (p.first, p.last, p.subject, p.into))
 
-    def _measure(self, need: dict[int, list[int]], translations, angles, depth) -> None:
-        """The depth of each pair on each frame asked for, frames posed a block at a time."""
+    def _measure(self, need: dict[int, list[tuple[int, int]]], translations, angles, depth) -> None:
+        """The depth of each pair on each frame asked for, frames posed a
+        block at a time; once for each pose of the pair."""
         frames = sorted(need)
-        seen: dict[tuple[int, bytes], tuple[float, bool]] = {}
-        for lo in range(0, len(frames), CHUNK):
-            block_frames = np.array(frames[lo:lo + CHUNK])
-            block = self._block(translations[block_frames], angles[block_frames], np.zeros(0, int), np.zeros(0, int))[0]
+        seen: dict[tuple[tuple[int, int], bytes], tuple[float, bool]] = {}
+        for lo in range(0, len(frames), self.chunk):
+            block_frames = np.array(frames[lo:lo + self.chunk])
+            block = self._pose(translations[block_frames], angles[block_frames])
+            rows: dict[tuple[int, int], list[int]] = {}  # pair → its frames in the block
             for i, f in enumerate(block_frames.tolist()):
+                for k in need[f]:
+                    rows.setdefault(k, []).append(i)
+            for k, at in rows.items():
                 if self.stop():
                     raise Stopped()
-                for k in need[f]:
-                    a, b = self.pairs[k]
-                    key = (k, self._keys(block.world, np.array([i]), self.pair_objects[k])[0])
-                    if key not in seen:
-                        seen[key] = self._depth(a, b, block.frame(i))
-                    depth[(k, f)] = seen[key]
+                for i, key in zip(at, self._keys(block.world, np.array(at), self.pair_objects(*k))):
+                    if (k, key) not in seen:
+                        seen[(k, key)] = self._depth(*k, block.frame(i))
+                    depth[(k, int(block_frames[i]))] = seen[(k, key)]
 
 
 GRID = 16  # a stretch longer than this is measured on a grid of frames, then around its deepest
+WHOLE = 256  # around the deepest of a grid, at most this many frames are measured one by one
 
 
 def _grid(lo: int, hi: int) -> list[int]:
     if hi - lo + 1 <= GRID:
         return list(range(lo, hi + 1))
     return sorted(set(np.linspace(lo, hi, GRID).round().astype(int).tolist()))
+
+
+def _extend(runs: list[list[int]], frames: np.ndarray) -> None:
+    """Add frames (increasing, after those of `runs`) to a pair's runs of
+    frames in conflict, [first, last] each."""
+    if not len(frames):
+        return
+    cuts = np.flatnonzero(np.diff(frames) != 1) + 1
+    for part in np.split(frames, cuts):
+        first, last = int(part[0]), int(part[-1])
+        if runs and runs[-1][1] == first - 1:
+            runs[-1][1] = last
+        else:
+            runs.append([first, last])
+
+
+def sweep_and_prune(lo: np.ndarray, hi: np.ndarray, limit: int):
+    """The pairs of boxes (corners `lo`, `hi`, one row each) that meet, as
+    two arrays of rows, the smaller first; (None, None) when there are more
+    than `limit`. The boxes are sorted along the axis on which they overlap
+    least; each is compared only with those that start before it ends on
+    that axis, in batches of at most BLOCK_ELEMENTS."""
+    n = len(lo)
+    none = np.zeros(0, np.intp)
+    if n < 2:
+        return none, none
+    best = None
+    for axis in range(3):
+        order = np.argsort(lo[:, axis], kind="stable")
+        ends = np.searchsorted(lo[order, axis], hi[order, axis], side="right")
+        count = np.maximum(ends - np.arange(1, n + 1), 0)
+        total = int(count.sum())
+        if best is None or total < best[0]:
+            best = (total, order, count)
+    _, order, count = best
+    before = np.concatenate([[0], np.cumsum(count)])
+    found_a, found_b, found = [], [], 0
+    start = 0
+    while start < n:
+        # As many sorted boxes as have at most BLOCK_ELEMENTS candidates between them (one at least).
+        stop = max(start + 1, int(np.searchsorted(before, before[start] + BLOCK_ELEMENTS, side="right")) - 1)
+        stop = min(stop, n)
+        c = count[start:stop]
+        k = np.repeat(np.arange(start, stop), c)
+        other = k + 1 + np.arange(len(k)) - np.repeat(before[start:stop] - before[start], c)
+        a, b = order[k], order[other]
+        ok = np.all(lo[a] <= hi[b], axis=1) & np.all(lo[b] <= hi[a], axis=1)
+        a, b = a[ok], b[ok]
+        found += len(a)
+        if found > limit:
+            return None, None
+        found_a.append(np.minimum(a, b))
+        found_b.append(np.maximum(a, b))
+        start = stop
+    a, b = np.concatenate(found_a), np.concatenate(found_b)
+    order = np.lexsort((b, a))
+    return a[order], b[order]
 
 
 @dataclass

@@ -185,3 +185,72 @@ def test_check_prints_the_conflicts_and_their_table(tmp_path):
     assert r.returncode == 0 and r.stderr == "prog.mop: no problems\n"
     r = run_mopc("compile", "prog.mop", "--contacts", "error", cwd=tmp_path)
     assert r.returncode == 1 and not (tmp_path / "prog.mob").exists()
+
+
+# ---------------------------------------------------------------- the limit of the check
+
+# Three boxes at rest: B and C each stand in A; whether B and C meet decides
+# whether two pairs or three meet on every frame.
+A_BOX = box("A", (0, 0, 0), (4, 1, 1))
+B_BOX = box("B", (0.5, 0.1, 0.1), (1.5, 0.9, 1.9))
+C_APART = box("C", (2.5, 0.1, 0.1), (3.5, 0.9, 1.9))
+C_IN_B = box("C", (1.2, 0.1, 0.1), (2.2, 0.9, 1.9))
+
+
+@pytest.fixture
+def limit_of_30(monkeypatch):
+    """The check's limit of pair-frames, brought down from 2,000,000 so that
+    a film of a few frames reaches it."""
+    from mop.runtime import contacts as runtime_contacts
+
+    monkeypatch.setattr(runtime_contacts, "MAX_PAIR_FRAMES", 30)
+
+
+def test_at_its_limit_the_check_looks_at_every_frame(tmp_path, limit_of_30):
+    # Two pairs meet on each of 15 frames: 30 pair-frames, the limit itself.
+    c = compile_in(tmp_path, {"b.body": A_BOX + B_BOX + C_APART}, "FRAMES 15\n")
+    assert [(k.objects, k.first, k.last) for k in contacts(c)] == [(("B", "A"), 1, 15), (("C", "A"), 1, 15)]
+    assert [d.severity for d in c.diagnostics] == ["warning", "warning"]
+
+
+def test_past_its_limit_the_check_says_which_frames_it_did_not_look_at(tmp_path, limit_of_30):
+    # Three pairs meet on each frame: frames 1 to 10 are 30 pair-frames, frame 11 would pass the limit.
+    c = compile_in(tmp_path, {"b.body": A_BOX + B_BOX + C_IN_B}, "FRAMES 15\n")
+    assert [(k.first, k.last) for k in contacts(c)] == [(1, 10)] * 3
+    (skipped,) = [d for d in c.diagnostics if "not looked for" in d.message]
+    assert skipped.severity == "warning" and skipped.span is None
+    assert str(skipped) == (
+        f"{tmp_path / 'prog.mop'}: warning: objects passing into each other were not looked for on frames 11–15: "
+        "by then the check had looked at pairs of objects close enough to meet on 30 frames (a pair on a frame "
+        "counts once), and it looks at no more than 30 (docs/limits.md)")
+
+
+def test_past_its_limit_mopc_check_warns_and_still_succeeds(tmp_path, limit_of_30, monkeypatch, capsys):
+    from mop.cli import main
+
+    (tmp_path / "b.body").write_text(A_BOX + B_BOX + C_IN_B, encoding="utf-8")
+    (tmp_path / "prog.mop").write_text('LOAD "b.body"\nFRAMES 11\n', encoding="utf-8")
+    monkeypatch.chdir(tmp_path)
+    assert main(["check", "prog.mop"]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == ("prog.mop: warning: objects passing into each other were not looked for on frame 11: by then "
+                      "the check had looked at pairs of objects close enough to meet on 30 frames (a pair on a frame "
+                      "counts once), and it looks at no more than 30 (docs/limits.md)")
+    assert err[-1] == "prog.mop: 4 warnings"
+    assert main(["check", "prog.mop", "--werror"]) == 1
+
+
+def test_a_scene_of_many_objects_tests_only_the_pairs_whose_boxes_meet(tmp_path):
+    # 400 cubes 3 apart on a grid, at rest but for two moved into their
+    # neighbours: of the 79,800 pairs that may meet, only those two meet.
+    from mop.conflicts import contact_check
+
+    cubes = "".join(box(f"K{i}", (3 * (i % 20), 3 * (i // 20), 0), (3 * (i % 20) + 1, 3 * (i // 20) + 1, 1))
+                    for i in range(400))
+    c = compile_in(tmp_path, {"cubes.body": cubes}, '1, 10 MOVE "K0", 2.5, 0, 0\n1, 10 MOVE "K399", 0, -2.5, 0\n')
+    # K0's right face at 1 + f/4 reaches K1's left face (3) at frame 8.
+    assert [(set(k.objects), k.first, k.last) for k in contacts(c)] == [({"K0", "K1"}, 8, 10),
+                                                                        ({"K399", "K379"}, 8, 10)]
+    check = contact_check(c.definitions, c.schedule)
+    check.run()
+    assert check.check.pair_count == 400 * 399 // 2 and check.check.pair_frames == 6

@@ -68,8 +68,8 @@ def test_only_objects_that_share_no_point_are_paired(hand):
     sons = {frozenset((o.index, o.father.index)) for o in hand.objects if o.father}
     assert pairs == sons
     check = Check(hand)
-    assert len(check.pairs) == 16 * 15 // 2 - 15
-    assert {"INDEX3", "PALM"} in [{names[a], names[b]} for a, b in check.pairs]
+    assert len(check.all_pairs()) == check.pair_count == 16 * 15 // 2 - 15
+    assert {"INDEX3", "PALM"} in [{names[a], names[b]} for a, b in check.all_pairs()]
 
 
 def test_the_flaps_are_not_closed(flaps_body):

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from functools import cache
+from functools import cache, lru_cache
 from typing import TYPE_CHECKING
 
 from lark import Lark, Token, Transformer
@@ -413,11 +413,30 @@ def _blank_line(text: str, line: int) -> str:
     return "\n".join(lines)
 
 
+# Body texts up to this size are remembered parsed: the language server
+# re-checks a program on every keystroke, and parsing the hand's body took
+# most of that time (docs/performance.md).
+PARSED_TEXT_BYTES = 1 << 20
+
+
 def parse_body(text: str, file: str) -> list[Statement]:
     """The statements of a body file, or `MopErrors` with every syntax error.
+    Its statements are immutable, so a text parsed before (the last few, if
+    small) is not parsed again."""
+    if len(text) > PARSED_TEXT_BYTES:
+        return _parse_body(text, file)
+    return list(_parsed_body(text, file))
 
-    After an error the offending line is blanked and the text parsed again, so
-    each bad line is reported once and the lines after it still are checked."""
+
+@lru_cache(maxsize=8)
+def _parsed_body(text: str, file: str) -> tuple[Statement, ...]:
+    return tuple(_parse_body(text, file))
+
+
+def _parse_body(text: str, file: str) -> list[Statement]:
+    """The parse itself. After an error the offending line is blanked and the
+    text parsed again, so each bad line is reported once and the lines after
+    it still are checked."""
     source_lines = [line.rstrip("\r") for line in text.split("\n")]
     work = text if text.endswith("\n") else text + "\n"
     errors: list[MopError] = []

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 
 from mop.compile import analyse
 from mop.conflicts import Policy

@@ -20,39 +20,67 @@ at once: the analysis has the axes out of their ranges (cheap: a sum per
 axis), and the objects passing into each other come later, from
 `contact_check`, which the server runs in a thread once the typing stops and
 puts in `Analysis.contacts`. Each conflict is a diagnostic at every
-statement it blames."""
+statement it blames.
+
+A document past the sizes of `sizes.py` gets less: its syntax only (the
+checker and the scheduler are not run, `Analysis.partial` says why, and one
+diagnostic tells the user), or nothing at all past what `mopc` reads.
+`analyse` takes a `stop` to ask now and then whether the text has changed
+meanwhile; when it says so, `mop.runtime.contacts.Stopped` is raised."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 from ..check import Definitions, check
+from .. import ast
 from ..compile import Compiled, each_once
 from ..conflicts import ContactCheck, Policy, contact_check, find_conflicts
 from ..format import format_program
+from ..runtime.contacts import Stopped
 from ..runtime.errors import MopError, MopErrors, Span, in_order
 from ..schedule import schedule
 from . import completion, fixes, hints, hover, navigation, outline, tokens
 from .document import Document
 from .incremental import Parser
+from .sizes import FULL_ANALYSIS_CHARACTERS, MAX_PROGRAM_BYTES, not_read, syntax_only, too_slow
 from .symbols import Ref
 
 
 def analyse(text: str, file: str, base: Path | None = None, parser: Parser | None = None,
-            encoding: str = "utf-16") -> Analysis:
+            encoding: str = "utf-16", stop: Callable[[], bool] | None = None, full: bool = True) -> Analysis:
     """Everything known of a program, as `mop.compile.analyse` makes it (with
-    the incremental parse). Never raises: a failure inside the compiler
-    becomes `Analysis.internal_error` and the parse still serves."""
+    the incremental parse), or its syntax only when it is too large for more
+    (or `full` is False). Never raises but `Stopped`: a failure inside the
+    compiler becomes `Analysis.internal_error` and the parse still serves."""
     base = base if base is not None else Path(file).parent
     parser = parser if parser is not None else Parser()
-    program, errors, units = parser.parse(text, file)
+    size = len(text.encode("utf-8", "surrogatepass"))
+    if size > MAX_PROGRAM_BYTES:
+        return _syntax(text, file, base, ast.Program(file, (), text), [not_read(file, size)], [], encoding,
+                       "the program is larger than MOP reads")
+    program, errors, units = parser.parse(text, file, stop)
+    if parser.skipped:
+        return _syntax(text, file, base, program, errors, units, encoding,
+                       "a statement of the program is too long to check in the editor")
+    if len(text) > FULL_ANALYSIS_CHARACTERS:
+        return _syntax(text, file, base, program, [syntax_only(file, len(text)), *errors], units, encoding,
+                       "the program is too large for full analysis in the editor")
+    if not full:
+        return _syntax(text, file, base, program, [too_slow(file), *errors], units, encoding,
+                       "the program's full analysis took too long")
     internal = None
     definitions, result = None, None
     try:
         definitions, check_errors = check(program, base)
         errors.extend(check_errors)
+        _asked(stop)
         result = schedule(definitions, errors, base) if definitions.bodies_ok else None
+        _asked(stop)
         conflicts = find_conflicts(definitions, result, FIRST_ROUND, errors) if result is not None else []
+    except Stopped:
+        raise
     except Exception as err:  # a compiler bug: reported, never fatal to the editor
         internal = f"{type(err).__name__}: {err}"
         conflicts = []
@@ -60,6 +88,20 @@ def analyse(text: str, file: str, base: Path | None = None, parser: Parser | Non
             definitions = Definitions(file, text)
     compiled = Compiled(definitions.program or program, definitions, result, each_once(errors), conflicts)
     return Analysis(text, file, base, compiled, units, internal, encoding)
+
+
+def _asked(stop: Callable[[], bool] | None) -> None:
+    if stop is not None and stop():
+        raise Stopped()
+
+
+def _syntax(text: str, file: str, base: Path, program: ast.Program, errors: list[MopError], units: list,
+            encoding: str, why: str) -> Analysis:
+    """The analysis of a program's syntax alone: no names, bodies or film."""
+    compiled = Compiled(program, Definitions(file, text), None, in_order(errors), [])
+    a = Analysis(text, file, base, compiled, units, None, encoding)
+    a.partial = why
+    return a
 
 
 # The first round of diagnostics: everything but objects passing into each other.
@@ -123,7 +165,19 @@ class Analysis(Document):
         return tokens.semantic_tokens(self)
 
     def encoded_semantic_tokens(self) -> list[int]:
-        return tokens.encoded(self)
+        if self._encoded is None:
+            self._encoded = tokens.encoded(self)
+        return self._encoded
+
+    _encoded: list[int] | None = None
+
+    def warm(self) -> Analysis:
+        """Work out now what the answers read (the table of names, the
+        instances by statement, the semantic tokens), so that the server's
+        worker does it and not the event loop."""
+        _ = self.table, self.instances
+        self.encoded_semantic_tokens()
+        return self
 
     def inlay_hints(self, first_line: int = 1, last_line: int | None = None) -> list[hints.Hint]:
         return hints.inlay_hints(self, first_line, last_line)

@@ -41,6 +41,8 @@ class Document:
         self._unit_starts = [u.start for u in units]
         # Objects passing into each other: the server's second round puts them here when they come.
         self.contacts: list[Conflict] = []
+        # Why only the syntax was analysed (docs/limits.md); None after a full analysis.
+        self.partial: str | None = None
 
     @property
     def definitions(self) -> Definitions:

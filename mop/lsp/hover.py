@@ -60,6 +60,8 @@ def _word(doc: Document, line: int, col: int) -> str | None:
     d = doc.definitions
     if r.kind == "instruction":
         return _instruction(doc, r)
+    if doc.partial and r.kind not in ("function", "constant", "frame"):
+        return f"**{r.name}**\n\n_Not analysed: {doc.partial}._"
     if r.kind in ("label", "call"):
         if r.name in d.labels:
             return _routine(doc, d.labels[r.name])
@@ -130,6 +132,8 @@ def _instruction(doc: Document, r: Ref) -> str:
 def _runs(doc: Document, st: ast.Statement) -> str:
     found = doc.instances.get(id(st), [])
     if not found:
+        if doc.partial:
+            return f"_Not scheduled: {doc.partial}._"
         if doc.compiled.schedule is None:
             return "_Not scheduled: the bodies did not load (see the diagnostics)._"
         return "_Never runs: it is part of a routine that no call reaches, or its period is empty._"

@@ -8,17 +8,27 @@ the next: `mop.parse.continues`). Each unit is parsed on its own by
 units it touched and reuses the others, their places moved by as many lines
 as the edit added or removed above them (`shifted`). The units' statements
 are then nested into groups by `mop.parse.nest_groups`, as the compiler's
-parse does, so the program and its syntax errors equal `mop.parse.parse`'s."""
+parse does, so the program and its syntax errors equal `mop.parse.parse`'s.
+
+A unit longer than `sizes.STATEMENT_CHARACTERS` is not parsed (a statement of
+a million characters takes the parser half a minute): it stands in the
+program as nothing, with a warning that says so (`Parser.skipped` counts
+them), and the analysis checks only the syntax of such a program. A parse
+that is asked to stop (the text changed meanwhile) raises
+`mop.runtime.contacts.Stopped` between units."""
 
 from __future__ import annotations
 
 import dataclasses
 import typing
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from .. import ast
 from ..parse import Statements, continues, nest_groups, parse_statements
+from ..runtime.contacts import Stopped
 from ..runtime.errors import MopError, Span, in_order
+from .sizes import STATEMENT_CHARACTERS, long_statement
 
 
 @dataclass(frozen=True, slots=True)
@@ -120,13 +130,16 @@ class Parser:
         self._old_relative: dict[tuple[str, str], Statements] = {}
         self._placed: dict[tuple[str, str, int], Unit] = {}
         self._old_placed: dict[tuple[str, str, int], Unit] = {}
+        self.skipped = 0  # units of the last parse too long to parse
+        self._stop: Callable[[], bool] | None = None
 
     def _line_continues(self, line: str) -> bool | None:
         flag = self._continues.get(line, _UNKNOWN)
         if flag is _UNKNOWN:
             flag = self._old_continues.get(line, _UNKNOWN)
             if flag is _UNKNOWN:
-                flag = continues(line)
+                # A line too long to parse is not lexed either: its unit ends with it.
+                flag = continues(line) if len(line) <= STATEMENT_CHARACTERS else False
             self._continues[line] = flag
         return flag
 
@@ -134,7 +147,12 @@ class Parser:
         key = (file, text)
         found = self._relative.get(key) or self._old_relative.get(key)
         if found is None:
-            found = parse_statements(text, file)
+            if self._stop is not None and self._stop():
+                raise Stopped()
+            if len(text) > STATEMENT_CHARACTERS:
+                found = Statements((), (long_statement(file, 1, len(text)),), (), ())
+            else:
+                found = parse_statements(text, file)
         self._relative[key] = found
         return found
 
@@ -145,16 +163,19 @@ class Parser:
             parsed = self._parse_unit(text, file)
             d = start - 1
             items = parsed.items if d == 0 else shifted(parsed.items, d)
-            errors = tuple(MopError(e.message, None if e.span is None else _shift_span(e.span, d), text=full)
+            errors = tuple(type(e)(e.message, None if e.span is None else _shift_span(e.span, d), text=full)
                            for e in parsed.errors)
             found = Unit(start, end, text, parsed, items, errors)
         else:
             self._relative[(file, text)] = found.parsed
         self._placed[key] = found
+        if len(text) > STATEMENT_CHARACTERS:
+            self.skipped += 1
         return found
 
     def units(self, text: str, file: str) -> list[Unit]:
         """The text cut into units, each parsed (or taken from the cache)."""
+        self.skipped = 0
         self._old_continues, self._continues = self._continues, {}
         self._old_relative, self._relative = self._relative, {}
         self._old_placed, self._placed = self._placed, {}
@@ -170,9 +191,15 @@ class Parser:
                 first, going_on = i + 1, False
         return units
 
-    def parse(self, text: str, file: str) -> tuple[ast.Program, list[MopError], list[Unit]]:
-        """The program, its syntax errors (as `mop.parse.parse` gives them) and its units."""
-        units = self.units(text, file)
+    def parse(self, text: str, file: str, stop: Callable[[], bool] | None = None
+              ) -> tuple[ast.Program, list[MopError], list[Unit]]:
+        """The program, its syntax errors (as `mop.parse.parse` gives them) and
+        its units. `stop` is asked before each unit that must be parsed."""
+        self._stop = stop
+        try:
+            units = self.units(text, file)
+        finally:
+            self._stop = None
         items: list = []
         errors: list[MopError] = []
         for u in units:

@@ -8,41 +8,68 @@ the edge with `Lines`."""
 
 from __future__ import annotations
 
+from bisect import bisect_left
+from itertools import accumulate
+
 from ..runtime.errors import Span
+
+
+def _utf16_width(ch: str) -> int:
+    return 2 if ord(ch) > 0xFFFF else 1
+
+
+def _utf8_width(ch: str) -> int:
+    n = ord(ch)
+    return 1 if n < 0x80 else 2 if n < 0x800 else 3 if n < 0x10000 else 4
 
 
 class Lines:
     """A text's lines, for converting places between the compiler's 1-based
     character columns and the protocol's 0-based positions, counted in the
-    code units the client and server agreed on (UTF-16 unless told)."""
+    code units the client and server agreed on (UTF-16 unless told).
+
+    A conversion costs the same on a line of a million characters as on a
+    short one: an ASCII line needs no counting, and a line with other
+    characters gets, the first time it is asked about, the running count of
+    its code units, which each conversion then searches. A lone surrogate
+    (which JSON lets a client send) counts as the one code unit it is."""
 
     def __init__(self, text: str, encoding: str = "utf-16"):
         self.lines = text.split("\n")
         self.encoding = encoding
+        self._counts: dict[int, list[int] | None] = {}  # line → units before each character; None: 1 a character
 
     def _line(self, line: int) -> str:
         return self.lines[line - 1] if 1 <= line <= len(self.lines) else ""
 
-    def _units(self, s: str) -> int:
-        if s.isascii() or self.encoding == "utf-32":
-            return len(s)
-        if self.encoding == "utf-8":
-            return len(s.encode("utf-8"))
-        return len(s.encode("utf-16-le")) // 2
+    def _running(self, line: int) -> list[int] | None:
+        """The code units before each character of a line (one more entry
+        than it has characters), or None when each character is one unit."""
+        try:
+            return self._counts[line]
+        except KeyError:
+            pass
+        s = self._line(line)
+        counts = None
+        if not (s.isascii() or self.encoding == "utf-32"):
+            width = _utf8_width if self.encoding == "utf-8" else _utf16_width
+            counts = list(accumulate(map(width, s), initial=0))
+        self._counts[line] = counts
+        return counts
 
     def to_lsp(self, line: int, col: int) -> tuple[int, int]:
-        return line - 1, self._units(self._line(line)[:max(col - 1, 0)])
+        counts = self._running(line)
+        i = min(max(col - 1, 0), len(self._line(line)))
+        return line - 1, i if counts is None else counts[i]
 
     def from_lsp(self, line0: int, char: int) -> tuple[int, int]:
-        text = self._line(line0 + 1)
-        if text.isascii() or self.encoding == "utf-32":
-            return line0 + 1, min(max(char, 0), len(text)) + 1
-        units = 0
-        for i, ch in enumerate(text):
-            if units >= char:
-                return line0 + 1, i + 1
-            units += self._units(ch)
-        return line0 + 1, len(text) + 1
+        counts = self._running(line0 + 1)
+        n = len(self._line(line0 + 1))
+        if counts is None:
+            return line0 + 1, min(max(char, 0), n) + 1
+        # the first character that starts at or after `char` units (inside a
+        # character's units: the character after it, as the protocol rounds)
+        return line0 + 1, min(bisect_left(counts, char), n) + 1
 
     def range(self, span: Span | None) -> tuple[tuple[int, int], tuple[int, int]]:
         if span is None:

@@ -11,8 +11,18 @@ Each handler stands alone: an exception in one is logged to the client
 (window/logMessage) and becomes the error answer of that request, and the
 server goes on answering the next.
 
-A program's diagnostics come in two rounds. The first answers the edit at
-once; the second adds the objects that pass into each other
+Analyses are made off the event loop (`worker.py`), for the newest text of
+each document only: a change hands its text to the worker and returns, so
+the server goes on reading messages while a large program is analysed, and
+a burst of keystrokes costs one analysis. The diagnostics are published
+when the analysis of the current text is ready. A request waits for that
+analysis, except a hover or a completion on a line that the edit left alone
+and a line count it did not change: these are answered at once from the
+analysis before (`ready_for`). A document past the sizes of `sizes.py` is
+analysed for its syntax alone, and the user is told so once, in a message.
+
+A program's diagnostics come in two rounds. The first answers the edit; the
+second adds the objects that pass into each other
 (`Analysis.contact_check`), which takes longer: it starts in a thread when
 the typing has stopped for `SECOND_ROUND_AFTER` seconds, is stopped if the
 text changes meanwhile, and publishes the program's diagnostics again."""
@@ -42,7 +52,9 @@ from .incremental import Parser
 from .navigation import RenameError
 from .outline import Symbol
 from .positions import Lines
+from .sizes import ANALYSIS_SECONDS, too_slow
 from .tokens import TOKEN_MODIFIERS, TOKEN_TYPES
+from .worker import Worker
 
 _REQUEST_FAILED = -32803  # LSP's RequestFailed
 
@@ -76,29 +88,115 @@ class MopLanguageServer(LanguageServer):
         # a client that does not send a diagnostic's data back with codeAction
         self.fixes: dict[str, dict[tuple, list[dict]]] = {}
         self.second_rounds: dict[str, asyncio.Task] = {}  # URI → its second round, waiting or running
+        self.worker: Worker | None = None  # made with the event loop, at the first document
+        self.pending: dict[str, tuple[str, asyncio.Future]] = {}  # URI → the text being analysed, its future
+        self.told: set[str] = set()  # documents the user was told are only partly analysed
 
     # -- documents
 
     def log(self, message: str, kind: types.MessageType = types.MessageType.Error) -> None:
         self.window_log_message(types.LogMessageParams(type=kind, message=message))
 
-    def analysis(self, uri: str) -> Analysis | BodyAnalysis:
-        doc = self.workspace.get_text_document(uri)
-        text = doc.source
+    def cached(self, uri: str) -> Analysis | BodyAnalysis | None:
+        """The analysis of the document's current text, if it is ready."""
         cached = self.analyses.get(uri)
-        if cached is not None and cached[0] == text:
+        doc = self.workspace.text_documents.get(uri)
+        if cached is not None and doc is not None and cached[0] == doc.source:
             return cached[1]
+        return None
+
+    def analyse_later(self, uri: str) -> asyncio.Future | None:
+        """Hand the document's current text to the worker, unless it is
+        analysed or being analysed already; when its analysis is ready, it
+        is published. The future of that analysis (None: it is ready)."""
+        doc = self.workspace.text_documents.get(uri)
+        if doc is None or self.cached(uri) is not None:
+            return None
+        text = doc.source
+        pending = self.pending.get(uri)
+        if pending is not None and pending[0] == text:
+            return pending[1]
+        if self.worker is None:
+            self.worker = Worker(asyncio.get_running_loop(), ANALYSIS_SECONDS)
+        make, fallback = self._jobs(uri, text, doc.language_id)
+        future = self.worker.submit(uri, text, make, fallback)
+        self.pending[uri] = (text, future)
+        future.add_done_callback(lambda f: self._analysed(uri, text, f))
+        return future
+
+    def _jobs(self, uri: str, text: str, language_id: str | None):
+        """What the worker runs for a text: the analysis, and what stands
+        for it when it takes too long."""
         path = to_fs_path(uri) or uri
         encoding = self.encoding
-        if is_body(uri, doc.language_id):
-            result: Analysis | BodyAnalysis = analyse_body(text, path, encoding)
-        else:
-            base = Path(path).parent if to_fs_path(uri) else Path.cwd()
-            result = analyse(text, path, base, self.parsers.setdefault(uri, Parser()), encoding)
-            if result.internal_error:
-                self.log(f"the compiler failed on {uri}: {result.internal_error}")
+        if is_body(uri, language_id):
+            return (lambda stop: analyse_body(text, path, encoding),
+                    lambda: BodyAnalysis(text, path, [too_slow(path, body=True)], [], encoding))
+        base = Path(path).parent if to_fs_path(uri) else Path.cwd()
+        parser = self.parsers.setdefault(uri, Parser())  # used by the worker's thread alone
+        return (lambda stop: analyse(text, path, base, parser, encoding, stop).warm(),
+                lambda: analyse(text, path, base, parser, encoding, full=False).warm())
+
+    def _analysed(self, uri: str, text: str, future: asyncio.Future) -> None:
+        if self.pending.get(uri, (None, None))[1] is not future:
+            return  # replaced by a newer text, or forgotten (closed, or its bodies saved since)
+        self.pending.pop(uri, None)
+        if future.cancelled() or uri not in self.workspace.text_documents:
+            return
+        err = future.exception()
+        if err is not None:
+            self.log(f"the analysis of {uri} failed: {err!r}")
+            return
+        result = future.result()
+        if result is None:  # stopped: a newer text is on its way
+            return
+        if isinstance(result, Analysis) and result.internal_error:
+            self.log(f"the compiler failed on {uri}: {result.internal_error}")
         self.analyses[uri] = (text, result)
-        return result
+        self.tell_partial(uri, result)
+        if self.cached(uri) is result:
+            self.publish(uri)
+
+    async def current(self, uri: str) -> Analysis | BodyAnalysis | None:
+        """The analysis of the document's current text, once it is ready
+        (None if the document is closed meanwhile). Only an open document
+        is analysed: the server knows no other's text."""
+        if uri not in self.workspace.text_documents:
+            raise LookupError(f"{uri} is not open")
+        while uri in self.workspace.text_documents:
+            found = self.cached(uri)
+            if found is not None:
+                return found
+            future = self.analyse_later(uri)
+            if future is not None:
+                await asyncio.shield(future)
+        return None
+
+    async def ready_for(self, uri: str, line0: int) -> Analysis | BodyAnalysis | None:
+        """An analysis that can answer about a line now: the current one,
+        or — while it is being made — the one before, if the edit since
+        kept the line count and this line as they were."""
+        found = self.cached(uri)
+        doc = self.workspace.text_documents.get(uri)
+        before = self.analyses.get(uri)
+        if found is None and doc is not None and before is not None:
+            old, new = before[1].lines.lines, doc.source.split("\n")
+            if len(old) == len(new) and 0 <= line0 < len(new) and old[line0] == new[line0]:
+                return before[1]
+        return found if found is not None else await self.current(uri)
+
+    def tell_partial(self, uri: str, a: Analysis | BodyAnalysis) -> None:
+        """Say once, in a message, that a document is only partly analysed."""
+        partial = getattr(a, "partial", None)
+        if partial is None:
+            self.told.discard(uri)
+        elif uri not in self.told:
+            self.told.add(uri)
+            name = Path(to_fs_path(uri) or uri).name
+            self.window_show_message(types.ShowMessageParams(
+                type=types.MessageType.Warning,
+                message=f"MOP: {name} is only checked for syntax in the editor: {partial} "
+                        f"(docs/limits.md); `mopc check {name}` checks it all."))
 
     @property
     def encoding(self) -> str:
@@ -119,8 +217,13 @@ class MopLanguageServer(LanguageServer):
             return Lines("", self.encoding)
 
     def publish(self, uri: str, second_round: bool = False) -> None:
+        """The diagnostics of a document whose analysis is ready (when it is
+        not, they are published as soon as it is)."""
         doc = self.workspace.get_text_document(uri)
-        a = self.analysis(uri)
+        a = self.cached(uri)
+        if a is None:
+            self.analyse_later(uri)
+            return
         if isinstance(a, BodyAnalysis):
             self.publish_body(uri)
             return
@@ -174,7 +277,10 @@ class MopLanguageServer(LanguageServer):
         newer than the disk's), else what the programs that load it found."""
         if uri in self.workspace.text_documents and is_body(uri, self.workspace.get_text_document(uri).language_id):
             doc = self.workspace.get_text_document(uri)
-            a = self.analysis(uri)
+            a = self.cached(uri)
+            if a is None:
+                self.analyse_later(uri)
+                return
             diagnostics = [diagnostic(e, a.lines, [x for x in (direct_fix(e, a.lines),) if x]) for e in a.errors]
             version = doc.version
         else:
@@ -197,6 +303,10 @@ class MopLanguageServer(LanguageServer):
         waiting = self.second_rounds.pop(uri, None)
         if waiting is not None:
             waiting.cancel()
+        self.pending.pop(uri, None)
+        self.told.discard(uri)
+        if self.worker is not None:
+            self.worker.stop(uri)
         self.analyses.pop(uri, None)
         self.parsers.pop(uri, None)
         self.fixes.pop(uri, None)
@@ -256,6 +366,23 @@ def guarded(request: bool = True):
     """Keep a handler's failure to itself: logged, and for a request the
     error answer of that request only."""
     def wrap(fn):
+        def failed(ls: MopLanguageServer, err: Exception):
+            ls.log(f"{fn.__name__} failed: {err!r}\n{traceback.format_exc()}")
+            if request:
+                raise JsonRpcInternalError(message=f"{fn.__name__} failed: {err}") from None
+
+        if asyncio.iscoroutinefunction(fn):
+            @functools.wraps(fn)
+            async def waiting_handler(ls: MopLanguageServer, params):
+                try:
+                    return await fn(ls, params)
+                except JsonRpcException:
+                    raise
+                except Exception as err:
+                    failed(ls, err)
+                    return None
+            return waiting_handler
+
         @functools.wraps(fn)
         def handler(ls: MopLanguageServer, params):
             try:
@@ -263,9 +390,7 @@ def guarded(request: bool = True):
             except JsonRpcException:
                 raise
             except Exception as err:
-                ls.log(f"{fn.__name__} failed: {err!r}\n{traceback.format_exc()}")
-                if request:
-                    raise JsonRpcInternalError(message=f"{fn.__name__} failed: {err}") from None
+                failed(ls, err)
                 return None
         return handler
     return wrap
@@ -275,8 +400,10 @@ def _place(a: Analysis | BodyAnalysis, position: types.Position) -> tuple[int, i
     return a.lines.from_lsp(position.line, position.character)
 
 
-def _program(ls: MopLanguageServer, uri: str) -> Analysis | None:
-    a = ls.analysis(uri)
+async def _program(ls: MopLanguageServer, uri: str, line0: int | None = None) -> Analysis | None:
+    """The program's analysis to answer from: the current one, or for a
+    question about one line (`line0`), one that can answer about it now."""
+    a = await (ls.current(uri) if line0 is None else ls.ready_for(uri, line0))
     return a if isinstance(a, Analysis) else None
 
 
@@ -303,6 +430,7 @@ def did_save(ls: MopLanguageServer, params: types.DidSaveTextDocumentParams):
         for other, (_, a) in list(ls.analyses.items()):
             if isinstance(a, Analysis) and other in ls.workspace.text_documents:
                 ls.analyses.pop(other, None)
+                ls.pending.pop(other, None)
                 ls.publish(other)
 
 
@@ -316,8 +444,8 @@ def did_close(ls: MopLanguageServer, params: types.DidCloseTextDocumentParams):
 
 @server.feature(types.TEXT_DOCUMENT_HOVER)
 @guarded()
-def hover(ls: MopLanguageServer, params: types.HoverParams):
-    a = _program(ls, params.text_document.uri)
+async def hover(ls: MopLanguageServer, params: types.HoverParams):
+    a = await _program(ls, params.text_document.uri, params.position.line)
     if a is None:
         return None
     line, col = _place(a, params.position)
@@ -331,8 +459,8 @@ def hover(ls: MopLanguageServer, params: types.HoverParams):
 
 @server.feature(types.TEXT_DOCUMENT_COMPLETION, types.CompletionOptions(trigger_characters=['"', ","]))
 @guarded()
-def completion(ls: MopLanguageServer, params: types.CompletionParams):
-    a = _program(ls, params.text_document.uri)
+async def completion(ls: MopLanguageServer, params: types.CompletionParams):
+    a = await _program(ls, params.text_document.uri, params.position.line)
     if a is None:
         return None
     line, col = _place(a, params.position)
@@ -349,8 +477,8 @@ def _locations(ls: MopLanguageServer, a: Analysis, found) -> list[types.Location
 
 @server.feature(types.TEXT_DOCUMENT_DEFINITION)
 @guarded()
-def definition(ls: MopLanguageServer, params: types.DefinitionParams):
-    a = _program(ls, params.text_document.uri)
+async def definition(ls: MopLanguageServer, params: types.DefinitionParams):
+    a = await _program(ls, params.text_document.uri)
     if a is None:
         return None
     return _locations(ls, a, a.definition(*_place(a, params.position))) or None
@@ -358,8 +486,8 @@ def definition(ls: MopLanguageServer, params: types.DefinitionParams):
 
 @server.feature(types.TEXT_DOCUMENT_REFERENCES)
 @guarded()
-def references(ls: MopLanguageServer, params: types.ReferenceParams):
-    a = _program(ls, params.text_document.uri)
+async def references(ls: MopLanguageServer, params: types.ReferenceParams):
+    a = await _program(ls, params.text_document.uri)
     if a is None:
         return None
     found = a.references(*_place(a, params.position), include_declaration=params.context.include_declaration)
@@ -368,16 +496,16 @@ def references(ls: MopLanguageServer, params: types.ReferenceParams):
 
 @server.feature(types.TEXT_DOCUMENT_PREPARE_RENAME)
 @guarded()
-def prepare_rename(ls: MopLanguageServer, params: types.PrepareRenameParams):
-    a = _program(ls, params.text_document.uri)
+async def prepare_rename(ls: MopLanguageServer, params: types.PrepareRenameParams):
+    a = await _program(ls, params.text_document.uri)
     r = a.prepare_rename(*_place(a, params.position)) if a is not None else None
     return lsp_range(r.span, a.lines) if r is not None else None
 
 
 @server.feature(types.TEXT_DOCUMENT_RENAME)
 @guarded()
-def rename(ls: MopLanguageServer, params: types.RenameParams):
-    a = _program(ls, params.text_document.uri)
+async def rename(ls: MopLanguageServer, params: types.RenameParams):
+    a = await _program(ls, params.text_document.uri)
     if a is None:
         return None
     try:
@@ -400,23 +528,25 @@ def _document_symbol(s: Symbol, lines: Lines) -> types.DocumentSymbol:
 
 @server.feature(types.TEXT_DOCUMENT_DOCUMENT_SYMBOL)
 @guarded()
-def document_symbol(ls: MopLanguageServer, params: types.DocumentSymbolParams):
-    a = ls.analysis(params.text_document.uri)
+async def document_symbol(ls: MopLanguageServer, params: types.DocumentSymbolParams):
+    a = await ls.current(params.text_document.uri)
+    if a is None:
+        return None
     return [_document_symbol(s, a.lines) for s in a.symbols()]
 
 
 @server.feature(types.TEXT_DOCUMENT_SEMANTIC_TOKENS_FULL,
                 types.SemanticTokensLegend(token_types=list(TOKEN_TYPES), token_modifiers=list(TOKEN_MODIFIERS)))
 @guarded()
-def semantic_tokens(ls: MopLanguageServer, params: types.SemanticTokensParams):
-    a = _program(ls, params.text_document.uri)
+async def semantic_tokens(ls: MopLanguageServer, params: types.SemanticTokensParams):
+    a = await _program(ls, params.text_document.uri)
     return types.SemanticTokens(data=a.encoded_semantic_tokens() if a is not None else [])
 
 
 @server.feature(types.TEXT_DOCUMENT_INLAY_HINT)
 @guarded()
-def inlay_hint(ls: MopLanguageServer, params: types.InlayHintParams):
-    a = _program(ls, params.text_document.uri)
+async def inlay_hint(ls: MopLanguageServer, params: types.InlayHintParams):
+    a = await _program(ls, params.text_document.uri)
     if a is None:
         return None
     first = params.range.start.line + 1
@@ -455,10 +585,12 @@ def code_action(ls: MopLanguageServer, params: types.CodeActionParams):
 
 @server.feature(types.TEXT_DOCUMENT_FOLDING_RANGE)
 @guarded()
-def folding_range(ls: MopLanguageServer, params: types.FoldingRangeParams):
+async def folding_range(ls: MopLanguageServer, params: types.FoldingRangeParams):
     """BEGIN … END groups and runs of comments; a body's objects and their
     POINTS and POLYGONS."""
-    a = ls.analysis(params.text_document.uri)
+    a = await ls.current(params.text_document.uri)
+    if a is None:
+        return None
     return [types.FoldingRange(start_line=f.first - 1, end_line=f.last - 1,
                                kind=types.FoldingRangeKind.Comment if f.kind == "comment" else None)
             for f in a.folding_ranges()]
@@ -466,9 +598,9 @@ def folding_range(ls: MopLanguageServer, params: types.FoldingRangeParams):
 
 @server.feature(types.TEXT_DOCUMENT_DOCUMENT_LINK)
 @guarded()
-def document_link(ls: MopLanguageServer, params: types.DocumentLinkParams):
+async def document_link(ls: MopLanguageServer, params: types.DocumentLinkParams):
     """The path of each LOAD, a link to the body file."""
-    a = _program(ls, params.text_document.uri)
+    a = await _program(ls, params.text_document.uri)
     if a is None:
         return None
     return [types.DocumentLink(range=lsp_range(span, a.lines), target=uri_of(path), tooltip="the body file")
@@ -477,11 +609,11 @@ def document_link(ls: MopLanguageServer, params: types.DocumentLinkParams):
 
 @server.feature(types.TEXT_DOCUMENT_FORMATTING)
 @guarded()
-def formatting(ls: MopLanguageServer, params: types.DocumentFormattingParams):
-    a = _program(ls, params.text_document.uri)
+async def formatting(ls: MopLanguageServer, params: types.DocumentFormattingParams):
+    a = await _program(ls, params.text_document.uri)
     if a is None:
         return None
-    new = a.formatted()
+    new = await asyncio.to_thread(a.formatted)  # seconds on a large program: not on the event loop
     if new is None:
         ls.log("not formatted: the program has syntax errors", types.MessageType.Warning)
         return []

@@ -31,7 +31,11 @@
  *      every pixel is written once.  It is not a z-buffer: no depth is kept
  *      per pixel.
  *
- * WIRE draws every edge as a line instead of stages 2–4 (raster_wire.c).
+ *   5. Anti-aliasing (raster_coverage.c), when asked for: each pixel whose
+ *      neighbouring centres show more than one polygon is remade from the
+ *      exact areas of the pixel those polygons cover, nearest first.
+ *
+ * WIRE draws every edge as a line instead of stages 2–5 (raster_wire.c).
  * C checks everything it is given before it writes (raster_checks.c), and
  * allocates nothing: the caller's workspace is cut into the arrays above
  * (raster_workspace.c).
@@ -58,6 +62,7 @@
 #include "raster_spans.c"
 #include "raster_segments.c"
 #include "raster_paint.c"
+#include "raster_coverage.c"
 #include "raster_wire.c"
 
 int32_t mop_abi_version(void) { return MOP_RASTER_ABI_VERSION; }
@@ -72,7 +77,7 @@ const char *mop_status_text(int status)
 {
     switch (status) {
     case MOP_OK: return "ok";
-    case MOP_ERR_ARGUMENT: return "a missing buffer, a negative count or an unknown shading mode";
+    case MOP_ERR_ARGUMENT: return "a missing buffer, a negative count, an unknown shading mode or anti-aliasing without an id buffer";
     case MOP_ERR_SIZE: return "the picture size is outside 1..16384 or its stride is narrower than its width";
     case MOP_ERR_BUFFER: return "the picture or id buffer is smaller than the picture";
     case MOP_ERR_POLYGON: return "the polygon offsets do not start at 0, rise, and end at the corner count";
@@ -133,5 +138,7 @@ int mop_render(mop_canvas canvas, const mop_mesh *mesh, const mop_view *view, mo
     }
     /* 3 and 4. */
     scan(&t, &L, &T, mesh->n_polys);
+    /* 5. */
+    if (view->antialias) antialias(&t, mesh, view, &L);
     return MOP_OK;
 }

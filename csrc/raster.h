@@ -72,14 +72,15 @@
 
 /* Bumped whenever a struct or a signature below changes; runtime/raster.py
  * refuses to run against a module built from another version. */
-#define MOP_RASTER_ABI_VERSION 3
+#define MOP_RASTER_ABI_VERSION 4
 
 /* The largest width or height accepted. */
 #define MOP_MAX_SIZE 16384
 
 enum mop_status {
     MOP_OK = 0,
-    MOP_ERR_ARGUMENT = 1,   /* a NULL pointer, a negative count, an unknown shading */
+    MOP_ERR_ARGUMENT = 1,   /* a NULL pointer, a negative count, an unknown shading,
+                             * anti-aliasing without an id buffer */
     MOP_ERR_SIZE = 2,       /* width or height outside 1..MOP_MAX_SIZE, or stride < width */
     MOP_ERR_BUFFER = 3,     /* the rgb or id buffer is smaller than height × stride */
     MOP_ERR_POLYGON = 4,    /* poly_start is not 0, non-decreasing, ending at n_corners */
@@ -145,6 +146,8 @@ typedef struct mop_view {
     double ambient, intensity;
     double background[3];         /* r g b in 0..1 (clamped) */
     int32_t shading;              /* enum mop_shading */
+    int32_t antialias;            /* nonzero: edges by exact pixel coverage (not in WIRE);
+                                   * needs the canvas's id buffer */
 } mop_view;
 
 /* Scratch memory owned by the caller. */

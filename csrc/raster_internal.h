@@ -156,6 +156,13 @@ typedef struct {
     int32_t poly, closed;        /* closed: the right crossing came */
 } span_t;
 
+/* ---------------------------------------------------------------- stage 5: anti-aliasing */
+
+/* A polygon's depth on the screen, z = a·x + b·y + c (raster_coverage.c). */
+typedef struct {
+    double a, b, c;
+} aa_plane_t;
+
 /* ---------------------------------------------------------------- the frame */
 
 /* The workspace, laid out by lay_out() (raster_workspace.c). */
@@ -185,6 +192,11 @@ typedef struct {
     corner_t *ring_a;       /* ring_cap each: clipping ping-pong */
     corner_t *ring_b;
     uint8_t *bg_row;        /* width × 3: the background, for memcpy */
+    aa_plane_t *aa_plane;   /* n_polys: depth planes, made when first needed in a frame */
+    uint8_t *aa_ready;      /* n_polys: which of them are made */
+    uint8_t *aa_rows;       /* 2 × width × 3: the scan's rows above and at the pixel */
+    uint8_t *aa_across;     /* width each: where the 3×3 centres differ */
+    uint8_t *aa_down;
     size_t edge_cap, ring_cap;
 } layout_t;
 
@@ -253,6 +265,9 @@ static void fill_rgb(uint8_t *dst, int n, uint8_t r, uint8_t g, uint8_t b);
 static void paint_span(const target_t *t, int32_t row, int a, int b, const span_t *s);
 static void paint_background(const target_t *t, const uint8_t *bg_row, int32_t row, int a, int b);
 static void paint_background_rows(const target_t *t, const uint8_t *bg_row, int32_t first, int32_t last);
+
+/* raster_coverage.c: stage 5, anti-aliasing the scan's picture with its id buffer. */
+static void antialias(const target_t *t, const mop_mesh *mesh, const mop_view *view, const layout_t *L);
 
 /* raster_wire.c: WIRE, in place of stages 2–4. */
 static void draw_wire(const target_t *t, const mop_mesh *mesh, const vertex_t *vertex);

@@ -9,7 +9,8 @@
 enum {
     W_VERTEX, W_EDGE, W_AEL, W_AEL_NEXT, W_FRESH, W_SPAN, W_ACTIVE, W_DEPTH, W_BUCKET, W_FILL, W_OPEN,
     W_RING_A, W_RING_B, W_BG_ROW, W_MONO, W_MONO_BUCKET, W_MONO_FILL, W_MACT, W_MACT_NEXT, W_MFRESH,
-    W_MSPAN, W_ASPAN, W_SOLID, W_BACK, W_PARTS
+    W_MSPAN, W_ASPAN, W_SOLID, W_BACK, W_AA_PLANE, W_AA_READY, W_AA_ROWS, W_AA_ACROSS, W_AA_DOWN,
+    W_PARTS
 };
 
 static int reserve(size_t *offset, size_t count, size_t elem, size_t *at)
@@ -58,6 +59,11 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
         [W_ASPAN] = {span_cap + polys, sizeof(span_t)},
         [W_SOLID] = {(size_t)n_solids, sizeof(solid_t)},
         [W_BACK] = {polys, 1},
+        [W_AA_PLANE] = {polys, sizeof(aa_plane_t)},
+        [W_AA_READY] = {polys, 1},
+        [W_AA_ROWS] = {2 * (size_t)width, 3},
+        [W_AA_ACROSS] = {(size_t)width, 1},
+        [W_AA_DOWN] = {(size_t)width, 1},
     };
     size_t off = 0, at[W_PARTS];
     for (int k = 0; k < W_PARTS; ++k)
@@ -91,6 +97,11 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
         L->aspan = (span_t *)(b + at[W_ASPAN]);
         L->solid = (solid_t *)(b + at[W_SOLID]);
         L->back = (uint8_t *)(b + at[W_BACK]);
+        L->aa_plane = (aa_plane_t *)(b + at[W_AA_PLANE]);
+        L->aa_ready = (uint8_t *)(b + at[W_AA_READY]);
+        L->aa_rows = (uint8_t *)(b + at[W_AA_ROWS]);
+        L->aa_across = (uint8_t *)(b + at[W_AA_ACROSS]);
+        L->aa_down = (uint8_t *)(b + at[W_AA_DOWN]);
         L->edge_cap = edge_cap;
         L->ring_cap = ring_cap;
     }

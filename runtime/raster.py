@@ -27,7 +27,7 @@ from .errors import MopError
 from .solids import closed_surfaces
 
 # The ABI this wrapper was written for; the module says which one it was built with.
-ABI_VERSION = 3
+ABI_VERSION = 4
 ffi, lib = load("_raster", "renderer", "csrc/raster.c", ABI_VERSION, "mop_abi_version", "MOP_RASTER_ABI_VERSION")
 
 MAX_SIZE = int(lib.MOP_MAX_SIZE)
@@ -51,6 +51,7 @@ class Renderer:
         self._headlight: list[float] = []
         self._lighting: tuple | None = None     # the arguments that set the view's lighting
         self._counts: tuple | None = None       # the counts the workspace was last sized for
+        self._aa_ids = np.empty((0, 0), dtype=np.int32)
 
     def render(self, points, normals, poly_vertices, poly_start, poly_colors, camera: Camera,
                **options) -> tuple[np.ndarray, np.ndarray | None]:
@@ -66,7 +67,7 @@ class Renderer:
     def draw(self, mesh: Mesh, points, normals, poly_colors, camera: Camera, *,
              light: Sequence[float] | None = None, ambient: float = 0.2, intensity: float = 0.8,
              background: Sequence[float] = (0.0, 0.0, 0.0), shading: str = "SMOOTH",
-             ids: bool = False, cull: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+             ids: bool = False, cull: bool = True, antialias: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
         """One frame of `mesh`: an (H, W, 3) uint8 RGB image, row 0 at the top, and when
         `ids` is true an (H, W) int32 array of the polygon visible at each
         pixel (−1: background; in WIRE, the polygon whose edge was drawn last).
@@ -77,8 +78,10 @@ class Renderer:
         None for a headlight from the centre of interest toward the eye.
         background: r g b in 0..1 (clamped). cull: leave out the back faces of
         closed surfaces (runtime/solids.py), which never show; the picture is
-        the same either way unless a surface passes through itself. Both
-        returned arrays are new."""
+        the same either way unless a surface passes through itself.
+        antialias: edges by the exact share of each pixel that polygons
+        cover (docs/renderer.md, "Anti-aliased edges"); the id buffer is the
+        same either way, and WIRE ignores it. Both returned arrays are new."""
         mode = _shading(shading)
         width, height = _picture_size(camera)
         # Finiteness is checked by C as it reads the numbers (MOP_ERR_NONFINITE),
@@ -115,6 +118,8 @@ class Renderer:
             view.ambient, view.intensity, view.background = shade
             self._lighting = lighting
         view.shading = mode
+        antialias = bool(antialias) and mode != lib.MOP_WIRE
+        view.antialias = antialias
 
         cull = cull and mode != lib.MOP_WIRE
         prepared = mesh.prepared(cull)
@@ -128,6 +133,8 @@ class Renderer:
 
         rgb = np.empty((height, width, 3), dtype=np.uint8)
         id_buffer = np.empty((height, width), dtype=np.int32) if ids else None
+        # Anti-aliasing reads the scan's id buffer: a scratch one when the caller wants none.
+        id_target = id_buffer if id_buffer is not None or not antialias else self._scratch_ids(height, width)
 
         # cffi keeps a buffer exported only while its cdata lives: hold the
         # frame's own arrays until the call returns (the table's cdata lives
@@ -135,7 +142,7 @@ class Renderer:
         buffers = (ffi.from_buffer("double[]", pts), ffi.from_buffer("double[]", nrm) if nrm is not None else ffi.NULL,
                    ffi.from_buffer("double[]", colors))
         image = ffi.from_buffer("uint8_t[]", rgb, require_writable=True)
-        id_cdata = ffi.from_buffer("int32_t[]", id_buffer, require_writable=True) if id_buffer is not None else ffi.NULL
+        id_cdata = ffi.from_buffer("int32_t[]", id_target, require_writable=True) if id_target is not None else ffi.NULL
 
         # The sealed table, copied into the Renderer's own struct (a Mesh may
         # serve several Renderers), and the frame's numbers beside it.
@@ -144,7 +151,7 @@ class Renderer:
         frame_mesh.points, frame_mesh.normals, frame_mesh.poly_colors = buffers
         canvas = self._canvas
         canvas.rgb, canvas.rgb_size = image, rgb.nbytes
-        canvas.ids, canvas.ids_size = id_cdata, id_buffer.size if id_buffer is not None else 0
+        canvas.ids, canvas.ids_size = id_cdata, id_target.size if id_target is not None else 0
         canvas.width, canvas.height, canvas.stride = width, height, width
 
         status = lib.mop_render(canvas[0], frame_mesh, view, self._workspace_struct[0])
@@ -160,6 +167,11 @@ class Renderer:
                         _check_finite(name, a)
             raise MopError("renderer: " + ffi.string(lib.mop_status_text(status)).decode())
         return rgb, id_buffer
+
+    def _scratch_ids(self, height: int, width: int) -> np.ndarray:
+        if self._aa_ids.shape != (height, width):
+            self._aa_ids = np.empty((height, width), dtype=np.int32)
+        return self._aa_ids
 
     def _set_camera(self, camera: Camera, view) -> None:
         """The camera into the view struct, which keeps it while it stays the same."""

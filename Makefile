@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 BUILT  := $(VENV)/.built-c
 CSRC   := $(wildcard csrc/*)
 
-.PHONY: test lint demo bench fuzz asan scalar othercpu vscode clean
+.PHONY: test lint demo bench fuzz asan scalar othercpu vscode browser clean
 
 $(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -40,13 +40,23 @@ lint: $(STAMP)
 # a build with AddressSanitizer and UBSan, the renderer's and the picture tests
 # on its scalar build, then the VS Code extension: its npm dependencies, its
 # grammar tests and its .vsix.
-test: $(BUILT)
+test: $(BUILT) browser
 	$(MAKE) lint
 	$(PY) -m pytest -q
 	$(MAKE) othercpu
 	$(MAKE) asan
 	$(MAKE) scalar
 	$(MAKE) vscode
+
+# The studio's tests (tests/studio/) drive Debian's Chromium through
+# Playwright; Playwright's own browser download is never used. A machine
+# without it gets it from apt (as root, or through sudo).
+CHROMIUM := /usr/bin/chromium
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+browser:
+	@test -x $(CHROMIUM) || { $(SUDO) apt-get update -q && \
+	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends chromium; }
 
 # The numeric tests again as another CPU computes them (docs/testing.md):
 # OpenBLAS's kernels for an older x86-64, and numpy's transcendental functions

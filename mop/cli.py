@@ -48,6 +48,12 @@ def _jobs(text: str) -> int | str:
     return int(text)
 
 
+def _port(text: str) -> int:
+    if not text.isdigit() or not 0 <= int(text) <= 65535:
+        raise argparse.ArgumentTypeError("expected a port from 0 to 65535 (0: a free one)")
+    return int(text)
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="mopc", description="MOP and MOTION: computer generated movies after Catmull (1972).")
     p.add_argument("--version", action="version", version=f"mopc {__version__}")
@@ -120,6 +126,14 @@ def _parser() -> argparse.ArgumentParser:
     _werror(timeline)
     _conflict_options(timeline)
     timeline.set_defaults(handler=cmd_timeline)
+
+    studio = sub.add_parser("studio", help="the film beside its program, in a browser: play, scrub, retime its bars",
+                            description="Serve the studio for a MOP program on 127.0.0.1 (docs/studio.md).")
+    studio.add_argument("input", type=Path)
+    studio.add_argument("--port", type=_port, default=0, help="the port to listen on (default: a free one)")
+    studio.add_argument("--fps", type=_fps, default=24.0, help="frames a second when playing (default 24)")
+    studio.add_argument("--no-browser", action="store_true", help="print the address only; open no browser")
+    studio.set_defaults(handler=cmd_studio)
 
     repl = sub.add_parser("repl", help="the teletype: MOTION instructions one line at a time")
     repl.add_argument("bodies", type=Path, nargs="*", metavar="BODY.body", help="bodies to load first")
@@ -505,6 +519,22 @@ def cmd_timeline(args) -> int:
     return 0
 
 
+def cmd_studio(args) -> int:
+    from .compile import read_program
+    from .studio import missing
+
+    absent = missing()
+    if absent:
+        print(f"mopc studio needs {', '.join(absent)}: pip install 'mop-lang[studio]'", file=sys.stderr)
+        return 1
+    if args.input.suffix != ".mop":
+        raise MopError(f"the studio shows a MOP program (.mop), not '{args.input}'")
+    read_program(args.input)  # a program that cannot be read is said before anything listens
+    from .studio.server import serve
+
+    return serve(args.input, port=args.port, fps=args.fps, browser=not args.no_browser)
+
+
 def cmd_repl(args) -> int:
     from .repl import run
 
@@ -664,7 +694,9 @@ def main(argv: list[str] | None = None) -> int:
     from .runtime.atomic import stop_on_signals
 
     args = _parser().parse_args(argv)
-    if args.handler is cmd_lsp:  # the server writes no files, and a signal may simply end it
+    # The servers write no files but whole ones (the studio's retimes are
+    # atomic), and a signal may simply end them.
+    if args.handler in (cmd_lsp, cmd_studio):
         return _run(args)
     with stop_on_signals():
         return _run(args)

@@ -188,6 +188,9 @@ def test_one_wheel_serves_every_python_from_the_oldest_supported(dist):
         assert f"mop/examples/{name}" in names
     for grammar in ("body", "mop", "motion"):
         assert f"mop/grammar/{grammar}.lark" in names
+    # The studio's page is served from the installed package.
+    for page in ("index.html", "studio.js", "studio.css"):
+        assert f"mop/studio/static/{page}" in names
 
 
 def test_the_wheel_works_outside_the_checkout(env, tmp_path):

@@ -1,0 +1,132 @@
+"""A compiled film held in memory so that any frame can be drawn at once.
+
+`mopc run` executes the whole MOTION program to reach a frame; the studio
+asks for frames in any order, many a second, and again after every save. So
+the film keeps the state of every frame (each axis's angle and each object's
+translation) and the picture settings in force at each DISPLAY, and a frame
+is posed and drawn from those alone.
+
+The states are not found by executing the MOTION instructions one by one
+(0.6 s for the minute film here) but from the schedule's per-frame changes:
+the set-up runs through the VM, then each frame's merged change of an axis
+or an object is added to the state before it, in frame order — exactly the
+additions the VM makes, so that a frame drawn here is the same picture, bit
+for bit, as `mopc run --frames N:N` draws (tests/studio/test_film.py holds
+every frame's state to the VM's)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..compile import Compiled, analyse, read_program
+from ..conflicts import Policy
+from ..runtime import opcodes as oc
+from ..runtime.errors import MopError, MopErrors
+from ..runtime.opcodes import Instruction
+from ..runtime.picture import render
+from ..runtime.raster import Renderer
+from ..runtime.vm import VM, Frame
+
+SHADINGS = ("SMOOTH", "FLAT", "WIRE")
+
+# The first picture after a save is drawn before the film's objects are tested
+# against each other (a warning by default, and seconds of work on a long
+# film); the server runs that test afterwards and adds what it finds.
+FIRST_POLICY = Policy(contacts="off")
+
+
+@dataclass
+class Look:
+    """What a DISPLAY took besides the pose: its settings, camera and colours."""
+
+    settings: object
+    camera: object
+    colors: dict
+
+
+class _Looks:
+    """A frame sink that keeps the look of each frame, not its pose."""
+
+    def __init__(self) -> None:
+        self.looks: list[Look] = []
+
+    def frame(self, frame: Frame) -> None:
+        self.looks.append(Look(frame.settings, frame.camera, frame.colors))
+
+
+class Film:
+    """Every frame of a compiled program, ready to be drawn."""
+
+    def __init__(self, path: Path, text: str, compiled: Compiled):
+        self.path, self.text, self.compiled = path, text, compiled
+        sched = compiled.schedule
+        looks = _Looks()
+        self._vm = VM(sink=looks, teletype=lambda line: None, limits="off")
+        scene = self._vm.scene
+        self._vm.execute(sched.setup, path)
+        self.frames = max(sched.frames, 1)
+        self._angles = _accumulate(scene.axis_angles, sched.rot, sched.frames,
+                                   [scene.axis(name, k).slot for name, k in sched.slot_names])
+        self._moves = _accumulate(scene.translations, sched.mov, sched.frames,
+                                  [scene.get(name).index for name in sched.object_names])
+        display = Instruction(oc.DISPLAY, ())
+        for f in range(1, self.frames + 1):
+            self._pose(f)
+            self._vm.execute([*sched.events.get(f, ()), display], path)
+        self._looks = looks.looks
+        self._renderer = Renderer()
+        first = self._looks[0].settings
+        self.width, self.height = first.width, first.height
+
+    @property
+    def bodies(self) -> list[Path]:
+        """The body files the program loads."""
+        return [Path(f) for f in dict.fromkeys(o.file for o in self._vm.scene.objects)]
+
+    def _pose(self, f: int) -> None:
+        scene = self._vm.scene
+        scene.axis_angles[:] = self._angles[:, min(f, self._angles.shape[1] - 1)]
+        scene.translations[:] = self._moves[:, min(f, self._moves.shape[1] - 1)]
+
+    def picture(self, number: int, shading: str | None = None) -> np.ndarray:
+        """Frame `number` (from 1) as an (H, W, 3) uint8 picture; `shading`
+        overrides the program's SHADING."""
+        if not 1 <= number <= self.frames:
+            raise MopError(f"frame {number} is not in the film (1 to {self.frames})")
+        self._pose(number)
+        look = self._looks[number - 1]
+        frame = Frame(number, look.settings, look.camera, self._vm.scene, look.colors)
+        rgb, _ = render(frame, self._renderer, shading=shading)
+        return rgb
+
+
+def _accumulate(start: np.ndarray, changes: np.ndarray, frames: int, rows: list[int]) -> np.ndarray:
+    """The state on each frame (column f, 0 for the set-up): the set-up's
+    state, then each frame's changes added to the frame before, one addition
+    a frame in order as the VM makes them."""
+    steps = np.zeros((start.shape[0], frames + 1, *start.shape[1:]))
+    steps[:, 0] = start
+    if changes.size and rows:
+        steps[rows, 1:] = changes[:, 1:frames + 1]
+    return np.cumsum(steps, axis=1)
+
+
+def compile_film(path: Path, text: str | None = None) -> tuple[Film | None, Compiled | None, list[MopError]]:
+    """The film of the program at `path` (its text, if already read), the
+    compiler's answer, and the diagnostics; no film if there are errors."""
+    try:
+        text = read_program(path) if text is None else text
+    except MopError as err:
+        return None, None, [err]
+    compiled = analyse(text, str(path), policy=FIRST_POLICY)
+    if compiled.errors:
+        return None, compiled, compiled.diagnostics
+    try:
+        return Film(path, text, compiled), compiled, compiled.diagnostics
+    except MopErrors as err:
+        return None, compiled, [*compiled.diagnostics, *err.errors]
+    except MopError as err:
+        return None, compiled, [*compiled.diagnostics, err]

@@ -1,0 +1,362 @@
+"""The studio's web server: the page, the frames, the action map, hot reload
+and retiming, for one program, on 127.0.0.1 only.
+
+Everything the page shows comes from a few routes:
+
+    GET  /                the page (mop/studio/static/)
+    GET  /api/film        the film: frames, size, rate, the action map's rows, the diagnostics
+    GET  /api/frame?n=N   frame N as raw RGB bytes (exact pixels: no image codec in between)
+    GET  /api/events      server-sent events: a new version of the film or of its diagnostics
+    POST /api/retime      a dragged bar: {row, start, end, digest} → the period rewritten
+    POST /api/undo        the last retime undone, byte for byte
+    GET  /files/NAME      a file of the program's folder, or a body it loads
+
+Safety: a request whose Host is not this server's own address, or whose
+Origin is another site's, is refused (a page elsewhere cannot drive the
+studio, nor reach it through a rebound DNS name). Only the program's folder
+and the bodies it loads are served, and the only file ever written is the
+program, when a bar is dragged (mop/studio/retime.py)."""
+
+from __future__ import annotations
+
+import json
+import os
+from contextlib import asynccontextmanager
+import socket
+import sys
+import threading
+import webbrowser
+from importlib.resources import files
+from pathlib import Path
+
+import anyio
+from starlette.applications import Starlette
+from starlette.middleware import Middleware
+from starlette.requests import Request
+from starlette.responses import FileResponse, JSONResponse, PlainTextResponse, Response, StreamingResponse
+from starlette.routing import Mount, Route
+from starlette.staticfiles import StaticFiles
+
+from ..compile import each_once
+from ..conflicts import Policy, find_conflicts
+from ..runtime.errors import MopError, MopErrors, tally
+from .actionmap import action_map
+from .film import SHADINGS, compile_film
+from .retime import Changed, Retimer, digest
+from .watch import watch
+
+STATIC = files("mop.studio").joinpath("static")
+
+
+class Studio:
+    """One program's film, kept up to date with its files."""
+
+    def __init__(self, path: Path, fps: float = 24.0):
+        self.path = path
+        self.fps = fps
+        self.retimer = Retimer(path)
+        self.version = 0  # grows with every new film or new diagnostics
+        self.film = None  # the last good film
+        self.rows, self.every = [], {}
+        self.diagnostics: list[MopError] = []
+        self.digest = ""  # of the program's bytes the last compile read
+        self.inputs: list[Path] = [path]
+        self.film_version = 0  # the version of the last good film: frames drawn before it are stale
+        self._compile_lock = threading.Lock()
+        self.reload()
+
+    # -- compiling
+
+    def reload(self) -> bool:
+        """Compile the program as it is on disk now; False if nothing changed.
+        A program with errors keeps the last good film and shows its errors."""
+        with self._compile_lock:
+            try:
+                data = self.retimer.read()
+            except MopError as err:
+                self.diagnostics = [err]
+                self.version += 1
+                return True
+            bodies = [(p, _stamp(p)) for p in self.inputs[1:]]
+            key = digest(data) + repr(bodies)
+            if key == getattr(self, "_key", None):
+                return False
+            self._key = key
+            try:
+                text = data.decode("utf-8").removeprefix("\ufeff")
+            except UnicodeDecodeError:
+                text = None  # compile_film reports it at its line and column
+            film, compiled, diagnostics = compile_film(self.path, text)
+            self.digest = digest(data)
+            self.diagnostics = diagnostics
+            if compiled is not None and compiled.definitions is not None:
+                self.inputs = [self.path, *dict.fromkeys(Path(p) for p, _ in compiled.definitions.loads)]
+            self.version += 1
+            if film is not None:
+                self.film = film
+                self.film_version = self.version
+                self.rows, self.every = action_map(compiled)
+            if film is not None:
+                threading.Thread(target=self._find_contacts, args=(self.version, compiled), daemon=True).start()
+            return True
+
+    def _find_contacts(self, version: int, compiled) -> None:
+        """The film's objects tested against each other, after its first
+        picture is shown; what is found joins the diagnostics."""
+        errors: list[MopError] = []
+        try:
+            found = find_conflicts(compiled.definitions, compiled.schedule, Policy(limits="off"), errors)
+        except MopError as err:
+            found, errors = [], [err]
+        with self._compile_lock:
+            if version != self.version or not errors:
+                return
+            self.diagnostics = each_once([*self.diagnostics, *errors])
+            compiled.conflicts.extend(found)
+            self.version += 1
+        if self.notify is not None:
+            self.notify()
+
+    notify = None  # set by the app: wakes the event streams from any thread
+
+    # -- what the page reads
+
+    def report(self) -> str:
+        """The diagnostics as `mopc check` prints them, with its count."""
+        lines = [MopErrors(self.diagnostics).format()] if self.diagnostics else []
+        lines.append(f"{self.path}: {tally(self.diagnostics)}")
+        return "\n".join(lines)
+
+    def state(self) -> dict:
+        film = self.film
+        errors = [e for e in self.diagnostics if e.severity == "error"]
+        return {
+            "version": self.version,
+            "film_version": self.film_version,
+            "file": os.fspath(self.path),
+            "name": self.path.name,
+            "digest": self.digest,
+            "ok": not errors,
+            "report": self.report(),
+            "diagnostics": [{"severity": e.severity, "message": e.message, "file": e.span.file if e.span else None,
+                             "line": e.span.line if e.span else None, "col": e.span.col if e.span else None}
+                            for e in self.diagnostics],
+            "fps": self.fps,
+            "frames": film.frames if film else 0,
+            "width": film.width if film else 0,
+            "height": film.height if film else 0,
+            "conflicts": [{"first": c.first, "last": c.last, "severity": c.severity, "summary": c.summary}
+                          for c in (film.compiled.conflicts if film else [])],
+            "rows": [r.to_json(os.fspath(self.path)) for r in self.rows],
+            "can_undo": bool(self.retimer.undo),
+        }
+
+
+def _stamp(path: Path):
+    try:
+        st = os.stat(path)
+        return st.st_mtime_ns, st.st_size, st.st_ino
+    except OSError:
+        return None
+
+
+# ---------------------------------------------------------------- the app
+
+
+def _allowed_hosts(port: int) -> set[str]:
+    return {f"127.0.0.1:{port}", f"localhost:{port}"}
+
+
+class SameOrigin:
+    """Refuses a request that another site could have made: a Host that is
+    not this server's (DNS rebinding), or an Origin that is not this page's.
+    A request that changes something must say its Origin."""
+
+    def __init__(self, app, port: int):
+        self.app, self.port = app, port
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] == "http":
+            headers = {k.decode("latin-1"): v.decode("latin-1") for k, v in scope["headers"]}
+            hosts = _allowed_hosts(self.port)
+            origin = headers.get("origin")
+            refused = None
+            if headers.get("host") not in hosts:
+                refused = "this server answers only at its own address"
+            elif origin is not None and origin.removeprefix("http://") not in hosts:
+                refused = f"requests from {origin} are refused"
+            elif scope["method"] not in ("GET", "HEAD") and origin is None:
+                refused = "a change must come from the studio's page"
+            if refused:
+                await PlainTextResponse(refused, status_code=403)(scope, receive, send)
+                return
+        await self.app(scope, receive, send)
+
+
+def make_app(studio: Studio, port: int) -> Starlette:
+    listeners: set[anyio.abc.ObjectSendStream] = set()
+    stop = anyio.Event()
+    loop_token = {}
+
+    def notify() -> None:
+        """Wake every event stream; callable from any thread."""
+        def wake():
+            for s in list(listeners):
+                try:
+                    s.send_nowait(studio.version)
+                except (anyio.WouldBlock, anyio.BrokenResourceError, anyio.ClosedResourceError):
+                    pass
+        token = loop_token.get("token")
+        if token is None:
+            return
+        if threading.get_ident() == loop_token["thread"]:
+            wake()
+        else:
+            anyio.from_thread.run_sync(wake, token=token)
+
+    studio.notify = notify
+
+    async def reload_now() -> None:
+        if await anyio.to_thread.run_sync(studio.reload):
+            notify()
+
+    async def changed(paths: set[str]) -> None:
+        await reload_now()
+
+    @asynccontextmanager
+    async def lifespan(app):
+        loop_token["token"] = anyio.lowlevel.current_token()
+        loop_token["thread"] = threading.get_ident()
+        async with anyio.create_task_group() as tg:
+            tg.start_soon(watch, lambda: list(studio.inputs), changed, stop)
+            yield
+            stop.set()
+            tg.cancel_scope.cancel()
+
+    async def page(request: Request):
+        return Response(STATIC.joinpath("index.html").read_bytes(), media_type="text/html",
+                        headers={"Cache-Control": "no-store"})
+
+    async def film(request: Request):
+        return JSONResponse(studio.state(), headers={"Cache-Control": "no-store"})
+
+    async def frame(request: Request):
+        current = studio.film
+        try:
+            n = int(request.query_params.get("n", "1"))
+        except ValueError:
+            return PlainTextResponse("n is a frame number", status_code=400)
+        shading = request.query_params.get("shading", "").upper() or None
+        if shading is not None and shading not in SHADINGS:
+            return PlainTextResponse(f"shading is one of {', '.join(SHADINGS)}", status_code=400)
+        if current is None:
+            return PlainTextResponse("the program has no film yet: see its errors", status_code=404)
+        if not 1 <= n <= current.frames:
+            return PlainTextResponse(f"frame {n} is not in the film (1 to {current.frames})", status_code=404)
+        try:
+            rgb = current.picture(n, shading)
+        except MopError as err:
+            return PlainTextResponse(err.format(), status_code=422)
+        h, w = rgb.shape[:2]
+        return Response(rgb.tobytes(), media_type="application/octet-stream",
+                        headers={"X-Width": str(w), "X-Height": str(h), "X-Frame": str(n),
+                                 "Cache-Control": "no-store"})
+
+    async def events(request: Request):
+        send, receive = anyio.create_memory_object_stream(16)
+        listeners.add(send)
+
+        async def stream():
+            try:
+                yield f"event: film\ndata: {studio.version}\n\n"
+                while True:
+                    with anyio.move_on_after(15) as waited:
+                        version = await receive.receive()
+                        yield f"event: film\ndata: {version}\n\n"
+                    if waited.cancelled_caught:
+                        yield ": still here\n\n"  # keeps the connection open through idle proxies
+            finally:
+                listeners.discard(send)
+
+        return StreamingResponse(stream(), media_type="text/event-stream", headers={"Cache-Control": "no-store"})
+
+    async def retime(request: Request):
+        try:
+            body = await request.json()
+            row = studio.every[int(body["row"])]
+            start, end, seen = int(body["start"]), int(body["end"]), str(body["digest"])
+        except (ValueError, KeyError, TypeError, json.JSONDecodeError):
+            return JSONResponse({"error": "a retime names a row, its new start and end, and the file's digest"},
+                                status_code=400)
+        if row.fixed is not None:
+            return JSONResponse({"error": f"this bar cannot be dragged: {row.fixed}"}, status_code=400)
+        return await _write(lambda: studio.retimer.retime(seen, row.item.period, start, end))
+
+    async def undo(request: Request):
+        try:
+            seen = str((await request.json())["digest"])
+        except (ValueError, KeyError, TypeError, json.JSONDecodeError):
+            return JSONResponse({"error": "an undo names the file's digest"}, status_code=400)
+        return await _write(lambda: studio.retimer.undo_last(seen))
+
+    async def _write(change):
+        try:
+            data = await anyio.to_thread.run_sync(change)
+        except Changed as err:
+            await reload_now()
+            return JSONResponse({"error": err.message, "changed": True}, status_code=409)
+        except MopError as err:
+            return JSONResponse({"error": err.message}, status_code=400)
+        await reload_now()  # at once, not when the watcher sees the write
+        return JSONResponse({"digest": digest(data), "version": studio.version})
+
+    async def source_file(request: Request):
+        name = request.path_params["name"]
+        target = os.path.realpath(studio.path.parent / name)
+        folder = os.path.realpath(studio.path.parent)
+        loaded = {os.path.realpath(p) for p in studio.inputs}
+        if not (target in loaded or os.path.dirname(target) == folder) or not os.path.isfile(target):
+            return PlainTextResponse("only the program's folder and the bodies it loads are served", status_code=404)
+        return FileResponse(target, media_type="text/plain; charset=utf-8", headers={"Cache-Control": "no-store"})
+
+    routes = [
+        Route("/", page),
+        Route("/api/film", film),
+        Route("/api/frame", frame),
+        Route("/api/events", events),
+        Route("/api/retime", retime, methods=["POST"]),
+        Route("/api/undo", undo, methods=["POST"]),
+        Route("/files/{name:path}", source_file),
+        Mount("/static", app=StaticFiles(directory=os.fspath(STATIC))),
+    ]
+    return Starlette(routes=routes, lifespan=lifespan, middleware=[Middleware(SameOrigin, port=port)])
+
+
+def listen(port: int) -> socket.socket:
+    """A socket on 127.0.0.1 (never another interface); port 0: a free one."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind(("127.0.0.1", port))
+    except OSError as err:
+        sock.close()
+        raise MopError(f"cannot listen on 127.0.0.1:{port}: {err.strerror or err}") from None
+    sock.listen(64)
+    return sock
+
+
+def serve(path: Path, port: int = 0, fps: float = 24.0, browser: bool = True) -> int:
+    import uvicorn
+
+    studio = Studio(path, fps)
+    sock = listen(port)
+    port = sock.getsockname()[1]
+    address = f"http://127.0.0.1:{port}/"
+    print(f"studio: {address}  ({path}; Ctrl-C stops it)", flush=True)
+    if studio.film is None:
+        print(studio.report(), file=sys.stderr, flush=True)
+    if browser:
+        threading.Thread(target=webbrowser.open, args=(address,), daemon=True).start()
+    config = uvicorn.Config(make_app(studio, port), log_level="warning", lifespan="on")
+    uvicorn.Server(config).run(sockets=[sock])
+    return 0

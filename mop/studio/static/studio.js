@@ -1,0 +1,477 @@
+// The studio's page: draws the frames the server renders, plays them at the
+// film's rate, draws the action map and sends its drags back as retimes.
+// Frames come as raw RGB bytes, so the canvas holds the renderer's exact
+// pixels. Playback is driven by the clock, not by arrivals: the frame shown
+// is the one due now, frames ahead are fetched before they are due, and a
+// frame that has not come in time is skipped rather than waited for.
+"use strict";
+
+const LABEL_WIDTH = 340;   // px: the map's column of statements
+const PREFETCH = 24;       // frames fetched ahead of the playhead while playing
+const IN_FLIGHT = 4;       // frame requests at once
+const CACHE_SIZE = 240;    // pictures kept
+
+const $ = (id) => document.getElementById(id);
+const canvas = $("picture");
+const ctx = canvas.getContext("2d");
+
+// What tests and benchmarks read: window.studio.
+const studio = window.studio = {
+  film: null, frame: 1, playing: false, shown: 0, dropped: 0, pxPerFrame: 1, drawnVersion: 0,
+  loopIn: null, loopOut: null, selected: null, message: "",
+};
+
+const cache = new Map();        // key → ImageData
+const pending = new Map();      // key → Promise<ImageData|null>
+let inFlight = 0;
+const queue = [];
+
+function key(n) {
+  return `${studio.film.film_version}:${$("shading").value}:${n}`;
+}
+
+function fetchFrame(n) {
+  const k = key(n);
+  if (cache.has(k)) return Promise.resolve(cache.get(k));
+  if (pending.has(k)) return pending.get(k);
+  const version = studio.film.film_version;
+  const shading = $("shading").value;
+  const p = new Promise((resolve) => queue.push({ n, k, version, shading, resolve }));
+  pending.set(k, p);
+  pump();
+  return p;
+}
+
+function pump() {
+  while (inFlight < IN_FLIGHT && queue.length) {
+    const job = queue.shift();
+    if (job.version !== studio.film.film_version) {
+      pending.delete(job.k);
+      job.resolve(null);
+      continue;
+    }
+    inFlight++;
+    const url = `/api/frame?n=${job.n}&v=${job.version}` + (job.shading ? `&shading=${job.shading}` : "");
+    fetch(url).then(async (r) => {
+      if (!r.ok) return null;
+      const w = Number(r.headers.get("X-Width")), h = Number(r.headers.get("X-Height"));
+      const rgb = new Uint8Array(await r.arrayBuffer());
+      const image = new ImageData(w, h);
+      const d = image.data;
+      for (let i = 0, j = 0; i < rgb.length; i += 3, j += 4) {
+        d[j] = rgb[i]; d[j + 1] = rgb[i + 1]; d[j + 2] = rgb[i + 2]; d[j + 3] = 255;
+      }
+      return image;
+    }).catch(() => null).then((image) => {
+      inFlight--;
+      pending.delete(job.k);
+      if (image) {
+        cache.set(job.k, image);
+        if (cache.size > CACHE_SIZE) cache.delete(cache.keys().next().value);
+      }
+      job.resolve(image);
+      pump();
+    });
+  }
+}
+
+function paint(n, image) {
+  if (canvas.width !== image.width || canvas.height !== image.height) {
+    canvas.width = image.width;
+    canvas.height = image.height;
+  }
+  ctx.putImageData(image, 0, 0);
+  studio.shown = n;
+  studio.drawnVersion = studio.film.film_version;
+  canvas.dataset.frame = String(n);
+  canvas.dataset.version = String(studio.film.film_version);
+}
+
+// Show frame n as soon as it is there (scrubbing, stepping, a reload).
+async function show(n) {
+  const image = await fetchFrame(n);
+  if (image && n === studio.frame) paint(n, image);
+}
+
+function setFrame(n, draw = true) {
+  const film = studio.film;
+  if (!film || film.frames < 1) return;
+  n = Math.max(1, Math.min(film.frames, Math.round(n)));
+  studio.frame = n;
+  $("scrub").value = String(n);
+  $("counter").textContent = `frame ${n} / ${film.frames}`;
+  placePlayhead();
+  if (draw) show(n);
+}
+
+// ---------------------------------------------------------------- playback
+
+let clock = null; // {t0, f0}
+
+function loopRange() {
+  const film = studio.film;
+  if ($("loop").checked && studio.loopIn !== null && studio.loopOut !== null && studio.loopIn <= studio.loopOut) {
+    return [studio.loopIn, studio.loopOut];
+  }
+  return [1, film.frames];
+}
+
+function due(now) {
+  const [a, b] = loopRange();
+  const step = Math.floor(((now - clock.t0) / 1000) * studio.film.fps);
+  let n = clock.f0 + step;
+  if ($("loop").checked && clock.f0 >= a && clock.f0 <= b) {
+    n = a + ((n - a) % (b - a + 1));
+  }
+  return n;
+}
+
+function play() {
+  if (!studio.film || studio.film.frames < 1) return;
+  const [a, b] = loopRange();
+  if (studio.frame >= b || studio.frame < a) setFrame(a, false);
+  clock = { t0: performance.now(), f0: studio.frame };
+  studio.playing = true;
+  studio.dropped = 0;
+  $("play").textContent = "❚❚";
+  requestAnimationFrame(tick);
+}
+
+function pause() {
+  studio.playing = false;
+  clock = null;
+  $("play").textContent = "▶";
+  show(studio.frame);
+}
+
+function tick(now) {
+  if (!studio.playing) return;
+  let n = due(now);
+  const film = studio.film;
+  if (!$("loop").checked && n > film.frames) {
+    setFrame(film.frames, false);
+    pause();
+    return;
+  }
+  if (n !== studio.frame) {
+    const k = key(n);
+    if (cache.has(k)) {
+      paint(n, cache.get(k));
+    } else {
+      studio.dropped++; // not here in time: skipped, the clock goes on
+    }
+    setFrame(n, false);
+    $("dropped").textContent = studio.dropped ? `${studio.dropped} frames skipped` : "";
+  }
+  for (let i = 1; i <= PREFETCH; i++) {
+    let m = n + i;
+    const [a, b] = loopRange();
+    if ($("loop").checked && m > b) m = a + ((m - a) % (b - a + 1));
+    if (m <= film.frames) fetchFrame(m);
+  }
+  requestAnimationFrame(tick);
+}
+
+// ---------------------------------------------------------------- the action map
+
+function trackWidth() {
+  return Math.max(300, Math.min(1200, document.body.clientWidth - LABEL_WIDTH - 40));
+}
+
+function xOf(frame) {
+  return (frame - 1) * studio.pxPerFrame;
+}
+
+function placePlayhead() {
+  if (!studio.film) return;
+  $("playhead").style.left = `${LABEL_WIDTH + xOf(studio.frame) + studio.pxPerFrame / 2}px`;
+}
+
+const folded = new Map(); // a row's place (file:line:col) → open?
+
+function placeOf(row) {
+  return `${row.line}:${row.col}:${row.label}`;
+}
+
+function drawTicks(width) {
+  const frames = studio.film.frames;
+  const ticks = $("ticks");
+  ticks.innerHTML = "";
+  ticks.style.width = `${width}px`;
+  // A tick's label needs about 7 px a digit and a gap: never more ticks than fit.
+  const room = 7 * String(frames).length + 24;
+  const most = Math.max(1, Math.floor(width / room));
+  const raw = Math.max(1, frames / most);
+  const power = 10 ** Math.floor(Math.log10(raw));
+  const step = [1, 2, 5, 10].map((m) => m * power).find((s) => s >= raw);
+  const at = [1];
+  for (let f = step; f <= frames; f += step) if (xOf(f) - xOf(at[at.length - 1]) >= room) at.push(f);
+  for (const f of at) {
+    const t = document.createElement("span");
+    t.className = "tick";
+    t.style.left = `${xOf(f)}px`;
+    t.textContent = String(f);
+    ticks.appendChild(t);
+  }
+}
+
+function drawMap() {
+  const film = studio.film;
+  const rows = $("rows");
+  rows.innerHTML = "";
+  document.documentElement.style.setProperty("--label", `${LABEL_WIDTH}px`);
+  if (!film || film.frames < 1) return;
+  const width = trackWidth();
+  studio.pxPerFrame = width / film.frames;
+  drawTicks(width);
+  const add = (row, depth, part) => {
+    const div = document.createElement("div");
+    div.className = "row";
+    div.dataset.row = String(row.id);
+    const label = document.createElement("div");
+    label.className = "label";
+    label.style.paddingLeft = `${4 + depth * 14}px`;
+    const open = folded.get(placeOf(row)) === true;
+    const fold = document.createElement("span");
+    fold.className = "fold";
+    fold.textContent = row.children.length ? (open ? "▾" : "▸") : "";
+    fold.addEventListener("click", () => { folded.set(placeOf(row), !open); drawMap(); });
+    label.appendChild(fold);
+    label.appendChild(document.createTextNode(row.label));
+    label.title = `${row.label}\n${row.file}:${row.line}`;
+    div.appendChild(label);
+    const track = document.createElement("div");
+    track.className = "track";
+    track.style.width = `${width}px`;
+    if (row.first !== null) {
+      const bar = document.createElement("div");
+      bar.className = "bar" + (row.fixed ? " fixed" : "") + (part ? " part" : "");
+      bar.dataset.row = String(row.id);
+      bar.dataset.first = String(row.first);
+      bar.dataset.last = String(row.last);
+      bar.style.left = `${xOf(row.first)}px`;
+      bar.style.width = `${Math.max(2, xOf(row.last + 1) - xOf(row.first))}px`;
+      if (!row.fixed) {
+        for (const side of ["left", "right"]) {
+          const h = document.createElement("div");
+          h.className = `handle ${side}`;
+          h.dataset.side = side;
+          bar.appendChild(h);
+        }
+      }
+      bar.addEventListener("mousedown", (e) => startDrag(e, row, bar));
+      bar.addEventListener("mousemove", (e) => tip(e, row));
+      bar.addEventListener("mouseleave", () => { $("tip").hidden = true; });
+      if (studio.selected === row.id) bar.classList.add("selected");
+      track.appendChild(bar);
+    } else {
+      const dot = document.createElement("div");
+      dot.className = "setup";
+      dot.title = `${row.label}: set-up, before frame 1`;
+      track.appendChild(dot);
+    }
+    div.appendChild(track);
+    if (studio.selected === row.id) div.classList.add("selected");
+    rows.appendChild(div);
+    if (open) for (const c of row.children) add(c, depth + 1, true);
+  };
+  for (const row of film.rows) add(row, 0, false);
+  for (const c of film.conflicts) {
+    const band = document.createElement("div");
+    band.className = "conflict";
+    band.style.left = `${LABEL_WIDTH + xOf(c.first)}px`;
+    band.style.width = `${Math.max(2, xOf(c.last + 1) - xOf(c.first))}px`;
+    band.title = c.summary;
+    $("map").appendChild(band);
+  }
+  placePlayhead();
+}
+
+function tip(e, row) {
+  const t = $("tip");
+  const frames = row.first === null ? "set-up" : `frames ${row.first}–${row.last} (${row.last - row.first + 1})`;
+  t.textContent = `${row.label}\n${frames}\n${row.file}:${row.line}` + (row.fixed ? `\nfixed: ${row.fixed}` : "");
+  t.style.left = `${e.clientX + 12}px`;
+  t.style.top = `${e.clientY + 12}px`;
+  t.hidden = false;
+}
+
+function findRow(id, rows = studio.film.rows) {
+  for (const r of rows) {
+    if (r.id === id) return r;
+    const inner = findRow(id, r.children);
+    if (inner) return inner;
+  }
+  return null;
+}
+
+function select(row) {
+  studio.selected = row.id;
+  $("statement").textContent = `${row.file}:${row.line}: ${row.label}` +
+    (row.first !== null ? `   (frames ${row.first}–${row.last})` : "   (set-up)");
+  document.querySelectorAll(".selected").forEach((el) => el.classList.remove("selected"));
+  document.querySelectorAll(`[data-row="${row.id}"]`).forEach((el) => el.classList.add("selected"));
+}
+
+function say(text) {
+  studio.message = text;
+  $("status").textContent = text;
+}
+
+// A press on a bar: a click jumps to its first frame; a drag retimes it.
+function startDrag(e, row, bar) {
+  e.preventDefault();
+  const side = e.target.dataset.side || "whole";
+  const x0 = e.clientX;
+  const left0 = parseFloat(bar.style.left), width0 = parseFloat(bar.style.width);
+  let moved = 0;
+  const period = row.period;
+  const move = (ev) => {
+    const df = Math.round((ev.clientX - x0) / studio.pxPerFrame);
+    moved = Math.max(moved, Math.abs(ev.clientX - x0));
+    if (!period || moved < 3) return;
+    const [s, t] = proposed(period, side, df);
+    bar.style.left = `${xOf(s)}px`;
+    bar.style.width = `${Math.max(2, xOf(t + 1) - xOf(s))}px`;
+    say(`${row.label}: ${s}, ${t}`);
+  };
+  const up = async (ev) => {
+    window.removeEventListener("mousemove", move);
+    window.removeEventListener("mouseup", up);
+    const df = Math.round((ev.clientX - x0) / studio.pxPerFrame);
+    if (moved < 3 || df === 0) {
+      bar.style.left = `${left0}px`;
+      bar.style.width = `${width0}px`;
+      select(row);
+      if (row.first !== null) setFrame(row.first);
+      if (moved >= 3 && !period) say(`cannot drag this bar: ${row.fixed}`);
+      return;
+    }
+    if (!period) {
+      bar.style.left = `${left0}px`;
+      bar.style.width = `${width0}px`;
+      say(`cannot drag this bar: ${row.fixed}`);
+      return;
+    }
+    const [s, t] = proposed(period, side, df);
+    await send("/api/retime", { row: row.id, start: s, end: t, digest: studio.film.digest });
+  };
+  window.addEventListener("mousemove", move);
+  window.addEventListener("mouseup", up);
+}
+
+function proposed([s, t], side, df) {
+  if (side === "left") return [Math.max(1, Math.min(t, s + df)), t];
+  if (side === "right") return [s, Math.max(s, t + df)];
+  const d = Math.max(1 - s, df);
+  return [s + d, t + d];
+}
+
+async function send(url, body) {
+  const r = await fetch(url, { method: "POST", headers: { "Content-Type": "application/json" },
+    body: JSON.stringify(body) });
+  const answer = await r.json();
+  if (r.status === 409) {
+    say(`${answer.error}: the page has read it again`);
+  } else if (!r.ok) {
+    say(answer.error);
+  } else {
+    say(url.endsWith("undo") ? "undone" : "retimed");
+  }
+  await loadFilm();
+}
+
+// ---------------------------------------------------------------- the film and its reloads
+
+async function loadFilm() {
+  const r = await fetch("/api/film");
+  const film = await r.json();
+  const before = studio.film;
+  studio.film = film;
+  $("name").textContent = `MOP studio — ${film.name}`;
+  const errors = $("errors");
+  const problems = film.diagnostics.length > 0;
+  errors.hidden = !problems;
+  errors.textContent = problems ? film.report : "";
+  errors.className = film.ok ? "warnings" : "";
+  $("undo").disabled = !film.can_undo;
+  if (film.frames < 1) return;
+  $("scrub").max = String(film.frames);
+  drawMap();
+  if (!before || before.film_version !== film.film_version) {
+    queue.length = 0;
+    setFrame(studio.frame);
+  } else {
+    setFrame(studio.frame, false);
+  }
+}
+
+function listen() {
+  const events = new EventSource("/api/events");
+  events.addEventListener("film", (e) => {
+    if (!studio.film || Number(e.data) !== studio.film.version) loadFilm();
+  });
+}
+
+// ---------------------------------------------------------------- controls
+
+$("play").addEventListener("click", () => (studio.playing ? pause() : play()));
+$("scrub").addEventListener("input", (e) => { if (studio.playing) pause(); setFrame(Number(e.target.value)); });
+$("shading").addEventListener("change", () => setFrame(studio.frame));
+$("mark-in").addEventListener("click", () => markIn());
+$("mark-out").addEventListener("click", () => markOut());
+$("loop").addEventListener("change", () => showLoop());
+$("undo").addEventListener("click", () => undo());
+
+function markIn() { studio.loopIn = studio.frame; if (studio.loopOut !== null && studio.loopOut < studio.loopIn) studio.loopOut = null; showLoop(); }
+function markOut() { studio.loopOut = studio.frame; if (studio.loopIn !== null && studio.loopIn > studio.loopOut) studio.loopIn = null; showLoop(); }
+function showLoop() {
+  $("loop-range").textContent = `${studio.loopIn ?? "…"}–${studio.loopOut ?? "…"}`;
+  if (studio.playing) { clock = { t0: performance.now(), f0: studio.frame }; }
+}
+function undo() { return send("/api/undo", { digest: studio.film.digest }); }
+
+document.addEventListener("keydown", (e) => {
+  if (!studio.film || e.target.tagName === "SELECT") return;
+  const [a, b] = loopRange();
+  const keys = {
+    ArrowLeft: () => { pause(); setFrame(studio.frame - 1); },
+    ArrowRight: () => { pause(); setFrame(studio.frame + 1); },
+    Home: () => { pause(); setFrame($("loop").checked ? a : 1); },
+    End: () => { pause(); setFrame($("loop").checked ? b : studio.film.frames); },
+    " ": () => (studio.playing ? pause() : play()),
+    "[": markIn,
+    "]": markOut,
+  };
+  if ((e.ctrlKey || e.metaKey) && e.key === "z") {
+    e.preventDefault();
+    if (studio.film.can_undo) undo();
+    return;
+  }
+  if (keys[e.key]) {
+    e.preventDefault();
+    keys[e.key]();
+  }
+});
+
+// From an editor beside the page (the VS Code panel): the cursor is on a
+// line, so the bar of the statement there is shown and the playhead goes to it.
+window.addEventListener("message", (e) => {
+  const m = e.data;
+  if (!m || m.type !== "cursor" || !studio.film) return;
+  const row = rowAtLine(Number(m.line), studio.film.rows);
+  if (!row) return;
+  select(row);
+  if (row.first !== null) setFrame(row.first);
+});
+
+function rowAtLine(line, rows) {
+  for (const r of rows) {
+    if (line >= r.line && line <= r.end_line) return r;
+  }
+  return null;
+}
+
+window.addEventListener("resize", () => { if (studio.film) drawMap(); });
+
+loadFilm().then(listen);

@@ -1,0 +1,99 @@
+"""The studio's server as a client meets it over HTTP: it listens on
+127.0.0.1, refuses other origins and other hosts, serves only the program's
+folder and the bodies it loads, and writes nothing unless a drag asks."""
+
+from __future__ import annotations
+
+import http.client
+import json
+import subprocess
+import sys
+
+import pytest
+
+from mop import cli
+
+from .conftest import Studio, hand_folder
+
+
+def ask(s: Studio, method: str, path: str, body=None, **headers):
+    conn = http.client.HTTPConnection("127.0.0.1", s.port, timeout=30)
+    data = json.dumps(body).encode() if body is not None else None
+    conn.request(method, path, body=data, headers=headers)
+    r = conn.getresponse()
+    out = r.status, r.read(), dict(r.getheaders())
+    conn.close()
+    return out
+
+
+def test_it_listens_on_127_0_0_1_only(studio):
+    out = subprocess.run(["ss", "-ltnH", f"sport = :{studio.port}"], capture_output=True, text=True)
+    if out.returncode != 0:
+        pytest.skip("no ss here")
+    assert [line.split()[3] for line in out.stdout.splitlines()] == [f"127.0.0.1:{studio.port}"]
+
+
+def test_a_frame_is_the_films_raw_pixels(studio):
+    status, data, headers = ask(studio, "GET", "/api/frame?n=5")
+    assert status == 200
+    assert (headers["x-width"], headers["x-height"], len(data)) == ("160", "120", 160 * 120 * 3)
+    assert ask(studio, "GET", "/api/frame?n=241")[0] == 404
+    assert ask(studio, "GET", "/api/frame?n=1&shading=gouraud")[0] == 400
+
+
+def test_other_origins_and_hosts_are_refused(studio, tmp_path):
+    before = studio.program.read_bytes()
+    status, body, _ = ask(studio, "GET", "/api/film", Origin="http://example.com")
+    assert (status, body) == (403, b"requests from http://example.com are refused")
+    status, body, _ = ask(studio, "GET", "/api/film", Host=f"rebound.example:{studio.port}")
+    assert (status, body) == (403, b"this server answers only at its own address")
+    state = json.loads(ask(studio, "GET", "/api/film")[1])
+    row = next(r for r in state["rows"] if r["line"] == 4)
+    retime = {"row": row["id"], "start": 1, "end": 2, "digest": state["digest"]}
+    assert ask(studio, "POST", "/api/retime", retime, Origin="http://example.com")[0] == 403
+    assert ask(studio, "POST", "/api/retime", retime)[0] == 403  # no Origin: not from the page
+    assert studio.program.read_bytes() == before
+    # From the page itself, it is done.
+    status, body, _ = ask(studio, "POST", "/api/retime", retime, Origin=f"http://127.0.0.1:{studio.port}")
+    assert status == 200, body
+    assert studio.program.read_bytes() == before.replace(b"121, 200, SINE", b"1, 2, SINE")
+
+
+def test_only_the_programs_folder_and_its_bodies_are_served(studio, tmp_path):
+    (tmp_path.parent / "secret.txt").write_text("not for the page")
+    assert ask(studio, "GET", "/files/hand.body")[0] == 200
+    assert ask(studio, "GET", "/files/prog.mop")[1] == studio.program.read_bytes()
+    assert ask(studio, "GET", "/files/../secret.txt")[0] == 404
+    assert ask(studio, "GET", "/files/%2e%2e/secret.txt")[0] == 404
+    assert ask(studio, "GET", "/files//etc/passwd")[0] == 404
+
+
+def test_a_retime_of_a_bar_that_cannot_be_dragged_says_why(tmp_path):
+    s = Studio(tmp_path, hand_folder(tmp_path, text='LOAD "hand.body"\nN = 5\nN, N + 10 ROTATE "PALM", 1, 9\n'))
+    try:
+        state = json.loads(ask(s, "GET", "/api/film")[1])
+        row = next(r for r in state["rows"] if r["line"] == 3)
+        status, body, _ = ask(s, "POST", "/api/retime", {"row": row["id"], "start": 1, "end": 2,
+                                                         "digest": state["digest"]},
+                              Origin=f"http://127.0.0.1:{s.port}")
+        assert status == 400
+        assert json.loads(body)["error"] == ("this bar cannot be dragged: its period is an expression, "
+                                             "not frame numbers: edit it in the program")
+    finally:
+        s.stop()
+
+
+def test_without_the_studio_extra_it_says_what_to_install(monkeypatch, capsys, tmp_path):
+    import mop.studio
+
+    monkeypatch.setattr(mop.studio, "missing", lambda: ["starlette", "uvicorn"])
+    assert cli.main(["studio", str(tmp_path / "p.mop"), "--no-browser"]) == 1
+    assert capsys.readouterr().err == "mopc studio needs starlette, uvicorn: pip install 'mop-lang[studio]'\n"
+
+
+def test_a_program_that_cannot_be_read_is_an_error_before_anything_listens(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "mop", "studio", "missing.mop", "--no-browser"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 1
+    assert out.stderr == "error: cannot read program 'missing.mop': No such file or directory\n"
+    assert out.stdout == ""

@@ -13,6 +13,7 @@ behind each row's id, so that a drag names a row, not a place in the text."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 from .. import ast
 from ..compile import Compiled
@@ -23,13 +24,13 @@ from .retime import why_fixed
 @dataclass
 class Row:
     id: int
-    item: object  # the ast node: a Statement or a Group
+    item: ast.Statement | ast.Group
     label: str
     kind: str  # "statement", "call" or "group"
     first: int | None = None
     last: int | None = None
     fixed: str | None = None  # why it cannot be dragged; None: it can
-    children: list["Row"] = field(default_factory=list)
+    children: list[Row] = field(default_factory=list)
 
     def cover(self, first: int, last: int) -> None:
         self.first = first if self.first is None else min(self.first, first)
@@ -79,13 +80,13 @@ def bound_label(source: str, st: ast.Statement, env: dict) -> str:
 
 def call_label(compiled: Compiled, source: str, st: ast.Statement, env: dict) -> str:
     """A call with the values its routine's parameters were bound to."""
-    routine = compiled.definitions.labels.get(st.instruction.text)
+    routine = compiled.definitions.labels.get(st.instruction.text) if compiled.definitions else None
     if routine is None or len(routine.params) != len(st.args):
         return _text(source, st)
     shown = [_value(env.get(p)) for p in routine.params]
     if any(v is None for v in shown):
         return bound_label(source, st, {})
-    return f"{st.instruction.text} {', '.join(shown)}"
+    return f"{st.instruction.text} {', '.join(v for v in shown if v is not None)}"
 
 
 def _head(source: str, item) -> str:
@@ -101,11 +102,10 @@ def _changes(inst: Instance) -> bool:
     t = inst.total
     if t is None or t.kind == "SETTING":
         return True
-    value = t.value
-    try:
+    value: Any = t.value
+    if t.kind == "MOVE":
         return any(float(x) != 0.0 for x in value)
-    except TypeError:
-        return float(value) != 0.0
+    return float(value) != 0.0
 
 
 class _Builder:
@@ -125,6 +125,8 @@ def action_map(compiled: Compiled) -> tuple[list[Row], dict[int, Row]]:
     """The top-level rows in the order of the program, and every row by id."""
     b = _Builder(compiled)
     source = compiled.program.text
+    assert compiled.schedule is not None, "the map is drawn of a program that compiled"
+    frames = compiled.schedule.frames
     tops: dict[int, Row] = {}
     order: list = []
     calls: dict[int, Row] = {}  # id of a Call link → its row
@@ -173,7 +175,7 @@ def action_map(compiled: Compiled) -> tuple[list[Row], dict[int, Row]]:
             parent.label = _head(source, inst.root)
         if inst.applied is not None:
             first, last = inst.applied
-            last = min(last, compiled.schedule.frames)
+            last = min(last, frames)
             for r in rows_on_path:
                 r.cover(first, last)
     ordered = sorted(order, key=lambda item: (item.span.line, item.span.col))

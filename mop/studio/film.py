@@ -28,7 +28,8 @@ from ..runtime.errors import MopError, MopErrors
 from ..runtime.opcodes import Instruction
 from ..runtime.picture import render
 from ..runtime.raster import Renderer
-from ..runtime.vm import VM, Frame
+from ..runtime.camera import Camera
+from ..runtime.vm import VM, Frame, Settings
 
 SHADINGS = ("SMOOTH", "FLAT", "WIRE")
 
@@ -42,8 +43,8 @@ FIRST_POLICY = Policy(contacts="off")
 class Look:
     """What a DISPLAY took besides the pose: its settings, camera and colours."""
 
-    settings: object
-    camera: object
+    settings: Settings
+    camera: Camera
     colors: dict
 
 
@@ -63,6 +64,7 @@ class Film:
     def __init__(self, path: Path, text: str, compiled: Compiled):
         self.path, self.text, self.compiled = path, text, compiled
         sched = compiled.schedule
+        assert sched is not None, "a film is made of a program that compiled"
         looks = _Looks()
         self._vm = VM(sink=looks, teletype=lambda line: None, limits="off")
         scene = self._vm.scene

@@ -71,10 +71,11 @@ def retimed(text: str, period: ast.Period, start: int, end: int) -> str:
     if not 1 <= start <= end:
         raise MopError(f"a period runs from frame 1 or later to a frame not before its start, not {start}, {end}")
     at = _offsets(text)
-    pieces = []
-    for e, value in ((period.end, end), (period.start, start)):  # from the back, so offsets stay valid
+    pieces: list[tuple[int, int, str]] = []
+    for e, frame in ((period.end, end), (period.start, start)):  # from the back, so offsets stay valid
         s = e.span
-        pieces.append((at(s.line, s.col), at(s.end_line, s.end_col), str(value)))
+        assert s.end_line is not None and s.end_col is not None, "a number's span has an end"
+        pieces.append((at(s.line, s.col), at(s.end_line, s.end_col), str(frame)))
     for a, b, value in pieces:
         text = text[:a] + value + text[b:]
     return text

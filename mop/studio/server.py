@@ -28,8 +28,11 @@ import threading
 import webbrowser
 from importlib.resources import files
 from pathlib import Path
+from typing import Any
+from collections.abc import Callable
 
 import anyio
+from anyio.streams.memory import MemoryObjectSendStream
 from starlette.applications import Starlette
 from starlette.middleware import Middleware
 from starlette.requests import Request
@@ -40,12 +43,12 @@ from starlette.staticfiles import StaticFiles
 from ..compile import each_once
 from ..conflicts import Policy, find_conflicts
 from ..runtime.errors import MopError, MopErrors, tally
-from .actionmap import action_map
-from .film import SHADINGS, compile_film
+from .actionmap import Row, action_map
+from .film import SHADINGS, Film, compile_film
 from .retime import Changed, Retimer, digest
 from .watch import watch
 
-STATIC = files("mop.studio").joinpath("static")
+STATIC = Path(str(files("mop.studio").joinpath("static")))  # installed as files, never zipped
 
 
 class Studio:
@@ -56,8 +59,9 @@ class Studio:
         self.fps = fps
         self.retimer = Retimer(path)
         self.version = 0  # grows with every new film or new diagnostics
-        self.film = None  # the last good film
-        self.rows, self.every = [], {}
+        self.film: Film | None = None  # the last good film
+        self.rows: list[Row] = []
+        self.every: dict[int, Row] = {}
         self.diagnostics: list[MopError] = []
         self.digest = ""  # of the program's bytes the last compile read
         self.inputs: list[Path] = [path]
@@ -95,7 +99,7 @@ class Studio:
             if film is not None:
                 self.film = film
                 self.film_version = self.version
-                self.rows, self.every = action_map(compiled)
+                self.rows, self.every = action_map(film.compiled)
             if film is not None:
                 threading.Thread(target=self._find_contacts, args=(self.version, compiled), daemon=True).start()
             return True
@@ -117,7 +121,7 @@ class Studio:
         if self.notify is not None:
             self.notify()
 
-    notify = None  # set by the app: wakes the event streams from any thread
+    notify: Callable[[], None] | None = None  # set by the app: wakes the event streams from any thread
 
     # -- what the page reads
 
@@ -194,9 +198,9 @@ class SameOrigin:
 
 
 def make_app(studio: Studio, port: int) -> Starlette:
-    listeners: set[anyio.abc.ObjectSendStream] = set()
+    listeners: set[MemoryObjectSendStream[int]] = set()
     stop = anyio.Event()
-    loop_token = {}
+    loop_token: dict[str, Any] = {}
 
     def notify() -> None:
         """Wake every event stream; callable from any thread."""
@@ -263,7 +267,7 @@ def make_app(studio: Studio, port: int) -> Starlette:
                                  "Cache-Control": "no-store"})
 
     async def events(request: Request):
-        send, receive = anyio.create_memory_object_stream(16)
+        send, receive = anyio.create_memory_object_stream[int](16)
         listeners.add(send)
 
         async def stream():
@@ -288,9 +292,10 @@ def make_app(studio: Studio, port: int) -> Starlette:
         except (ValueError, KeyError, TypeError, json.JSONDecodeError):
             return JSONResponse({"error": "a retime names a row, its new start and end, and the file's digest"},
                                 status_code=400)
-        if row.fixed is not None:
+        period = row.item.period
+        if row.fixed is not None or period is None:
             return JSONResponse({"error": f"this bar cannot be dragged: {row.fixed}"}, status_code=400)
-        return await _write(lambda: studio.retimer.retime(seen, row.item.period, start, end))
+        return await _write(lambda: studio.retimer.retime(seen, period, start, end))
 
     async def undo(request: Request):
         try:
@@ -327,7 +332,7 @@ def make_app(studio: Studio, port: int) -> Starlette:
         Route("/api/retime", retime, methods=["POST"]),
         Route("/api/undo", undo, methods=["POST"]),
         Route("/files/{name:path}", source_file),
-        Mount("/static", app=StaticFiles(directory=os.fspath(STATIC))),
+        Mount("/static", app=StaticFiles(directory=STATIC)),
     ]
     return Starlette(routes=routes, lifespan=lifespan, middleware=[Middleware(SameOrigin, port=port)])
 

@@ -10,14 +10,18 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Awaitable, Callable
+from collections.abc import Awaitable, Callable
 
 import anyio
-from watchfiles import awatch
+from watchfiles import Change, awatch
 
 
 def _real(path) -> str:
     return os.path.realpath(path)
+
+
+def _among(files: set[str]) -> Callable[[Change, str], bool]:
+    return lambda change, path: _real(path) in files
 
 
 async def watch(inputs: Callable[[], list[Path]], changed: Callable[[set[str]], Awaitable[None]],
@@ -32,7 +36,7 @@ async def watch(inputs: Callable[[], list[Path]], changed: Callable[[set[str]], 
             await anyio.sleep(0.2)
             continue
         async for changes in awatch(*folders, recursive=False, step=20, debounce=400, stop_event=stop,
-                                    watch_filter=lambda change, path: _real(path) in files):
+                                    watch_filter=_among(files)):
             await changed({_real(p) for _, p in changes})
             if {_real(p) for p in inputs()} != files:
                 break  # the program loads other bodies now: watch their folders

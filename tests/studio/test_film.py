@@ -3,7 +3,6 @@ its pictures are `mopc run`'s; and the action map's rows."""
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 

@@ -6,7 +6,6 @@ film's rate, and a click on a bar goes to its first frame."""
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from .conftest import EXAMPLES, PROGRAM, Studio, canvas_pixels, go_to, hand_folder, mopc_still, open_studio
 
@@ -152,7 +151,7 @@ def test_a_drag_over_a_file_changed_since_the_page_read_it_writes_nothing(studio
     page.wait_for_function("() => window.studio.message.includes('has changed since the page read it')",
                            timeout=RELOAD_TIMEOUT_MS)
     assert studio.program.read_bytes() == before
-    assert page.evaluate("window.studio.film.digest") != "stale"  # read again
+    page.wait_for_function("() => window.studio.film.digest !== 'stale'")  # read again
 
 
 def test_play_runs_at_the_films_rate(studio, page):

@@ -17,6 +17,7 @@ fixed by what they are, not where they were written."""
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -240,10 +241,13 @@ class _Scheduler:
         goals = [i for i in timed if i.statement.instruction.text.upper() in GOALS]
         rest = [i for i in timed if i.statement.instruction.text.upper() not in GOALS]
         asking: dict[int, list[Instance]] = {}
+        quiet = []
         for inst in rest:
             if self._asks(inst):
                 asking.setdefault(inst.start, []).append(inst)
-        self._add_timed([i for i in rest if not self._asks(i)], film)
+            else:
+                quiet.append(inst)
+        self._add_timed(quiet, film)
         groups: dict[int, list[list[Goal]]] = {}
         for group in clusters(self._known_goals(goals), self._contradiction):
             groups.setdefault(min(g.start for g in group), []).append(group)
@@ -399,7 +403,9 @@ class _Scheduler:
 
     def _asks(self, inst: Instance) -> bool:
         st = inst.statement
-        return any(uses_query(a) or any(callable(inst.env.get(v.name)) for v in variables(a)) for a in st.args)
+        return any(not isinstance(a, _LITERALS) and (uses_query(a) or any(callable(inst.env.get(v.name))
+                                                                          for v in variables(a)))
+                   for a in st.args)
 
     def _activate(self, inst: Instance) -> Total | None:
         """Evaluate an instance's arguments at the start of its period: what it
@@ -411,7 +417,9 @@ class _Scheduler:
             env.setdefault("FIRST", float(inst.start))
             env.setdefault("LAST", float(inst.end))
         try:
-            args = [evaluate(a, env, self.query, text=self.d.text) for a in st.args]
+            text = self.d.text
+            args = [_literal(a, text) if isinstance(a, _LITERALS) else evaluate(a, env, self.query, text=text)
+                    for a in st.args]
             sig = INSTRUCTIONS[word]
             counts = [len(s) for s in sig.shapes]
             if len(args) not in counts:
@@ -640,6 +648,17 @@ def _camera_after(frame: int, first: CameraSpec, segments: list) -> CameraSpec:
         else:
             camera = target
     return camera
+
+
+# Most arguments are written as they are meant ("PALM", 1, 30): read without
+# the evaluator, which costs more than the rest of an instance's activation.
+_LITERALS = (ast.Number, ast.String)
+
+
+def _literal(a: ast.Number | ast.String, text: str):
+    if isinstance(a, ast.Number) and not math.isfinite(a.value):
+        return evaluate(a, {}, text=text)  # says it is too large, as for any expression
+    return a.value
 
 
 def _key(inst: Instance, total: Total) -> tuple:

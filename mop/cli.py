@@ -40,6 +40,12 @@ def _size(text: str) -> tuple[int, int]:
     return int(m[1]), int(m[2])
 
 
+def _depth(text: str) -> int:
+    if not re.fullmatch(r"\s*\d{1,6}\s*", text) or int(text) < 1:
+        raise argparse.ArgumentTypeError("expected a whole number of levels, 1 or more")
+    return int(text)
+
+
 def _jobs(text: str) -> int | str:
     if text.strip().lower() == "auto":
         return "auto"
@@ -123,6 +129,9 @@ def _parser() -> argparse.ArgumentParser:
     timeline = sub.add_parser("timeline", help="the action map: a bar per statement instance along the frames")
     timeline.add_argument("input", type=Path)
     timeline.add_argument("-o", "--output", type=Path, required=True, help="MAP.svg or MAP.png")
+    timeline.add_argument("--depth", type=_depth, default=None, metavar="N",
+                          help="open calls and groups to N levels (1, the default: a row per statement "
+                               "or call of the program)")
     _werror(timeline)
     _conflict_options(timeline)
     timeline.set_defaults(handler=cmd_timeline)
@@ -513,7 +522,7 @@ def cmd_timeline(args) -> int:
     refuse_overwrites([("the program", args.input)], [("-o", args.output, False)])
     compiled = _compile(args.input, args.werror, policy=_policy(args))
     refuse_overwrites(_body_inputs(compiled), [("-o", args.output, False)])
-    write(compiled, args.output)
+    write(compiled, args.output, **({"depth": args.depth} if args.depth is not None else {}))
     sched = compiled.schedule
     _wrote(args.output, f"{_count(len(sched.instances), 'statement instance')} over {_count(sched.frames, 'frame')}")
     return 0

@@ -1,6 +1,8 @@
-"""The action map (the paper's Figure 6): one bar per statement instance along
-the frame axis, grouped under the routine call or group of the known list that
-made it, each labelled, with frame numbers along the top.
+"""The action map (the paper's Figure 6) as a picture: a row for each
+statement or call of the program, in its order, opened to a depth of calls
+within calls, with bars along the frame axis where each changes something
+and frame numbers along the top. What the rows are is mop/actionmap.py's;
+this module only places and draws them.
 
 The film's conflicts (mop/conflicts.py) are marked on it: a band of their
 colour across the whole map over the frames of each, and a row for each at
@@ -12,27 +14,33 @@ SVG or drawn into a PNG, so both formats show the same map."""
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass
 from html import escape
 from pathlib import Path
 
-from . import ast
+from .actionmap import DEFAULT_DEPTH, ActionMap, Row, build
 from .compile import Compiled
 from .runtime.atomic import atomic_output
 from .runtime.errors import MopError
-from .expand import Instance
 
 ROW = 18
 HEADER = 22
-LABEL_WIDTH = 300
+LABEL_WIDTH = 400
 PLOT_WIDTH = 900
 MARGIN = 12
 AXIS_HEIGHT = 30
 FONT_SIZE = 12
+INDENT = 14  # each level of calls within calls moves the label this far in
+# Wider than a digit or a letter of any sans-serif face at FONT_SIZE (DejaVu
+# Sans, which the PNG uses, has 0.64 em digits): ticks spaced by it never meet.
+CHAR_WIDTH = 0.7 * FONT_SIZE
+TICK_GAP = 8  # pixels at least between two frame numbers
+LABEL_CHAR = 0.6 * FONT_SIZE  # a letter of a label, on average: a label longer than its room is cut
+# A PNG past this many pixels tall would take gigabytes to draw; the SVG has no such limit.
+MAX_PNG_HEIGHT = 16_384
 COLORS = ["#4e79a7", "#f28e2b", "#59a14f", "#e15759", "#76b7b2", "#edc948", "#b07aa1", "#ff9da7", "#9c755f"]
-INK, GRID, SHEET, SETUP = "#222222", "#dddddd", "#ffffff", "#888888"
+INK, GRID, SHEET, SETUP, MUTED = "#222222", "#dddddd", "#ffffff", "#888888", "#999999"
 # Conflicts by severity: the row's bar, and the band across the map (drawn see-through).
 CONFLICT = {"error": "#d62728", "warning": "#ff9f1c"}
 BAND_OPACITY = 0.18
@@ -57,6 +65,8 @@ class Text:
     text: str
     bold: bool = False
     anchor: str = "start"
+    kind: str = ""  # "tick" for a frame number along the top
+    color: str = INK
 
 
 @dataclass
@@ -68,57 +78,47 @@ class Line:
     color: str
 
 
-def _source(lines: list[str], node) -> str:
-    """What the program says at a node's span (one line of it)."""
-    s = node.span
-    if not 1 <= s.line <= len(lines):
-        return ""
-    line = lines[s.line - 1]
-    end = s.end_col if s.end_line == s.line and s.end_col else len(line) + 1
-    return " ".join(line[s.col - 1:end - 1].split())
+def _short(text: str, width: int) -> str:
+    return text if len(text) <= width else text[:max(width - 1, 1)] + "…"
 
 
-def _short(text: str, width: int = 38) -> str:
-    return text if len(text) <= width else text[:width - 1] + "…"
+def text_width(text: str) -> float:
+    """How wide a text may be drawn at FONT_SIZE, at most."""
+    return len(text) * CHAR_WIDTH
 
 
-def _group_title(text: list[str], root) -> str:
-    if isinstance(root, ast.Group):
-        name = f"{root.label.name.text}: " if root.label else ""
-        period = f"{_source(text, root.period)} " if root.period else ""
-        return f"{name}{period}BEGIN … END  (line {root.span.line})"
-    return f"{_source(text, root)}  (line {root.span.line})"
+def ticks(frames: int) -> list[int]:
+    """The frames numbered along the top: 1, round numbers, and the last
+    frame, spaced so that no two numbers meet however long the film."""
+    scale = PLOT_WIDTH / frames  # pixels a frame
+    room = text_width(str(frames)) + TICK_GAP
+    step = next(m * 10 ** p for p in range(10) for m in (1, 2, 5) if m * 10 ** p * scale >= room)
+    out = [1]
+    for f in range(step, frames + 1, step):
+        if not _meet(out[-1], f, scale):
+            out.append(f)
+    if out[-1] != frames:
+        # The last frame is always numbered: the round numbers just before it give way.
+        while len(out) > 1 and _meet(out[-1], frames, scale):
+            out.pop()
+        if not _meet(out[-1], frames, scale):
+            out.append(frames)
+    return out
 
 
-def _nice_step(frames: int, target_ticks: int = 10) -> int:
-    raw = max(frames / target_ticks, 1)
-    power = 10 ** math.floor(math.log10(raw))
-    for m in (1, 2, 5, 10):
-        if m * power >= raw:
-            return int(m * power)
-    return int(10 * power)
+def _meet(a: int, b: int, scale: float) -> bool:
+    """Whether the numbers of frames a and b, centred on their frames, come closer than TICK_GAP."""
+    return abs(b - a) * scale < (text_width(str(a)) + text_width(str(b))) / 2 + TICK_GAP
 
 
-def layout(compiled: Compiled) -> tuple[int, int, list]:
-    """The map's size and its shapes."""
-    if compiled.errors:
-        raise MopError("the program has errors; `mopc check` lists them")
-    text = compiled.program.text.split("\n")  # split once: a label is a line of it
-    sched = compiled.schedule
-    frames = max(sched.frames, 1)
-    groups: dict[int, list[Instance]] = {}
-    roots: dict[int, object] = {}
-    plain: list[Instance] = []
-    for inst in sched.instances:
-        root = inst.root
-        if isinstance(root, ast.Statement) and root is inst.statement:
-            plain.append(inst)
-        else:
-            groups.setdefault(id(root), []).append(inst)
-            roots[id(root)] = root
-    ordered = sorted(groups.values(), key=lambda g: (min(i.start or 0 for i in g), g[0].root.span.line))
-    if plain:
-        ordered.insert(0, plain)
+def layout(compiled: Compiled, depth: int = DEFAULT_DEPTH) -> tuple[int, int, list]:
+    """The map's size and its shapes, its rows opened to `depth`."""
+    amap = build(compiled)
+    return layout_map(amap, depth)
+
+
+def layout_map(amap: ActionMap, depth: int = DEFAULT_DEPTH) -> tuple[int, int, list]:
+    frames = max(amap.frames, 1)
 
     def x_of(frame: float) -> float:
         return MARGIN + LABEL_WIDTH + (frame - 1) / frames * PLOT_WIDTH
@@ -126,62 +126,61 @@ def layout(compiled: Compiled) -> tuple[int, int, list]:
     shapes: list = []
     y = MARGIN + AXIS_HEIGHT
     top = y
-    y = _conflict_rows(compiled, shapes, y, x_of, frames)
-    for gi, group in enumerate(ordered):
-        title = "statements of the known list" if group is plain else _group_title(text, group[0].root)
-        shapes.append(Box(MARGIN, y, LABEL_WIDTH + PLOT_WIDTH, HEADER, "#f0f0f0", "band"))
-        shapes.append(Text(MARGIN + 4, y + HEADER - 6, _short(title, 110), bold=True))
-        y += HEADER
-        color = COLORS[gi % len(COLORS)]
-        for inst in sorted(group, key=lambda i: (i.start or 0, i.statement.span.line, i.end or 0)):
-            calls = inst.calls
-            via = f"{calls[-1].instruction.text} › " if calls else ""
-            label = _short(via + _source(text, inst.statement))
-            # The frames it moves on: its period, cut to its calls' frames.
-            first, last = inst.applied or (None, None)
-            frames_text = "set-up" if inst.start is None else f"{first}-{last}"
-            shapes.append(Text(MARGIN + 12, y + ROW - 5, label))
-            shapes.append(Text(MARGIN + LABEL_WIDTH - 8, y + ROW - 5, frames_text, anchor="end"))
-            if inst.start is None:
-                shapes.append(Box(x_of(1) - 3, y + 4, 6, ROW - 8, SETUP, "setup", f"{label}: set-up"))
-            else:
-                x0, x1 = x_of(first), x_of(min(last, frames) + 1)
-                cut = "" if (first, last) == (inst.start, inst.end) else f" (of {inst.start}–{inst.end}, cut by its call)"
-                shapes.append(Box(x0, y + 3, max(x1 - x0, 1.5), ROW - 6, color, "bar",
-                                  f"{label}: frames {first}–{last}{cut}"))
-            y += ROW
-        y += 4
-    height = int(y + MARGIN)
+    y = _conflict_rows(amap, shapes, y, x_of, frames)
+    color = COLORS[0]
+    top_index = -1
+    for row in amap.shown(depth):
+        if row.depth == 1:
+            top_index += 1
+            color = COLORS[top_index % len(COLORS)]
+        _row_shapes(row, shapes, y, x_of, frames, color, amap.file)
+        y += ROW
+    height = int(y + 4 + MARGIN)
     width = MARGIN * 2 + LABEL_WIDTH + PLOT_WIDTH
     bands = [Box(x_of(c.first), top, max(x_of(c.last + 1) - x_of(c.first), 1.5), y - top, CONFLICT[c.severity],
-                 "conflict-frames", f"{c.frames}: {c.summary}", BAND_OPACITY) for c in compiled.conflicts]
-    step = _nice_step(frames)
-    ticks = [1] + list(range(step, frames + 1, step))
-    if ticks[-1] != frames:
-        ticks.append(frames)
+                 "conflict-frames", f"{c.first}–{c.last}: {c.summary}", BAND_OPACITY) for c in amap.conflicts]
     grid = []
-    for f in ticks:
+    for f in ticks(frames):
         x = x_of(f)
         grid.append(Line(x, MARGIN + AXIS_HEIGHT - 6, x, height - MARGIN, GRID))
-        grid.append(Text(x, MARGIN + AXIS_HEIGHT - 10, str(f), anchor="middle"))
-    conflicts = f", {len(compiled.conflicts)} conflict{'s' if len(compiled.conflicts) != 1 else ''}" \
-        if compiled.conflicts else ""
-    grid.append(Text(MARGIN, MARGIN + 12, f"action map: {sched.frames} frames, "
-                                          f"{len(sched.instances)} instances{conflicts}", bold=True))
+        grid.append(Text(x, MARGIN + AXIS_HEIGHT - 10, str(f), anchor="middle", kind="tick"))
+    conflicts = f", {len(amap.conflicts)} conflict{'s' if len(amap.conflicts) != 1 else ''}" \
+        if amap.conflicts else ""
+    grid.append(Text(MARGIN, MARGIN + 12, f"action map: {amap.frames} frames, "
+                                          f"{amap.instances} instances{conflicts}", bold=True))
     return width, height, grid + bands + shapes
 
 
-def _conflict_rows(compiled: Compiled, shapes: list, y: float, x_of, frames: int) -> float:
+def _row_shapes(row: Row, shapes: list, y: float, x_of, frames: int, color: str, file: str) -> None:
+    """A row: its label (indented by its depth), its frames, its bars."""
+    indent = MARGIN + 4 + INDENT * (row.depth - 1)
+    first_last = row.frames
+    frames_text = f"{first_last[0]}-{first_last[1]}" if first_last else ("set-up" if row.setup else "no change")
+    room = MARGIN + LABEL_WIDTH - 8 - text_width(frames_text) - 8 - indent
+    label = _short(row.label, int(room // LABEL_CHAR))
+    ink = INK if row.bars else MUTED
+    shapes.append(Text(indent, y + ROW - 5, label, bold=row.depth == 1 and row.kind != "statement", color=ink))
+    shapes.append(Text(MARGIN + LABEL_WIDTH - 8, y + ROW - 5, frames_text, anchor="end", color=ink))
+    where = f"{file}:{row.line}"
+    for bar in row.bars:
+        if bar.first is None:
+            shapes.append(Box(x_of(1) - 3, y + 4, 6, ROW - 8, SETUP, "setup", f"{bar.label}: set-up ({where})"))
+            continue
+        x0, x1 = x_of(bar.first), x_of(min(bar.last, frames) + 1)
+        shapes.append(Box(x0, y + 3, max(x1 - x0, 1.5), ROW - 6, color, "bar",
+                          f"{bar.label}: frames {bar.first}–{bar.last} ({file}:{bar.line})"))
+
+
+def _conflict_rows(amap: ActionMap, shapes: list, y: float, x_of, frames: int) -> float:
     """A group at the top of the map, a row for each conflict: what it is,
     its frames, and a bar over them with the whole message as its title."""
-    found = sorted(compiled.conflicts, key=lambda c: (c.first, c.last, c.summary))
-    if not found:
+    if not amap.conflicts:
         return y
     shapes.append(Box(MARGIN, y, LABEL_WIDTH + PLOT_WIDTH, HEADER, "#fbe9e7", "band"))
     shapes.append(Text(MARGIN + 4, y + HEADER - 6, "conflicts (mopc check lists them)", bold=True))
     y += HEADER
-    for c in found:
-        shapes.append(Text(MARGIN + 12, y + ROW - 5, _short(c.summary)))
+    for c in amap.conflicts:
+        shapes.append(Text(MARGIN + 12, y + ROW - 5, _short(c.summary, 52)))
         shapes.append(Text(MARGIN + LABEL_WIDTH - 8, y + ROW - 5, f"{c.first}-{c.last}", anchor="end"))
         x0, x1 = x_of(c.first), x_of(min(c.last, frames) + 1)
         shapes.append(Box(x0, y + 3, max(x1 - x0, 1.5), ROW - 6, CONFLICT[c.severity], "conflict", c.message))
@@ -203,7 +202,8 @@ def to_svg(width: int, height: int, shapes: list) -> str:
             out.append(f'<line x1="{s.x1:.1f}" y1="{s.y1:.1f}" x2="{s.x2:.1f}" y2="{s.y2:.1f}" stroke="{s.color}"/>')
         else:
             weight = ' font-weight="bold"' if s.bold else ""
-            out.append(f'<text x="{s.x:.1f}" y="{s.y:.1f}" text-anchor="{s.anchor}" fill="{INK}"{weight}>'
+            kind = f' class="{s.kind}"' if s.kind else ""
+            out.append(f'<text{kind} x="{s.x:.1f}" y="{s.y:.1f}" text-anchor="{s.anchor}" fill="{s.color}"{weight}>'
                        f"{escape(s.text)}</text>")
     out.append("</svg>")
     return "\n".join(out) + "\n"
@@ -227,7 +227,7 @@ def to_png(width: int, height: int, shapes: list):
             draw.rectangle([s.x, s.y, s.x + s.w - 1, s.y + s.h - 1], fill=s.fill)
         elif isinstance(s, Text):
             anchor = {"start": "ls", "middle": "ms", "end": "rs"}[s.anchor]
-            draw.text((s.x, s.y), s.text, fill=INK, font=bold if s.bold else font, anchor=anchor)
+            draw.text((s.x, s.y), s.text, fill=s.color, font=bold if s.bold else font, anchor=anchor)
     return image
 
 
@@ -242,11 +242,14 @@ def _see_through(image, box: Box):
     return Image.alpha_composite(image.convert("RGBA"), layer).convert("RGB")
 
 
-def write(compiled: Compiled, path: str | os.PathLike) -> None:
+def write(compiled: Compiled, path: str | os.PathLike, depth: int = DEFAULT_DEPTH) -> None:
     suffix = Path(path).suffix.lower()
     if suffix not in (".svg", ".png"):
         raise MopError(f"an action map is an .svg or a .png, not '{path}'")
-    width, height, shapes = layout(compiled)
+    width, height, shapes = layout(compiled, depth)
+    if suffix == ".png" and height > MAX_PNG_HEIGHT:
+        raise MopError(f"this action map would be {height:,} pixels tall, and a PNG of it at most "
+                       f"{MAX_PNG_HEIGHT:,} (docs/limits.md): write it as .svg, or give a smaller --depth")
     if suffix == ".svg":
         with atomic_output(path, "w") as f:
             f.write(to_svg(width, height, shapes))

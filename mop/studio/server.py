@@ -43,7 +43,7 @@ from starlette.staticfiles import StaticFiles
 from ..compile import each_once
 from ..conflicts import Policy, find_conflicts
 from ..runtime.errors import MopError, MopErrors, tally
-from .actionmap import Row, action_map
+from .actionmap import Placed, placed
 from .film import SHADINGS, Film, compile_film
 from .retime import Changed, Retimer, digest
 from .watch import watch
@@ -60,8 +60,8 @@ class Studio:
         self.retimer = Retimer(path)
         self.version = 0  # grows with every new film or new diagnostics
         self.film: Film | None = None  # the last good film
-        self.rows: list[Row] = []
-        self.every: dict[int, Row] = {}
+        self.rows: list[dict] = []  # the action map's rows, as the page reads them
+        self.every: dict[int, Placed] = {}
         self.diagnostics: list[MopError] = []
         self.digest = ""  # of the program's bytes the last compile read
         self.inputs: list[Path] = [path]
@@ -99,7 +99,7 @@ class Studio:
             if film is not None:
                 self.film = film
                 self.film_version = self.version
-                self.rows, self.every = action_map(film.compiled)
+                _, self.rows, self.every = placed(film.compiled)
             if film is not None:
                 threading.Thread(target=self._find_contacts, args=(self.version, compiled), daemon=True).start()
             return True
@@ -151,7 +151,7 @@ class Studio:
             "height": film.height if film else 0,
             "conflicts": [{"first": c.first, "last": c.last, "severity": c.severity, "summary": c.summary}
                           for c in (film.compiled.conflicts if film else [])],
-            "rows": [r.to_json(os.fspath(self.path)) for r in self.rows],
+            "rows": self.rows,
             "can_undo": bool(self.retimer.undo),
         }
 

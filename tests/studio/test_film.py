@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from mop.runtime.vm import VM
-from mop.studio.actionmap import action_map
+from mop.studio.actionmap import placed
 from mop.studio.film import compile_film
 
 from .conftest import EXAMPLES, hand_folder
@@ -42,18 +42,18 @@ def test_a_program_with_errors_has_no_film_and_says_why(tmp_path):
     assert [str(d) for d in diagnostics] == [f"{path}:2:14: error: unknown object 'PALMM'; did you mean 'PALM'?"]
 
 
-def test_the_minute_films_map_has_a_row_per_statement_of_the_plan_with_bound_values():
+def test_the_minute_films_map_names_every_row_and_says_which_can_be_dragged():
     film, compiled, _ = compile_film(EXAMPLES / "hand-minute.mop")
-    rows, every = action_map(compiled)
-    assert 25 <= len(rows) <= 40
-    lines = [r.item.span.line for r in rows]
-    assert lines == sorted(lines)
-    paper = next(r for r in rows if r.label.startswith("889, 939 ROTFIN"))
-    assert (paper.first, paper.last, paper.fixed) == (889, 939, None)
-    assert [c.label for c in paper.children] == ['BEND "INDEX1", "INDEX2", "INDEX3", 45',
-                                                 'BEND "MIDDLE1", "MIDDLE2", "MIDDLE3", 45',
-                                                 'BEND "RING1", "RING2", "RING3", 50',
-                                                 'BEND "LITTLE1", "LITTLE2", "LITTLE3", 60']
-    assert paper.children[0].fixed.startswith("a part of ROTFIN")
-    assert [c.label for c in paper.children[0].children] == ['ROTATE "INDEX1", 1, 45', 'ROTATE "INDEX2", 1, 45',
-                                                             'ROTATE "INDEX3", 1, 0.8 * A']
+    model, rows, every = placed(compiled)
+    assert len(rows) == len(model.rows) and 25 <= len(rows) <= 40
+    assert sorted(every) == list(range(len(every)))
+    paper = next(r for r in rows if r["line"] == 109)
+    assert (paper["label"], paper["first"], paper["last"], paper["period"], paper["fixed"]) == \
+        ("ROTFIN 45, 45, 50, 60", 889, 939, [889, 939], None)
+    assert every[paper["id"]].item.span.line == 109
+    bend = paper["children"][0]
+    assert bend["label"] == 'BEND "INDEX1", "INDEX2", "INDEX3", 45'
+    assert bend["fixed"] == "a part of ROTFIN: its frames come from the call, so drag the call's bar"
+    assert "period" not in bend
+    setup = next(r for r in rows if r["label"].startswith("RESOLUTION"))
+    assert (setup["first"], setup["bars"], setup["setup"]) == (None, [], True)

@@ -222,12 +222,15 @@ END
     try:
         open_studio(page, s)
         bar, row = bar_of(page, 7)
-        assert row["label"] == '10, 40 BEND "INDEX1", "INDEX2", 45'
-        assert [c["label"] for c in row["children"]] == ['ROTATE "INDEX1", 1, 45']  # the motion of zero has no bar
+        assert row["label"] == 'BEND "INDEX1", "INDEX2", 45'
+        # The motion of zero keeps its row, without a bar.
+        assert [(c["label"], c["first"]) for c in row["children"]] == [('ROTATE "INDEX1", 1, 45', 10),
+                                                                        ('ROTATE "INDEX2", 1, 0', None)]
         page.click(f'.row[data-row="{row["id"]}"] .fold')
         part = page.locator(f'.bar[data-row="{row["children"][0]["id"]}"]')
         part.click()
         page.wait_for_function("window.studio.shown === 10")
+        assert page.locator(f'.bar[data-row="{row["children"][1]["id"]}"]').count() == 0
         assert "a part of BEND" in row["children"][0]["fixed"]
     finally:
         s.stop()

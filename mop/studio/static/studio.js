@@ -251,6 +251,18 @@ function drawMap() {
       bar.dataset.last = String(row.last);
       bar.style.left = `${xOf(row.first)}px`;
       bar.style.width = `${Math.max(2, xOf(row.last + 1) - xOf(row.first))}px`;
+      if (row.bars.length > 1) {
+        // Several stretches (a routine going round, a call with gaps): each
+        // drawn inside the span that a drag moves.
+        bar.classList.add("multi");
+        for (const b of row.bars) {
+          const piece = document.createElement("div");
+          piece.className = "piece";
+          piece.style.left = `${xOf(b.first) - xOf(row.first)}px`;
+          piece.style.width = `${Math.max(1, xOf(b.last + 1) - xOf(b.first))}px`;
+          bar.appendChild(piece);
+        }
+      }
       if (!row.fixed) {
         for (const side of ["left", "right"]) {
           const h = document.createElement("div");
@@ -290,7 +302,9 @@ function drawMap() {
 function tip(e, row) {
   const t = $("tip");
   const frames = row.first === null ? "set-up" : `frames ${row.first}–${row.last} (${row.last - row.first + 1})`;
-  t.textContent = `${row.label}\n${frames}\n${row.file}:${row.line}` + (row.fixed ? `\nfixed: ${row.fixed}` : "");
+  const times = row.bars.length > 1 ? `, ${row.bars.length} times` : "";
+  t.textContent = `${row.label}\n${frames}${times}\n${row.file}:${row.line}: ${row.source}` +
+    (row.fixed ? `\n${row.fixed}` : "");
   t.style.left = `${e.clientX + 12}px`;
   t.style.top = `${e.clientY + 12}px`;
   t.hidden = false;
@@ -307,7 +321,7 @@ function findRow(id, rows = studio.film.rows) {
 
 function select(row) {
   studio.selected = row.id;
-  $("statement").textContent = `${row.file}:${row.line}: ${row.label}` +
+  $("statement").textContent = `${row.file}:${row.line}: ${row.source}` +
     (row.first !== null ? `   (frames ${row.first}–${row.last})` : "   (set-up)");
   document.querySelectorAll(".selected").forEach((el) => el.classList.remove("selected"));
   document.querySelectorAll(`[data-row="${row.id}"]`).forEach((el) => el.classList.add("selected"));

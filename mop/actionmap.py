@@ -58,6 +58,7 @@ with the same names."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 from . import ast
 from .compile import Compiled
@@ -108,8 +109,8 @@ class Row:
 
     @property
     def frames(self) -> tuple[int, int] | None:
-        timed = [b for b in self.bars if b.first is not None]
-        return (min(b.first for b in timed), max(b.last for b in timed)) if timed else None
+        timed = [(b.first, b.last) for b in self.bars if b.first is not None and b.last is not None]
+        return (min(a for a, _ in timed), max(b for _, b in timed)) if timed else None
 
     def to_json(self) -> dict:
         return {"kind": self.kind, "word": self.word, "label": self.label,
@@ -191,12 +192,14 @@ def format_value(v) -> str:
 
 class _Builder:
     def __init__(self, compiled: Compiled):
+        assert compiled.schedule is not None and compiled.definitions is not None  # build() made sure
         self.compiled = compiled
+        self.schedule = compiled.schedule
         self.d = compiled.definitions
         self.file = compiled.program.file
         self.text = compiled.program.text
         self.lines = self.text.split("\n")  # split once: every row's source is a line of it
-        self.frames = compiled.schedule.frames
+        self.frames = self.schedule.frames
         self.top: list[Row] = []
         self.rows: dict[tuple[int, int], Row] = {}  # (id of the parent row or 0, id of the node) → row
         self.call_rows: dict[int, Row | None] = {}  # id of a Call → the row it runs under (folded)
@@ -210,7 +213,7 @@ class _Builder:
                 stack.extend(item.members)
 
     def run(self) -> ActionMap:
-        sched = self.compiled.schedule
+        sched = self.schedule
         for inst in sched.instances:
             row = self._row_of_instance(inst)
             self._add_instance(row, inst)
@@ -228,6 +231,8 @@ class _Builder:
     # -- where an instance's row is
 
     def _row_of_instance(self, inst: Instance) -> Row:
+        parent: Row | None
+        context: object
         if inst.chain is not None:
             parent, context = self._row_of_call(inst.chain, inst.root), self.d.labels[inst.chain.routine].item
         else:
@@ -240,16 +245,17 @@ class _Builder:
             return self._row(None, root, None, None)
         return None
 
-    def _row_of_call(self, call: Call, root) -> Row:
+    def _row_of_call(self, call: Call, root) -> Row | None:
         """The row of a call, made once for all the instances below it. A call
         of the routine it is in is the same row as that call (folded)."""
-        chain = []
-        link = call
-        while link is not None and id(link) not in self.call_rows:
-            chain.append(link)
-            link = link.parent
+        chain: list[Call] = []
+        up: Call | None = call
+        while up is not None and id(up) not in self.call_rows:
+            chain.append(up)
+            up = up.parent
         for link in reversed(chain):
             parent = link.parent
+            row: Row | None
             if parent is not None and parent.routine == link.routine:
                 row = self.call_rows[id(parent)]
             else:
@@ -323,19 +329,19 @@ class _Builder:
     def _add_instance(self, row: Row, inst: Instance) -> None:
         row.instances += 1
         total = inst.total
-        if inst.start is not None and inst.applied[0] > self.frames:
+        applied = inst.applied
+        if applied is not None and applied[0] > self.frames:
             return  # after the film's end (FRAMES n)
         changed = _amount(inst, self.frames)
-        if changed is None:
+        if changed is None or total is None:
             return
         if inst.start is None:
             row.setup = True
-        first, last = inst.applied or (None, None)
-        last = min(last, self.frames) if last is not None else None
+        first, last = (applied[0], min(applied[1], self.frames)) if applied is not None else (None, None)
         label = row.label if inst.chain is None else _label(row.word, self._values(inst.statement, inst.env))
         row.bars.append(Bar(first, last, label, inst.statement.span.line,
                             changed if total.kind != "SETTING" else total.value))
-        if total.kind == "ROTATE":
+        if total.kind == "ROTATE" and isinstance(total.target, tuple):
             key = f"{total.target[0]} axis {total.target[1]}"
             row.totals[key] = row.totals.get(key, 0.0) + changed
         elif total.kind == "MOVE":
@@ -373,11 +379,12 @@ def _amount(inst: Instance, frames: int):
     if inst.start is not None:
         _, c = inst.progress(frames)
         share = float(c[-1] - c[0]) if len(c) else 0.0
+    value: Any = total.value
     if total.kind == "ROTATE":
-        amount = float(total.value) * share
-        return amount if abs(amount) > _NOTHING else None
-    amount = [float(v) * share for v in total.value]
-    return amount if any(abs(v) > _NOTHING for v in amount) else None
+        turn = float(value) * share
+        return turn if abs(turn) > _NOTHING else None
+    moved = [float(v) * share for v in value]
+    return moved if any(abs(v) > _NOTHING for v in moved) else None
 
 
 def _gather(top: Row) -> None:
@@ -391,11 +398,11 @@ def _gather(top: Row) -> None:
     for row in reversed(order):
         if row.kind == "statement":
             continue
-        spans = []
+        spans: list[tuple[int, int]] = []
         for child in row.children:
             row.setup = row.setup or child.setup
             row.instances += child.instances
-            spans.extend((b.first, b.last) for b in child.bars if b.first is not None)
+            spans.extend((b.first, b.last) for b in child.bars if b.first is not None and b.last is not None)
             for key, v in child.totals.items():
                 if isinstance(v, list):
                     before = row.totals.get(key, [0.0, 0.0, 0.0])

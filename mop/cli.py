@@ -299,9 +299,10 @@ def _body_inputs(compiled) -> list[tuple[str, Path]]:
     return [("a body the program loads", Path(f)) for f in files]
 
 
-def _nothing_to_draw(option: str, target, frames: int, first: int | None, last: int | None) -> MopError:
-    if frames == 0:
-        return MopError(f"the film has no frames (no DISPLAY): nothing to write to {option} '{target}'")
+def _nothing_to_draw(program, option: str, target, frames: int, first: int | None, last: int | None) -> MopError:
+    if frames == 0:  # the program's fault, so it is named; a --frames past the end is the command line's
+        return MopError(f"the film has no frames (no DISPLAY): nothing to write to {option} '{target}'",
+                        place=str(program))
     return MopError(f"--frames {first or ''}:{last or ''} is past the film's last frame ({frames:,}): "
                     f"nothing to write to {option} '{target}'")
 
@@ -379,7 +380,7 @@ def cmd_run(args) -> int:
         if pictures is not None and pictures.count == 0 and not done:
             # Leaving the block with an error writes none of the outputs.
             option, target = ("-o", args.output) if args.output is not None else ("--ids", args.ids)
-            raise _nothing_to_draw(option, target, vm.frame_number, first, last)
+            raise _nothing_to_draw(args.input, option, target, vm.frame_number, first, last)
         ran = perf_counter()
     finished = perf_counter()  # the writers have finished their files
     _say_what_ran(args, vm.frame_number, len(instructions), pictures, dump, to_folder)

@@ -247,7 +247,7 @@ def test_nothing_to_draw_is_an_error_not_an_empty_film(work):
     (work / "still.motion").write_text('LOAD "flaps.body"\nROTATE FLAP2 1 10\n')
     r = run_mopc("run", "still.motion", "-o", "film.mp4", cwd=work)
     assert r.returncode == 1
-    assert r.stderr == "error: the film has no frames (no DISPLAY): nothing to write to -o 'film.mp4'\n"
+    assert r.stderr == "still.motion: error: the film has no frames (no DISPLAY): nothing to write to -o 'film.mp4'\n"
     r = run_mopc("run", "flaps.motion", "-o", "out/", "--frames", "9:", cwd=work)
     assert r.returncode == 1
     assert r.stderr == "error: --frames 9: is past the film's last frame (5): nothing to write to -o 'out/'\n"

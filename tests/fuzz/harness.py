@@ -257,8 +257,13 @@ def call(argv: list[str]) -> Outcome:
 
 
 # A report's first line names its place: file:line:col, or the byte of a
-# bytecode file; then `error:` and the message.
+# bytecode file, or — for a fault of the whole input, such as a film with no
+# frame to draw — the input file itself; then `error:` and the message.
 LOCATED = re.compile(r"^(?:.+?:\d+:\d+: error: \S|.+?: error: at byte \d+: \S)")
+
+
+def _located(line: str, argv: list[str]) -> bool:
+    return bool(LOCATED.match(line)) or (len(argv) > 1 and line.startswith(f"{argv[1]}: error: "))
 
 
 def kept(outcome: Outcome) -> Outcome:
@@ -270,7 +275,7 @@ def kept(outcome: Outcome) -> Outcome:
         raise BrokenPromise(f"a traceback: {said}")
     if outcome.status == 1:
         first = next((line for line in outcome.stderr.splitlines() if ": error: " in line), "")
-        if not LOCATED.match(first):
+        if not _located(first, outcome.argv):
             raise BrokenPromise(f"exit 1 without a located error: {said}")
     return outcome
 
@@ -315,7 +320,10 @@ def signature(exc: BaseException) -> str:
     text = str(exc)
     raised = re.search(r"raised (\w+)", text)
     head = re.sub(r"mopc [^:]*: ", "", text.splitlines()[0] if text else "")
-    return f"{type(exc).__name__}|{head.split(':')[0][:40]}|{raised[1] if raised else ''}"
+    # Which message came without its place: the words of its first error.
+    said = re.search(r"error: ([^'\d]{0,40})", text.split("\n", 1)[1]) if "\n" in text else None
+    return (f"{type(exc).__name__}|{head.split(':')[0][:40]}|{raised[1] if raised else ''}|"
+            f"{said[1] if said and 'without a located error' in head else ''}")
 
 
 def minimize(data: bytes, fails, seconds: float = 60.0) -> bytes:

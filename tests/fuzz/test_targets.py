@@ -47,15 +47,19 @@ def _settings(name: str, examples: int, **kw) -> settings:
                     suppress_health_check=list(HealthCheck), phases=phases, **kw)
 
 
-def _property(name: str, folder: Path, last: list):
+def _property(name: str, folder: Path, last: list, known: frozenset = frozenset()):
     """The target as a function of one example; the last failing example is
-    kept in `last` (hypothesis runs the shrunk one last)."""
+    kept in `last` (hypothesis runs the shrunk one last). A failure of a kind
+    in `known` (signatures a campaign has found already) passes, so that the
+    campaign looks for new ones."""
     target = TARGETS[name]
 
     def check(example):
         try:
             target(example) if name == "raster" else target(example, folder)
-        except BaseException as exc:
+        except Exception as exc:
+            if signature(exc) in known:
+                return
             last[:] = [example, f"{type(exc).__name__}: {exc}"]
             raise
 
@@ -121,22 +125,24 @@ def _campaign(name: str, folder: Path, minutes: float) -> None:
     rng = random.Random(int(start) if start else None)
     until = time.monotonic() + minutes * 60
     found: list[str] = []
-    examples = batches = 0
+    kinds: set[str] = set()
+    batches = 0
     while time.monotonic() < until:
         last: list = []
         batch_seed = rng.randrange(2**32)
-        prop = _property(name, folder, last)
+        prop = _property(name, folder, last, frozenset(kinds))
         test = seed(batch_seed)(given(_strategy(name))(_settings(name, 100)(prop)))
         batches += 1
         try:
             test()
         except Exception as exc:  # a finding; keep it and go on
+            if last:
+                kinds.add(signature(exc if name == "raster" else _again(name, folder, last[0])))
             example, why = _smallest(name, folder, last, exc, seconds=90)
             data = example if isinstance(example, bytes) else repr(example).encode()
             path = save(name, data, f"seed {batch_seed}\n{why}", SUFFIX[name])
             found.append(f"{path.name}: {why.splitlines()[0][:300]}")
             print(f"\nfuzz {name}: found {path} ({why.splitlines()[0][:200]})", flush=True)
-        examples += 100
     print(f"\nfuzz {name}: {batches} batches of up to 100 examples in {minutes:g} min, {len(found)} found",
           flush=True)
     if found:

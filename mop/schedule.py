@@ -189,7 +189,9 @@ class _Scheduler:
         named = [f"{st.instruction.text}{' called' if st.instruction.text.upper() not in INSTRUCTIONS else ''} "
                  f"at line {st.span.line} (to frame {last})" for st, last in cut[:5]]
         more = f" and {len(cut) - 5} more" if len(cut) > 5 else ""
-        where = next(st for st in self.d.setup if st.instruction.text.upper() == "FRAMES")
+        where = next((st for st in self.d.setup if st.instruction.text.upper() == "FRAMES"), None)
+        if where is None:  # a FRAMES inside a group, an error of its own already
+            return
         self.error(MopWarning(f"FRAMES {frames} ends the film while {'these run' if len(cut) > 1 else 'this runs'}"
                               f": {', '.join(named)}{more}", where.span, text=self.d.text))
 

@@ -910,3 +910,11 @@ def test_an_output_name_too_long_is_refused_before_the_work(work, args):
     """Found by the fuzzing: Path.is_dir raises for such a name, which was a traceback."""
     refused(mopc(*args, cwd=work), r"error: cannot write '" + LONG, "File name too long")
     assert sorted(p.name for p in work.iterdir()) == ["figure2.mop", "flaps.body", "flaps.motion", "hand.body"]
+
+
+def test_frames_in_a_group_that_cuts_a_motion_is_one_error_at_the_frames(work):
+    """Found by the fuzzing: the warning that FRAMES cuts a motion short
+    looked for the FRAMES at the top level, and there was none (StopIteration)."""
+    (work / "g.mop").write_text('LOAD "flaps.body"\nG: BEGIN\n  FRAMES 8\nEND\n1, 20 ROTATE "FLAP2", 1, 30\n')
+    refused(mopc("check", "g.mop", cwd=work), r"g\.mop:3:3: error: FRAMES belongs at the top level of the program",
+            "not in a group")

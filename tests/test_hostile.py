@@ -813,6 +813,21 @@ def test_the_expansion_limit_is_its_count_of_steps(work, extra, fits):
         refused(r, r"p\.mop:\d+:1: error: the program expands past 500,000 steps", "")
 
 
+@pytest.mark.parametrize("calls, fits", [(100_000, True), (100_001, False)], ids=["at the limit", "one past"])
+def test_calls_nest_to_the_limit_and_one_deeper_is_an_error_at_the_call(work, calls, fits):
+    from mop.expand import MAX_DEPTH
+
+    assert MAX_DEPTH == 100_000
+    # Each call of W calls W again a frame later, until its period is empty: `calls` deep.
+    (work / "p.mop").write_text(f'LOAD "flaps.body"\nW: FIRST+1, LAST W\n1, {calls} W\n1, 2 ROTATE "FLAP2", 1, 1\n')
+    r = mopc("check", "p.mop", cwd=work)
+    if fits:
+        clean(r)
+        assert r.returncode == 0, r.stderr
+    else:
+        refused(r, r"p\.mop:2:1: error: runaway recursion: calls of W nest more than 100000 deep", "")
+
+
 def test_a_chain_of_calls_is_written_short():
     from mop.expand import fold_chain
 

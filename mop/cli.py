@@ -96,6 +96,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--fps", type=_fps, default=24.0, help="frames a second of a movie (default 24)")
     run.add_argument("--shading", choices=[m.lower() for m in SHADING_MODES], type=str.lower,
                      help="overrides the program's SHADING")
+    run.add_argument("--aa", action="store_true",
+                     help="anti-aliased edges, as ANTIALIAS ON in the program (docs/renderer.md)")
     run.add_argument("--ids", type=Path, metavar="DIR/", help="write each frame's polygon-id buffer (frame_NNNN.npy)")
     run.add_argument("--timings", action="store_true",
                      help="say where the time went: compile, posing, rendering, encoding")
@@ -122,6 +124,7 @@ def _parser() -> argparse.ArgumentParser:
     contact.add_argument("--columns", type=int, help="frames in a row (default: up to 4)")
     contact.add_argument("--size", type=_size, metavar="WxH", help="size of each frame (default: the program's RESOLUTION)")
     contact.add_argument("--shading", choices=[m.lower() for m in SHADING_MODES], type=str.lower)
+    contact.add_argument("--aa", action="store_true", help="anti-aliased edges, as ANTIALIAS ON in the program")
     _werror(contact)
     _conflict_options(contact)
     contact.set_defaults(handler=cmd_contact)
@@ -318,7 +321,7 @@ def cmd_run(args) -> int:
 
     started = perf_counter()
     first, last = args.frames
-    overrides = {"width": args.size[0], "height": args.size[1]} if args.size else {}
+    overrides = _picture_overrides(args)
     if args.size and args.output is not None and str(args.output).lower().endswith(".mp4"):
         from .runtime.sinks import mp4_problem
 
@@ -449,8 +452,18 @@ def _resumable(args, instructions, to_folder: bool):
         raise MopError("--resume draws only the frames -o DIR/ lacks, but --ids and --dump-state want every "
                        "frame: write them in a run of their own")
     options = {"size": args.size, "shading": args.shading, "frames": list(args.frames)}
+    if args.aa:   # only when given, so folders begun before --aa existed still resume
+        options["aa"] = True
     ident = identity(encode(instructions), _program_inputs(args.input, instructions)[1:], options, __version__)
     return ResumableFrames(args.output, ident)
+
+
+def _picture_overrides(args) -> dict:
+    """The settings the command line holds over the program's: --size, --aa."""
+    overrides: dict = {"width": args.size[0], "height": args.size[1]} if args.size else {}
+    if args.aa:
+        overrides["antialias"] = True
+    return overrides
 
 
 def _workers(jobs: int | str, frames: int) -> int:
@@ -502,7 +515,7 @@ def cmd_contact(args) -> int:
     refuse_overwrites(_program_inputs(args.input, instructions), [("-o", args.output, False)])
     total = _frames_shown(instructions, None, None)
     numbers = spaced_frames(total, args.frames)
-    overrides = {"width": args.size[0], "height": args.size[1]} if args.size else {}
+    overrides = _picture_overrides(args)
     sheet = ContactSheet(args.output, numbers, columns=args.columns,
                          shading=args.shading.upper() if args.shading else None)
     if args.size:

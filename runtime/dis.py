@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 from .motion import is_bare_file, is_bare_name, parse_motion
-from .opcodes import KIND_WORDS, SHADING_MODES, Instruction, SourceLoc
+from .opcodes import KIND_WORDS, SHADING_MODES, SWITCHES, Instruction, SourceLoc
 
 
 def format_number(value: float) -> str:
@@ -45,6 +45,7 @@ _FORMAT_OF_KIND = {
     "I": lambda pixels: str(int(pixels)),
     "A": lambda axis: str(int(axis)),
     "M": lambda mode: SHADING_MODES[mode],
+    "B": lambda switch: SWITCHES[switch],
     "F": format_number,
 }
 assert set(_FORMAT_OF_KIND) == set(KIND_WORDS), "every operand kind needs a format"

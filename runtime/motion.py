@@ -26,7 +26,7 @@ from .errors import MopError, MopErrors, Span, did_you_mean, in_order
 from .source import read_source
 from .syntax import Examples
 from .opcodes import (BY_MNEMONIC, KEYWORDS, KIND_NAMES, KIND_WORDS, MAX_PIXELS, MNEMONICS,
-                      SHADING_MODES, Instruction, OpInfo, SourceLoc, check_operand)
+                      SHADING_MODES, SWITCHES, Instruction, OpInfo, SourceLoc, check_operand)
 
 
 class _Lines(Transformer):
@@ -281,6 +281,12 @@ def _mode(kind: str, token: Token) -> int:
     raise _Bad(f"expected {KIND_NAMES[kind]}, got {_shown(token)}", token)
 
 
+def _switch(kind: str, token: Token) -> int:
+    if token.type == "WORD" and keyword(token.value) in SWITCHES:
+        return SWITCHES.index(keyword(token.value))
+    raise _Bad(f"expected {KIND_NAMES[kind]}, got {_shown(token)}", token)
+
+
 def _number(kind: str, token: Token) -> float:
     if token.type != "NUMBER":
         raise _Bad(f"expected {KIND_NAMES[kind]}, got {_shown(token)}", token)
@@ -291,7 +297,7 @@ def _number(kind: str, token: Token) -> float:
     return value
 
 
-_CONVERT = {"O": _name, "S": _name, "P": _name, "A": _axis, "I": _pixels, "M": _mode, "F": _number}
+_CONVERT = {"O": _name, "S": _name, "P": _name, "A": _axis, "I": _pixels, "M": _mode, "B": _switch, "F": _number}
 
 # (mnemonic, argument count) -> opcode: same-mnemonic opcodes differ by count.
 _BY_ARITY = {(op.mnemonic, len(op.operands)): op for ops in BY_MNEMONIC.values() for op in ops}

@@ -15,6 +15,7 @@ Operand kinds, and the bytecode stream each lives in:
     I     pixel count, 1..MAX_PIXELS            words  (u32)
     A     axis number, 1..255                   bytes  (u8)
     M     shading mode (SMOOTH, FLAT, WIRE)     bytes  (u8)
+    B     switch (OFF, ON)                      bytes  (u8: 0, 1)
     F     number (finite float64)               numbers (f64)
 
 Several opcodes may share a mnemonic when they differ only in how many operands
@@ -40,9 +41,10 @@ MAX_MAGNITUDE = 1e15
 MAGNITUDE = f"1e{round(math.log10(MAX_MAGNITUDE))}"  # as messages write it
 SHADING_MODES = ("SMOOTH", "FLAT", "WIRE")
 _MODES_IN_WORDS = ", ".join(SHADING_MODES[:-1]) + " or " + SHADING_MODES[-1]
+SWITCHES = ("OFF", "ON")  # a switch's byte is its index here
 
 KIND_WORDS = {"O": "object", "S": "position", "P": "path", "I": "pixels",
-              "A": "axis", "M": "mode", "F": "number"}
+              "A": "axis", "M": "mode", "B": "switch", "F": "number"}
 KIND_NAMES = {
     "O": "an object name",
     "S": "a named position",
@@ -50,10 +52,11 @@ KIND_NAMES = {
     "I": "a whole number of pixels",
     "A": "an axis number",
     "M": f"a shading mode ({_MODES_IN_WORDS})",
+    "B": "ON or OFF",
     "F": "a number",
 }
 STREAM_OF_KIND = {"O": "words", "S": "words", "P": "words", "I": "words",
-                  "A": "bytes", "M": "bytes", "F": "numbers"}
+                  "A": "bytes", "M": "bytes", "B": "bytes", "F": "numbers"}
 NAME_KINDS = frozenset("OSP")
 
 
@@ -156,6 +159,8 @@ OPCODES: tuple[OpInfo, ...] = (
     _op(0x53, "CLIP", "FF", "near far", "the distances of the clipping planes", _check_clip),
     _op(0x54, "SHADING", "M", "mode", "SMOOTH (Gouraud), FLAT or WIRE"),
     _op(0x55, "COLOR", "OFFF", "object r g b", "the object's colour", lambda a: _unit_interval(*a[1:])),
+    _op(0x57, "ANTIALIAS", "B", "switch", "ON: edges without stair steps, each edge pixel by the exact share "
+        "of it that each polygon covers; OFF (the default): each pixel by the polygon at its centre"),
 )
 
 BY_CODE: dict[int, OpInfo] = {op.code: op for op in OPCODES}
@@ -201,12 +206,13 @@ OPERAND_RULES = {
     "A": "axis numbers run from 1 to 255",
     "I": f"a picture is from 1 to {MAX_PIXELS} pixels wide and tall",
     "M": f"the shading mode must be {_MODES_IN_WORDS}",
+    "B": "a switch is ON or OFF",
     **dict.fromkeys(NAME_KINDS, "names must be non-empty and hold no quote, newline or NUL"),
 }
 NAME_FORBIDDEN = '"\n\r\0'  # a name is written between quotes on one line of text
 
 # The reserved words of MOTION text: a name spelled like one is written quoted.
-KEYWORDS = frozenset(MNEMONICS) | frozenset(SHADING_MODES)
+KEYWORDS = frozenset(MNEMONICS) | frozenset(SHADING_MODES) | frozenset(SWITCHES)
 
 
 def check_operand(kind: str, value) -> str | None:
@@ -219,6 +225,8 @@ def check_operand(kind: str, value) -> str | None:
         ok = 1 <= value <= MAX_PIXELS
     elif kind == "M":
         ok = 0 <= value < len(SHADING_MODES)
+    elif kind == "B":
+        ok = 0 <= value < len(SWITCHES)
     else:
         ok = bool(value) and not any(c in value for c in NAME_FORBIDDEN)
     return None if ok else OPERAND_RULES[kind]

@@ -25,4 +25,4 @@ def render(frame: Frame, renderer: Renderer, *, shading: str | None = None,
     pose = frame.pose
     return renderer.draw(frame.scene.mesh(), pose.points, pose.normals, polygon_colors(frame), frame.camera,
                          light=s.light, ambient=s.ambient, intensity=s.intensity, background=s.background,
-                         shading=shading or s.shading, ids=ids)
+                         shading=shading or s.shading, ids=ids, antialias=s.antialias)

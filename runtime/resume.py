@@ -148,7 +148,7 @@ class ResumableFrames:
 
     def _what_changed(self, key: str) -> str:
         if key == "options":
-            return "--size, --shading or --frames"
+            return "--size, --shading, --aa or --frames"
         if key == "mopc":
             return f"mopc's version ({self.ident.get(key)})"
         if key == "instructions":

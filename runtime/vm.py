@@ -44,6 +44,7 @@ class Settings:
     ambient: float = 0.2
     light: tuple[float, float, float] | None = None  # None: from the eye
     shading: str = "SMOOTH"
+    antialias: bool = False  # ANTIALIAS ON: edges by exact pixel coverage (docs/renderer.md)
     camera: CameraSpec | None = None  # None: frame the scene at the first frame
     clip: tuple[float, float] | None = None  # None: from the scene's size
 
@@ -274,6 +275,9 @@ class VM:
 
     def _op_shading(self, ins: Instruction, base: Path) -> None:
         self._set(shading=oc.SHADING_MODES[ins.args[0]])
+
+    def _op_antialias(self, ins: Instruction, base: Path) -> None:
+        self._set(antialias=oc.SWITCHES[ins.args[0]] == "ON")
 
     def _op_color(self, ins: Instruction, base: Path) -> None:
         name, *rgb = ins.args

@@ -248,3 +248,57 @@ def test_random_polygons_through_the_near_plane_never_crash(coords, width, heigh
         for dx in (-1, 0, 1):
             uniform &= padded[1 + dy:1 + dy + height, 1 + dx:1 + dx + width] == ids_off
     assert (on[uniform] == off[uniform]).all()
+
+
+# ---------------------------------------------------------------- the setting and the command line
+
+FLAPS = """LOAD "{body}"
+RESOLUTION 64 48
+ROTATE FLAP2 1 30
+{setting}DISPLAY
+"""
+
+
+def flaps_program(tmp_path, name: str, setting: str = "") -> str:
+    from tests.conftest import EXAMPLES
+
+    path = tmp_path / name
+    path.write_text(FLAPS.format(body=(EXAMPLES / "flaps.body").as_posix(), setting=setting), encoding="utf-8")
+    return str(path)
+
+
+def picture(path) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(path).convert("RGB"))
+
+
+def test_antialias_on_in_motion_is_mopc_run_aa(tmp_path):
+    from tests.conftest import run_mopc
+
+    plain = flaps_program(tmp_path, "plain.motion")
+    on = flaps_program(tmp_path, "on.motion", "ANTIALIAS ON\n")
+    off = flaps_program(tmp_path, "off.motion", "ANTIALIAS ON\nANTIALIAS OFF\n")
+    for args, out in (([plain], "a.png"), ([plain, "--aa"], "b.png"), ([on], "c.png"), ([off], "d.png")):
+        result = run_mopc("run", *args, "-o", str(tmp_path / out))
+        assert result.returncode == 0, result.stderr
+    a, b, c, d = (picture(tmp_path / n) for n in ("a.png", "b.png", "c.png", "d.png"))
+    assert (b == c).all() and (a == d).all()
+    assert (a != b).any(axis=2).sum() > 20   # the flaps' edges
+    sheet = run_mopc("contact", plain, "--frames", "1", "--aa", "-o", str(tmp_path / "sheet.png"))
+    assert sheet.returncode == 0, sheet.stderr
+
+
+def test_antialias_round_trips_through_bytecode_and_refuses_other_words(tmp_path):
+    from tests.conftest import run_mopc
+
+    on = flaps_program(tmp_path, "on.motion", "ANTIALIAS ON\n")
+    mob = tmp_path / "on.mob"
+    assert run_mopc("asm", on, "-o", str(mob)).returncode == 0
+    text = run_mopc("dis", str(mob))
+    assert text.returncode == 0 and "ANTIALIAS ON" in text.stdout
+    bad = flaps_program(tmp_path, "bad.motion", "ANTIALIAS MAYBE\n")
+    result = run_mopc("run", bad)
+    assert result.returncode == 1
+    assert "bad.motion:4:11: error: expected ON or OFF, got" in result.stderr
+    assert "Traceback" not in result.stderr

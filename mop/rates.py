@@ -42,6 +42,10 @@ class RateError(ValueError):
     pulls the change back (or past its end) too far."""
 
 
+_MEMO_NUMBERS = 1 << 22  # the fractions a rate keeps: 32 MB of them at most
+_HELD = -1  # the memo's key for how many it keeps (a period length is never below 1)
+
+
 @dataclass(frozen=True)
 class Rate:
     """A rate by its cumulative area: `cumulative(t)` is C(t) for an array of t
@@ -64,8 +68,13 @@ class Rate:
             c = self.cumulative(np.arange(n + 1) / n)
             c[0], c[-1] = 0.0, 1.0
             c.setflags(write=False)
-            if len(self._memo) < 4096:
+            # The built-in rates live as long as the process (a language
+            # server's): the memo holds a bounded count of numbers, not one
+            # array a period length, which a few KB of long periods made gigabytes.
+            held = self._memo.get(_HELD, 0)
+            if held + n + 1 <= _MEMO_NUMBERS:
                 self._memo[n] = c
+                self._memo[_HELD] = held + n + 1
         return c
 
     def changes(self, total: float, n: int) -> np.ndarray:

@@ -828,6 +828,21 @@ def test_calls_nest_to_the_limit_and_one_deeper_is_an_error_at_the_call(work, ca
         refused(r, r"p\.mop:2:1: error: runaway recursion: calls of W nest more than 100000 deep", "")
 
 
+def test_a_few_kilobytes_of_long_periods_check_in_bounded_memory(work):
+    """Each length of period once kept its rate's fractions for good: 300
+    statements over a million frames, each starting a frame later (12 KB),
+    held 2.4 GB of them."""
+    (work / "p.mop").write_text('LOAD "flaps.body"\n' + "".join(f'{i}, 1000000, SINE ROTATE "FLAP2", 1, 1\n'
+                                                                 for i in range(1, 301)))
+    peak = subprocess.run(
+        [sys.executable, "-c", "import resource, subprocess, sys; r = subprocess.run(sys.argv[1:], capture_output=True);"
+         "print(r.returncode, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)",
+         sys.executable, "-m", "mop", "check", "p.mop"], cwd=work, capture_output=True, text=True, timeout=HANG_GUARD)
+    status, kilobytes = map(int, peak.stdout.split())
+    assert status == 0, peak.stderr
+    assert kilobytes < 1024 * 1024, f"{kilobytes / 1024:.0f} MB"
+
+
 def test_a_chain_of_calls_is_written_short():
     from mop.expand import fold_chain
 

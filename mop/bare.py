@@ -18,7 +18,7 @@ from __future__ import annotations
 import dataclasses
 
 from . import ast
-from .expr import CONSTANTS
+from .expr import CONSTANTS, OBJECT_ARGS, PLACE_QUERIES
 from .runtime import opcodes as oc
 from .runtime.errors import MopError, did_you_mean
 from .runtime.scene import Scene
@@ -78,7 +78,8 @@ class _Names:
                 return e
             return ast.String(name.upper() if slot == "mode" and name not in self.objects else name, e.span)
         if isinstance(e, ast.Func):
-            args = tuple(self.expr(a, params, "position" if e.name == "TOGO" and i == 2 else "")
+            args = tuple(self.expr(a, params, "position" if e.name == "TOGO" and i == 2 else
+                                   "object" if i in OBJECT_ARGS.get(e.name, ()) and e.name in PLACE_QUERIES else "")
                          for i, a in enumerate(e.args))
             return e if all(a is b for a, b in zip(args, e.args)) else dataclasses.replace(e, args=args)
         if isinstance(e, ast.Unary):
@@ -99,7 +100,8 @@ class _Names:
         word = st.instruction.text.upper()
         args = []
         for i, a in enumerate(st.args):
-            slot = ("position" if word == "POSITION" and i == len(st.args) - 1 and i >= 1 else
+            slot = ("position" if word == "POSITION" and (i == len(st.args) - 1 and i >= 1 or
+                                                           i == 1 and len(st.args) == 3 and _is_name(a)) else
                     "mode" if word == "SHADING" else
                     "object" if i == 0 and word in OBJECT_FIRST or word == "TOUCH" else "")
             args.append(self.expr(a, params, slot))
@@ -114,10 +116,9 @@ class _Names:
         """`POSITION obj, NAME`: the axis is the one of obj's with a position NAME."""
         obj, name = args
         if not isinstance(obj, ast.String) or not isinstance(name, ast.String):
-            self.error("without an axis, a POSITION finds it from the object's named positions, so the object "
-                       "and the position must be names, not variables: give the axis (MOVE obj 1 TO NAME)",
-                       st.instruction.span)
-            return args
+            return args  # a routine's parameters: the scheduler finds the axis, or the place, once they are bound
+        if name.value in self.objects:
+            return args  # MOVE obj TO another object: a goal in space (mop/goals.py, PlaceGoal)
         o = self.objects.get(obj.value)
         if o is None:
             self.error(f"unknown object '{obj.value}'" + did_you_mean(obj.value, self.objects) if self.objects else
@@ -128,9 +129,18 @@ class _Names:
             return [obj, ast.Number(float(axes[0]), name.span), name]
         if not axes:
             known = sorted({p for a in o.axes for p in a.positions})
-            self.error(f"'{obj.value}' has no named position '{name.value}' on any axis"
-                       + (did_you_mean(name.value, known) or f" (it has {', '.join(known)})" if known
-                          else " (it has no named positions)"), name.span)
+            places = [n for n in self.objects if n != obj.value]
+            if did_you_mean(name.value, known):
+                self.error(f"'{obj.value}' has no named position '{name.value}' on any axis"
+                           + did_you_mean(name.value, known), name.span)
+                return args
+            listed = (f"; the objects are {', '.join(places[:12])}{' …' if len(places) > 12 else ''}"
+                      if places else "; there is no other object")
+            listed += f", and the named positions of '{obj.value}' {', '.join(known)}" if known else \
+                f", and '{obj.value}' has no named positions"
+            self.error(f"MOVE {obj.value} TO '{name.value}': '{name.value}' is neither an object to go to nor a "
+                       f"named position of '{obj.value}'" + (did_you_mean(name.value, places) or listed),
+                       name.span)
         else:
             self.error(f"'{name.value}' is a named position of axes {', '.join(map(str, axes[:-1]))} and {axes[-1]} of "
                        f"'{obj.value}': say which (MOVE {obj.value} {axes[0]} TO {name.value})", name.span)
@@ -149,6 +159,10 @@ class _Names:
         if period is item.period and all(a is b for a, b in zip(members, item.members)):
             return item
         return dataclasses.replace(item, members=members, period=period)
+
+
+def _is_name(e) -> bool:
+    return isinstance(e, (ast.Var, ast.String))
 
 
 def resolve(program: ast.Program, scene: Scene, globals_: dict[str, ast.Assign],

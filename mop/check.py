@@ -203,7 +203,8 @@ def check(program: ast.Program, base: Path | None = None) -> tuple[Definitions, 
             name = item.name.text
             if name in d.global_items:
                 error(f"'{name}' is already bound at line {d.global_items[name].span.line}", item.name.span)
-            elif name in CONSTANTS or name in FRAME_NAMES or name == "T":
+            # T may be a global (the paper's `IN FRAMES T TO T+400`): in a RATE formula T is the time.
+            elif name in CONSTANTS or name in FRAME_NAMES:
                 error(f"'{name}' is a name MOP gives a value to; choose another", item.name.span)
             else:
                 d.global_items[name] = item
@@ -392,7 +393,7 @@ def _evaluate_globals(d: Definitions, errors: list[MopError]) -> None:
             item = d.global_items[name]
             try:
                 if uses_query(item.value):
-                    raise MopError("a global cannot ask ANGLE or TOGO: use them in the statement that needs them",
+                    raise MopError("a global cannot ask where things are (ANGLE, TOGO, X, DISTANCE…): ask in the statement that needs them",
                                    item.value.span, text=d.text)
                 env = {v.name: d.globals[v.name] for v in variables(item.value) if v.name in d.global_items}
                 d.globals[name] = evaluate(item.value, env, text=d.text)
@@ -431,7 +432,7 @@ def _define_rate(d: Definitions, name: str, st: ast.Statement, errors: list[MopE
                     raise MopError(f"'{v.name}' has no value: a RATE formula may use T, globals and PI"
                                    + did_you_mean(v.name, ["T", *d.globals]), v.span, text=d.text)
             if uses_query(formula):
-                raise MopError("a RATE formula cannot ask ANGLE or TOGO", formula.span, text=d.text)
+                raise MopError("a RATE formula cannot ask where things are (ANGLE, TOGO, X, DISTANCE…)", formula.span, text=d.text)
             env = dict(d.globals)
 
             def r(t, formula=formula, env=env):
@@ -494,7 +495,7 @@ def _check_period(d: Definitions, period: ast.Period, errors: list[MopError]) ->
         if isinstance(e, ast.String):
             errors.append(MopError("a frame number is a number, not a string", e.span, text=d.text))
         elif uses_query(e):
-            errors.append(MopError("a frame period cannot ask ANGLE or TOGO: frames are fixed before the "
+            errors.append(MopError("a frame period cannot ask where things are (ANGLE, TOGO, X, DISTANCE…): frames are fixed before the "
                                    "film runs", e.span, text=d.text))
     _check_order(d, period, errors)
 
@@ -554,7 +555,10 @@ def _check_statement(d: Definitions, st: ast.Statement, errors: list[MopError]) 
             return
         counts = [len(s) for s in sig.shapes]
         if upper == "POSITION" and len(st.args) == 2:
-            return  # an axis mop/bare.py could not find, reported there
+            return  # an axis mop/bare.py found or reported, or a place: judged when the sweep binds it
+        if upper == "POSITION" and len(st.args) == 3 and isinstance(st.args[1], ast.String) and \
+                not isinstance(st.args[2], ast.String):
+            return  # MOVE obj TO place SHORT BY d: the place is judged by the sweep, with its values
         if len(st.args) not in counts:
             error(f"{upper} takes {sig.counts} arguments ({sig.operands}), not {len(st.args)}", st.instruction.span)
             return

@@ -54,10 +54,29 @@ FUNCTIONS: dict[str, Function] = {f.name: f for f in (
              query=True),
     Function("TOGO", 3, 3, '"OBJ", axis, "NAME"',
              "how far an axis must turn to reach a named position, at the start of the period", query=True),
+    # The pose in space (docs/mop.md, "Asking where things are"): a place is an object's reference point.
+    Function("X", 1, 2, '"OBJ"[, point]', "the x of an object's reference point (or of its point n) in the "
+             "world, at the start of the period", query=True),
+    Function("Y", 1, 2, '"OBJ"[, point]', "the y of an object's reference point (or of its point n) in the "
+             "world, at the start of the period", query=True),
+    Function("Z", 1, 2, '"OBJ"[, point]', "the z of an object's reference point (or of its point n) in the "
+             "world, at the start of the period", query=True),
+    Function("DISTANCE", 2, 2, '"A", "B"', "how far apart the reference points of two objects are, at the "
+             "start of the period", query=True),
+    Function("HEADING", 2, 2, '"A", "B"', "the direction from A's reference point to B's across the floor: "
+             "degrees counter-clockwise from +X seen from above (+Z), from -180 to 180, at the start of the "
+             "period", query=True),
 )}
+# The queries whose arguments are objects (a bare name is an object's there: mop/bare.py), by position.
+OBJECT_ARGS = {"ANGLE": (0,), "TOGO": (0,), "X": (0,), "Y": (0,), "Z": (0,), "DISTANCE": (0, 1),
+               "HEADING": (0, 1)}
 # name → (least, most arguments), for the evaluator
 ARITY = {f.name: (f.least, f.most) for f in FUNCTIONS.values()}
 QUERIES = frozenset(f.name for f in FUNCTIONS.values() if f.query)
+# The queries of where things are in space, which a body's reference points answer.
+PLACE_QUERIES = frozenset({"X", "Y", "Z", "DISTANCE", "HEADING"})
+# Those whose second argument is an axis of the first.
+AXIS_QUERIES = QUERIES - PLACE_QUERIES
 
 SCALAR = {
     "SIN": math.sin, "COS": math.cos, "TAN": math.tan, "ABS": abs,
@@ -131,7 +150,8 @@ def evaluate(expr: ast.Expr, env: Mapping[str, object], query: Query | None = No
              vector: bool = False, text: str | None = None):
     """The value of `expr` where names are looked up in `env` (a value, or a
     zero-argument callable giving one: a call's argument, evaluated where it is
-    used). `query` answers ANGLE and TOGO; without one they are an error."""
+    used). `query` answers the queries of the pose (ANGLE, TOGO, X, DISTANCE…);
+    without one they are an error."""
     lib = VECTOR if vector else SCALAR
 
     def err(message: str, node) -> MopError:

@@ -33,6 +33,46 @@ GOALS = {"POSITION": "ROTATE"}
 
 
 @dataclass(frozen=True, slots=True)
+class PlaceGoal:
+    """`MOVE CHARLIE TO TABLE [SHORT BY d]` (classic `POSITION "CHARLIE",
+    "TABLE"[, d]`): the object's reference point is at the target's on the
+    last frame of the period, or `short` short of it on the line between
+    them. Its three channels are the object's translation; since moving an
+    object shifts its reference point by its father's rotation of the move,
+    the total is found from where the point would be without it, exactly."""
+
+    inst: Instance
+    obj: int  # the object's index in the scene
+    target: str  # the object whose reference point it goes to
+    short: float  # how far short of it it stops
+
+    @property
+    def start(self) -> int | None:
+        return self.inst.start
+
+    @property
+    def end(self) -> int | None:
+        return self.inst.end
+
+
+def place_conflicts(goals: list[PlaceGoal], conflict: Callable[[PlaceGoal, PlaceGoal], None]) -> list[PlaceGoal]:
+    """The place goals that can be solved: two on one object whose periods
+    overlap (or both at set-up) pursue it at once, and neither could count
+    the other, so each such pair is reported and both are left out."""
+    bad: set[int] = set()
+    by_object: dict[int, list[PlaceGoal]] = {}
+    for g in sorted(goals, key=lambda g: (g.obj, g.start or 0, g.end or 0, g.target, g.short)):
+        by_object.setdefault(g.obj, []).append(g)
+    for same in by_object.values():
+        for i, a in enumerate(same):
+            for b in same[i + 1:]:
+                if (a.start is None) == (b.start is None) and (a.start is None or b.start <= a.end):
+                    conflict(a, b)
+                    bad.update((id(a), id(b)))
+    return [g for same in by_object.values() for g in same if id(g) not in bad]
+
+
+@dataclass(frozen=True, slots=True)
 class Goal:
     inst: Instance
     channel: tuple  # what it sets: ("ROTATE", slot)

@@ -101,6 +101,7 @@ FORMS: tuple[Form, ...] = (
     Form("MOVE", "MOVE", "<object> BY <dx>, <dy>, <dz>"),
     Form("POSITION", "MOVE", "<object> TO <position>"),
     Form("POSITION", "MOVE", "<object> <axis> TO <position>"),
+    Form("POSITION", "MOVE", "<object> TO <place> SHORT BY <distance>"),
     Form("CAMERA", "CAMERA", _CAMERA),
     Form("ORBIT", "ORBIT", _CAMERA),
     Form("RESOLUTION", "RESOLUTION", "<width> BY <height>"),
@@ -509,6 +510,11 @@ def operand_words(instruction: str, operands: list[str], is_name: list[bool]) ->
     (strings): a call writes its last after TO."""
     for form in FORMS_OF.get(instruction, ()):
         if len(operands) not in form.counts:
+            continue
+        # An axis is a number and a place a name: POSITION "C", "TABLE", 1 stops short, "C", 1, "OPEN" turns.
+        kinds = [p[1] for p in _flat(form.parts) if p != "[" and p[0] == "value"]
+        if instruction == "POSITION" and any((k == "axis" and named) or (k == "place" and not named)
+                                             for k, named in zip(kinds, is_name)):
             continue
         return form.verb, _fill(form.parts, iter(operands), len(operands))
     return None

@@ -27,13 +27,13 @@ import numpy as np
 from . import ast
 from .check import INSTRUCTIONS, Definitions, type_message
 from .expand import Instance, Total, expand, in_call
-from .expr import Poisoned, evaluate, uses_query, variables
+from .expr import PLACE_QUERIES, Poisoned, evaluate, uses_query, variables
 from .fades import GRADUAL, fades, write_fades
-from .goals import GOALS, Goal, clusters, solve
+from .goals import GOALS, Goal, PlaceGoal, clusters, place_conflicts, solve
 from .paths import PathError, camera_problem, camera_row, orbit, straight, turns_over
 from .runtime import opcodes as oc
 from .runtime.camera import DEFAULT_HEIGHT, DEFAULT_WIDTH, CameraSpec, resolve_camera
-from .runtime.errors import MopError, MopWarning
+from .runtime.errors import MopError, MopWarning, did_you_mean
 from .runtime.opcodes import Instruction, SourceLoc
 from .runtime.scene import SceneState, unknown_object
 from .runtime.vm import Settings
@@ -102,7 +102,9 @@ class _Scheduler:
         self.object_names = [o.name for o in scene.objects]
         self.object_index = {n: i for i, n in enumerate(self.object_names)}
         self.angles_before = None  # (slot, frame) → angle at the end of frame − 1, during the sweep
+        self.state_before = None  # () → the whole state at the end of frame − 1, during the sweep
         self.goals: dict[int, Goal] = {}  # id of a goal's instance → its goal, once its arguments are known
+        self.place_goals: dict[int, PlaceGoal] = {}  # likewise for a MOVE … TO an object (goals.PlaceGoal)
         self.contradictions: set[tuple[int, int]] = set()  # pairs of goal statements reported
 
     # -- diagnostics, each reported once however many instances hit it
@@ -119,7 +121,9 @@ class _Scheduler:
     # -- the compile-time pose
 
     def query(self, name: str, args: tuple, node: ast.Func) -> float:
-        """ANGLE or TOGO, answered from the angles before the frame being activated."""
+        """A query of the pose, answered from the pose before the frame being activated."""
+        if name in PLACE_QUERIES:
+            return self._place_query(name, args, node)
         obj, axis = args[0], args[1]
         if not isinstance(obj, str):
             raise self.fail(f"{name} needs an object name in quotes first", node)
@@ -136,6 +140,49 @@ class _Scheduler:
             raise self.fail(f"{name} cannot give a frame number: the frames are fixed before anything moves", node)
         now = self.angles_before(slot)
         return target - now if name == "TOGO" else now
+
+    def _place_query(self, name: str, args: tuple, node: ast.Func) -> float:
+        """X, Y, Z, DISTANCE or HEADING: where reference points (or points) are in the world."""
+        if not all(isinstance(a, str) for a in args[:1 if name in "XYZ" else 2]):
+            raise self.fail(f"{name} needs object names first (in quotes, or bare)", node)
+        if name in "XYZ" and len(args) == 2 and (isinstance(args[1], str) or args[1] != int(args[1])):
+            raise self.fail(f"{name} needs a whole point number second", node)
+        if self.state_before is None:
+            raise self.fail(f"{name} cannot give a frame number: the frames are fixed before anything moves", node)
+        pose = self._posed(self.state_before())
+        if name in "XYZ":
+            where = self._point_at(pose, args[0], int(args[1]) if len(args) == 2 else None, node)
+            return float(where["XYZ".index(name)])
+        a, b = (self._point_at(pose, o, None, node) for o in args[:2])
+        if name == "DISTANCE":
+            return float(np.sqrt(((b - a) ** 2).sum()))
+        dx, dy = float(b[0] - a[0]), float(b[1] - a[1])
+        if dx == 0.0 and dy == 0.0:
+            raise self.fail(f"HEADING: '{args[1]}' is straight above or below '{args[0]}', so there is no "
+                            "direction across the floor from one to the other", node)
+        return math.degrees(math.atan2(dy, dx))
+
+    def _posed(self, state: SceneState):
+        scene = self.scene
+        saved = scene.copy_state()
+        try:
+            scene.restore_state(state)
+            return scene.pose()
+        finally:
+            scene.restore_state(saved)
+
+    def _point_at(self, pose, name: str, number: int | None, node) -> np.ndarray:
+        """Where an object's reference point, or its point `number`, is in a pose."""
+        obj = self.scene.find(name)
+        if obj is None:
+            raise self.fail(unknown_object(name, self.object_names), node)
+        if number is not None:
+            if number not in obj.point_index:
+                raise self.fail(f"'{name}' has no point {number}", node)
+            return pose.points[obj.point_index[number]]
+        if obj.reference is None:
+            raise self.fail(f"'{name}' has no points, so it has no reference point", node)
+        return pose.points[obj.reference]
 
     # -- the sweep
 
@@ -217,10 +264,14 @@ class _Scheduler:
         """Set-up: everything asks about the rest pose, then all is applied;
         a goal at set-up counts the rest of the set-up."""
         self.angles_before = lambda slot: 0.0
+        self.state_before = lambda: SceneState(np.zeros((len(self.object_names), 3)), np.zeros(len(self.slot_names)))
         goals = []
+        places = []
         for inst, c in self._activated(setup):
             if id(inst) in self.goals:
                 goals.append(self.goals[id(inst)])
+            elif id(inst) in self.place_goals:
+                places.append(self.place_goals[id(inst)])
             elif c.kind == "ROTATE":
                 film.setup_rot[c.index] += c.value
             elif c.kind == "MOVE":
@@ -233,6 +284,11 @@ class _Scheduler:
             for g in group:
                 if id(g.inst) in totals:
                     film.setup_rot[slot] += totals[id(g.inst)]
+        for pg in place_conflicts(places, self._place_conflict):
+            total = self._place_total(pg, _state(film, 0))
+            if total is not None:
+                pg.inst.total = replace(pg.inst.total, value=total)
+                film.setup_mov[pg.obj] += total
 
     def _sweep_frames(self, timed: list[Instance], film: _Film) -> None:
         """Timed instances: those that ask nothing of the pose first; then, in
@@ -253,14 +309,29 @@ class _Scheduler:
         groups: dict[int, list[list[Goal]]] = {}
         for group in clusters(self._known_goals(goals), self._contradiction):
             groups.setdefault(min(g.start for g in group), []).append(group)
+        places: dict[int, list[PlaceGoal]] = {}
+        for pg in place_conflicts([self.place_goals[id(i)] for i in goals if id(i) in self.place_goals],
+                                  self._place_conflict):
+            places.setdefault(pg.start, []).append(pg)
         solved: list[Goal] = []
-        for start in sorted(set(asking) | set(groups)):
+        placed: list[PlaceGoal] = []
+        for start in sorted(set(asking) | set(groups) | set(places)):
             if start in asking:
                 self.angles_before = lambda slot, s=start: float(film.setup_rot[slot] + film.rot[slot, 1:s].sum())
-                self._after_goals(self._add_timed(asking[start], film), solved)
+                self.state_before = lambda s=start: _state(film, s - 1)
+                added = self._add_timed(asking[start], film)
+                self._after_goals(added, solved)
+                self._after_places(added, placed)
             for group in groups.get(start, ()):
                 self._reach(group, film)
                 solved.extend(group)
+            for pg in places.get(start, ()):
+                # At its last frame, with everything known by its first counted.
+                total = self._place_total(pg, _state(film, min(pg.end, film.frames)))
+                if total is not None:
+                    pg.inst.total = replace(pg.inst.total, value=total)
+                    self._add(pg.inst, pg.inst.total, film)
+                placed.append(pg)
 
     def _known_goals(self, insts: list[Instance]) -> list[Goal]:
         """The goals of these instances, their arguments evaluated before the
@@ -271,7 +342,7 @@ class _Scheduler:
                 self.error(in_call(self.fail(f"{inst.statement.instruction.text.upper()} is a goal, solved before "
                                              "the film runs: its object, axis and named position cannot ask "
                                              "ANGLE or TOGO", inst.statement), inst.chain))
-            elif self._activate(inst) is not None:
+            elif self._activate(inst) is not None and id(inst) in self.goals:
                 found.append(self.goals[id(inst)])
         return found
 
@@ -341,6 +412,21 @@ class _Scheduler:
                         f"must count it to reach '{g.name}'; but it asks where things are (ANGLE, TOGO) at frame "
                         f"{inst.start}, after that POSITION began: start it no later than the POSITION, or "
                         "after it", inst.statement), inst.chain))
+                    break
+
+    def _after_places(self, added: list[tuple[Instance, Total]], placed: list[PlaceGoal]) -> None:
+        """As _after_goals, for a MOVE … TO an object and what moves that object."""
+        for inst, c in added:
+            if c.kind != "MOVE":
+                continue
+            for g in placed:
+                if g.obj == c.index and g.start < inst.start <= g.end:
+                    name = self.object_names[g.obj]
+                    self.error(in_call(self.fail(
+                        f"this MOVE moves '{name}' within the MOVE {name} TO {g.target} at line "
+                        f"{g.inst.statement.span.line} (frames {g.start} to {g.end}), which must count it; but it "
+                        f"asks where things are at frame {inst.start}, after that goal began: start it no later "
+                        "than the goal, or after it", inst.statement), inst.chain))
                     break
 
     def _add_timed(self, batch: list[Instance], film: _Film) -> list[tuple[Instance, Total]]:
@@ -422,8 +508,14 @@ class _Scheduler:
             text = self.d.text
             args = [_literal(a, text) if isinstance(a, _LITERALS) else evaluate(a, env, self.query, text=text)
                     for a in st.args]
+            if word == "POSITION" and len(args) in (2, 3) and isinstance(args[1], str):
+                args = self._goal_operands(args, st)
             sig = INSTRUCTIONS[word]
             counts = [len(s) for s in sig.shapes]
+            if word == "POSITION" and len(args) in (2, 3) and isinstance(args[1], str):
+                result = self._place_goal(args, st, inst)
+                inst.total = result
+                return result
             if len(args) not in counts:
                 return None  # reported by the checker
             shape = sig.shapes[counts.index(len(args))]
@@ -438,6 +530,93 @@ class _Scheduler:
             return None
         inst.total = result
         return result
+
+    def _goal_operands(self, args: list, st: ast.Statement) -> list:
+        """`POSITION obj, NAME` whose names came as values (a routine's
+        parameters, which mop/bare.py cannot see through): NAME is a named
+        position of one of obj's axes, or a place — an object to go to."""
+        if not isinstance(args[0], str):
+            return args  # the type is reported with the others
+        self._object(args[0], st.args[0])
+        name = args[1]
+        if self.scene.find(name) is not None:
+            if len(args) == 3 and isinstance(args[2], str):
+                raise self.fail(f"POSITION \"{args[0]}\", \"{name}\" goes to the object {name}: what follows is "
+                                "how far short of it to stop, a number", st.args[2])
+            return args
+        if len(args) == 3:
+            raise self.fail(self._not_a_place(args[0], name), st.args[1])
+        axes = [a.number for a in self.scene.get(args[0]).axes if name in a.positions]
+        if len(axes) == 1:
+            return [args[0], float(axes[0]), name]
+        if len(axes) > 1:
+            raise self.fail(f"'{name}' is a named position of axes {', '.join(map(str, axes))} of '{args[0]}': "
+                            f"say which (MOVE {args[0]} {axes[0]} TO {name})", st.args[1])
+        raise self.fail(self._not_a_place(args[0], name), st.args[1])
+
+    def _not_a_place(self, obj: str, name: str) -> str:
+        """What MOVE obj TO name can go to, for a name that is none of them."""
+        positions = sorted({p for a in self.scene.get(obj).axes for p in a.positions})
+        places = [o for o in self.object_names if o != obj]
+        known = [*places, *positions]
+        hint = did_you_mean(name, known)
+        listed = (f"; the objects are {', '.join(places[:12])}{' …' if len(places) > 12 else ''}" if places else
+                  "; there is no other object")
+        listed += f", and the named positions of '{obj}' {', '.join(positions)}" if positions else \
+            f", and '{obj}' has no named positions"
+        return f"MOVE {obj} TO '{name}': '{name}' is neither an object to go to nor a named position of '{obj}'" \
+            + (hint or listed)
+
+    def _place_goal(self, args: list, st: ast.Statement, inst: Instance) -> Total:
+        """A MOVE … TO an object: a goal whose total is solved when the sweep
+        knows everything else that moves the object (goals.PlaceGoal)."""
+        if not isinstance(args[0], str):
+            raise self.fail(type_message("POSITION", "string", args[0]), st.args[0])
+        o = self._object(args[0], st.args[0])
+        target = args[1]
+        if target == args[0]:
+            raise self.fail(f"MOVE {target} TO {target}: an object cannot go to itself", st.args[1])
+        if self.scene.objects[o].reference is None:
+            raise self.fail(f"'{args[0]}' has no points, so it has no reference point to move", st.args[0])
+        if self.scene.get(target).reference is None:
+            raise self.fail(f"'{target}' has no points, so it has no reference point to go to", st.args[1])
+        short = 0.0
+        if len(args) == 3:
+            if isinstance(args[2], str):
+                raise self.fail(type_message("MOVE … TO … SHORT BY", "number", args[2]), st.args[2])
+            short = self._bounded(args[2], st.args[2])
+        self.place_goals[id(inst)] = PlaceGoal(inst, o, target, short)
+        return Total("MOVE", self.object_names[o], np.zeros(3), o)
+
+    def _place_total(self, g: PlaceGoal, state: SceneState) -> np.ndarray | None:
+        """The move that takes g's object's reference point where g says,
+        from where the state puts it (the state of g's last frame counting
+        all but g); None, reported, when it is too large for MOTION."""
+        pose = self._posed(state)
+        obj = self.scene.objects[g.obj]
+        here = pose.points[obj.reference]
+        there = pose.points[self.scene.get(g.target).reference]
+        way = there - here
+        length = float(np.sqrt((way ** 2).sum()))
+        if g.short and length > 0.0:
+            way = way * ((length - g.short) / length)
+        # A move is made in the father's frame: its world rotation turns it.
+        world = way if obj.father is None else pose.world[obj.father.index][:3, :3].T @ way
+        try:
+            return np.array([self._bounded(float(v), g.inst.statement) for v in world])
+        except MopError as err:
+            self.error(in_call(err, g.inst.chain))
+            return None
+
+    def _place_conflict(self, a: PlaceGoal, b: PlaceGoal) -> None:
+        name = self.object_names[a.obj]
+        sa, sb = a.inst.statement, b.inst.statement
+        when = "at set-up" if a.start is None else \
+            f"on frames {max(a.start, b.start)} to {min(a.end, b.end)}"
+        self.error(in_call(self.fail(
+            f"this MOVE {name} TO {b.target} and the MOVE {name} TO {a.target} at line {sa.span.line} both take "
+            f"'{name}' somewhere {when}: each would have to count the other, so neither can; give them periods "
+            "one after the other", sb), b.inst.chain))
 
     def _object(self, name: str, node) -> int:
         if name not in self.object_index:
@@ -635,6 +814,12 @@ class _Scheduler:
             scene.restore_state(saved)
         cam = resolve_camera(None, None, res[0], res[1], lo, hi)
         return CameraSpec(cam.eye, cam.center, cam.fov, cam.up)
+
+
+def _state(film: _Film, frame: int) -> SceneState:
+    """Every translation and angle at the end of `frame` (0: after the set-up), as added up so far."""
+    return SceneState(film.setup_mov + film.mov[:, 1:frame + 1].sum(axis=1),
+                      film.setup_rot + film.rot[:, 1:frame + 1].sum(axis=1))
 
 
 def _camera_after(frame: int, first: CameraSpec, segments: list) -> CameraSpec:

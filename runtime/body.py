@@ -73,6 +73,15 @@ class TouchLine:
 
 
 @dataclass(frozen=True, slots=True)
+class ReferenceLine:
+    """REFERENCE=n: the object's own point n is where a goal takes it (MOVE CHARLIE TO TABLE)."""
+
+    number: int
+    number_span: Span
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
 class EndLine:
     name: str
     name_span: Span
@@ -141,7 +150,7 @@ class RangeLine:
     span: Span
 
 
-Statement = (NameLine | FatherLine | BrotherLine | ColorLine | TouchLine | EndLine | Points | Polygons
+Statement = (NameLine | FatherLine | BrotherLine | ColorLine | TouchLine | ReferenceLine | EndLine | Points | Polygons
              | AxisLine | PositionLine | RangeLine)
 
 
@@ -197,6 +206,9 @@ class _BodyTransformer(Transformer):
 
     def touch_line(self, c):
         return TouchLine(str(c[1]), self._span(c[1]), self._line(c))
+
+    def reference_line(self, c):
+        return ReferenceLine(_whole(c[1]), self._span(c[1]), self._line(c))
 
     def point_line(self, c):
         return PointLine(_whole(c[0]), self._span(c[0]), (float(c[1]), float(c[2]), float(c[3])),
@@ -270,6 +282,9 @@ _SYNTAX_EXAMPLES: dict[str, list[str]] = {
     ],
     "expected TOUCH=the name of an object this one is meant to touch (one word)": [
         "NAME=A\nTOUCH\n", "NAME=A\nTOUCH=\n", "NAME=A\nTOUCH=A B\n",
+    ],
+    "expected REFERENCE=the number of one of the object's own points": [
+        "NAME=A\nREFERENCE\n", "NAME=A\nREFERENCE=\n", "NAME=A\nREFERENCE=A\n", "NAME=A\nREFERENCE=1 2\n",
     ],
     "expected RANGE and the lowest and highest angle of the axis (RANGE -5 110), or RANGE alone for "
     "its least to its greatest named position": [
@@ -494,6 +509,7 @@ class Draft:
     polygons: list[PolygonLine] = field(default_factory=list)
     axes: list[DraftAxis] = field(default_factory=list)
     touches: list[TouchLine] = field(default_factory=list)
+    reference: ReferenceLine | None = None
 
     @property
     def name(self) -> str:
@@ -513,6 +529,8 @@ def _describe(st: Statement) -> str:
         return f"END {st.name}"
     if isinstance(st, TouchLine):
         return f"TOUCH={st.name}"
+    if isinstance(st, ReferenceLine):
+        return "REFERENCE="
     if isinstance(st, RangeLine):
         return "RANGE"
     if isinstance(st, Points):
@@ -574,7 +592,7 @@ class _BodyChecker:
     def _line(self, draft: Draft, st: Statement) -> DraftAxis | None:
         """Add a line of an object to its draft (NAME= and named positions
         aside); an AXIS line returns the axis its named positions will join."""
-        if isinstance(st, FatherLine | BrotherLine | ColorLine):
+        if isinstance(st, FatherLine | BrotherLine | ColorLine | ReferenceLine):
             self._header(draft, st)
         elif isinstance(st, Points):
             for p in st.lines:
@@ -607,8 +625,9 @@ class _BodyChecker:
                        f"(line {draft.line.span.line})", st.name_span)
         return None
 
-    def _header(self, draft: Draft, st: FatherLine | BrotherLine | ColorLine) -> None:
-        attr = {FatherLine: "father", BrotherLine: "brother", ColorLine: "color"}[type(st)]
+    def _header(self, draft: Draft, st: FatherLine | BrotherLine | ColorLine | ReferenceLine) -> None:
+        attr = {FatherLine: "father", BrotherLine: "brother", ColorLine: "color",
+                ReferenceLine: "reference"}[type(st)]
         first = getattr(draft, attr)
         if first is not None:
             self.error(f"{_describe(st)} is given twice for '{draft.name}' "
@@ -777,6 +796,10 @@ class _BodyChecker:
                 fathers.pop(c.name, None)
 
     def _check_references(self, d: Draft, father, brother) -> None:
+        if d.reference is not None and d.reference.number not in d.points:
+            self.error(f"REFERENCE={d.reference.number}: '{d.name}' has no point {d.reference.number} of its own"
+                       + (f" (its points are {min(d.points)} to {max(d.points)})" if d.points else
+                          " (it has no points)"), d.reference.number_span)
         for poly in d.polygons:
             keys = [self._point(d, father, brother, ref) for ref in poly.refs]
             if all(k is not None for k in keys):

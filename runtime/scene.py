@@ -74,6 +74,7 @@ class SceneObject:
     span: Span | None = None
     point_index: dict[int, int] = field(default_factory=dict)  # point number -> global index
     touches: tuple[str, ...] = ()  # the objects its TOUCH= lines say it is meant to touch
+    reference: int | None = None  # global index of its reference point (REFERENCE=, else its first); None: no points
 
     def __repr__(self) -> str:
         return f"SceneObject({self.name!r}, index={self.index})"
@@ -162,6 +163,8 @@ class Scene:
             obj.father = by_name[d.father.name] if d.father else None
             obj.brother = by_name[d.brother.name] if d.brother else None
             obj.touches = tuple(dict.fromkeys(t.name for t in d.touches))
+            if obj.count:
+                obj.reference = obj.point_index[d.reference.number if d.reference else obj.point_numbers[0]]
             start = n_poly + len(poly_counts)
             for poly in d.polygons:
                 poly_vertices.extend(self._global_index(obj, r) for r in poly.refs)

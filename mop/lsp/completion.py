@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from lark import Token
 
 from ..check import AXIS_SECOND, FRAME_NAMES
-from ..expr import CONSTANTS, FUNCTIONS, QUERIES
+from ..expr import AXIS_QUERIES, CONSTANTS, FUNCTIONS
 from ..parse import classify, lex
 from ..runtime import opcodes as oc
 from ..runtime.scene import SceneObject
@@ -72,7 +72,7 @@ def completion(doc: Document, line: int, col: int) -> list[Completion]:
     context, arg, args = _argument_context(tokens)
     if partial is not None and partial.type == "BAD_STRING":
         return _string_completions(doc, context, arg, args)
-    if (context in AXIS_SECOND or context in QUERIES) and arg == 1 and args and args[0][:1] and \
+    if (context in AXIS_SECOND or context in AXIS_QUERIES) and arg == 1 and args and args[0][:1] and \
             args[0][0].type == "STRING" and len(args[0]) == 1:
         axes = _axis_completions(doc, args[0][0].value[1:-1])
         if axes:

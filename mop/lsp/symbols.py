@@ -17,7 +17,7 @@ from pathlib import Path
 
 from .. import ast
 from ..check import FRAME_NAMES, OBJECT_FIRST, RESERVED, Definitions, Routine, statements_of
-from ..expr import CONSTANTS, QUERIES
+from ..expr import CONSTANTS, OBJECT_ARGS, QUERIES
 from ..runtime.errors import MopError, Span
 from ..runtime.scene import Scene, SceneObject
 
@@ -102,6 +102,9 @@ class SymbolTable:
                     return
             if v.name in FRAME_NAMES:
                 add(Ref("frame", v.name, v.span, item=st))
+            elif in_rate and v.name == "T":
+                # In a RATE, T is the time, even where a global T is bound (docs/mop.md).
+                add(Ref("constant", v.name, v.span, item=st))
             elif v.name in d.global_items:
                 add(Ref("global", v.name, v.span, item=st))
             elif v.name in CONSTANTS or (in_rate and v.name == "T"):
@@ -122,8 +125,9 @@ class SymbolTable:
             elif isinstance(e, ast.Func):
                 add(Ref("function", e.name, e.name_span, item=st))
                 for i, a in enumerate(e.args):
-                    if isinstance(a, ast.String) and e.name in QUERIES and i in (0, 2):
-                        string(a, "object" if i == 0 else "position", st, _position_of(e.args) if i else ())
+                    position = e.name == "TOGO" and i == 2
+                    if isinstance(a, ast.String) and (i in OBJECT_ARGS.get(e.name, ()) or position):
+                        string(a, "position" if position else "object", st, _position_of(e.args) if position else ())
                     else:
                         expr(a, scopes, in_rate, st)
             elif isinstance(e, ast.Unary):
@@ -248,8 +252,9 @@ def _slots_of(st: ast.Statement, r: Routine, slots: dict) -> list[tuple[tuple[st
     uses = [(word, args)] if word in OBJECT_FIRST else []
     uses += [(f.name, f.args) for a in args for f in _queries(a)]
     for name, a in uses:
-        if a and param(a[0]) is not None:
-            out.append(((r.name, param(a[0])), ("object",)))
+        for i in OBJECT_ARGS.get(name, (0,)):
+            if len(a) > i and param(a[i]) is not None:
+                out.append(((r.name, param(a[i])), ("object",)))
         if name in ("POSITION", "TOGO") and len(a) > 2 and param(a[2]) is not None:
             out.append(((r.name, param(a[2])), ("position", obj(a[0]), axis(a[1]))))
     if word not in RESERVED:

@@ -34,6 +34,11 @@ _REPEAT_WINDOW = 64  # how many enclosing calls are searched for one with the sa
 # for 2^100 steps; this bound stops them within seconds, and is 700 times the
 # minute film's 689 steps (docs/limits.md).
 MAX_STEPS = 500_000
+# The sweep works out each instance's change frame by frame: the frames of
+# all instances together, a few seconds of that work (the minute film's are
+# 12,760). Without it, 2^17 leaves of a tree of calls over a million
+# frames each would take within the steps and run for an hour.
+MAX_INSTANCE_FRAMES = 500_000_000
 # Statements that define rather than run: the checker has done them.
 _DEFINITIONS = ("TABLE", "RATE", "FRAMES", "LOAD")
 
@@ -167,6 +172,7 @@ class _Expander:
         # [the call, whether it cut its own recursion, how far the cut ran, the frames it cut at].
         self.cuts: dict[tuple, list] = {}
         self.steps = 0  # statements, groups and calls taken up, against MAX_STEPS
+        self.instance_frames = 0  # the frames the instances made so far move on, against MAX_INSTANCE_FRAMES
         self.fixed: dict[int, object] = {}  # id of a routine's item → fixed_frames of it
 
     def fail(self, message: str, node) -> MopError:
@@ -202,6 +208,9 @@ class _Expander:
                     continue  # an empty period: the instance is not made
             if kind is _INSTRUCTION:
                 self._instance(item, env, period, calls, root)
+                if self.instance_frames > MAX_INSTANCE_FRAMES:
+                    self.report(self._too_many_frames(calls, root))
+                    return []
             elif kind is _CALL:
                 work.extend(self._call(item, env, period, calls, root))
             else:
@@ -217,11 +226,27 @@ class _Expander:
         bound = calls.bound if calls is not None else None
         if start is not None and bound is not None and not self._within(start, end, calls):
             return  # nothing of it is inside its calls' frames
-        self.instances.append(Instance(item, env, start, end, rate, calls, root, bound=bound))
+        inst = Instance(item, env, start, end, rate, calls, root, bound=bound)
+        self.instances.append(inst)
+        if start is not None:
+            first, last = inst.applied
+            self.instance_frames += last - first + 1
 
     def _too_many_steps(self, item, calls: Call | None, root) -> MopError:
         """The one error of a program that expands past MAX_STEPS, at the
         entry of the known list being expanded, naming the calls it was in."""
+        return self.fail(f"the program expands past {MAX_STEPS:,} steps (docs/limits.md){self._chain(item, calls, root)}"
+                         ": a routine that calls routines twice or more doubles the work at each level", root)
+
+    def _too_many_frames(self, calls: Call | None, root) -> MopError:
+        """The one error of a program whose instances move on more than
+        MAX_INSTANCE_FRAMES frames in all, at the entry being expanded."""
+        return self.fail(f"the program's statement instances move on more than {MAX_INSTANCE_FRAMES:,} frames in "
+                         f"all (docs/limits.md){self._chain(None, calls, root)}: each is worked out frame by frame, "
+                         "and calls within calls multiply them", root)
+
+    def _chain(self, item, calls: Call | None, root) -> str:
+        """` in the calls …`: the calls being expanded, written short; or nothing."""
         names = []
         link = calls
         while link is not None:
@@ -235,9 +260,7 @@ class _Expander:
         chain = fold_chain(names)
         if "×" in chain:
             chain += " (×n: n calls one inside another)"
-        chain = f" in the calls {chain}" if names else ""
-        return self.fail(f"the program expands past {MAX_STEPS:,} steps (docs/limits.md){chain}: "
-                         "a routine that calls routines twice or more doubles the work at each level", root)
+        return f" in the calls {chain}" if names else ""
 
     def _call(self, item: ast.Statement, env: dict, period, calls: Call | None, root) -> list:
         """The routine's statement to expand for a call, with the callee's

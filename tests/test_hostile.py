@@ -843,6 +843,31 @@ def test_a_few_kilobytes_of_long_periods_check_in_bounded_memory(work):
     assert kilobytes < 1024 * 1024, f"{kilobytes / 1024:.0f} MB"
 
 
+def test_a_tree_of_calls_over_a_million_frames_is_one_error_at_once(work):
+    """Within the steps, 2^17 leaves of a million frames each: an hour of the sweep."""
+    text = _doubling_groups(17, 'FIRST, LAST ROTATE "FLAP2", 1, 1').replace("1, 100 G0", "1, 1000000 G0")
+    (work / "p.mop").write_text(text)
+    err = refused(mopc("check", "p.mop", cwd=work), r"p\.mop:73:1: error: the program's statement instances move "
+                  r"on more than 500,000,000 frames in all \(docs/limits\.md\) in the calls G0 calls G1 calls G2 ",
+                  "calls within calls multiply them")
+    assert err.count(": error: ") == 1
+
+
+@pytest.mark.parametrize("extra, fits", [(0, True), (1, False)], ids=["at the limit", "one past"])
+def test_the_frames_of_all_instances_are_bounded(work, extra, fits):
+    from mop.expand import MAX_INSTANCE_FRAMES
+
+    whole = MAX_INSTANCE_FRAMES // 1_000_000
+    (work / "p.mop").write_text('LOAD "flaps.body"\n' + '1, 1000000 ROTATE "FLAP2", 1, 0.5\n' * whole
+                                + '1, 1 ROTATE "FLAP2", 1, 1\n' * extra)
+    r = mopc("check", "p.mop", cwd=work)
+    if fits:
+        clean(r)
+        assert r.returncode == 0, r.stderr
+    else:
+        refused(r, r"p\.mop:\d+:1: error: the program's statement instances move on more than 500,000,000 frames", "")
+
+
 def test_a_chain_of_calls_is_written_short():
     from mop.expand import fold_chain
 

@@ -38,6 +38,11 @@ from pathlib import Path
 
 from hypothesis import strategies as st
 
+from mop.check import INSTRUCTIONS
+from mop.expr import CONSTANTS, FUNCTIONS
+from mop.rates import BUILTIN
+from mop.runtime.opcodes import OPCODES, SHADING_MODES
+
 SEEDS = Path(__file__).parent / "seeds"
 FOUND = Path(__file__).parent / "found"
 
@@ -83,7 +88,12 @@ def bodies_into(folder: Path) -> None:
 
 # -------------------------------------------------------------- mutations
 
-# Tokens that reach the corners of the languages: numbers at and past every
+def _words(names) -> list[bytes]:
+    return sorted({n.encode() for n in names})
+
+
+# Tokens that reach the corners of the languages (their words taken from the
+# tables that define them, so that a new instruction is fuzzed too): numbers at and past every
 # limit, the characters the lexers care about, words that open and close.
 COMMON_TOKENS = [
     b"1e308", b"1e309", b"-1e308", b"1e999", b"1e15", b"1e16", b"nan", b"NaN", b"inf", b"-inf", b"0",
@@ -98,18 +108,15 @@ TOKENS = {
         b"END FLAP1", b"FLAP1", b"FLAP2", b"\xe2\x86\x913", b"^1", b"+1", b"-1", b"1 2 3", b"1 1 1",
         b"AXIS 1 1F", b"999999999", b"1000000000", b"CLOSE=1e999", b"NAME=FLAP1\n",
     ],
-    "motion": COMMON_TOKENS + [
-        b"LOAD", b"READ", b"ROTATE", b"MOVE", b"POSITION", b"DISPLAY", b"ANGLE", b"TOGO", b"WHERE",
-        b"RESOLUTION", b"BACKGROUND", b"INTENSITY", b"AMBIENT", b"LIGHT", b"CAMERA", b"CLIP", b"SHADING",
-        b"COLOR", b"SMOOTH", b"FLAT", b"WIRE", b"FLAP2", b"F1", b'"flaps.body"', b'"finger.body"',
+    "motion": COMMON_TOKENS + _words(op.mnemonic for op in OPCODES) + _words(SHADING_MODES) + [
+        b"ON", b"OFF", b"FLAP2", b"F1", b'"flaps.body"', b'"finger.body"',
         b'"/dev/zero"', b'"."', b'"fuzz.motion"', b"#@ 1:1", b"#@", b"MOVE FLAP2 1e308 0 0\n",
         b"RESOLUTION 16384 16384", b"RESOLUTION 0 1", b"CLIP 0 1", b"CAMERA 0 0 0 0 0 0",
     ],
-    "mop": COMMON_TOKENS + [
-        b"BEGIN", b"END", b"BEGIN\n", b"\nEND\n", b"ROTATE", b"MOVE", b"POSITION", b"CAMERA", b"FRAMES",
-        b"FRAMES 1000000", b"TABLE", b"RATE", b"LINEAR", b"SINE", b"SLOWIN", b"SLOWOUT", b"T", b"FIRST",
-        b"LAST", b"PI", b"SIN(", b"COS(", b"TAN(", b"SQRT(", b"ABS(", b"MIN(", b"MAX(", b"ANGLE(",
-        b"TOGO(", b"LOAD", b'"finger.body"', b'"hand.body"', b'"F1"', b'"PALM"', b"TOUCH", b"FADE",
+    "mop": COMMON_TOKENS + _words(INSTRUCTIONS) + _words(BUILTIN) + _words(CONSTANTS)
+    + [f"{name}(".encode() for name in FUNCTIONS] + [
+        b"BEGIN", b"END", b"BEGIN\n", b"\nEND\n", b"FRAMES 1000000", b"T", b"FIRST", b"LAST",
+        b'"finger.body"', b'"hand.body"', b'"F1"', b'"PALM"', b"FADE",
         b"1,10 ", b"1, 1000000 ", b"A:", b"A", b"B", b"LAB:", b"LAB", b"(A, B)", b"SIN(1e308*10)",
         b"1+" * 60, b"(" * 60, b"SIN(" * 60, b"X: BEGIN\n" * 10,
     ],

@@ -11,6 +11,7 @@ import * as fs from "fs";
 import * as path from "path";
 import * as vscode from "vscode";
 import { LanguageClient, LanguageClientOptions, ServerOptions, TransportKind } from "vscode-languageclient/node";
+import { openStudio } from "./studio";
 
 export const SETTING = "mop.server.command";
 
@@ -133,8 +134,32 @@ async function stop(): Promise<void> {
   }
 }
 
+/** "MOP: Open Studio": the studio of the active .mop file, beside it. */
+async function studioCommand(): Promise<void> {
+  const editor = vscode.window.activeTextEditor;
+  const doc = editor?.document;
+  if (doc === undefined || doc.uri.scheme !== "file" || !doc.fileName.endsWith(".mop")) {
+    void vscode.window.showErrorMessage("MOP: Open Studio shows a saved MOP program: open a .mop file first.");
+    return;
+  }
+  const setting = vscode.workspace.getConfiguration("mop").get<string[]>("server.command", []);
+  const folders = workspaceFolders();
+  const found = findServer(setting, folders, process.env);
+  if ("error" in found) {
+    void vscode.window.showErrorMessage(found.error);
+    return;
+  }
+  try {
+    await openStudio(found, doc.fileName, folders[0]);
+  } catch (err) {
+    void vscode.window.showErrorMessage(`MOP: cannot open the studio (${String(err)}). ` +
+      "It needs the studio's libraries: pip install 'mop-lang[studio]'.");
+  }
+}
+
 export async function activate(context: vscode.ExtensionContext): Promise<void> {
   context.subscriptions.push(
+    vscode.commands.registerCommand("mop.openStudio", studioCommand),
     vscode.commands.registerCommand("mop.restartServer", async () => {
       await stop();
       await start();

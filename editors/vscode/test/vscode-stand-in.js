@@ -154,6 +154,47 @@ for (const name of ["CallHierarchyItem", "CodeAction", "CodeLens", "CompletionIt
   subclassed[name] = { [name]: class {} }[name];
 }
 
+const ViewColumn = { Active: -1, Beside: -2, One: 1, Two: 2, Three: 3 };
+
+/** A webview panel: the html it was given and the messages posted to it. */
+function webviewPanel(viewType, title, showOptions, options) {
+  const disposed = new EventEmitter();
+  const panel = {
+    viewType,
+    title,
+    showOptions,
+    options,
+    posted: [],
+    webview: {
+      html: "",
+      postMessage(message) {
+        panel.posted.push(message);
+        return Promise.resolve(true);
+      },
+    },
+    onDidDispose: disposed.event,
+    dispose() {
+      disposed.fire();
+    },
+  };
+  state.panels.push(panel);
+  return panel;
+}
+
+/** An editor whose cursor is on `line` (0-based) of a document. */
+function textEditor(doc, line) {
+  const at = new Position(line, 0);
+  return { document: doc, selection: { active: at, anchor: at }, selections: [{ active: at, anchor: at }] };
+}
+
+/** Move an editor's cursor, as the user does: the selection event fires. */
+function moveCursor(editor, line) {
+  const at = new Position(line, 0);
+  editor.selection = { active: at, anchor: at };
+  editor.selections = [editor.selection];
+  state.selectionChanged.fire({ textEditor: editor, selections: editor.selections });
+}
+
 const LogLevel = { Off: 0, Trace: 1, Debug: 2, Info: 3, Warning: 4, Error: 5 };
 const DiagnosticSeverity = { Error: 0, Warning: 1, Information: 2, Hint: 3 };
 
@@ -176,6 +217,9 @@ function reset({ folders = [], settings = {}, logLevel = LogLevel.Info } = {}) {
   state.opened = new EventEmitter();
   state.closed = new EventEmitter();
   state.configurationChanged = new EventEmitter();
+  state.activeTextEditor = undefined;
+  state.selectionChanged = new EventEmitter();
+  state.panels = [];
 }
 reset();
 
@@ -320,6 +364,7 @@ const vscode = {
   Range,
   Diagnostic,
   DiagnosticSeverity,
+  ViewColumn,
   CancellationError,
   CancellationTokenSource,
   CodeActionKind,
@@ -337,8 +382,12 @@ const vscode = {
   }),
   window: namespace("window", {
     get activeTextEditor() {
-      return undefined;
+      return state.activeTextEditor;
     },
+    get onDidChangeTextEditorSelection() {
+      return state.selectionChanged.event;
+    },
+    createWebviewPanel: webviewPanel,
     get visibleTextEditors() {
       return [];
     },
@@ -415,5 +464,5 @@ function diagnosticsOf(uri) {
   });
 }
 
-vscode.standIn = { install, reset, state, openDocument, diagnosticsOf, LogLevel };
+vscode.standIn = { install, reset, state, openDocument, textDocument, textEditor, moveCursor, diagnosticsOf, LogLevel };
 module.exports = vscode;

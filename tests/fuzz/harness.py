@@ -174,15 +174,9 @@ def apply(data: bytes, change: list[Edit], others: tuple[bytes, ...] = ()) -> by
 def mutated(kind: str) -> st.SearchStrategy[bytes]:
     """A seed of `kind` with a few edits; seeds first, so shrinking ends at a
     seed and the fewest, smallest edits that still break the promise."""
-    corpus = seeds("mop" if kind == "lsp" else kind) if kind != "mob" else ()
-
-    @st.composite
-    def build(draw):
-        pool = corpus or mob_seeds()
-        seed = draw(st.sampled_from(pool))
-        return apply(seed, draw(edits("mop" if kind == "lsp" else kind)), pool)
-
-    return build()
+    language = "mop" if kind == "lsp" else kind
+    pool = mob_seeds() if kind == "mob" else seeds(language)
+    return st.tuples(st.sampled_from(pool), edits(language)).map(lambda drawn: apply(*drawn, pool))
 
 
 @cache

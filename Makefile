@@ -114,7 +114,8 @@ asan:
 	cd $(ASAN_VENV) && LD_PRELOAD="$$($${CC:-gcc} -print-file-name=libasan.so)" \
 	  ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  bin/pytest -q -p no:cacheprovider --import-mode=importlib --rootdir=$(CURDIR) \
-	  $(CURDIR)/tests/runtime/test_raster.py $(CURDIR)/tests/runtime/test_solids.py $(CURDIR)/tests/runtime/test_pose.py
+	  $(CURDIR)/tests/runtime/test_raster.py $(CURDIR)/tests/runtime/test_solids.py $(CURDIR)/tests/runtime/test_pose.py \
+	  $(CURDIR)/tests/runtime/test_subdivide.py
 
 # The renderer's tests and the picture tests against its scalar build, the C
 # that CPUs without SSE2 get (MOP_NO_SIMD=1, read by csrc/build_c.py), in a venv

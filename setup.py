@@ -20,6 +20,6 @@ setup(
     package_dir={"mop": "mop", "mop.runtime": "runtime", "mop.grammar": "grammar", "mop.examples": "examples"},
     package_data={"mop.grammar": ["*.lark"], "mop.examples": ["*.body", "*.mop", "*.motion"],
                   "mop.studio": ["static/*"]},  # the studio's page, served from the installed package
-    cffi_modules=["csrc/build_c.py:raster", "csrc/build_c.py:pose"],
+    cffi_modules=["csrc/build_c.py:raster", "csrc/build_c.py:pose", "csrc/build_c.py:subdivide"],
     options={"bdist_wheel": {"py_limited_api": "cp310"}},
 )

@@ -1,9 +1,10 @@
-"""The cffi builds of MOP's C modules: `setup.py` names this file's `raster`
-and `pose` in `cffi_modules`, so `pip install .` (or `pip install -e .`)
-compiles csrc/raster.c into the extension `mop.runtime._raster` and
-csrc/pose.c into `mop.runtime._pose`. Never run it by hand.
+"""The cffi builds of MOP's C modules: `setup.py` names this file's `raster`,
+`pose` and `subdivide` in `cffi_modules`, so `pip install .` (or `pip
+install -e .`) compiles csrc/raster.c into the extension `mop.runtime._raster`,
+csrc/pose.c into `mop.runtime._pose` and csrc/subdivide.c into
+`mop.runtime._subdivide`. Never run it by hand.
 
-The declarations cffi sees are in raster.cdef and pose.cdef, beside the
+The declarations cffi sees are in the .cdef files, beside the
 headers that document them. `MOP_ASAN=1` in the environment builds with
 AddressSanitizer and UBSan (`make asan`); `MOP_NO_SIMD=1` builds the
 renderer's scalar code, which CPUs without SSE2 get, on any CPU (`make
@@ -62,3 +63,4 @@ def extension(module: str, stem: str) -> FFI:
 
 raster = extension("mop.runtime._raster", "raster")
 pose = extension("mop.runtime._pose", "pose")
+subdivide = extension("mop.runtime._subdivide", "subdivide")

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from . import __version__
 from .runtime.errors import MopError
-from .runtime.opcodes import SHADING_MODES
+from .runtime.opcodes import MAX_LEVELS, SHADING_MODES
 
 
 def _frames(text: str) -> tuple[int | None, int | None]:
@@ -96,6 +96,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--fps", type=_fps, default=24.0, help="frames a second of a movie (default 24)")
     run.add_argument("--shading", choices=[m.lower() for m in SHADING_MODES], type=str.lower,
                      help="overrides the program's SHADING")
+    _subdivide(run)
     run.add_argument("--aa", action="store_true",
                      help="anti-aliased edges, as ANTIALIAS ON in the program (docs/renderer.md)")
     run.add_argument("--ids", type=Path, metavar="DIR/", help="write each frame's polygon-id buffer (frame_NNNN.npy)")
@@ -124,6 +125,7 @@ def _parser() -> argparse.ArgumentParser:
     contact.add_argument("--columns", type=int, help="frames in a row (default: up to 4)")
     contact.add_argument("--size", type=_size, metavar="WxH", help="size of each frame (default: the program's RESOLUTION)")
     contact.add_argument("--shading", choices=[m.lower() for m in SHADING_MODES], type=str.lower)
+    _subdivide(contact)
     contact.add_argument("--aa", action="store_true", help="anti-aliased edges, as ANTIALIAS ON in the program")
     _werror(contact)
     _conflict_options(contact)
@@ -191,6 +193,22 @@ def _parser() -> argparse.ArgumentParser:
                      help="the editor's process; accepted and not needed (the server ends when the connection closes)")
     lsp.set_defaults(handler=cmd_lsp)
     return p
+
+
+def _subdivide(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--subdivide", type=_levels, metavar="N",
+                        help="draw the surfaces subdivided N times by Catmull–Clark rules, overriding the "
+                             f"program's SUBDIVIDE (0 to {MAX_LEVELS}; docs/renderer.md)")
+
+
+def _levels(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= MAX_LEVELS:
+        raise argparse.ArgumentTypeError(f"expected a whole number of levels from 0 to {MAX_LEVELS}")
+    return value
 
 
 def _werror(command: argparse.ArgumentParser) -> None:
@@ -454,13 +472,17 @@ def _resumable(args, instructions, to_folder: bool):
     options = {"size": args.size, "shading": args.shading, "frames": list(args.frames)}
     if args.aa:   # only when given, so folders begun before --aa existed still resume
         options["aa"] = True
+    if args.subdivide is not None:   # absent from the manifests of renders made before the option was
+        options["subdivide"] = args.subdivide
     ident = identity(encode(instructions), _program_inputs(args.input, instructions)[1:], options, __version__)
     return ResumableFrames(args.output, ident)
 
 
 def _picture_overrides(args) -> dict:
-    """The settings the command line holds over the program's: --size, --aa."""
+    """The settings the command line holds over the program's: --size, --subdivide, --aa."""
     overrides: dict = {"width": args.size[0], "height": args.size[1]} if args.size else {}
+    if args.subdivide is not None:
+        overrides["subdivide"] = args.subdivide
     if args.aa:
         overrides["antialias"] = True
     return overrides

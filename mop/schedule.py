@@ -223,8 +223,9 @@ class _Scheduler:
             if inst.start is None:
                 continue
             word = inst.statement.instruction.text.upper()
-            # A switch (RESOLUTION, CLIP, SHADING) is done at its first frame; the rest run to their last.
-            lasting = word not in ("RESOLUTION", "CLIP", "SHADING")
+            # A switch (RESOLUTION, CLIP, SHADING, SUBDIVIDE) is done at its first frame; the rest run to
+            # their last.
+            lasting = word not in ("RESOLUTION", "CLIP", "SHADING", "SUBDIVIDE")
             first, last = inst.applied
             if (last if lasting else first) > frames:
                 st = inst.calls[0] if inst.chain is not None else inst.statement
@@ -668,6 +669,10 @@ class _Scheduler:
             if mode not in oc.SHADING_MODES:
                 raise self.fail("SHADING is \"SMOOTH\", \"FLAT\" or \"WIRE\"", a[0])
             args = [oc.SHADING_MODES.index(mode)]
+        if word == "SUBDIVIDE":
+            if args[0] != int(args[0]):
+                raise self.fail(oc.OPERAND_RULES["L"], a[0])
+            args = [int(args[0])]
         if word == "RESOLUTION":
             if any(v != int(v) for v in args):
                 raise self.fail("a RESOLUTION is whole numbers of pixels", st.instruction)

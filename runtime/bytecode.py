@@ -30,7 +30,7 @@ from collections.abc import Iterable, Iterator
 import numpy as np
 
 from .errors import BytecodeError
-from .opcodes import (BY_CODE, MAX_MAGNITUDE, MAX_PIXELS, NAME_FORBIDDEN, NAME_KINDS, OPCODES, OPERAND_RULES,
+from .opcodes import (BY_CODE, MAX_LEVELS, MAX_MAGNITUDE, MAX_PIXELS, NAME_FORBIDDEN, NAME_KINDS, OPCODES, OPERAND_RULES,
                       SHADING_MODES, STREAM_OF_KIND, SWITCHES, Instruction, OpInfo, SourceLoc, check_operand)
 from .source import MAX_BYTECODE_BYTES, read_bytes
 
@@ -57,8 +57,9 @@ _STREAMS = ("words", "bytes", "numbers")
 _DEFINED = np.zeros(256, dtype=bool)
 _CHECKED = np.zeros(256, dtype=bool)
 _TAKES = {stream: np.zeros(256, dtype=np.int64) for stream in _STREAMS}
-_NAME, _PIXELS, _AXIS, _MODE, _SWITCH = 1, 2, 1, 2, 3  # word kinds, then byte kinds
-_KIND_CODE = {"O": _NAME, "S": _NAME, "P": _NAME, "I": _PIXELS, "A": _AXIS, "M": _MODE, "B": _SWITCH}
+_NAME, _PIXELS, _AXIS, _MODE, _SWITCH, _LEVELS = 1, 2, 1, 2, 3, 4  # word kinds, then byte kinds
+_KIND_CODE = {"O": _NAME, "S": _NAME, "P": _NAME, "I": _PIXELS, "A": _AXIS, "M": _MODE, "B": _SWITCH,
+              "L": _LEVELS}
 _WIDEST = {s: max(sum(STREAM_OF_KIND[k] == s for k in op.operands) for op in OPCODES) for s in _STREAMS}
 _WORD_KIND = np.zeros((256, max(_WIDEST["words"], 1)), dtype=np.uint8)
 _BYTE_KIND = np.zeros((256, max(_WIDEST["bytes"], 1)), dtype=np.uint8)
@@ -364,7 +365,8 @@ def decode(data: bytes, file: str = "<bytecode>") -> Program:
     byte_kind = _operand_kinds(opcodes, takes["bytes"], _BYTE_KIND, count["bytes"])
     for message, bad in ((OPERAND_RULES["A"], (byte_kind == _AXIS) & (bytes_ == 0)),
                          (OPERAND_RULES["M"], (byte_kind == _MODE) & (bytes_ >= len(SHADING_MODES))),
-                         (OPERAND_RULES["B"], (byte_kind == _SWITCH) & (bytes_ >= len(SWITCHES)))):
+                         (OPERAND_RULES["B"], (byte_kind == _SWITCH) & (bytes_ >= len(SWITCHES))),
+                         (OPERAND_RULES["L"], (byte_kind == _LEVELS) & (bytes_ > MAX_LEVELS))):
         if bad.any():
             j = int(bad.argmax())
             problems.append((at["bytes"] + j, _operand_of(opcodes, takes["bytes"], j) + message))

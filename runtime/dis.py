@@ -46,6 +46,7 @@ _FORMAT_OF_KIND = {
     "A": lambda axis: str(int(axis)),
     "M": lambda mode: SHADING_MODES[mode],
     "B": lambda switch: SWITCHES[switch],
+    "L": lambda levels: str(int(levels)),
     "F": format_number,
 }
 assert set(_FORMAT_OF_KIND) == set(KIND_WORDS), "every operand kind needs a format"

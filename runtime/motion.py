@@ -25,8 +25,8 @@ from .bytecode import MAX_LOCATION, MAX_NAME_BYTES, name_problem
 from .errors import MopError, MopErrors, Span, did_you_mean, in_order
 from .source import read_source
 from .syntax import Examples
-from .opcodes import (BY_MNEMONIC, KEYWORDS, KIND_NAMES, KIND_WORDS, MAX_PIXELS, MNEMONICS,
-                      SHADING_MODES, SWITCHES, Instruction, OpInfo, SourceLoc, check_operand)
+from .opcodes import (BY_MNEMONIC, KEYWORDS, KIND_NAMES, KIND_WORDS, MAX_LEVELS, MAX_PIXELS, MNEMONICS,
+                      OPERAND_RULES, SHADING_MODES, SWITCHES, Instruction, OpInfo, SourceLoc, check_operand)
 
 
 class _Lines(Transformer):
@@ -275,6 +275,10 @@ def _pixels(kind: str, token: Token) -> int:
     return _whole(kind, token, 1, MAX_PIXELS, f"pixels must be a whole number from 1 to {MAX_PIXELS}")
 
 
+def _levels(kind: str, token: Token) -> int:
+    return _whole(kind, token, 0, MAX_LEVELS, OPERAND_RULES["L"])
+
+
 def _mode(kind: str, token: Token) -> int:
     if token.type == "WORD" and keyword(token.value) in SHADING_MODES:
         return SHADING_MODES.index(keyword(token.value))
@@ -297,7 +301,8 @@ def _number(kind: str, token: Token) -> float:
     return value
 
 
-_CONVERT = {"O": _name, "S": _name, "P": _name, "A": _axis, "I": _pixels, "M": _mode, "B": _switch, "F": _number}
+_CONVERT = {"O": _name, "S": _name, "P": _name, "A": _axis, "I": _pixels, "M": _mode, "B": _switch, "L": _levels,
+            "F": _number}
 
 # (mnemonic, argument count) -> opcode: same-mnemonic opcodes differ by count.
 _BY_ARITY = {(op.mnemonic, len(op.operands)): op for ops in BY_MNEMONIC.values() for op in ops}

@@ -16,6 +16,7 @@ Operand kinds, and the bytecode stream each lives in:
     A     axis number, 1..255                   bytes  (u8)
     M     shading mode (SMOOTH, FLAT, WIRE)     bytes  (u8)
     B     switch (OFF, ON)                      bytes  (u8: 0, 1)
+    L     subdivision levels, 0..MAX_LEVELS     bytes  (u8)
     F     number (finite float64)               numbers (f64)
 
 Several opcodes may share a mnemonic when they differ only in how many operands
@@ -33,6 +34,7 @@ from .camera import DEFAULT_UP
 from .errors import Span
 
 MAX_PIXELS = 16384  # widest or tallest picture RESOLUTION accepts
+MAX_LEVELS = 6      # most Catmull–Clark levels SUBDIVIDE takes (runtime/subdivide.py)
 # The largest size of any number MOTION holds: an operand, a coordinate, an
 # object's translation or angle. Products of a few such numbers (a normal, a
 # squared length) stay finite, so no computation on them overflows
@@ -44,7 +46,7 @@ _MODES_IN_WORDS = ", ".join(SHADING_MODES[:-1]) + " or " + SHADING_MODES[-1]
 SWITCHES = ("OFF", "ON")  # a switch's byte is its index here
 
 KIND_WORDS = {"O": "object", "S": "position", "P": "path", "I": "pixels",
-              "A": "axis", "M": "mode", "B": "switch", "F": "number"}
+              "A": "axis", "M": "mode", "B": "switch", "L": "levels", "F": "number"}
 KIND_NAMES = {
     "O": "an object name",
     "S": "a named position",
@@ -53,10 +55,11 @@ KIND_NAMES = {
     "A": "an axis number",
     "M": f"a shading mode ({_MODES_IN_WORDS})",
     "B": "ON or OFF",
+    "L": "a number of subdivision levels",
     "F": "a number",
 }
 STREAM_OF_KIND = {"O": "words", "S": "words", "P": "words", "I": "words",
-                  "A": "bytes", "M": "bytes", "B": "bytes", "F": "numbers"}
+                  "A": "bytes", "M": "bytes", "B": "bytes", "L": "bytes", "F": "numbers"}
 NAME_KINDS = frozenset("OSP")
 
 
@@ -159,6 +162,8 @@ OPCODES: tuple[OpInfo, ...] = (
     _op(0x53, "CLIP", "FF", "near far", "the distances of the clipping planes", _check_clip),
     _op(0x54, "SHADING", "M", "mode", "SMOOTH (Gouraud), FLAT or WIRE"),
     _op(0x55, "COLOR", "OFFF", "object r g b", "the object's colour", lambda a: _unit_interval(*a[1:])),
+    _op(0x56, "SUBDIVIDE", "L", "levels", "draw the surfaces subdivided this many times by Catmull–Clark "
+        "rules (0: the polygons as they are)"),
     _op(0x57, "ANTIALIAS", "B", "switch", "ON: edges without stair steps, each edge pixel by the exact share "
         "of it that each polygon covers; OFF (the default): each pixel by the polygon at its centre"),
 )
@@ -207,6 +212,7 @@ OPERAND_RULES = {
     "I": f"a picture is from 1 to {MAX_PIXELS} pixels wide and tall",
     "M": f"the shading mode must be {_MODES_IN_WORDS}",
     "B": "a switch is ON or OFF",
+    "L": f"subdivision levels are a whole number from 0 to {MAX_LEVELS}",
     **dict.fromkeys(NAME_KINDS, "names must be non-empty and hold no quote, newline or NUL"),
 }
 NAME_FORBIDDEN = '"\n\r\0'  # a name is written between quotes on one line of text
@@ -227,6 +233,8 @@ def check_operand(kind: str, value) -> str | None:
         ok = 0 <= value < len(SHADING_MODES)
     elif kind == "B":
         ok = 0 <= value < len(SWITCHES)
+    elif kind == "L":
+        ok = 0 <= value <= MAX_LEVELS
     else:
         ok = bool(value) and not any(c in value for c in NAME_FORBIDDEN)
     return None if ok else OPERAND_RULES[kind]

@@ -1,5 +1,6 @@
 """A frame's picture: the posed scene of a DISPLAY, through the scan-line
-renderer, with the frame's settings (light, shading, colours, background)."""
+renderer, with the frame's settings (light, shading, colours, background,
+subdivision)."""
 
 from __future__ import annotations
 
@@ -20,9 +21,21 @@ def polygon_colors(frame: Frame) -> np.ndarray:
 def render(frame: Frame, renderer: Renderer, *, shading: str | None = None,
            ids: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
     """The frame's RGB picture (H, W, 3 uint8) and, with `ids`, its polygon-id
-    buffer. `shading` overrides the program's SHADING (the command line's choice)."""
+    buffer. `shading` overrides the program's SHADING (the command line's
+    choice). A subdivided picture's id buffer names the body file's polygons,
+    as an unsubdivided one does."""
     s = frame.settings
     pose = frame.pose
-    return renderer.draw(frame.scene.mesh(), pose.points, pose.normals, polygon_colors(frame), frame.camera,
-                         light=s.light, ambient=s.ambient, intensity=s.intensity, background=s.background,
-                         shading=shading or s.shading, ids=ids, antialias=s.antialias)
+    options = dict(light=s.light, ambient=s.ambient, intensity=s.intensity, background=s.background,
+                   shading=shading or s.shading, ids=ids, antialias=s.antialias)
+    level = s.subdivide
+    if not level:
+        return renderer.draw(frame.scene.mesh(), pose.points, pose.normals, polygon_colors(frame), frame.camera,
+                             **options)
+    sub = frame.scene.subdivided(level)
+    points = sub.rules.points(pose.points)
+    rgb, id_buffer = renderer.draw(sub.mesh, points, sub.rules.normals(points),
+                                   polygon_colors(frame)[sub.rules.origin], frame.camera, **options)
+    if id_buffer is not None:
+        id_buffer = np.where(id_buffer >= 0, sub.rules.origin[np.maximum(id_buffer, 0)], -1).astype(id_buffer.dtype)
+    return rgb, id_buffer

@@ -24,6 +24,7 @@ from .pose import Pose, PoseModel, axis_direction
 
 if TYPE_CHECKING:
     from .raster import Mesh
+    from .subdivide import SubdividedMesh
 
 
 def unknown_object(name: str, names) -> str:
@@ -109,6 +110,7 @@ class Scene:
         self._poly_object = np.zeros(0, dtype=np.int32)
         self._model = self._build_model()
         self._mesh: Mesh | None = None
+        self._subdivided: dict[int, SubdividedMesh] = {}
         self._pose: Pose | None = None
         self._posed_state: tuple[bytes, bytes] | None = None
 
@@ -196,6 +198,7 @@ class Scene:
         self._poly_object = np.concatenate([self._poly_object, np.array(poly_object, dtype=np.int32)])
         self._model = self._build_model()
         self._mesh = None
+        self._subdivided = {}
         self._pose = None
 
     @staticmethod
@@ -308,6 +311,25 @@ class Scene:
 
             self._mesh = Mesh(self._model.poly_vertices, self._model.poly_start, self._model.n_points)
         return self._mesh
+
+    def polygon_counts(self) -> tuple[int, int]:
+        """The corners of every polygon together, and the polygons."""
+        return len(self._model.poly_vertices), len(self._model.poly_start) - 1
+
+    def subdivided(self, level: int) -> SubdividedMesh:
+        """The polygon table subdivided `level` times (runtime/subdivide.py) and
+        prepared for the renderer: the rules worked out once a scene and level,
+        and again after a LOAD, so that a frame costs a sparse product a level."""
+        made = self._subdivided.get(level)
+        if made is None:
+            from .raster import Mesh
+            from .subdivide import SubdividedMesh, Subdivision
+
+            m = self._model
+            rules = Subdivision(m.poly_vertices, m.poly_start, m.n_points, level)
+            made = SubdividedMesh(rules, Mesh(rules.poly_vertices, rules.poly_start, rules.n_points))
+            self._subdivided = {level: made}   # one level at a time is what a film draws
+        return made
 
     def pose(self) -> Pose:
         """The current pose. It is kept until the state changes (a Pose is

@@ -25,6 +25,7 @@ from .opcodes import Instruction
 from .scene import Scene
 from .atomic import raise_if_stopped
 from .source import folder_of
+from .subdivide import check_level
 from .pose import Pose
 
 
@@ -45,6 +46,7 @@ class Settings:
     light: tuple[float, float, float] | None = None  # None: from the eye
     shading: str = "SMOOTH"
     antialias: bool = False  # ANTIALIAS ON: edges by exact pixel coverage (docs/renderer.md)
+    subdivide: int = 0  # Catmull–Clark levels the picture is drawn at (runtime/subdivide.py)
     camera: CameraSpec | None = None  # None: frame the scene at the first frame
     clip: tuple[float, float] | None = None  # None: from the scene's size
 
@@ -278,6 +280,12 @@ class VM:
 
     def _op_antialias(self, ins: Instruction, base: Path) -> None:
         self._set(antialias=oc.SWITCHES[ins.args[0]] == "ON")
+
+    def _op_subdivide(self, ins: Instruction, base: Path) -> None:
+        # Refused here, at its line, when the scene as it stands would be too
+        # big subdivided; a LOAD after it is checked when the frame is drawn.
+        check_level(ins.args[0], *self.scene.polygon_counts())
+        self._set(subdivide=ins.args[0])
 
     def _op_color(self, ins: Instruction, base: Path) -> None:
         name, *rgb = ins.args

@@ -176,7 +176,8 @@ def test_one_wheel_serves_every_python_from_the_oldest_supported(dist):
         names = whl.namelist()
         metadata = HeaderParser().parsestr(whl.read(f"mop_lang-{mop.__version__}.dist-info/METADATA").decode())
         tags = whl.read(f"mop_lang-{mop.__version__}.dist-info/WHEEL").decode()
-    assert sorted(n for n in names if n.endswith(".so")) == ["mop/runtime/_pose.abi3.so", "mop/runtime/_raster.abi3.so"]
+    assert sorted(n for n in names if n.endswith(".so")) == ["mop/runtime/_pose.abi3.so", "mop/runtime/_raster.abi3.so",
+                                                             "mop/runtime/_subdivide.abi3.so"]
     assert f"Tag: cp{major}{minor}-abi3-{platform}" in tags.splitlines()
     # The version is written once, in mop/__init__.py; the metadata takes it from there.
     assert metadata["Version"] == mop.__version__

@@ -19,7 +19,7 @@ from mop.runtime.bytecode import HEADER_SIZE, MAGIC, VERSION, Program, decode, e
 from mop.runtime.dis import canonical, disassemble, format_location
 from mop.runtime.errors import BytecodeError, MopError
 from mop.runtime.motion import parse_motion
-from mop.runtime.opcodes import (BY_CODE, BY_MNEMONIC, DISPLAY, MAX_PIXELS, OPCODES, ROTATE,
+from mop.runtime.opcodes import (BY_CODE, BY_MNEMONIC, DISPLAY, MAX_LEVELS, MAX_PIXELS, OPCODES, ROTATE,
                                  SHADING_MODES, SWITCHES, Instruction, OpInfo, SourceLoc, check_operands)
 
 CODE = {op.mnemonic: op.code for op in OPCODES if len(BY_MNEMONIC[op.mnemonic]) == 1}
@@ -301,7 +301,7 @@ NON_NEGATIVE = st.floats(min_value=0.0, allow_infinity=False)
 POSITIVE = st.floats(min_value=5e-324, allow_infinity=False)
 FIELD_OF_VIEW = st.floats(0.0, 180.0, exclude_min=True, exclude_max=True)
 KIND = {"O": NAMES, "S": NAMES, "P": NAMES, "I": st.integers(1, MAX_PIXELS), "A": st.integers(1, 255),
-        "M": st.integers(0, 2), "B": st.integers(0, 1), "F": NUMBERS}
+        "M": st.integers(0, 2), "B": st.integers(0, 1), "L": st.integers(0, MAX_LEVELS), "F": NUMBERS}
 # Value ranges for the opcodes with checks, so that few drawn operands are thrown away.
 NUMBER_OF = {"BACKGROUND": UNIT, "COLOR": UNIT, "INTENSITY": NON_NEGATIVE, "AMBIENT": NON_NEGATIVE,
              "CLIP": POSITIVE}
@@ -386,7 +386,7 @@ def sample_file() -> bytes:
     """A program with every opcode, names, origins: something to break."""
     program = []
     for op in OPCODES:
-        args = {"O": "PALM", "S": "CLOSED", "P": "hand.body", "I": 64, "A": 2, "M": 1, "B": 1, "F": 0.5}
+        args = {"O": "PALM", "S": "CLOSED", "P": "hand.body", "I": 64, "A": 2, "M": 1, "B": 1, "L": 2, "F": 0.5}
         values = tuple(args[k] for k in op.operands)
         if op.mnemonic == "CAMERA":
             values = (4.0, -6.0, 3.0, 1.0, 0.0, 1.0, 40.0, 0.0, 0.0, 1.0)[:len(op.operands)]

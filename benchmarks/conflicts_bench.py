@@ -278,7 +278,7 @@ def many_boxes(runs: int, count: int, folder: Path) -> None:
 
         check = Check(scene, meeting=timed)
         n = runs if name != "all pairs" else 1
-        seconds[name], result = best(n, lambda: check.run(moves, angles))
+        seconds[name], result = best(n, lambda check=check: check.run(moves, angles))
         broad[name] = spent[0] / n
         found[name] = [(p.subject, p.into, p.first, p.last, p.worst) for p in result]
     same = "the same conflicts" if len({tuple(v) for v in found.values()}) == 1 else "DIFFERENT conflicts"

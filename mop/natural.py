@@ -66,7 +66,7 @@ class Form:
 
 
 def _pattern_parts(items: list[str], i: int) -> tuple[tuple, int]:
-    parts = []
+    parts: list[tuple] = []
     while i < len(items):
         item = items[i]
         if item == "[":
@@ -162,11 +162,12 @@ def _near(word: str, candidates: list[str]) -> str:
 
 
 def _span(tok: Token, file: str) -> Span:
-    return Span(file, tok.line, tok.column, tok.end_line, tok.end_column)
+    # The lexer positions every token it makes, so none of these is None.
+    return Span(file, tok.line or 0, tok.column or 0, tok.end_line or 0, tok.end_column or 0)
 
 
 def _after(tok: Token, file: str) -> Span:
-    return Span(file, tok.end_line, tok.end_column, tok.end_line, tok.end_column + 1)
+    return Span(file, tok.end_line or 0, tok.end_column or 0, tok.end_line or 0, (tok.end_column or 0) + 1)
 
 
 class _Mismatch(Exception):
@@ -313,6 +314,7 @@ def read_operands(instr: Token, toks: list[Token], reserved: frozenset[str], fil
         keywords = [_synthetic("KEYWORD", s.value, s) for s in seps if s is not None and s.type == "NAME"]
         named = instr if form.instruction == word else _synthetic(instr.type, form.instruction, instr)
         return named, _joined(values, seps), keywords
+    assert best is not None   # every form was tried and each failed with a mismatch
     errors.append(_mismatch_error(word, forms, best, toks, instr, file, text))
     return None
 

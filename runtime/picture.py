@@ -26,16 +26,18 @@ def render(frame: Frame, renderer: Renderer, *, shading: str | None = None,
     as an unsubdivided one does."""
     s = frame.settings
     pose = frame.pose
-    options = dict(light=s.light, ambient=s.ambient, intensity=s.intensity, background=s.background,
-                   shading=shading or s.shading, ids=ids, antialias=s.antialias)
-    level = s.subdivide
-    if not level:
-        return renderer.draw(frame.scene.mesh(), pose.points, pose.normals, polygon_colors(frame), frame.camera,
-                             **options)
-    sub = frame.scene.subdivided(level)
-    points = sub.rules.points(pose.points)
-    rgb, id_buffer = renderer.draw(sub.mesh, points, sub.rules.normals(points),
-                                   polygon_colors(frame)[sub.rules.origin], frame.camera, **options)
+    colors = polygon_colors(frame)
+    if s.subdivide:
+        sub = frame.scene.subdivided(s.subdivide)
+        mesh, points, colors = sub.mesh, sub.rules.points(pose.points), colors[sub.rules.origin]
+        normals = sub.rules.normals(points)
+    else:
+        mesh, points, normals = frame.scene.mesh(), pose.points, pose.normals
+    rgb, id_buffer = renderer.draw(mesh, points, normals, colors, frame.camera, light=s.light, ambient=s.ambient,
+                                   intensity=s.intensity, background=s.background, shading=shading or s.shading,
+                                   ids=ids, antialias=s.antialias)
+    if not s.subdivide:
+        return rgb, id_buffer
     if id_buffer is not None:
         id_buffer = np.where(id_buffer >= 0, sub.rules.origin[np.maximum(id_buffer, 0)], -1).astype(id_buffer.dtype)
     return rgb, id_buffer

@@ -257,10 +257,12 @@ def call(argv: list[str]) -> Outcome:
     return Outcome(argv, status, out.getvalue(), err.getvalue())
 
 
-# A report's first line names its place: file:line:col, or the byte of a
-# bytecode file, or — for a fault of the whole input, such as a film with no
-# frame to draw — the input file itself; then `error:` and the message.
-LOCATED = re.compile(r"^(?:.+?:\d+:\d+: error: \S|.+?: error: at byte \d+: \S)")
+# A report's first line names its place: file:line:col; in a bytecode file,
+# the byte that fails the loader or the instruction that fails at run time;
+# or — for a fault of the whole input, such as a film with no frame to draw —
+# the input file itself; then `error:` and the message.
+LOCATED = re.compile(r"^(?:.+?:\d+:\d+: error: \S|.+?: error: at byte \d+: \S"
+                     r"|.+?: instruction \d+(?: \([A-Z]+\))?: error: \S)")
 
 
 def _located(line: str, argv: list[str]) -> bool:

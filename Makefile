@@ -66,17 +66,19 @@ othercpu: $(BUILT)
 	  tests/runtime/test_raster.py tests/runtime/test_pose.py tests/runtime/test_camera.py \
 	  tests/runtime/test_solids.py tests/runtime/test_vm.py tests/test_tutorial.py
 
-# The sample movie: the paper's one-minute film of the hand, its Figure 2 and
-# the film's action map (its Figure 6).
+# The sample movies: the paper's one-minute film of the hand, its Figure 2 and
+# the film's action map (its Figure 6); and CHARLIE walking to the table.
 demo: $(BUILT)
 	mkdir -p out
 	$(VENV)/bin/mopc run examples/hand-minute.mop --size 640x480 -o out/hand-minute.mp4 --timings
 	$(VENV)/bin/mopc contact examples/figure2.mop --frames 11 -o out/figure2.png
 	$(VENV)/bin/mopc timeline examples/hand-minute.mop -o out/hand-minute-map.svg
+	$(VENV)/bin/mopc run examples/charlie.mop -o out/charlie.mp4
 	@echo
 	@echo "the movie:         out/hand-minute.mp4  (1,440 frames, 640x480, 24 frames a second)"
 	@echo "Figure 2:          out/figure2.png"
 	@echo "the action map:    out/hand-minute-map.svg"
+	@echo "the walk:          out/charlie.mp4  (IN FRAMES T TO T+400 WALK CHARLIE TO TABLE)"
 
 bench: $(BUILT)
 	$(PY) benchmarks/pose_bench.py

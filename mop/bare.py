@@ -31,6 +31,11 @@ OBJECT_FIRST = frozenset({*(w for w, ops in oc.BY_MNEMONIC.items() if ops[0].ope
 BOUND_BY_MOP = frozenset({*CONSTANTS, "FIRST", "LAST", "T"})
 
 
+# The operands that name one of a few fixed words, by the slot they fill: the
+# statement they belong to, and the words.
+SLOT_OF = {"SHADING": "mode", "ANTIALIAS": "switch"}
+CHOICES = {"mode": oc.SHADING_MODES, "switch": oc.SWITCHES}
+
 class _Names:
     def __init__(self, program: ast.Program, scene: Scene, globals_: dict, errors: list[MopError],
                  find_axes: bool = True, misspelt: bool = True):
@@ -57,11 +62,11 @@ class _Names:
 
     def expr(self, e, params: dict[str, str], slot: str = ""):
         """The expression with its bare names made strings; `slot` says what
-        the operand is ("position", "mode") where more than objects may go."""
+        the operand is ("position", "mode", "switch") where more than objects may go."""
         if isinstance(e, ast.Var):
             name = e.name
             known = name in self.objects or (slot == "position" and name in self.positions) or \
-                (slot == "mode" and name.upper() in oc.SHADING_MODES)
+                name.upper() in CHOICES.get(slot, ())
             if not known:
                 # Outside routines no call can bind it: in a name's place, it is a misspelt name
                 # (the checker then says which it is close to).
@@ -72,11 +77,12 @@ class _Names:
             bound = self.variable(name, params)
             if bound is not None:
                 what = "an object of the loaded bodies" if name in self.objects else \
-                    "a named position of the loaded bodies" if slot == "position" else "a shading mode"
+                    "a named position of the loaded bodies" if slot == "position" else \
+                    "a shading mode" if slot == "mode" else "a switch"
                 self.error(f"'{name}' is both {what} and {bound}: write the name in quotes (\"{name}\") "
                            "or give the variable another name", e.span)
                 return e
-            return ast.String(name.upper() if slot == "mode" and name not in self.objects else name, e.span)
+            return ast.String(name.upper() if slot in CHOICES and name not in self.objects else name, e.span)
         if isinstance(e, ast.Func):
             args = tuple(self.expr(a, params, "position" if e.name == "TOGO" and i == 2 else
                                    "object" if i in OBJECT_ARGS.get(e.name, ()) and e.name in PLACE_QUERIES else "")
@@ -102,7 +108,7 @@ class _Names:
         for i, a in enumerate(st.args):
             slot = ("position" if word == "POSITION" and (i == len(st.args) - 1 and i >= 1 or
                                                            i == 1 and len(st.args) == 3 and _is_name(a)) else
-                    "mode" if word == "SHADING" else
+                    SLOT_OF[word] if word in SLOT_OF else
                     "object" if i == 0 and word in OBJECT_FIRST or word == "TOUCH" else "")
             args.append(self.expr(a, params, slot))
         if word == "POSITION" and len(args) == 2 and self.find_axes:

@@ -24,8 +24,9 @@ from .runtime.scene import Scene
 # The MOTION instructions a MOP statement may name, with the kind of each
 # argument, derived from the opcode table: names are strings, the rest numbers.
 _MOTION_WORDS = ("ROTATE", "MOVE", "POSITION", "CAMERA", "RESOLUTION", "BACKGROUND", "INTENSITY",
-                 "AMBIENT", "LIGHT", "CLIP", "SHADING", "SUBDIVIDE", "COLOR", "LOAD")
-_KIND = {k: ("string" if k in "OSPM" else "number") for k in oc.KIND_NAMES}
+                 "AMBIENT", "LIGHT", "CLIP", "SHADING", "SUBDIVIDE", "ANTIALIAS", "COLOR",
+                 "LOAD")
+_KIND = {k: ("string" if k in "OSPMB" else "number") for k in oc.KIND_NAMES}
 # The instructions whose first operand is an object, and those whose second is one of its axes.
 OBJECT_FIRST = tuple(w for w in _MOTION_WORDS if oc.BY_MNEMONIC[w][0].operands[:1] == "O")
 AXIS_SECOND = tuple(w for w in OBJECT_FIRST if oc.BY_MNEMONIC[w][0].operands[1:2] == "A")

@@ -26,7 +26,7 @@ from .paths import PathError, straight, turn
 from .runtime import opcodes as oc
 from .runtime.opcodes import Instruction, SourceLoc
 
-# The settings that fade; the others (RESOLUTION, CLIP, SHADING, SUBDIVIDE) switch at
+# The settings that fade; the others (RESOLUTION, CLIP, SHADING, SUBDIVIDE, ANTIALIAS) switch at
 # the first frame of their period, having no values between (docs/mop.md).
 GRADUAL = ("INTENSITY", "AMBIENT", "BACKGROUND", "COLOR", "LIGHT")
 

@@ -33,7 +33,6 @@ from lark import Token
 from . import ast, bare, natural
 from .check import RESERVED, scene_of
 from .parse import Comment, nest_groups, parse_statements
-from .runtime import opcodes as oc
 from .runtime.errors import MopErrors, in_order
 from .runtime.scene import Scene
 from .runtime.source import folder_of
@@ -145,9 +144,7 @@ def _slot(word: str, i: int, n: int) -> str:
     """What an operand names, where a bare name could be read as more than an object."""
     if word == "POSITION" and i == n - 1 and i >= 1:
         return "position"
-    if word == "SHADING":
-        return "mode"
-    return ""
+    return bare.SLOT_OF.get(word, "")
 
 
 class _Names:
@@ -164,7 +161,7 @@ class _Names:
             return False
         return value in self.objects or (slot == "position" and value in self.positions and
                                          value not in self.objects) or \
-            (slot == "mode" and value in oc.SHADING_MODES)
+            value in bare.CHOICES.get(slot, ())
 
 
 def _variables(items) -> set[str]:

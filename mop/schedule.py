@@ -225,7 +225,7 @@ class _Scheduler:
             word = inst.statement.instruction.text.upper()
             # A switch (RESOLUTION, CLIP, SHADING, SUBDIVIDE) is done at its first frame; the rest run to
             # their last.
-            lasting = word not in ("RESOLUTION", "CLIP", "SHADING", "SUBDIVIDE")
+            lasting = word not in ("RESOLUTION", "CLIP", "SHADING", "SUBDIVIDE", "ANTIALIAS")
             first, last = inst.applied
             if (last if lasting else first) > frames:
                 st = inst.calls[0] if inst.chain is not None else inst.statement
@@ -669,6 +669,11 @@ class _Scheduler:
             if mode not in oc.SHADING_MODES:
                 raise self.fail("SHADING is \"SMOOTH\", \"FLAT\" or \"WIRE\"", a[0])
             args = [oc.SHADING_MODES.index(mode)]
+        if word == "ANTIALIAS":
+            switch = args[0].upper()
+            if switch not in oc.SWITCHES:
+                raise self.fail("ANTIALIAS is \"ON\" or \"OFF\"", a[0])
+            args = [oc.SWITCHES.index(switch)]
         if word == "SUBDIVIDE":
             if args[0] != int(args[0]):
                 raise self.fail(oc.OPERAND_RULES["L"], a[0])

@@ -177,3 +177,23 @@ def test_words_that_would_read_back_otherwise_stay_classic(folder: Path):
     assert 'IN FRAMES 1 TO 9 COLOR "F2", -1 + 1, 0, 0' in out or 'COLOR "F2" -1 + 1, 0, 0' not in out
     back = format_program(out, str(folder / "p.mop"), style="classic")
     assert back == format_program(text, str(folder / "p.mop"), style="classic")
+
+
+def test_antialias_takes_its_switch_bare_or_quoted_and_refuses_others(tmp_path):
+    body = Path(__file__).resolve().parent / "golden" / "_bodies" / "finger.body"
+    words = tmp_path / "words.mop"
+    words.write_text(f'LOAD "{body}"\nANTIALIAS ON\nFRAMES 2\n2, 2 ANTIALIAS OFF\n')
+    quoted = tmp_path / "quoted.mop"
+    quoted.write_text(f'LOAD "{body}"\nANTIALIAS "ON"\nFRAMES 2\n2, 2 ANTIALIAS "OFF"\n')
+    outs = []
+    for prog in (words, quoted):
+        r = subprocess.run([sys.executable, "-m", "mop", "compile", str(prog), "--emit", "motion", "-o", "-"],
+                           capture_output=True, text=True, cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        outs.append(r.stdout)
+    assert outs[0] == outs[1] and "ANTIALIAS ON" in outs[0] and "ANTIALIAS OFF" in outs[0]
+    bad = tmp_path / "bad.mop"
+    bad.write_text(f'LOAD "{body}"\nANTIALIAS "MAYBE"\n')
+    r = subprocess.run([sys.executable, "-m", "mop", "check", str(bad)], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 1
+    assert f'{bad}:2:11: error: ANTIALIAS is "ON" or "OFF"' in r.stderr

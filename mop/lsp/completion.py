@@ -90,6 +90,8 @@ def _string_completions(doc: Document, context: str | None, arg: int,
         return [Completion(f, "file", "body file") for f in found]
     if context == "SHADING":
         return [Completion(m, "mode", "shading mode") for m in oc.SHADING_MODES]
+    if context == "ANTIALIAS":
+        return [Completion(m, "switch", "anti-aliased edges") for m in oc.SWITCHES]
     if context in ("POSITION", "TOGO") and arg == 2:
         name = _literal(args[0]) if args else None
         axis = _literal(args[1]) if len(args) > 1 else None

@@ -253,5 +253,7 @@ def _change(inst: Instance) -> str:
     args = list(total.value)
     if word == "SHADING" and args:
         args = [oc.SHADING_MODES[int(args[0])]]
+    if word == "ANTIALIAS" and args:
+        args = [oc.SWITCHES[int(args[0])]]
     shown = ", ".join(a if isinstance(a, str) else f"{a:.6g}" for a in args)
     return f"{word} {shown}"

@@ -192,6 +192,9 @@ def test_completion_inside_strings(work):
     text = HAND + 'SHADING "'
     a = analyse(text, str(work / "c.mop"))
     assert labels(a.completion(*place(text, 'SHADING "', 9))) == {"SMOOTH", "FLAT", "WIRE"}
+    text = HAND + 'ANTIALIAS "'
+    a = analyse(text, str(work / "c.mop"))
+    assert labels(a.completion(*place(text, 'ANTIALIAS "', 11))) == {"ON", "OFF"}
     text = 'LOAD "'
     a = analyse(text, str(work / "c.mop"))
     assert labels(a.completion(1, 7)) == {"finger.body"}

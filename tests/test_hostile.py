@@ -804,13 +804,16 @@ def _program_of_steps(steps: int, levels: int = 18) -> str:
 def test_the_expansion_limit_is_its_count_of_steps(work, extra, fits):
     from mop.expand import MAX_STEPS
 
-    (work / "p.mop").write_text(_program_of_steps(MAX_STEPS + extra))
+    # One step more: one more statement of the known list, the calls as they were.
+    (work / "p.mop").write_text(_program_of_steps(MAX_STEPS) + '1, 2 ROTATE "FLAP2", 1, 1\n' * extra)
     r = mopc("check", "p.mop", cwd=work)
     if fits:
         clean(r)
         assert r.returncode == 0, r.stderr
     else:
-        refused(r, r"p\.mop:\d+:1: error: the program expands past 500,000 steps", "")
+        clean(r)  # the levels of the tree it does not call are warnings; the error is among them
+        assert r.returncode == 1 and re.search(r"^p\.mop:\d+:1: error: the program expands past 500,000 steps",
+                                               r.stderr, re.M), r.stderr
 
 
 @pytest.mark.parametrize("calls, fits", [(100_000, True), (100_001, False)], ids=["at the limit", "one past"])

@@ -15,8 +15,8 @@ reads 4, a cubic one 8). docs/limits.md lists the limits these inputs meet.
 6. The action map of n statements (50,000 took 111 s), laid out and written
    as SVG; the program is compiled beforehand, outside the time.
 7. The expansion of calls: a tree of calls of n steps in all (each group
-   calling the next twice); then, alone, the time that three programs which
-   would expand without end take to be refused at the limit of steps.
+   calling the next twice); then, alone, the time that programs which would
+   expand without end, or sweep for an hour, take to be refused at a limit.
 
 Each time is the best of several runs in this one process, in seconds of
 CPU (the process's own time), which a shared machine's other work disturbs
@@ -151,13 +151,15 @@ RUNAWAY = {
                                       "  FIRST+1, LAST W\n  FIRST+2, LAST W\nEND\n1, 100 W\n",
     "20 groups, each calling the next twice": doubling(20, '  FIRST, LAST ROTATE "FLAP2", 1, 1'),
     "the same, the leaf an empty group": doubling(20, ""),
+    "17 such groups over a million frames (frames in all)": doubling(17, '  FIRST, LAST ROTATE "FLAP2", 1, 1')
+    .replace("1, 100 G0", "1, 1000000 G0"),
 }
 
 
 def runaway(text: str):
     def refused_at_the_limit():
         errors = analyse(text, str(EXAMPLES / "runaway.mop")).errors
-        assert any("expands past" in e.message for e in errors), errors
+        assert any("expands past" in e.message or "frames in all" in e.message for e in errors), errors
     return refused_at_the_limit
 
 
@@ -188,10 +190,11 @@ def main() -> None:
     for n in (10_000, 60_000):
         size = report_of_junk(n)()
         print(f"report of {n:,} junk characters: {size:,} bytes of diagnostics")
-    from mop.expand import MAX_STEPS
+    from mop.expand import MAX_INSTANCE_FRAMES, MAX_STEPS
     for name, text in RUNAWAY.items():
         t = best(runaway(text), 1)
-        print(f"refused at {MAX_STEPS:,} steps: {name} ({len(text):,} bytes) in {t:.2f} s")
+        print(f"refused at a limit ({MAX_STEPS:,} steps, or {MAX_INSTANCE_FRAMES:,} frames of instances): "
+              f"{name} ({len(text):,} bytes) in {t:.2f} s")
 
 
 if __name__ == "__main__":

@@ -416,19 +416,31 @@ class _Scheduler:
                     break
 
     def _after_places(self, added: list[tuple[Instance, Total]], placed: list[PlaceGoal]) -> None:
-        """As _after_goals, for a MOVE … TO an object and what moves that object."""
+        """As _after_goals, for a MOVE … TO a place: a statement that asks and
+        moves its object, or turns it or moves or turns one of its fathers,
+        within the goal, after it began, would move the point it aims."""
         for inst, c in added:
-            if c.kind != "MOVE":
+            if c.kind not in ("MOVE", "ROTATE"):
                 continue
+            moved = c.index if c.kind == "MOVE" else self.object_index[self.slot_names[c.index][0]]
             for g in placed:
-                if g.obj == c.index and g.start < inst.start <= g.end:
+                if moved in self._carriers(g.obj) and g.start < inst.start <= g.end:
                     name = self.object_names[g.obj]
                     self.error(in_call(self.fail(
-                        f"this MOVE moves '{name}' within the MOVE {name} TO {g.target} at line "
-                        f"{g.inst.statement.span.line} (frames {g.start} to {g.end}), which must count it; but it "
-                        f"asks where things are at frame {inst.start}, after that goal began: start it no later "
-                        "than the goal, or after it", inst.statement), inst.chain))
+                        f"this {inst.statement.instruction.text.upper()} moves '{name}' within the MOVE {name} TO "
+                        f"{g.target} at line {g.inst.statement.span.line} (frames {g.start} to {g.end}), which must "
+                        f"count it; but it asks where things are at frame {inst.start}, after that goal began: "
+                        "start it no later than the goal, or after it", inst.statement), inst.chain))
                     break
+
+    def _carriers(self, index: int) -> set[int]:
+        """An object and its fathers: what moves its reference point."""
+        out = set()
+        obj = self.scene.objects[index]
+        while obj is not None:
+            out.add(obj.index)
+            obj = obj.father
+        return out
 
     def _add_timed(self, batch: list[Instance], film: _Film) -> list[tuple[Instance, Total]]:
         """Each instance's change spread over its frames at its rate; a

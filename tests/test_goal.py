@@ -206,3 +206,15 @@ def test_the_editor_knows_the_pose_functions(folder):
     assert hover is not None and hover.startswith('**HEADING**("A", "B")') and "counter-clockwise from +X" in hover
     objects = {c.label for c in a.completion(3, 15)}
     assert objects == {"BOX", "SPOT", "DIAL"}
+
+
+def test_a_turn_that_asks_after_the_goal_began_cannot_be_counted(folder):
+    done = run_mopc("check", "--contacts", "off", write(folder, "IN FRAMES 1 TO 10 MOVE BOX TO SPOT\n"
+                                                                "IN FRAMES 5 TO 8 ROTATE BOX 1 BY X(SPOT)\n"))
+    assert done.returncode == 1
+    assert "p.mop:3:1: error: this ROTATE moves 'BOX' within the MOVE BOX TO SPOT at line 2 (frames 1 to 10), " \
+           "which must count it; but it asks where things are at frame 5" in done.stderr
+    ahead = run_mopc("check", "--contacts", "off", write(folder, "IN FRAMES 1 TO 10 MOVE BOX TO SPOT\n"
+                                                                 "IN FRAMES 1 TO 8 ROTATE BOX 1 BY X(SPOT)\n"
+                                                                 "IN FRAMES 5 TO 8 ROTATE DIAL 1 BY X(SPOT)\n"))
+    assert ahead.returncode == 0, ahead.stderr

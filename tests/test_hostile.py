@@ -871,6 +871,23 @@ def test_the_frames_of_all_instances_are_bounded(work, extra, fits):
         refused(r, r"p\.mop:\d+:1: error: the program's statement instances move on more than 500,000,000 frames", "")
 
 
+@pytest.mark.parametrize("rows, fits", [(907, True), (908, False)], ids=["at the limit", "one past"])
+def test_an_action_map_as_png_is_at_most_16384_pixels_tall(work, rows, fits):
+    from PIL import Image
+
+    (work / "p.mop").write_text('LOAD "flaps.body"\n' + "".join(f'{i}, {i + 1} ROTATE "FLAP2", 1, 1\n'
+                                                                 for i in range(1, rows + 1)))
+    r = mopc("timeline", "p.mop", "-o", "map.png", cwd=work)
+    if fits:
+        clean(r)
+        assert r.returncode == 0, r.stderr
+        assert Image.open(work / "map.png").size[1] == 16_384
+    else:
+        refused(r, r"error: this action map would be 16,402 pixels tall, and a PNG of it at most 16,384",
+                "write it as .svg, or give a smaller --depth")
+        assert not (work / "map.png").exists()
+
+
 def test_a_chain_of_calls_is_written_short():
     from mop.expand import fold_chain
 

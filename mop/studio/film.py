@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -74,14 +75,22 @@ class Film:
                                    [scene.axis(name, k).slot for name, k in sched.slot_names])
         self._moves = _accumulate(scene.translations, sched.mov, sched.frames,
                                   [scene.get(name).index for name in sched.object_names])
-        display = Instruction(oc.DISPLAY, ())
-        for f in range(1, self.frames + 1):
-            self._pose(f)
-            self._vm.execute([*sched.events.get(f, ()), display], path)
+        self._vm.execute(self._frames(sched.events), path)
         self._looks = looks.looks
         self._renderer = Renderer()
         first = self._looks[0].settings
         self.width, self.height = first.width, first.height
+
+    def _frames(self, events: dict) -> Iterator[Instruction]:
+        """Each frame's settings and its DISPLAY, the frame's state put in
+        place just before: the VM takes its instructions one at a time, so
+        one run of it takes every picture (a run a frame cost more than the
+        frames themselves)."""
+        display = Instruction(oc.DISPLAY, ())
+        for f in range(1, self.frames + 1):
+            self._pose(f)
+            yield from events.get(f, ())
+            yield display
 
     @property
     def bodies(self) -> list[Path]:

@@ -65,6 +65,7 @@ class Studio:
         self.diagnostics: list[MopError] = []
         self.digest = ""  # of the program's bytes the last compile read
         self.inputs: list[Path] = [path]
+        self.checking = False  # whether the film's objects are being tested against each other
         self.film_version = 0  # the version of the last good film: frames drawn before it are stale
         self._compile_lock = threading.Lock()
         self.reload()
@@ -101,6 +102,7 @@ class Studio:
                 self.film_version = self.version
                 _, self.rows, self.every = placed(film.compiled)
             if film is not None:
+                self.checking = True
                 threading.Thread(target=self._find_contacts, args=(self.version, compiled), daemon=True).start()
             return True
 
@@ -113,11 +115,13 @@ class Studio:
         except MopError as err:
             found, errors = [], [err]
         with self._compile_lock:
-            if version != self.version or not errors:
+            if version != self.version:
                 return
-            self.diagnostics = each_once([*self.diagnostics, *errors])
-            compiled.conflicts.extend(found)
-            self.version += 1
+            self.checking = False
+            self.version += 1  # the page learns that the check is done, with or without findings
+            if errors:
+                self.diagnostics = each_once([*self.diagnostics, *errors])
+                compiled.conflicts.extend(found)
         if self.notify is not None:
             self.notify()
 
@@ -153,6 +157,7 @@ class Studio:
                           for c in (film.compiled.conflicts if film else [])],
             "rows": self.rows,
             "can_undo": bool(self.retimer.undo),
+            "checking": self.checking,
         }
 
 
@@ -235,6 +240,8 @@ def make_app(studio: Studio, port: int) -> Starlette:
             tg.start_soon(watch, lambda: list(studio.inputs), changed, stop)
             yield
             stop.set()
+            for s in list(listeners):  # the event streams end, or the shutdown would wait for the pages to go
+                s.close()
             tg.cancel_scope.cancel()
 
     async def page(request: Request):
@@ -262,9 +269,9 @@ def make_app(studio: Studio, port: int) -> Starlette:
         except MopError as err:
             return PlainTextResponse(err.format(), status_code=422)
         h, w = rgb.shape[:2]
-        return Response(rgb.tobytes(), media_type="application/octet-stream",
-                        headers={"X-Width": str(w), "X-Height": str(h), "X-Frame": str(n),
-                                 "Cache-Control": "no-store"})
+        headers = {"X-Width": str(w), "X-Height": str(h), "X-Frame": str(n), "Cache-Control": "no-store"}
+        data = rgb.tobytes()  # raw: zlib at its fastest level cost more, on a busy machine, than it saved
+        return Response(data, media_type="application/octet-stream", headers=headers)
 
     async def events(request: Request):
         send, receive = anyio.create_memory_object_stream[int](16)
@@ -275,7 +282,10 @@ def make_app(studio: Studio, port: int) -> Starlette:
                 yield f"event: film\ndata: {studio.version}\n\n"
                 while True:
                     with anyio.move_on_after(15) as waited:
-                        version = await receive.receive()
+                        try:
+                            version = await receive.receive()
+                        except anyio.EndOfStream:
+                            return  # the server is stopping
                         yield f"event: film\ndata: {version}\n\n"
                     if waited.cancelled_caught:
                         yield ": still here\n\n"  # keeps the connection open through idle proxies
@@ -362,6 +372,6 @@ def serve(path: Path, port: int = 0, fps: float = 24.0, browser: bool = True) ->
         print(studio.report(), file=sys.stderr, flush=True)
     if browser:
         threading.Thread(target=webbrowser.open, args=(address,), daemon=True).start()
-    config = uvicorn.Config(make_app(studio, port), log_level="warning", lifespan="on")
+    config = uvicorn.Config(make_app(studio, port), log_level="warning", lifespan="on", timeout_graceful_shutdown=3)
     uvicorn.Server(config).run(sockets=[sock])
     return 0

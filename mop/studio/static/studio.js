@@ -91,6 +91,19 @@ function paint(n, image) {
 async function show(n) {
   const image = await fetchFrame(n);
   if (image && n === studio.frame) paint(n, image);
+  if (!studio.playing) prefetch(n);
+}
+
+// The frames after the playhead, fetched while the page is idle, so that
+// play starts with a second of film in hand instead of waiting for it.
+function prefetch(n) {
+  const film = studio.film;
+  const [a, b] = loopRange();
+  for (let i = 1; i <= PREFETCH; i++) {
+    let m = n + i;
+    if ($("loop").checked && m > b) m = a + ((m - a) % (b - a + 1));
+    if (m <= film.frames) fetchFrame(m);
+  }
 }
 
 function setFrame(n, draw = true) {
@@ -163,12 +176,7 @@ function tick(now) {
     setFrame(n, false);
     $("dropped").textContent = studio.dropped ? `${studio.dropped} frames skipped` : "";
   }
-  for (let i = 1; i <= PREFETCH; i++) {
-    let m = n + i;
-    const [a, b] = loopRange();
-    if ($("loop").checked && m > b) m = a + ((m - a) % (b - a + 1));
-    if (m <= film.frames) fetchFrame(m);
-  }
+  prefetch(n);
   requestAnimationFrame(tick);
 }
 
@@ -397,10 +405,35 @@ async function send(url, body) {
 
 // ---------------------------------------------------------------- the film and its reloads
 
+// One read of the film at a time, the last one asked for after it: two
+// saves in quick succession (an editor that writes a file in two steps)
+// must not leave the page with the older answer.
+let loading = null;
+let again = false;
+
 async function loadFilm() {
+  if (loading) {
+    again = true;
+    return loading;
+  }
+  loading = (async () => {
+    do {
+      again = false;
+      await readFilm();
+    } while (again);
+  })();
+  try {
+    await loading;
+  } finally {
+    loading = null;
+  }
+}
+
+async function readFilm() {
   const r = await fetch("/api/film");
   const film = await r.json();
   const before = studio.film;
+  if (before && film.version < before.version) return;
   studio.film = film;
   $("name").textContent = `MOP studio — ${film.name}`;
   const errors = $("errors");
@@ -409,6 +442,7 @@ async function loadFilm() {
   errors.textContent = problems ? film.report : "";
   errors.className = film.ok ? "warnings" : "";
   $("undo").disabled = !film.can_undo;
+  $("checking").textContent = film.checking ? "looking for objects passing into each other…" : "";
   if (film.frames < 1) return;
   $("scrub").max = String(film.frames);
   drawMap();

@@ -1,0 +1,168 @@
+"""The studio's speed as its user feels it, on the minute film, in Debian's
+Chromium driven by Playwright against the real `mopc studio`:
+
+* save to picture: from writing an edit of the program to the page showing
+  the new film's frame (the median of several saves), beside the compile
+  alone (the film made in memory, in this process) as the baseline;
+* scrubbing: each frame the page asks for while scrubbing at 640×480, from
+  the request to the picture's bytes in the page, beside drawing the frame
+  in this process;
+* playback: frames skipped in ten seconds of play at 24 frames a second.
+
+The machines are shared and their speed swings, so the baselines run side
+by side with what they are compared to; docs/performance.md records results.
+
+    .venv/bin/python benchmarks/studio_bench.py [--saves 9] [--play 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import re
+import shutil
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLES = ROOT / "examples"
+CHROMIUM = "/usr/bin/chromium"
+EDITED = "169, 312, B ROTATE \"PALM\", 1, 180"
+
+
+def start(folder: Path, program: str) -> tuple[subprocess.Popen, str]:
+    p = subprocess.Popen([sys.executable, "-m", "mop", "studio", program, "--no-browser"], cwd=folder,
+                         stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    url = re.match(r"studio: (\S+)", p.stdout.readline())[1]
+    return p, url
+
+
+def stop(p: subprocess.Popen) -> None:
+    p.send_signal(signal.SIGINT)
+    p.wait(timeout=20)
+
+
+def opened(browser, url: str):
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    page.goto(url)
+    page.wait_for_function("window.studio && window.studio.film && window.studio.shown === window.studio.frame",
+                           timeout=60_000)
+    return page
+
+
+def ms(values: list[float]) -> str:
+    values = sorted(values)
+    p95 = values[min(len(values) - 1, int(0.95 * len(values)))]
+    return f"median {statistics.median(values):6.1f} ms, p95 {p95:6.1f} ms, max {values[-1]:6.1f} ms"
+
+
+def save_to_picture(browser, folder: Path, saves: int) -> None:
+    from mop.studio.film import compile_film
+
+    program = folder / "hand-minute.mop"
+    text = program.read_text()
+    assert EDITED in text
+    p, url = start(folder, program.name)
+    try:
+        page = opened(browser, url)
+        page.evaluate("""() => { const s = document.getElementById('scrub'); s.value = '240';
+                                 s.dispatchEvent(new Event('input', {bubbles: true})); }""")
+        page.wait_for_function("window.studio.shown === 240")
+        shown, compiles = [], []
+        for i in range(saves):
+            before = page.evaluate("window.studio.film.film_version")
+            # Within the palm's RANGE (a turn past it is an error, and no new film).
+            edited = text.replace(EDITED, EDITED.replace("180", str(179 - i)))
+            t0 = time.perf_counter()
+            program.write_text(edited)
+            page.wait_for_function("(v) => window.studio.drawnVersion > v && window.studio.shown === 240",
+                                   arg=before, timeout=30_000, polling=5)
+            shown.append((time.perf_counter() - t0) * 1000)
+            # The test of objects passing into each other follows each save on
+            # another thread; the next save waits for it (a save during it is
+            # slower: both want the interpreter).
+            page.wait_for_function("() => !window.studio.film.checking", timeout=60_000)
+            t0 = time.perf_counter()
+            compile_film(program)
+            compiles.append((time.perf_counter() - t0) * 1000)
+        print(f"save to picture   {ms(shown)}   (target: under 150 ms)")
+        print(f"  compile alone   {ms(compiles)}   ratio {statistics.median(shown) / statistics.median(compiles):.2f}")
+    finally:
+        stop(p)
+
+
+def scrubbing(browser, folder: Path) -> None:
+    from mop.studio.film import compile_film
+
+    program = folder / "hand-640.mop"
+    program.write_text((folder / "hand-minute.mop").read_text().replace("RESOLUTION 480, 360", "RESOLUTION 640, 480"))
+    p, url = start(folder, program.name)
+    try:
+        page = opened(browser, url)
+        frames = random.Random(1972).sample(range(1, 1441), 200)
+        served = page.evaluate("""async (frames) => {
+            const out = [];
+            for (const n of frames) {
+                const t0 = performance.now();
+                const r = await fetch(`/api/frame?n=${n}`);
+                await r.arrayBuffer();
+                out.push(performance.now() - t0);
+            }
+            return out;
+        }""", frames)
+        film, _, _ = compile_film(program)
+        drawn = []
+        for n in frames:
+            t0 = time.perf_counter()
+            film.picture(n)
+            drawn.append((time.perf_counter() - t0) * 1000)
+        print(f"scrub 640x480     {ms(served)}   (target: every one under 20 ms; "
+              f"{sum(1 for s in served if s >= 20)} of {len(served)} were not)")
+        print(f"  drawing alone   {ms(drawn)}   ratio {statistics.median(served) / statistics.median(drawn):.2f}")
+    finally:
+        stop(p)
+
+
+def playback(browser, folder: Path, seconds: float) -> None:
+    p, url = start(folder, "hand-minute.mop")
+    try:
+        page = opened(browser, url)
+        advanced, dropped, elapsed = page.evaluate("""(ms) => new Promise((done) => {
+            document.getElementById('play').click();
+            const t0 = performance.now(), f0 = window.studio.frame;
+            setTimeout(() => done([window.studio.frame - f0, window.studio.dropped, performance.now() - t0]), ms);
+        })""", seconds * 1000)
+        print(f"playback 24 fps   {advanced} frames in {elapsed / 1000:.2f} s "
+              f"({advanced / elapsed * 1000:.1f} fps), {dropped} skipped   (target: at most 1 in 10 s)")
+    finally:
+        stop(p)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--saves", type=int, default=9)
+    ap.add_argument("--play", type=float, default=10.0)
+    args = ap.parse_args()
+    from playwright.sync_api import sync_playwright
+
+    folder = Path(tempfile.mkdtemp(prefix="studio-bench-"))
+    try:
+        for name in ("hand.body", "hand-minute.mop"):
+            shutil.copy(EXAMPLES / name, folder / name)
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+            save_to_picture(browser, folder, args.saves)
+            scrubbing(browser, folder)
+            playback(browser, folder, args.play)
+            browser.close()
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -613,8 +613,12 @@ class _Scheduler:
         length = float(np.sqrt((way ** 2).sum()))
         if g.short and length > 0.0:
             way = way * ((length - g.short) / length)
-        # A move is made in the father's frame: its world rotation turns it.
-        world = way if obj.father is None else pose.world[obj.father.index][:3, :3].T @ way
+        # A move is made in the father's frame: its world rotation turns it. In
+        # plain floats, not BLAS, whose last bits differ from CPU to CPU.
+        world = way.tolist()
+        if obj.father is not None:
+            turn = pose.world[obj.father.index][:3, :3].tolist()
+            world = [turn[0][i] * world[0] + turn[1][i] * world[1] + turn[2][i] * world[2] for i in range(3)]
         try:
             return np.array([self._bounded(float(v), g.inst.statement) for v in world])
         except MopError as err:

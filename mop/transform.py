@@ -19,6 +19,7 @@ class ToAst(Transformer):
         return Span(self.file, meta.line, meta.column, meta.end_line, meta.end_column)
 
     def _tok(self, tok: Token) -> Span:
+        assert tok.line is not None and tok.column is not None  # the lexer places every token
         return Span(self.file, tok.line, tok.column, tok.end_line, tok.end_column)
 
     def _name(self, tok: Token) -> ast.Name:

@@ -330,7 +330,7 @@ _SYNTAX_EXAMPLES = _in_every_context(_SYNTAX_EXAMPLES)
 
 
 @cache
-def _examples() -> Examples:
+def _examples() -> Examples[str]:
     return Examples(_parser().parse, _SYNTAX_EXAMPLES, use_accepts=True)
 
 

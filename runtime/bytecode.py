@@ -155,7 +155,7 @@ class Program:
 def _read_args(op: OpInfo, program: Program, w: int, b: int, n: int) -> tuple:
     """The operands of one instruction whose streams start at w, b and n. A name
     index outside the table (only in a file being rejected) reads as ""."""
-    args = []
+    args: list[float | str] = []
     names = program.names
     for kind in op.operands:
         stream = STREAM_OF_KIND[kind]
@@ -169,8 +169,9 @@ def _read_args(op: OpInfo, program: Program, w: int, b: int, n: int) -> tuple:
             value = int(program.words[w])
             w += 1
             if kind in NAME_KINDS:
-                value = names[value] if value < len(names) else ""
-            args.append(value)
+                args.append(names[value] if value < len(names) else "")
+            else:
+                args.append(value)
     return tuple(args)
 
 
@@ -511,6 +512,7 @@ def _check_values(program: Program, takes: dict[str, np.ndarray], at: dict[str, 
     starts = [(np.cumsum(takes[s]) - takes[s])[checked].tolist() for s in _STREAMS]
     for i, w, b, n in zip(checked.tolist(), *starts):
         op = BY_CODE[int(opcodes[i])]
+        assert op.check is not None  # _CHECKED marks only the opcodes that have one
         message = op.check(_read_args(op, program, w, b, n))
         if message:
             offset = at["numbers"] + 8 * n if "F" in op.operands else at["opcodes"] + i

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import os
 from contextlib import ExitStack
+from typing import IO
 
 import numpy as np
 
@@ -100,7 +101,7 @@ class ContactSheet:
         """Open the sheet's file (under a temporary name) before any frame is
         drawn, so that an output that cannot be written is said at once."""
         self._stack = ExitStack()
-        self._file = self._stack.enter_context(atomic_output(self.path))
+        self._file: IO | None = self._stack.enter_context(atomic_output(self.path))
         return self
 
     def __exit__(self, *exc) -> bool:

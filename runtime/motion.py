@@ -18,7 +18,7 @@ import functools
 import re
 
 from lark import Lark, Token, Transformer
-from lark.exceptions import UnexpectedCharacters, UnexpectedInput
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 # A name the bytecode could not store is refused here, where it can be pointed at.
 from .bytecode import MAX_LOCATION, MAX_NAME_BYTES, name_problem
@@ -95,7 +95,7 @@ _SYNTAX_EXAMPLES = {
 
 
 @functools.cache
-def _examples() -> Examples:
+def _examples() -> Examples[str]:
     return Examples(_parser().parse, _SYNTAX_EXAMPLES, token_type_match_fallback=True)
 
 
@@ -204,7 +204,7 @@ def _syntax_error(line: str, file: str, lineno: int, text: str) -> MopError:
         else:
             message = f"unexpected character {line[at]!r}"
         return MopError(message, span(start + 1, end + 1), text=text)
-    except UnexpectedInput as e:
+    except (UnexpectedToken, UnexpectedEOF) as e:  # the rest of lark's UnexpectedInput
         token = e.token
         label = _examples().match(e)
         where = span(token.column, token.end_column) if token.type != "$END" else \
@@ -332,6 +332,8 @@ class _Assembler:
         self._origins: dict[str, SourceLoc] = {}
 
     def _span(self, first: Token, last: Token, offset: int) -> Span:
+        # The lexer places every token it makes.
+        assert first.line is not None and first.column is not None and last.end_line is not None
         return Span(self.file, first.line + offset, first.column, last.end_line + offset, last.end_column)
 
     def _error(self, message: str, first: Token, last: Token, offset: int) -> None:
@@ -343,10 +345,11 @@ class _Assembler:
             while tokens[end - 1].type == "ANNOTATION":
                 end -= 1
             made = self._instruction(tokens[0], tokens[1:end], offset)
-            origin = [self._origin(t, offset) for t in tokens[end:]]
-            if made is not None and None not in origin:
+            found = [self._origin(t, offset) for t in tokens[end:]]
+            origin = tuple(o for o in found if o is not None)
+            if made is not None and len(origin) == len(found):
                 op, args, span = made
-                self.instructions.append(Instruction(op, args, tuple(origin), span))
+                self.instructions.append(Instruction(op, args, origin, span))
 
     def _instruction(self, word: Token, arguments: list[Token],
                      offset: int) -> tuple[OpInfo, tuple, Span] | None:

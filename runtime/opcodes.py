@@ -170,8 +170,8 @@ OPCODES: tuple[OpInfo, ...] = (
 
 BY_CODE: dict[int, OpInfo] = {op.code: op for op in OPCODES}
 BY_MNEMONIC: dict[str, tuple[OpInfo, ...]] = {}
-for _op in OPCODES:
-    BY_MNEMONIC[_op.mnemonic] = BY_MNEMONIC.get(_op.mnemonic, ()) + (_op,)
+for _info in OPCODES:
+    BY_MNEMONIC[_info.mnemonic] = BY_MNEMONIC.get(_info.mnemonic, ()) + (_info,)
 MNEMONICS: tuple[str, ...] = tuple(BY_MNEMONIC)
 
 # The opcode of each single-opcode mnemonic, for code that names one directly.

@@ -17,14 +17,14 @@ then the first of the same state."""
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from typing import TypeVar
+from typing import Generic, TypeVar
 
 from lark.exceptions import UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 T = TypeVar("T")
 
 
-class Examples:
+class Examples(Generic[T]):
     """Malformed examples by label, parsed once on first use."""
 
     def __init__(self, parse: Callable[[str], object], examples: Mapping[T, list[str]], *,
@@ -37,7 +37,7 @@ class Examples:
 
     def _parsed(self) -> list[tuple[T, UnexpectedInput]]:
         if self._errors is None:
-            errors = []
+            errors: list[tuple[T, UnexpectedInput]] = []
             for label, texts in self._examples.items():
                 for text in texts:
                     try:
@@ -59,7 +59,8 @@ class Examples:
         if getattr(error, "state", None) is None:
             return None
         with_token = (UnexpectedToken, UnexpectedEOF)
-        candidate, by_type = None, False
+        candidate: T | None = None
+        by_type = False
         for label, example in self._parsed():
             if example.state != error.state:
                 continue

@@ -308,7 +308,8 @@ def read_operands(instr: Token, toks: list[Token], reserved: frozenset[str], fil
             if end != len(toks):
                 raise _Mismatch(end, "end")
         except _Mismatch as miss:
-            if best is None or miss.at > best.at:
+            # Of two forms that fail at one word, the one that wanted a word there says more.
+            if best is None or miss.at > best.at or (miss.at == best.at and best.wanted == "end"):
                 best = miss
             continue
         keywords = [_synthetic("KEYWORD", s.value, s) for s in seps if s is not None and s.type == "NAME"]

@@ -218,3 +218,11 @@ def test_a_turn_that_asks_after_the_goal_began_cannot_be_counted(folder):
                                                                  "IN FRAMES 1 TO 8 ROTATE BOX 1 BY X(SPOT)\n"
                                                                  "IN FRAMES 5 TO 8 ROTATE DIAL 1 BY X(SPOT)\n"))
     assert ahead.returncode == 0, ahead.stderr
+
+
+def test_a_misspelt_word_of_the_goal_is_named(folder):
+    done = run_mopc("check", write(folder, "IN FRAMES 5 TO 20 MOVE BOX TO SPOT SHROT BY 2\n"))
+    assert done.returncode == 1
+    assert "p.mop:2:36: error: MOVE in words is `MOVE object BY dx, dy, dz` or `MOVE object TO position` or " \
+           "`MOVE object axis TO position` or `MOVE object TO place SHORT BY distance`: expected the word SHORT " \
+           "here, not 'SHROT'; did you mean 'SHORT'?" in done.stderr

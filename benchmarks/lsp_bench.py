@@ -18,6 +18,19 @@ adds the protocol and the process boundary. The target is 100 ms for each.
     .venv/bin/python benchmarks/lsp_bench.py [--edits 30] [--hovers 200]
 
 It exits 1 if a median over the server misses the target.
+
+`--big` measures instead the documents of docs/limits.md, "The language
+server", over the real server: a program of 20,000 lines (634 KB) and one
+line of 43,000 statements (1,032 KB, within the 1 MiB that mopc reads). For each: the open, until its
+diagnostics; a keystroke, until the diagnostics of the new text; a burst of
+keystrokes sent back to back, until the diagnostics of the last; a hover and
+a completion on a line the keystroke left alone, asked at once after it; the
+semantic tokens and the formatting. Beside them, in the same run, the
+baseline: the compiler's full analysis of the same text in this process
+(what the server did at every keystroke before it bounded a document's
+cost), and the ratio.
+
+    .venv/bin/python benchmarks/lsp_bench.py --big
 """
 
 from __future__ import annotations
@@ -170,11 +183,124 @@ async def bench_server(work: Path, text: str, n_edits: int, n_hovers: int) -> di
     return results
 
 
+def one_long_line(statements: int = 43_000) -> str:
+    return 'LOAD "finger.body"\n' + "; ".join(['1, 2 ROTATE "F1", 1, 3'] * statements) + "\n"
+
+
+def full_analysis(work: Path, text: str) -> float:
+    """Seconds the compiler's full analysis of a text takes here, the size
+    limits of the language server lifted: the baseline."""
+    import mop.lsp.analysis as analysis
+    import mop.lsp.incremental as incremental
+    saved = analysis.FULL_ANALYSIS_CHARACTERS, incremental.STATEMENT_CHARACTERS
+    analysis.FULL_ANALYSIS_CHARACTERS = incremental.STATEMENT_CHARACTERS = 1 << 30
+    try:
+        t = time.perf_counter()
+        a = analyse(text, str(work / "base.mop"), work, Parser())
+        a.diagnostics()
+        return time.perf_counter() - t
+    finally:
+        analysis.FULL_ANALYSIS_CHARACTERS, incremental.STATEMENT_CHARACTERS = saved
+
+
+async def bench_big_server(work: Path, name: str, text: str) -> dict[str, float]:
+    """Seconds for each step of an editor's session on a big document."""
+    client = LanguageClient("lsp-bench", "1")
+    published: dict[int, asyncio.Future] = {}
+
+    @client.feature(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
+    def on_diagnostics(params: types.PublishDiagnosticsParams):
+        future = published.get(params.version)
+        if future is not None and not future.done():
+            future.set_result(params)
+
+    @client.feature(types.WINDOW_SHOW_MESSAGE)
+    def on_message(params: types.ShowMessageParams):
+        pass
+
+    await client.start_io(sys.executable, "-m", "mop.lsp")
+    await client.initialize_async(types.InitializeParams(capabilities=types.ClientCapabilities(),
+                                                         root_uri=from_fs_path(str(work))))
+    client.initialized(types.InitializedParams())
+    uri = from_fs_path(str(work / name))
+    doc = types.TextDocumentIdentifier(uri=uri)
+    loop = asyncio.get_running_loop()
+    out: dict[str, float] = {}
+
+    def change(version: int, new: str) -> None:
+        client.text_document_did_change(types.DidChangeTextDocumentParams(
+            text_document=types.VersionedTextDocumentIdentifier(uri=uri, version=version),
+            content_changes=[types.TextDocumentContentChangeWholeDocument(text=new)]))
+
+    async def until(version: int, send) -> float:
+        published[version] = loop.create_future()
+        t = time.perf_counter()
+        send()
+        await asyncio.wait_for(published[version], 600)
+        return time.perf_counter() - t
+
+    out["open, until diagnostics"] = await until(1, lambda: client.text_document_did_open(
+        types.DidOpenTextDocumentParams(text_document=types.TextDocumentItem(
+            uri=uri, language_id="mop", version=1, text=text))))
+    lines = text.split("\n")
+    at = max(1, len(lines) // 2)
+    keyed = "\n".join([*lines[:at], lines[at] + " ", *lines[at + 1:]])
+    out["keystroke, until diagnostics"] = await until(2, lambda: change(2, keyed))
+    # a hover and a completion asked right after a keystroke, on a line it left alone
+    hover_line = next(i for i, line in enumerate(lines) if " ROTATE " in line)
+    character = lines[hover_line].index(" ROTATE ") + 2
+    published[3] = loop.create_future()
+    change(3, keyed.rstrip("\n") + " \n")
+    t = time.perf_counter()
+    await client.text_document_hover_async(types.HoverParams(
+        text_document=doc, position=types.Position(line=hover_line, character=character)))
+    out["hover just after a keystroke"] = time.perf_counter() - t
+    t = time.perf_counter()
+    await client.text_document_completion_async(types.CompletionParams(
+        text_document=doc, position=types.Position(line=hover_line, character=character)))
+    out["completion just after a keystroke"] = time.perf_counter() - t
+    await asyncio.wait_for(published[3], 600)
+    burst = keyed
+    t = time.perf_counter()
+    published[24] = loop.create_future()
+    for version in range(4, 25):
+        burst = burst.rstrip("\n") + "\n# typed\n"
+        change(version, burst)
+    await asyncio.wait_for(published[24], 600)
+    out["20 keystrokes at once, until diagnostics"] = time.perf_counter() - t
+    t = time.perf_counter()
+    await client.text_document_semantic_tokens_full_async(types.SemanticTokensParams(text_document=doc))
+    out["semantic tokens"] = time.perf_counter() - t
+    t = time.perf_counter()
+    await client.text_document_formatting_async(types.DocumentFormattingParams(
+        text_document=doc, options=types.FormattingOptions(tab_size=2, insert_spaces=True)))
+    out["formatting"] = time.perf_counter() - t
+    await client.shutdown_async(None)
+    client.exit(None)
+    await client.stop()
+    return out
+
+
+def main_big(work: Path) -> int:
+    for name, text in (("big.mop", program(20_000)), ("line.mop", one_long_line())):
+        print(f"\n{name}: {text.count(chr(10)):,} lines, {len(text):,} characters")
+        base = full_analysis(work, text)
+        print(f"  baseline: the full analysis in-process          {base * 1000:9.1f} ms")
+        for step, seconds in asyncio.run(bench_big_server(work, name, text)).items():
+            print(f"  {step:46} {seconds * 1000:9.1f} ms   {base / seconds:8.1f}x faster than the baseline")
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--edits", type=int, default=30)
     ap.add_argument("--hovers", type=int, default=200)
+    ap.add_argument("--big", action="store_true", help="the big documents of docs/limits.md instead")
     args = ap.parse_args()
+    if args.big:
+        with tempfile.TemporaryDirectory() as tmp:
+            shutil.copy(BODY, Path(tmp) / "finger.body")
+            return main_big(Path(tmp))
     text = program()
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)

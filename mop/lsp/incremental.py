@@ -174,11 +174,25 @@ class Parser:
         return found
 
     def units(self, text: str, file: str) -> list[Unit]:
-        """The text cut into units, each parsed (or taken from the cache)."""
+        """The text cut into units, each parsed (or taken from the cache).
+        A parse that is stopped keeps what it parsed and loses nothing of
+        the caches: the next parse, of a newer text, starts from there."""
         self.skipped = 0
+        older = self._old_continues, self._old_relative, self._old_placed
+        last = self._continues, self._relative, self._placed
         self._old_continues, self._continues = self._continues, {}
         self._old_relative, self._relative = self._relative, {}
         self._old_placed, self._placed = self._placed, {}
+        try:
+            return self._cut(text, file)
+        except BaseException:
+            for kept, new in zip(last, (self._continues, self._relative, self._placed)):
+                kept.update(new)
+            self._old_continues, self._old_relative, self._old_placed = older
+            self._continues, self._relative, self._placed = last
+            raise
+
+    def _cut(self, text: str, file: str) -> list[Unit]:
         lines = text.split("\n")
         units: list[Unit] = []
         first, going_on = 0, False

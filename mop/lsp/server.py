@@ -91,6 +91,7 @@ class MopLanguageServer(LanguageServer):
         self.worker: Worker | None = None  # made with the event loop, at the first document
         self.pending: dict[str, tuple[str, asyncio.Future]] = {}  # URI → the text being analysed, its future
         self.told: set[str] = set()  # documents the user was told are only partly analysed
+        self.early: dict[str, Analysis] = {}  # URI → the analysis whose diagnostics went out before it was done
 
     # -- documents
 
@@ -134,8 +135,26 @@ class MopLanguageServer(LanguageServer):
                     lambda: BodyAnalysis(text, path, [too_slow(path, body=True)], [], encoding))
         base = Path(path).parent if to_fs_path(uri) else Path.cwd()
         parser = self.parsers.setdefault(uri, Parser())  # used by the worker's thread alone
-        return (lambda stop: analyse(text, path, base, parser, encoding, stop).warm(),
-                lambda: analyse(text, path, base, parser, encoding, full=False).warm())
+        loop = asyncio.get_running_loop()
+
+        def make(stop) -> Analysis:
+            a = analyse(text, path, base, parser, encoding, stop)
+            _ = a.table  # the quick fixes read it
+            # The diagnostics need nothing more: published now, before the rest is worked out.
+            loop.call_soon_threadsafe(self._diagnosed, uri, text, a)
+            return a.warm()
+
+        return make, lambda: analyse(text, path, base, parser, encoding, full=False).warm()
+
+    def _diagnosed(self, uri: str, text: str, a: Analysis) -> None:
+        """An analysis whose diagnostics are ready, the rest of it not yet."""
+        pending = self.pending.get(uri)
+        doc = self.workspace.text_documents.get(uri)
+        if pending is None or pending[0] != text or doc is None or doc.source != text:
+            return
+        self.early[uri] = a
+        self.tell_partial(uri, a)
+        self.publish(uri, second_round=True, a=a)
 
     def _analysed(self, uri: str, text: str, future: asyncio.Future) -> None:
         if self.pending.get(uri, (None, None))[1] is not future:
@@ -155,7 +174,10 @@ class MopLanguageServer(LanguageServer):
         self.analyses[uri] = (text, result)
         self.tell_partial(uri, result)
         if self.cached(uri) is result:
-            self.publish(uri)
+            if self.early.pop(uri, None) is result:  # its diagnostics are out: the second round follows
+                self.start_second_round(uri, result)
+            else:
+                self.publish(uri)
 
     async def current(self, uri: str) -> Analysis | BodyAnalysis | None:
         """The analysis of the document's current text, once it is ready
@@ -216,11 +238,11 @@ class MopLanguageServer(LanguageServer):
         except MopError:
             return Lines("", self.encoding)
 
-    def publish(self, uri: str, second_round: bool = False) -> None:
+    def publish(self, uri: str, second_round: bool = False, a: Analysis | None = None) -> None:
         """The diagnostics of a document whose analysis is ready (when it is
-        not, they are published as soon as it is)."""
+        not, they are published as soon as it is), or of analysis `a`."""
         doc = self.workspace.get_text_document(uri)
-        a = self.cached(uri)
+        a = a or self.cached(uri)
         if a is None:
             self.analyse_later(uri)
             return
@@ -304,6 +326,7 @@ class MopLanguageServer(LanguageServer):
         if waiting is not None:
             waiting.cancel()
         self.pending.pop(uri, None)
+        self.early.pop(uri, None)
         self.told.discard(uri)
         if self.worker is not None:
             self.worker.stop(uri)
@@ -613,6 +636,11 @@ async def formatting(ls: MopLanguageServer, params: types.DocumentFormattingPara
     a = await _program(ls, params.text_document.uri)
     if a is None:
         return None
+    if a.partial:
+        ls.window_show_message(types.ShowMessageParams(
+            type=types.MessageType.Warning,
+            message=f"MOP: not formatted in the editor: {a.partial}; `mopc fmt -i` formats it."))
+        return []
     new = await asyncio.to_thread(a.formatted)  # seconds on a large program: not on the event loop
     if new is None:
         ls.log("not formatted: the program has syntax errors", types.MessageType.Warning)

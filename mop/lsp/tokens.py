@@ -5,6 +5,7 @@ parser's own classification of the word (INSTR, LABEL, RATE)."""
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 from lark import Token
@@ -31,27 +32,36 @@ class SemanticToken:
 def semantic_tokens(doc: Document) -> list[SemanticToken]:
     """Every token of the program with what it is, the statements that did not
     parse included (by the parser's classification alone), and the comments."""
+    return [SemanticToken(*t) for t in _tokens(doc)]
+
+
+def _tokens(doc: Document) -> list[tuple]:
+    """The tokens as (line, col, end_col, type, modifiers) in order: plain
+    tuples, since a large program has a hundred thousand of them."""
     d = doc.definitions
     at = doc.table.refs_at
-    out: list[SemanticToken] = []
+    out: list[tuple] = []
+    add = out.append
     for u in doc.units:
         shift = u.start - 1
         for c in u.parsed.comments:
-            out.append(SemanticToken(c.line + shift, c.col, c.end_col, "comment"))
+            add((c.line + shift, c.col, c.end_col, "comment", ()))
         for t in u.parsed.tokens:
             line = t.line + shift
             kind = _TOKEN_KIND.get(t.type)
             if kind is not None:
-                out.append(SemanticToken(line, t.column, t.end_column, kind))
+                add((line, t.column, t.end_column, kind, ()))
                 continue
-            if t.type not in ("NAME", "INSTR", "LABEL", "RATE"):
+            if t.type not in _NAMED:
                 continue
-            r = at.get((line, t.column))
-            typ, mods = _classify_token(t, r, d)
+            typ, mods = _classify_token(t, at.get((line, t.column)), d)
             if typ is not None:
-                out.append(SemanticToken(line, t.column, t.end_column, typ, mods))
-    out.sort(key=lambda s: (s.line, s.col))
+                add((line, t.column, t.end_column, typ, mods))
+    out.sort()
     return out
+
+
+_NAMED = frozenset(("NAME", "INSTR", "LABEL", "RATE"))
 
 
 def encoded(doc: Document) -> list[int]:
@@ -59,16 +69,25 @@ def encoded(doc: Document) -> list[int]:
     to the one before, in the code units agreed with the client."""
     data: list[int] = []
     prev_line, prev_col = 0, 0
-    for t in semantic_tokens(doc):
-        line0, c0 = doc.lines.to_lsp(t.line, t.col)
-        _, c1 = doc.lines.to_lsp(t.line, t.end_col)
-        mods = 0
-        for m in t.modifiers:
-            mods |= 1 << TOKEN_MODIFIERS.index(m)
-        data += [line0 - prev_line, c0 - prev_col if line0 == prev_line else c0, c1 - c0,
-                 TOKEN_TYPES.index(t.type), mods]
+    to_lsp = doc.lines.to_lsp
+    for line, col, end_col, typ, modifiers in _tokens(doc):
+        line0, c0 = to_lsp(line, col)
+        c1 = to_lsp(line, end_col)[1]
+        data += (line0 - prev_line, c0 - prev_col if line0 == prev_line else c0, c1 - c0,
+                 _TYPE_INDEX[typ], _modifier_bits(modifiers))
         prev_line, prev_col = line0, c0
     return data
+
+
+_TYPE_INDEX = {t: i for i, t in enumerate(TOKEN_TYPES)}
+
+
+@functools.cache
+def _modifier_bits(modifiers: tuple[str, ...]) -> int:
+    bits = 0
+    for m in modifiers:
+        bits |= 1 << TOKEN_MODIFIERS.index(m)
+    return bits
 
 
 # KEYWORD: a word of a statement written in words (IN, FRAMES, BY, DEFINE …).

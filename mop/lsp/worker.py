@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import asyncio
 import ctypes
+import sys
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -52,6 +53,7 @@ class Job:
     stopped: threading.Event = field(default_factory=threading.Event)
     too_slow: bool = False
     raised: bool = False
+    in_make: bool = False
     timer: asyncio.TimerHandle | None = None
 
     def stop_asked(self) -> bool:
@@ -76,6 +78,11 @@ class Worker:
         self._waiting: dict[str, Job] = {}  # by key: at most one a document, the newest
         self._current: Job | None = None
         self._closed = False
+        # The event loop and pygls's reader hand a message to each other several
+        # times; each time, a busy worker keeps Python's lock up to the switch
+        # interval (5 ms unless told), which made a hover wait 0.4 s. A shorter
+        # one costs nothing while the other threads wait for nothing.
+        sys.setswitchinterval(min(sys.getswitchinterval(), 0.0005))
         self._thread = threading.Thread(target=self._run, name="mop-analysis", daemon=True)
         self._thread.start()
 
@@ -91,53 +98,58 @@ class Worker:
         self.stop(key)  # the one being made, if it is of this document
         return job.future
 
-    def stop(self, key: str, keep: Job | None = None) -> None:
-        """Stop the analysis of document `key` being made, unless it is `keep`."""
-        with self._lock:
-            job = self._current
-            if job is not None and job.key == key and job is not keep:
-                job.stopped.set()
-                self._interrupt(job)
+    def stop(self, key: str) -> None:
+        """Stop the analysis of document `key` being made, if one is."""
+        job = self._current
+        if job is not None and job.key == key:
+            job.stopped.set()
+            self._interrupt(job)
 
     def close(self) -> None:
         with self._lock:
             self._closed = True
             waiting = list(self._waiting.values())
             self._waiting.clear()
-            if self._current is not None:
-                self._current.stopped.set()
-                self._interrupt(self._current)
             self._wake.notify()
+        if self._current is not None:
+            self._current.stopped.set()
+            self._interrupt(self._current)
         for job in waiting:
             if not job.future.done():
                 job.future.set_result(None)
 
     def _interrupt(self, job: Job) -> None:
-        """Raise `Interrupted` in the worker, once a job, while it makes that
-        job (the caller holds the lock)."""
+        """Raise `Interrupted` in the worker, once a job, while it is inside
+        that job's `make`. Called on the event loop: the test and the raise
+        run under Python's lock as one step (`pythonapi` keeps it), so the
+        worker cannot leave `make` in between, and it takes no lock of its
+        own where the exception could land (a lock taken there and never
+        given back would stop the server)."""
         ident = self._thread.ident
-        if self._current is job and not job.raised and ident is not None:
+        if job.in_make and not job.raised and ident is not None:
             job.raised = True
             _raise_in(ident, Interrupted)
 
     def _too_slow(self, job: Job) -> None:
-        with self._lock:
-            if self._current is job:
-                job.too_slow = True
-                job.stopped.set()
-                self._interrupt(job)
+        if job.in_make:
+            job.too_slow = True
+            job.stopped.set()
+            self._interrupt(job)
 
     # -- in the worker's thread
 
     def _run(self) -> None:
         while True:
+            job = self._next()
+            if job is None:
+                return
             try:
-                job = self._next()
-                if job is None:
-                    return
-                self.loop.call_soon_threadsafe(self._deliver, job, *self._make(job))
-            except Interrupted:  # cannot happen between jobs; said here so that it can never end the thread
-                continue
+                outcome = self._make(job)
+            except Interrupted:  # the job's one interruption, come late, in the handling of its end
+                self._current = None
+                outcome = ("stopped", None)
+            try:
+                self.loop.call_soon_threadsafe(self._deliver, job, *outcome)
             except RuntimeError:  # the event loop is closed: the server is going
                 return
 
@@ -147,26 +159,27 @@ class Worker:
                 self._wake.wait()
             if self._closed:
                 return None
-            return self._waiting.pop(next(iter(self._waiting)))
+            job = self._waiting.pop(next(iter(self._waiting)))
+            self._current = job
+            return job
 
     def _make(self, job: Job) -> tuple[str, Any]:
-        """What became of a job: ("done", result), ("stopped", None) or ("failed", error).
-        No `Interrupted` raised for the job can come after this returns."""
+        """What became of a job: ("done", result), ("stopped", None) or
+        ("failed", error). No `Interrupted` can come after this returns."""
         self.loop.call_soon_threadsafe(self._arm, job)
         outcome: tuple[str, Any] = ("stopped", None)
         try:
             try:
-                with self._lock:  # from here on (and not before) an interruption may come
-                    self._current = job
-                if job.stop_asked():
-                    raise Stopped()
-                outcome = ("done", job.make(job.stop_asked))
+                job.in_make = True  # from here on an interruption may come
+                if not job.stop_asked():
+                    outcome = ("done", job.make(job.stop_asked))
             finally:
-                self._finish(job)
+                job.in_make = False  # and from here on no new one
         except (Interrupted, Stopped):
-            self._finish(job)
+            outcome = ("stopped", None)
         except Exception as err:  # a bug, said by the server; never the end of the worker
             outcome = ("failed", err)
+        self._settle(job)
         if outcome[0] == "stopped" and job.too_slow:
             try:
                 outcome = ("done", job.fallback())
@@ -174,12 +187,15 @@ class Worker:
                 outcome = ("failed", err)
         return outcome
 
-    def _finish(self, job: Job) -> None:
-        with self._lock:
-            if self._current is job:
-                self._current = None
-                if job.raised:  # raised, maybe not yet delivered: taken back, so that it cannot hit the next job
-                    _raise_in(threading.get_ident(), None)
+    def _settle(self, job: Job) -> None:
+        """Take back an interruption raised for the job and not yet delivered;
+        one delivered while this runs is the job's one: nothing can follow it."""
+        self._current = None
+        if job.raised:
+            try:
+                _raise_in(threading.get_ident(), None)
+            except Interrupted:
+                pass
 
     # -- on the event loop
 

@@ -242,3 +242,47 @@ def test_a_message_from_the_editor_moves_the_playhead_to_the_statement_at_the_cu
     page.wait_for_function("window.studio.shown === 121")
     bar, row = bar_of(page, 4)
     assert "selected" in bar.get_attribute("class")
+
+
+def drag(page, bar, where: str, frames: int) -> None:
+    """Press on a bar's left end, right end or middle and move by `frames` frames' worth of pixels."""
+    px = page.evaluate("window.studio.pxPerFrame")
+    box = bar.bounding_box()
+    x = {"left": box["x"] + 1, "right": box["x"] + box["width"] - 1, "middle": box["x"] + box["width"] / 2}[where]
+    y = box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x + frames * px, y, steps=6)
+    page.mouse.up()
+
+
+def test_undo_goes_back_a_drag_at_a_time_and_a_fixed_bar_says_why(tmp_path, page):
+    program = hand_folder(tmp_path, text=PROGRAM + "N = 30\nN, N + 20 ROTATE \"PALM\", 2, 10\n")
+    s = Studio(tmp_path, program)
+    try:
+        open_studio(page, s)
+        original = program.read_bytes()
+        bar, _ = bar_of(page, 4)
+        drag(page, bar, "left", -21)
+        page.wait_for_function("() => window.studio.film.rows.find((r) => r.line === 4).first === 100")
+        once = program.read_bytes()
+        assert once == original.replace(b"121, 200, SINE", b"100, 200, SINE")
+        bar, _ = bar_of(page, 4)
+        drag(page, bar, "right", 8)
+        page.wait_for_function("() => window.studio.film.rows.find((r) => r.line === 4).last === 208")
+        assert program.read_bytes() == original.replace(b"121, 200, SINE", b"100, 208, SINE")
+
+        fixed, row = bar_of(page, 7)
+        assert row["fixed"] == "its period is an expression, not frame numbers: edit it in the program"
+        drag(page, fixed, "middle", 10)
+        page.wait_for_function("() => window.studio.message.startsWith('cannot drag this bar: its period is an expression')")
+
+        page.keyboard.press("Control+z")
+        page.wait_for_function("() => window.studio.film.rows.find((r) => r.line === 4).last === 200")
+        assert program.read_bytes() == once
+        page.click("#undo")
+        page.wait_for_function("() => window.studio.film.rows.find((r) => r.line === 4).first === 121")
+        assert program.read_bytes() == original
+        page.wait_for_function("() => document.getElementById('undo').disabled")
+    finally:
+        s.stop()

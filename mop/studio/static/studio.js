@@ -296,6 +296,7 @@ function drawMap() {
     if (open) for (const c of row.children) add(c, depth + 1, true);
   };
   for (const row of film.rows) add(row, 0, false);
+  document.querySelectorAll("#map .conflict").forEach((el) => el.remove());
   for (const c of film.conflicts) {
     const band = document.createElement("div");
     band.className = "conflict";
@@ -410,6 +411,7 @@ async function send(url, body) {
 // must not leave the page with the older answer.
 let loading = null;
 let again = false;
+let drawnMap = "";
 
 async function loadFilm() {
   if (loading) {
@@ -445,7 +447,12 @@ async function readFilm() {
   $("checking").textContent = film.checking ? "looking for objects passing into each other…" : "";
   if (film.frames < 1) return;
   $("scrub").max = String(film.frames);
-  drawMap();
+  // Redrawn only when it changed: a redraw under the pointer would end a drag.
+  const map = JSON.stringify([film.rows, film.conflicts]);
+  if (map !== drawnMap) {
+    drawnMap = map;
+    drawMap();
+  }
   if (!before || before.film_version !== film.film_version) {
     queue.length = 0;
     setFrame(studio.frame);

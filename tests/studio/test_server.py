@@ -97,3 +97,11 @@ def test_a_program_that_cannot_be_read_is_an_error_before_anything_listens(tmp_p
     assert out.returncode == 1
     assert out.stderr == "error: cannot read program 'missing.mop': No such file or directory\n"
     assert out.stdout == ""
+
+
+def test_a_port_in_use_is_an_error_that_says_so(studio):
+    out = subprocess.run([sys.executable, "-m", "mop", "studio", "prog.mop", "--no-browser", "--port", str(studio.port)],
+                         cwd=studio.folder, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 1
+    assert out.stderr == f"error: cannot listen on 127.0.0.1:{studio.port}: Address already in use\n"
+    assert out.stdout == ""

@@ -277,9 +277,17 @@ def _clip_from_world(camera: Camera) -> list[float]:
     eye = np.array(_triple("camera eye", camera.eye))
     center = np.array(_triple("centre of interest", camera.center))
     up = np.array(_triple("camera up", camera.up))
-    sight = center - eye
-    if not np.linalg.norm(sight) > 0.0:
+    with np.errstate(over="ignore"):  # an eye and a centre far apart overflow: refused below
+        sight = center - eye
+    if not np.isfinite(sight).all():
+        raise CameraError("the camera's position is too far out to project")
+    if not np.abs(sight).max() > 0.0:
         raise CameraError("the camera eye and its centre of interest are the same point")
+    # Only directions matter here: each is scaled to a largest part of 1
+    # first, so that a length of huge parts (an up of 1e308) cannot overflow.
+    sight = sight / np.abs(sight).max()
+    scale = np.abs(up).max()
+    up = up / scale if scale > 0.0 else up
     if not np.linalg.norm(np.cross(sight / np.linalg.norm(sight), up)) > 1e-12 * np.linalg.norm(up):
         raise CameraError("the camera up vector is zero or along the line of sight")
     with np.errstate(all="ignore"):

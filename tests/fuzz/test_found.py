@@ -3,6 +3,8 @@ it and the message it now gets."""
 
 from __future__ import annotations
 
+import warnings
+
 import pytest
 
 from mop.runtime.camera import Camera
@@ -49,3 +51,19 @@ def test_the_editor_answers_about_a_body_name_too_long_to_look_up(tmp_path):
     assert "body file, not found" in a.hover(1, 8)
     assert a.definition(1, 8) == []
     assert a.document_links() == []
+
+
+@pytest.mark.parametrize("eye, up, says", [
+    # Found by the fuzzing: the length of an up of 1e308 overflowed in numpy (a RuntimeWarning).
+    ((0.0, -10.0, 0.0), (0.0, 1e308, 0.0), "the camera up vector is zero or along the line of sight"),
+    ((0.0, -1e308, 0.0), (0.0, 0.0, 1.0), "the camera's position is too far out to project"),
+])
+def test_a_camera_of_huge_numbers_is_refused_without_a_warning(eye, up, says):
+    camera = Camera(eye=eye, center=(0.0, 1e308 if eye[1] < -1e300 else 0.0, 0.0), up=up, fov=30.0, near=0.1,
+                    far=100.0, width=4, height=3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(MopError) as refused:
+            Renderer().render(**{**TRIANGLE, "camera": camera}, shading="FLAT")
+    assert says in str(refused.value)
+

@@ -45,6 +45,7 @@ class Compiled:
         statements that made it (the bytecode's source map)."""
         if self.errors:
             raise MopErrors(self.errors)
+        assert self.schedule is not None  # a program without one has errors
         return instructions(self.schedule, origins)
 
     def bytecode(self, origins: bool = False) -> bytes:
@@ -53,6 +54,7 @@ class Compiled:
         instruction — the same bytes either way for the same program."""
         if self.errors:
             raise MopErrors(self.errors)
+        assert self.schedule is not None  # a program without one has errors
         if origins:
             return encode(instructions(self.schedule, True))
         return pack(*columns(self.schedule))

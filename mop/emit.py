@@ -46,7 +46,7 @@ def instructions(schedule: Schedule, origins: bool = False) -> list[Instruction]
     # The frames and targets that change at all, found for all frames at once.
     rot_frames = [np.flatnonzero(rot[:, f]).tolist() for f in range(s.frames + 1)] if rot.size else None
     mov_any = np.any(mov != 0.0, axis=2) if mov.size else None
-    rot_l = rot.T.tolist() if rot.size else None
+    rot_l = rot.T.tolist()  # read only for a slot, which is a row of rot
     mov_l = mov.tolist() if mov.size else None
     slot_obj = [s.object_names.index(n) for n, _ in s.slot_names]
     for f in range(1, s.frames + 1):
@@ -78,11 +78,12 @@ def _origins(s: Schedule) -> dict[tuple, tuple[SourceLoc, ...]]:
     where: dict = {}
     for inst in s.instances:
         total = inst.total
-        if inst.start is None or total is None or total.kind == "SETTING":
+        applied = inst.applied  # None at set-up
+        if applied is None or total is None or total.kind == "SETTING":
             continue  # settings carry their origin with them
         key = ("R" if total.kind == "ROTATE" else "M", total.index)
         loc = source_loc(inst.statement)
-        for f in range(inst.applied[0], min(inst.applied[1], s.frames) + 1):
+        for f in range(applied[0], min(applied[1], s.frames) + 1):
             where.setdefault((*key, f), []).append(loc)
     return {k: tuple(sorted(set(v), key=lambda l: (l.line, l.col))) for k, v in where.items()}
 
@@ -170,12 +171,12 @@ def _entries(s: Schedule) -> _Entries:
     rs, rf = np.nonzero(s.rot[:, 1:]) if s.rot.size else (np.zeros(0, int), np.zeros(0, int))
     mov_any = np.any(s.mov[:, 1:, :] != 0.0, axis=2) if s.mov.size else np.zeros((0, F), bool)
     mo, mf = np.nonzero(mov_any)
-    ev_frames, ev_list = [], []
+    ev_on, ev_list = [], []
     for f in sorted(s.events):
         for ins in s.events[f]:
-            ev_frames.append(f - 1)
+            ev_on.append(f - 1)
             ev_list.append(ins)
-    ev_frames = np.array(ev_frames, dtype=np.int64)
+    ev_frames = np.array(ev_on, dtype=np.int64)
     n_r, n_m, n_e = len(rs), len(mo), len(ev_list)
     frame = np.concatenate([rf, mf, ev_frames, np.arange(F)])
     group = np.concatenate([np.zeros(n_r + n_m, int), np.ones(n_e, int), np.full(F, 2)])
@@ -262,7 +263,7 @@ def _scatter_events(e: _Entries, starts: dict, ev_takes: dict, ev_cols, out: tup
 
 def _first_use(col: _Columns, words: np.ndarray, word_is_name: np.ndarray) -> list[str]:
     """The name table in order of first use; the name operands (in place) renumbered to it."""
-    all_names = sorted(col.ids, key=col.ids.get)
+    all_names = sorted(col.ids, key=col.ids.__getitem__)
     used = words[word_is_name]
     ids, first = np.unique(used, return_index=True)
     ranked = ids[np.argsort(first)]

@@ -116,7 +116,7 @@ def atomic_output(path: str | os.PathLike, mode: str = "wb", *, replace: bool = 
     except OSError as err:
         raise MopError(f"cannot write '{path}': {err.strerror or err}") from None
     try:
-        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as f:
+        with os.fdopen(fd, mode, encoding=None if "b" in mode else "utf-8") as f:
             yield f
         # mkstemp makes the file private; the output is an ordinary file.
         os.chmod(tmp, 0o666 & ~_umask() if permissions is None else permissions)
@@ -158,7 +158,7 @@ def _write_through(path: Path, mode: str) -> Iterator[IO]:
         reason = "no program is reading it" if err.errno == errno.ENXIO else (err.strerror or str(err))
         raise MopError(f"cannot write '{path}': {reason}") from None
     os.set_blocking(fd, True)  # opened without waiting; written as any output is
-    with os.fdopen(fd, mode.replace("x", "w"), **({} if "b" in mode else {"encoding": "utf-8"})) as f:
+    with os.fdopen(fd, mode.replace("x", "w"), encoding=None if "b" in mode else "utf-8") as f:
         yield f
 
 
@@ -348,12 +348,12 @@ def refuse_overwrites(inputs: Iterable[tuple[str, str | os.PathLike]],
     """Raise before anything is written if an output would replace an input or
     another output. `inputs` are (what it is, path): ("the program", "film.mop");
     `outputs` are (option, path or None, whether it is a folder replaced whole)."""
-    inputs = [(what, Path(p)) for what, p in inputs]
-    outputs = [(option, p, folder) for option, p, folder in outputs if p is not None and os.fspath(p) != "-"]
-    for option, out, folder in outputs:
+    read = [(what, Path(p)) for what, p in inputs]
+    written = [(option, p, folder) for option, p, folder in outputs if p is not None and os.fspath(p) != "-"]
+    for option, out, folder in written:
         target = Path(out)
         shown = _shown(out) if folder else os.fspath(out)
-        for what, path in inputs:
+        for what, path in read:
             if _same(target, path):
                 if os.path.abspath(target) == os.path.abspath(path):
                     said = f"{option} '{shown}' is {what}"
@@ -363,8 +363,8 @@ def refuse_overwrites(inputs: Iterable[tuple[str, str | os.PathLike]],
             if folder and _inside(path, target):
                 raise MopError(f"{option} '{shown}' holds {what}, '{path}': a folder of frames is replaced "
                                "whole; write the frames into another folder")
-    for i, (option, out, folder) in enumerate(outputs):
-        for other, out2, folder2 in outputs[i + 1:]:
+    for i, (option, out, folder) in enumerate(written):
+        for other, out2, folder2 in written[i + 1:]:
             if _same(Path(out), Path(out2)):
                 raise MopError(f"{option} and {other} both name '{os.fspath(out)}': give each output its own name")
             for (o1, p1, f1), (o2, p2, f2) in (((option, out, folder), (other, out2, folder2)),

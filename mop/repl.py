@@ -26,6 +26,8 @@ from pathlib import Path
 from collections.abc import Iterable, Iterator
 from typing import IO
 
+import numpy as np
+
 from .runtime import opcodes as oc
 from .runtime.dis import format_instruction
 from .runtime.errors import MopError
@@ -49,12 +51,12 @@ def half_blocks(rgb, columns: int) -> str:
     columns = max(1, min(columns, w))
     rows = max(1, round(h * columns / w / 2))
     small = Image.fromarray(rgb).resize((columns, rows * 2), Image.Resampling.BOX)
-    px = small.load()
+    px = np.asarray(small).tolist()  # rows of pixels, each [r, g, b]
     lines = []
     for r in range(rows):
         cells = []
         for c in range(columns):
-            (r1, g1, b1), (r2, g2, b2) = px[c, 2 * r], px[c, 2 * r + 1]
+            (r1, g1, b1), (r2, g2, b2) = px[2 * r][c], px[2 * r + 1][c]
             cells.append(f"\x1b[38;2;{r1};{g1};{b1}m\x1b[48;2;{r2};{g2};{b2}m▀")
         lines.append("".join(cells) + "\x1b[0m")
     return "\n".join(lines) + "\n"
@@ -199,6 +201,7 @@ class Journal:
         if self.file is None:
             return
         if ins.op.operands == "P":
+            assert self.path is not None  # the journal's file is open only on its path
             target = os.path.relpath(Path.cwd() / base / ins.args[0], self.path.resolve().parent)
             ins = Instruction(ins.op, (Path(target).as_posix(),))
         self.file.write(self._mark + format_instruction(ins) + "\n")
@@ -269,7 +272,7 @@ def _terminal_lines(vm: VM) -> Iterator[str]:
     from prompt_toolkit import PromptSession
     from prompt_toolkit.history import InMemoryHistory
 
-    session = PromptSession(history=InMemoryHistory(), completer=Completer(vm).as_prompt_toolkit(),
+    session: PromptSession[str] = PromptSession(history=InMemoryHistory(), completer=Completer(vm).as_prompt_toolkit(),
                             complete_while_typing=False)
     while True:
         try:
@@ -324,7 +327,11 @@ def run(bodies: Iterable[Path], log: Path | None, lines: Iterable[str] | None = 
     bodies = list(bodies)
     folder = folder or Path.cwd()
     # An instruction that would turn an axis out of its RANGE is refused, as a bad line is.
-    vm = VM(teletype=lambda answer: (out.write(answer + "\n"), out.flush()), limits="refuse")
+    def teletype(answer: str) -> None:
+        out.write(answer + "\n")
+        out.flush()
+
+    vm = VM(teletype=teletype, limits="refuse")
     journal = _journal(vm, bodies, log, err)
     if journal is None:
         return 1
@@ -339,10 +346,10 @@ def run(bodies: Iterable[Path], log: Path | None, lines: Iterable[str] | None = 
             if os.path.realpath(body) in loaded:
                 err.write(f"{body}: already loaded by the journal\n")
                 continue
-            ins = Instruction(oc.LOAD, (os.fspath(body),))
+            load = Instruction(oc.LOAD, (os.fspath(body),))
             try:
-                vm.step(ins)
-                journal.write(ins)
+                vm.step(load)
+                journal.write(load)
             except MopError as e:
                 err.write(e.format() + "\n")
                 return 1

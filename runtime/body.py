@@ -165,6 +165,7 @@ def _whole(digits: str) -> int:
 
 
 def _token_span(file: str, tok: Token) -> Span:
+    assert tok.line is not None and tok.column is not None  # the lexer places every token
     return Span(file, tok.line, tok.column, tok.end_line, tok.end_column)
 
 
@@ -465,6 +466,7 @@ def _parse_body(text: str, file: str) -> list[Statement]:
                 errors.append(MopError(f"too many syntax errors; stopped after {len(errors)}",
                                        None, text=text))
                 raise MopErrors(errors) from None
+            assert error.span is not None  # a syntax error is always at its place
             blanked = _blank_line(work, error.span.line)
             if blanked == work:
                 raise MopErrors(errors) from None
@@ -750,12 +752,12 @@ class _BodyChecker:
                     self.error(f"'{d.name}' cannot be its own brother", line.name_span)
                 elif by_name.get(d.name) is d:
                     table[d.name] = target
-            for line in d.touches:
-                if by_name.get(line.name) is None and self.scene.find(line.name) is None:
-                    self.error(f"TOUCH= names an unknown object '{line.name}' (it must be in this file or in a "
-                               f"body loaded before it){did_you_mean(line.name, known)}", line.name_span)
-                elif line.name == d.name:
-                    self.error(f"'{d.name}' cannot be meant to touch itself", line.name_span)
+            for touch in d.touches:
+                if by_name.get(touch.name) is None and self.scene.find(touch.name) is None:
+                    self.error(f"TOUCH= names an unknown object '{touch.name}' (it must be in this file or in a "
+                               f"body loaded before it){did_you_mean(touch.name, known)}", touch.name_span)
+                elif touch.name == d.name:
+                    self.error(f"'{d.name}' cannot be meant to touch itself", touch.name_span)
 
         self._check_cycles(drafts, fathers)
         for d in drafts:
@@ -776,7 +778,7 @@ class _BodyChecker:
         for d in drafts:
             on_path: dict[str, int] = {}  # name -> its place in `path`
             path: list[Draft] = []
-            node = d
+            node: object = d
             while isinstance(node, Draft) and node.name not in done and node.name not in on_path:
                 on_path[node.name] = len(path)
                 path.append(node)
@@ -790,8 +792,10 @@ class _BodyChecker:
             shown = [f"'{c.name}'" for c in cycle]
             if len(shown) > 8:  # a cycle of thousands is told by its ends
                 shown = [*shown[:4], f"… ({len(shown) - 7:,} more) …", *shown[-3:]]
-            path = " → ".join([*shown, shown[0]])
-            self.error(f"father cycle: {path}", cycle[0].father.name_span)
+            told = " → ".join([*shown, shown[0]])
+            father = cycle[0].father
+            assert father is not None  # every object on a cycle has a father
+            self.error(f"father cycle: {told}", father.name_span)
             for c in cycle:
                 fathers.pop(c.name, None)
 

@@ -13,6 +13,7 @@ is checked and how the statements are chosen."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import SupportsFloat, cast
 
 import numpy as np
 
@@ -194,10 +195,14 @@ def quote(text: str, st: ast.Statement) -> str:
 
 def share_through(inst: Instance, frame: int) -> float:
     """How much of an instance's turn is done by the end of `frame`."""
-    total = float(inst.total.value)
-    if inst.start is None:
+    t = inst.total
+    assert t is not None and t.kind == "ROTATE"  # Moves holds the turns by their slot
+    total = float(cast(SupportsFloat, t.value))  # a turn's total is its degrees
+    span = frames_of(inst)
+    if span is None:  # set-up
         return total
-    first, last = frames_of(inst)
+    first, last = span
+    assert inst.start is not None  # as it has frames
     if frame < first:
         return 0.0
     c = inst.rate.fractions(inst.frames)
@@ -218,7 +223,9 @@ class Moves:
                 continue
             if t.kind == "ROTATE":
                 self.by_slot.setdefault(t.index, []).append(inst)
-            self.by_object.setdefault(t.target if t.kind == "MOVE" else t.target[0], []).append(inst)
+            # A move's target is its object; a turn's is (object, axis).
+            obj = cast(str, t.target) if t.kind == "MOVE" else cast(tuple, t.target)[0]
+            self.by_object.setdefault(obj, []).append(inst)
 
 
 def standing_turns(instances: list[Instance], slot: int, frame: int, sign: float) -> list[tuple[Instance, float]]:
@@ -325,7 +332,7 @@ def exemptions(d, sched: Schedule, errors: list[MopError]) -> dict[tuple[int, in
         if st.instruction.text.upper() != "TOUCH" or len(st.args) != 2:
             continue
         env = dict(inst.env)
-        if inst.start is not None:
+        if inst.start is not None and inst.end is not None:  # both or neither: None at set-up
             env.setdefault("FIRST", float(inst.start))
             env.setdefault("LAST", float(inst.end))
         pair = []
@@ -349,10 +356,11 @@ def exemptions(d, sched: Schedule, errors: list[MopError]) -> dict[tuple[int, in
                                    "from each other", st.span, text=d.text))
             continue
         key = (min(pair), max(pair))
-        if inst.start is None or key in out and out[key] is None:
+        span = frames_of(inst)  # None at set-up
+        if span is None or key in out and out[key] is None:
             out[key] = None
             continue
-        first, last = frames_of(inst)
+        first, last = span
         mask = out.get(key)
         if mask is None:
             mask = out[key] = np.zeros(sched.frames, bool)
@@ -397,6 +405,7 @@ class ContactCheck:
         """The warning that the check stopped at its limit before `frame`."""
         from .runtime.contacts import MAX_PAIR_FRAMES
 
+        assert self.check is not None  # only a check that ran can have stopped
         rest = f"frame {frame}" if frame == self.sched.frames else f"frames {frame}–{self.sched.frames}"
         return MopWarning(f"objects passing into each other were not looked for on {rest}: by then the check had "
                           f"looked at pairs of objects close enough to meet on {self.check.pair_frames:,} frames "
@@ -445,6 +454,7 @@ def blame_moves(text: str, instances: list[Instance], first: int, worst: int) ->
     `first` first, the latest begun first."""
     moving = []
     for inst in instances:
+        assert inst.total is not None  # Moves holds only instances with a total
         if not np.any(np.asarray(inst.total.value) != 0):
             continue
         span = frames_of(inst)

@@ -40,6 +40,16 @@ class Fade:
     args: tuple  # the operands given: the goal
 
     @property
+    def start(self) -> int:
+        assert self.inst.start is not None  # a fade has frames; a setting at set-up does not fade
+        return self.inst.start
+
+    @property
+    def end(self) -> int:
+        assert self.inst.end is not None  # as its start
+        return self.inst.end
+
+    @property
     def key(self) -> tuple:
         """Which setting it fades: one a word, COLOR one per object."""
         return (self.op.mnemonic, self.args[0] if self.op.mnemonic == "COLOR" else "")
@@ -51,7 +61,12 @@ class Fade:
 
 
 def fades(timed: list[tuple[Instance, Total]]) -> list[Fade]:
-    return [Fade(inst, total.target, total.value) for inst, total in timed]
+    out = []
+    for inst, total in timed:
+        # A SETTING's total is its opcode and operands.
+        assert isinstance(total.target, oc.OpInfo) and isinstance(total.value, tuple)
+        out.append(Fade(inst, total.target, total.value))
+    return out
 
 
 def write_fades(found: list[Fade], initial: Callable[[tuple, int], tuple], frames: int,
@@ -65,12 +80,12 @@ def write_fades(found: list[Fade], initial: Callable[[tuple, int], tuple], frame
     for key in sorted(by_key):
         before = None
         for fade in _in_time(by_key[key]):
-            if before is not None and fade.inst.start <= before.inst.end:
-                report(f"two {fade.what} overlap at frame {fade.inst.start} (the other is at line "
+            if before is not None and fade.start <= before.end:
+                report(f"two {fade.what} overlap at frame {fade.start} (the other is at line "
                        f"{before.inst.statement.span.line}); which value either starts from would be undecided",
                        fade.inst)
                 continue
-            start = before.args if before is not None else initial(key, fade.inst.start)
+            start = before.args if before is not None else initial(key, fade.start)
             _write(fade, start, frames, report, loc, out)
             before = fade
     return out

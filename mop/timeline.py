@@ -124,7 +124,7 @@ def layout_map(amap: ActionMap, depth: int = DEFAULT_DEPTH) -> tuple[int, int, l
         return MARGIN + LABEL_WIDTH + (frame - 1) / frames * PLOT_WIDTH
 
     shapes: list = []
-    y = MARGIN + AXIS_HEIGHT
+    y: float = MARGIN + AXIS_HEIGHT
     top = y
     y = _conflict_rows(amap, shapes, y, x_of, frames)
     color = COLORS[0]
@@ -139,7 +139,7 @@ def layout_map(amap: ActionMap, depth: int = DEFAULT_DEPTH) -> tuple[int, int, l
     width = MARGIN * 2 + LABEL_WIDTH + PLOT_WIDTH
     bands = [Box(x_of(c.first), top, max(x_of(c.last + 1) - x_of(c.first), 1.5), y - top, CONFLICT[c.severity],
                  "conflict-frames", f"{c.first}–{c.last}: {c.summary}", BAND_OPACITY) for c in amap.conflicts]
-    grid = []
+    grid: list[Line | Text] = []
     for f in ticks(frames):
         x = x_of(f)
         grid.append(Line(x, MARGIN + AXIS_HEIGHT - 6, x, height - MARGIN, GRID))
@@ -163,7 +163,7 @@ def _row_shapes(row: Row, shapes: list, y: float, x_of, frames: int, color: str,
     shapes.append(Text(MARGIN + LABEL_WIDTH - 8, y + ROW - 5, frames_text, anchor="end", color=ink))
     where = f"{file}:{row.line}"
     for bar in row.bars:
-        if bar.first is None:
+        if bar.first is None or bar.last is None:  # both None together: set-up
             shapes.append(Box(x_of(1) - 3, y + 4, 6, ROW - 8, SETUP, "setup", f"{bar.label}: set-up ({where})"))
             continue
         x0, x1 = x_of(bar.first), x_of(min(bar.last, frames) + 1)
@@ -236,7 +236,7 @@ def _see_through(image, box: Box):
     from PIL import Image, ImageColor, ImageDraw
 
     layer = Image.new("RGBA", image.size, (0, 0, 0, 0))
-    r, g, b = ImageColor.getrgb(box.fill)
+    r, g, b = ImageColor.getrgb(box.fill)[:3]
     ImageDraw.Draw(layer).rectangle([box.x, box.y, box.x + box.w - 1, box.y + box.h - 1],
                                     fill=(r, g, b, round(255 * box.opacity)))
     return Image.alpha_composite(image.convert("RGBA"), layer).convert("RGB")

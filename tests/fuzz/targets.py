@@ -148,7 +148,7 @@ def lsp_target(data: bytes, folder: Path) -> None:
     from mop.lsp.analysis import analyse
     from mop.lsp.bodies import analyse_body
 
-    text = data.decode("utf-8", "replace")
+    text = data.decode("utf-8", "surrogateescape")
     file = str(folder / "prog.mop")
     with bounded():
         a = analyse(text, file, folder)

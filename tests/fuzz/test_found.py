@@ -11,6 +11,9 @@ from mop.runtime.camera import Camera
 from mop.runtime.errors import MopError
 from mop.runtime.raster import Renderer
 
+from .harness import bodies_into
+from .targets import lsp_target
+
 CAMERA = Camera(eye=(0.0, -10.0, 0.0), center=(0.0, 0.0, 0.0), up=(0.0, 0.0, 1.0), fov=30.0, near=0.1,
                 far=100.0, width=4, height=3)
 TRIANGLE = dict(points=[(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 1.0)], normals=None,
@@ -67,3 +70,11 @@ def test_a_camera_of_huge_numbers_is_refused_without_a_warning(eye, up, says):
             Renderer().render(**{**TRIANGLE, "camera": camera}, shading="FLAT")
     assert says in str(refused.value)
 
+
+
+def test_a_lone_surrogate_in_the_editor_text_leaves_every_answer(tmp_path):
+    """Found by the fuzzing: a lone surrogate (JSON lets a client send one)
+    could not be counted in UTF-16, and every request on the document failed."""
+    bodies_into(tmp_path)
+    for text in (b"\xb7", b'LOAD "finger.body"\n1, 10 ROTATE "F\xb7", 1, 30 # \xed\xa0\x80\n'):
+        lsp_target(text, tmp_path)  # raises BrokenPromise, naming what failed, if any answer does

@@ -274,6 +274,8 @@ def _clip_from_world(camera: Camera) -> list[float]:
     fov = _finite("field of view", camera.fov)
     if not 0.0 < fov < 180.0:
         raise CameraError(f"the field of view {fov} is outside 0..180 degrees")
+    if not math.tan(math.radians(fov) / 2.0) > 0.0:  # 5e-324 degrees is 0 radians: the projection divides by it
+        raise CameraError(f"the field of view {fov} is too narrow to project")
     eye = np.array(_triple("camera eye", camera.eye))
     center = np.array(_triple("centre of interest", camera.center))
     up = np.array(_triple("camera up", camera.up))

@@ -993,3 +993,12 @@ def test_frames_in_a_group_that_cuts_a_motion_is_one_error_at_the_frames(work):
     (work / "g.mop").write_text('LOAD "flaps.body"\nG: BEGIN\n  FRAMES 8\nEND\n1, 20 ROTATE "FLAP2", 1, 30\n')
     refused(mopc("check", "g.mop", cwd=work), r"g\.mop:3:3: error: FRAMES belongs at the top level of the program",
             "not in a group")
+
+
+def test_a_field_of_view_too_narrow_to_project_is_an_error_at_its_camera(work):
+    """Found by the fuzzing of the renderer: 5e-324 degrees is 0 radians, and
+    the projection divided by its tangent (ZeroDivisionError)."""
+    (work / "fov.motion").write_text('LOAD "flaps.body"\nCAMERA 0 -10 0 0 0 0 5e-324\nDISPLAY\n')
+    refused(mopc("run", "fov.motion", "-o", "fov.png", cwd=work), r"fov\.motion:2:1: error: at frame 1: ",
+            "the field of view 5e-324 is too narrow to project")
+    assert not (work / "fov.png").exists()

@@ -96,7 +96,7 @@ def _words(names) -> list[bytes]:
 # tables that define them, so that a new instruction is fuzzed too): numbers at and past every
 # limit, the characters the lexers care about, words that open and close.
 COMMON_TOKENS = [
-    b"1e308", b"1e309", b"-1e308", b"1e999", b"1e15", b"1e16", b"nan", b"NaN", b"inf", b"-inf", b"0",
+    b"1e308", b"1e309", b"5e-324", b"1e-320", b"-1e308", b"1e999", b"1e15", b"1e16", b"nan", b"NaN", b"inf", b"-inf", b"0",
     b"-0", b"0.0", b"-1", b"1000000", b"1000001", b"2147483648", b"4294967296", b"9" * 40, b"9" * 4400,
     b"0x10", b"1_000", b"1e", b".", b"..", b"+", b"-", b"*", b"/", b"^", b"(", b")", b",", b";", b":",
     b"=", b'"', b"#", b"\n", b"\r\n", b"\r", b"\t", b" ", b"\x00", b"\xff", b"\xef\xbb\xbf",

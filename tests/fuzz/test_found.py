@@ -3,6 +3,7 @@ it and the message it now gets."""
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import pytest
@@ -78,3 +79,11 @@ def test_a_lone_surrogate_in_the_editor_text_leaves_every_answer(tmp_path):
     bodies_into(tmp_path)
     for text in (b"\xb7", b'LOAD "finger.body"\n1, 10 ROTATE "F\xb7", 1, 30 # \xed\xa0\x80\n'):
         lsp_target(text, tmp_path)  # raises BrokenPromise, naming what failed, if any answer does
+
+
+def test_a_field_of_view_of_no_radians_is_refused():
+    """Found by the fuzzing: 5e-324 degrees passed 0 < fov < 180, and the
+    projection divided by its tangent, which is 0."""
+    camera = dataclasses.replace(CAMERA, fov=5e-324)
+    with pytest.raises(MopError, match="the field of view 5e-324 is too narrow to project"):
+        Renderer().render(**{**TRIANGLE, "camera": camera}, shading="FLAT")

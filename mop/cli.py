@@ -245,14 +245,16 @@ def _compile(path: Path, werror: bool, relative_to: Path | None = None, policy=N
     return compiled
 
 
-def _instructions(path: Path, werror: bool = False, policy=None) -> list:
-    """The MOTION instructions of a program of any kind: a .mop is compiled
-    (with its source map, so that errors at run time point into the .mop)."""
+def _instructions(path: Path, werror: bool = False, policy=None):
+    """The MOTION program of a program of any kind: a .mop is compiled (with
+    its source map, so that errors at run time point into the .mop). Either
+    way it is kept compact and makes its instructions as they are run
+    (docs/limits.md, Films)."""
     from .runtime.vm import load_instructions
 
     if path.suffix == ".mop":
-        return _compile(path, werror, policy=policy).instructions(origins=True)
-    return list(load_instructions(path))
+        return _compile(path, werror, policy=policy).film()
+    return load_instructions(path)
 
 
 def _vm_limits(args) -> str:
@@ -261,8 +263,8 @@ def _vm_limits(args) -> str:
     return "off" if args.input.suffix == ".mop" else args.limits
 
 
-def _frames_shown(instructions: list, first: int | None, last: int | None) -> int:
-    displays = sum(1 for ins in instructions if ins.op.mnemonic == "DISPLAY")
+def _frames_shown(instructions, first: int | None, last: int | None) -> int:
+    displays = instructions.count("DISPLAY")
     lo, hi = first or 1, min(last or displays, displays)
     return max(0, hi - lo + 1)
 
@@ -296,7 +298,7 @@ def _program_inputs(path: Path, instructions) -> list[tuple[str, Path]]:
     seen = {os.path.realpath(path)}
 
     def visit(instructions, base: Path, depth: int) -> None:
-        for ins in instructions:
+        for ins in instructions.where("LOAD", "READ"):
             if ins.op.mnemonic == "LOAD":
                 found.append(("a body the program loads", base / ins.args[0]))
             elif ins.op.mnemonic == "READ":
@@ -666,16 +668,17 @@ def cmd_new(args) -> int:
 def cmd_asm(args) -> int:
     from .runtime.atomic import atomic_output, refuse_overwrites
     from .runtime.bytecode import encode
-    from .runtime.motion import read_motion_file
+    from .runtime.motion import load_motion
+    from .runtime.source import read_source
 
     out = args.output or args.input.with_suffix(".mob")
-    instructions = read_motion_file(args.input)
+    instructions = load_motion(read_source(args.input, "MOTION file"), str(args.input))
     # asm reads none of the files the program names, but a run of it will.
     refuse_overwrites(_program_inputs(args.input, instructions), [("-o", out, False)])
     data = encode(instructions)
     with atomic_output(out) as f:
         f.write(data)
-    frames = sum(1 for ins in instructions if ins.op.mnemonic == "DISPLAY")
+    frames = instructions.count("DISPLAY")
     _wrote(out, f"{_count(frames, 'frame')}, {_count(len(instructions), 'instruction')}")
     return 0
 

@@ -11,10 +11,12 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from . import ast
 from .check import Definitions, check
 from .conflicts import Conflict, Policy, find_conflicts
-from .emit import columns, instructions
+from .emit import columns, count, instructions, stream
 from .parse import parse
 from .runtime.bytecode import encode, pack
 from .runtime.source import folder_of, read_source
@@ -48,6 +50,12 @@ class Compiled:
         assert self.schedule is not None  # a program without one has errors
         return instructions(self.schedule, origins)
 
+    def film(self) -> Film:
+        """The MOTION program with its source map, to be run as a stream."""
+        if self.errors:
+            raise MopErrors(self.errors)
+        return Film(self.schedule)
+
     def bytecode(self, origins: bool = False) -> bytes:
         """The `.mob` file. Without a source map it is written column by column
         for the whole film at once (mop/emit.py); with one, instruction by
@@ -56,8 +64,47 @@ class Compiled:
             raise MopErrors(self.errors)
         assert self.schedule is not None  # a program without one has errors
         if origins:
-            return encode(instructions(self.schedule, True))
+            return encode(stream(self.schedule, True))
         return pack(*columns(self.schedule))
+
+
+class Film:
+    """A compiled program as a run takes it: its instructions, with their
+    source map, are made as the VM takes them (mop/emit.py), so that a film
+    of a million frames is never held whole. It answers what a run asks of a
+    program as a decoded one does (runtime/bytecode.py's Program): its
+    length, how many instructions of a kind, the few LOADs."""
+
+    def __init__(self, schedule: Schedule):
+        self.schedule = schedule
+        self._count = count(schedule)
+
+    def __iter__(self):
+        return stream(self.schedule, True)
+
+    def __len__(self) -> int:
+        return self._count[0]
+
+    def count(self, mnemonic: str) -> int:
+        if mnemonic == "DISPLAY":
+            return self._count[1]
+        s = self.schedule
+        few = sum(ins.op.mnemonic == mnemonic for ins in self._few())
+        if mnemonic == "ROTATE" and s.rot.size:
+            few += int(np.count_nonzero(s.rot[:, 1:]))
+        if mnemonic == "MOVE" and s.mov.size:
+            few += int(np.count_nonzero(np.any(s.mov[:, 1:, :] != 0.0, axis=2)))
+        return few
+
+    def where(self, *mnemonics: str) -> list[Instruction]:
+        """The instructions of these kinds that are not a frame's changes (LOAD, READ…)."""
+        return [ins for ins in self._few() if ins.op.mnemonic in mnemonics]
+
+    def _few(self):
+        """The set-up, and the settings and camera of the frames."""
+        yield from self.schedule.setup
+        for events in self.schedule.events.values():
+            yield from events
 
 
 def analyse(text: str, file: str, base: Path | None = None, relative_to: Path | None = None,

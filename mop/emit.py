@@ -1,10 +1,11 @@
 """Writing a schedule out as MOTION: the two emitters, side by side because
 they must give the same bytes.
 
-`instructions` makes the program one `Instruction` at a time, in canonical
+`stream` makes the program one `Instruction` at a time, in canonical
 order — the set-up, then for each frame the changes of each object (its axes
 in order, then its move), the frame's settings and camera moves, DISPLAY —
-each naming the statements that made it when a source map is wanted. It is
+each naming the statements that made it when a source map is wanted, as the
+VM takes them, so that a film runs without ever being held whole. It is
 the reference: MOTION text, the disassembly and the source map come from it.
 
 `columns` makes the bytecode's columns for the whole film at once, for a
@@ -21,6 +22,9 @@ that on every golden program (tests/test_compile.py)."""
 
 from __future__ import annotations
 
+import heapq
+from collections import Counter
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,56 +40,115 @@ _ROT, _MOV, _EVT, _DISP = 0, 1, 2, 3
 
 # ---------------------------------------------------------------- one instruction at a time
 
+# Frames whose changes are turned into Python values at a time: a long film
+# is written out in blocks, so that what a stream holds besides the schedule
+# does not grow with the film (docs/limits.md, Films).
+_BLOCK = 1024
+
+
 def instructions(schedule: Schedule, origins: bool = False) -> list[Instruction]:
     """The MOTION program: set-up, then for each frame its changes and DISPLAY;
     with `origins`, each instruction names the statements that made it."""
+    return list(stream(schedule, origins))
+
+
+def stream(schedule: Schedule, origins: bool = False) -> Iterator[Instruction]:
+    """The instructions of `instructions`, one at a time, made as they are
+    taken: running a film of a million frames never holds them all."""
     s = schedule
-    where = _origins(s) if origins else None
-    out = list(s.setup) if origins else _bare(s.setup)
-    rot, mov = s.rot, s.mov
-    # The frames and targets that change at all, found for all frames at once.
-    rot_frames = [np.flatnonzero(rot[:, f]).tolist() for f in range(s.frames + 1)] if rot.size else None
-    mov_any = np.any(mov != 0.0, axis=2) if mov.size else None
-    rot_l = rot.T.tolist()  # read only for a slot, which is a row of rot
-    mov_l = mov.tolist() if mov.size else None
+    where = _Origins(s) if origins else None
+    yield from (s.setup if origins else _bare(s.setup))
     slot_obj = [s.object_names.index(n) for n, _ in s.slot_names]
-    for f in range(1, s.frames + 1):
-        changed = set(slot_obj[k] for k in rot_frames[f]) if rot_frames else set()
-        if mov_any is not None:
-            changed.update(np.flatnonzero(mov_any[:, f]).tolist())
-        for o in sorted(changed):
-            for slot in s.object_slots[o]:
-                delta = rot_l[f][slot]
-                if delta != 0.0:
-                    name, k = s.slot_names[slot]
-                    out.append(Instruction(_ROTATE, (name, k, delta),
-                                           where.get(("R", slot, f), ()) if where else ()))
-            if mov_l is not None:
-                d = mov_l[o][f]
-                if d[0] != 0.0 or d[1] != 0.0 or d[2] != 0.0:
-                    out.append(Instruction(_MOVE, (s.object_names[o], *d),
-                                           where.get(("M", o, f), ()) if where else ()))
-        ev = s.events.get(f, ())
-        out.extend(ev if origins else _bare(ev))
-        out.append(Instruction(_DISPLAY, ()))
+    for lo in range(1, s.frames + 1, _BLOCK):
+        hi = min(lo + _BLOCK, s.frames + 1)
+        rot, mov = s.rot[:, lo:hi], s.mov[:, lo:hi]
+        # The targets that change at all, found for the block's frames at once.
+        rot_frames = [np.flatnonzero(rot[:, j]).tolist() for j in range(hi - lo)] if rot.size else None
+        mov_any = np.any(mov != 0.0, axis=2) if mov.size else None
+        rot_l = rot.T.tolist()  # read only for a slot, which is a row of rot
+        mov_l = mov.tolist() if mov.size else None
+        for j, f in enumerate(range(lo, hi)):
+            if where is not None:
+                where.advance(f)
+            changed = set(slot_obj[k] for k in rot_frames[j]) if rot_frames else set()
+            if mov_any is not None:
+                changed.update(np.flatnonzero(mov_any[:, j]).tolist())
+            for o in sorted(changed):
+                for slot in s.object_slots[o]:
+                    delta = rot_l[j][slot]
+                    if delta != 0.0:
+                        name, k = s.slot_names[slot]
+                        yield Instruction(_ROTATE, (name, k, delta), where.of("R", slot) if where else ())
+                if mov_l is not None:
+                    d = mov_l[o][j]
+                    if d[0] != 0.0 or d[1] != 0.0 or d[2] != 0.0:
+                        yield Instruction(_MOVE, (s.object_names[o], *d), where.of("M", o) if where else ())
+            ev = s.events.get(f, ())
+            yield from (ev if origins else _bare(ev))
+            yield Instruction(_DISPLAY, ())
     if s.frames == 0:
-        out.append(Instruction(_DISPLAY, ()))
-    return out
+        yield Instruction(_DISPLAY, ())
 
 
-def _origins(s: Schedule) -> dict[tuple, tuple[SourceLoc, ...]]:
-    """(kind, target, frame) → the statements whose instances changed it."""
-    where: dict = {}
-    for inst in s.instances:
-        total = inst.total
-        applied = inst.applied  # None at set-up
-        if applied is None or total is None or total.kind == "SETTING":
-            continue  # settings carry their origin with them
-        key = ("R" if total.kind == "ROTATE" else "M", total.index)
-        loc = source_loc(inst.statement)
-        for f in range(applied[0], min(applied[1], s.frames) + 1):
-            where.setdefault((*key, f), []).append(loc)
-    return {k: tuple(sorted(set(v), key=lambda l: (l.line, l.col))) for k, v in where.items()}
+def count(schedule: Schedule) -> tuple[int, int]:
+    """How many instructions the program has, and how many DISPLAYs, without
+    making them."""
+    s = schedule
+    changes = int(np.count_nonzero(s.rot[:, 1:])) if s.rot.size else 0
+    if s.mov.size:
+        changes += int(np.count_nonzero(np.any(s.mov[:, 1:, :] != 0.0, axis=2)))
+    displays = max(s.frames, 1)
+    return len(s.setup) + changes + sum(len(ev) for ev in s.events.values()) + displays, displays
+
+
+class _Origins:
+    """The statements whose instances change each target, frame by frame: a
+    sweep along the frames over the instances' applied frames, which holds
+    only the instances at work on the frame it has reached."""
+
+    def __init__(self, s: Schedule):
+        spans = []
+        for inst in s.instances:
+            total = inst.total
+            applied = inst.applied  # None at set-up
+            if applied is None or total is None or total.kind == "SETTING":
+                continue  # settings carry their origin with them
+            first, last = applied[0], min(applied[1], s.frames)
+            if first <= last:
+                key = ("R" if total.kind == "ROTATE" else "M", total.index)
+                spans.append((first, last, key, source_loc(inst.statement)))
+        spans.sort(key=lambda e: e[0])
+        self._waiting = spans
+        self._next = 0
+        self._ending: list[tuple[int, int, tuple, SourceLoc]] = []  # a heap by last frame
+        self._active: dict[tuple, Counter] = {}
+        self._origin: dict[tuple, tuple[SourceLoc, ...]] = {}  # of each target now
+
+    def advance(self, frame: int) -> None:
+        """Move the sweep to `frame` (frames come in order)."""
+        while self._ending and self._ending[0][0] < frame:
+            _, _, key, loc = heapq.heappop(self._ending)
+            active = self._active[key]
+            active[loc] -= 1
+            if not active[loc]:
+                del active[loc]
+            self._origin.pop(key, None)
+        waiting = self._waiting
+        while self._next < len(waiting) and waiting[self._next][0] <= frame:
+            first, last, key, loc = waiting[self._next]
+            heapq.heappush(self._ending, (last, self._next, key, loc))
+            self._active.setdefault(key, Counter())[loc] += 1
+            self._origin.pop(key, None)
+            self._next += 1
+
+    def of(self, kind: str, index: int) -> tuple[SourceLoc, ...]:
+        """The statements at work on target (kind, index) on the frame reached."""
+        key = (kind, index)
+        origin = self._origin.get(key)
+        if origin is None:
+            origin = self._origin[key] = tuple(sorted(self._active.get(key, ()),
+                                                      key=lambda l: (l.line, l.col, l.file)))
+        return origin
 
 
 def _bare(instructions) -> list[Instruction]:

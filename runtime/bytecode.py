@@ -29,9 +29,10 @@ from collections.abc import Iterable, Iterator
 
 import numpy as np
 
-from .errors import BytecodeError
-from .opcodes import (BY_CODE, MAX_LEVELS, MAX_MAGNITUDE, MAX_PIXELS, NAME_FORBIDDEN, NAME_KINDS, OPCODES, OPERAND_RULES,
-                      SHADING_MODES, STREAM_OF_KIND, SWITCHES, Instruction, OpInfo, SourceLoc, check_operand)
+from .errors import BytecodeError, Span
+from .opcodes import (BY_CODE, BY_MNEMONIC, MAX_LEVELS, MAX_MAGNITUDE, MAX_PIXELS, NAME_FORBIDDEN, NAME_KINDS, OPCODES,
+                      OPERAND_RULES, SHADING_MODES, STREAM_OF_KIND, SWITCHES, Instruction, OpInfo, SourceLoc,
+                      check_operand)
 from .source import MAX_BYTECODE_BYTES, read_bytes
 
 MAGIC = b"\x1bMOB"
@@ -48,6 +49,10 @@ _COUNT_FIELDS = ("names", "name_bytes", "instructions", "words", "bytes", "numbe
 _FIELD_OFFSET = {"magic": 0, "version": 4, "flags": 6,
                  **{name: 8 + 4 * i for i, name in enumerate(_COUNT_FIELDS)}, "reserved": 36}
 assert HEADER_SIZE == 40 and HEADER_SIZE % 8 == 0
+
+# Instructions made Python objects at a time when a program is run: a block
+# is a few hundred kilobytes of values, whatever the length of the film.
+_BLOCK = 4096
 
 _SOURCE_ENTRY = 16  # u32 instruction index, u32 file name index, u32 line, u32 col
 
@@ -81,14 +86,20 @@ class Program:
     `opcodes`, `words`, `bytes` and `numbers` are read-only numpy arrays (the
     operand streams, in instruction order); `names` the name table; `source_map`
     an (n, 4) array of (instruction, file name index, line, col). Iterating or
-    indexing yields `Instruction`s, with their origin from the source map."""
+    indexing yields `Instruction`s, with their origin from the source map.
 
-    __slots__ = ("opcodes", "words", "bytes", "numbers", "names", "source_map", "file", "_starts")
+    A program read from MOTION text is kept in the same columns (`Builder`),
+    with `spans`, an (n, 4) array of where each instruction stands in `file`
+    (line, col, end line, end col): a long film is a few dozen bytes an
+    instruction, where an `Instruction` object each would be a kilobyte."""
+
+    __slots__ = ("opcodes", "words", "bytes", "numbers", "names", "source_map", "file", "spans", "_starts")
 
     def __init__(self, opcodes: np.ndarray, words: np.ndarray, bytes_: np.ndarray,
-                 numbers: np.ndarray, names: list[str], source_map: np.ndarray, file: str):
+                 numbers: np.ndarray, names: list[str], source_map: np.ndarray, file: str,
+                 spans: np.ndarray | None = None):
         self.opcodes, self.words, self.bytes, self.numbers = opcodes, words, bytes_, numbers
-        self.names, self.source_map, self.file = names, source_map, file
+        self.names, self.source_map, self.file, self.spans = names, source_map, file, spans
         self._starts: tuple[np.ndarray, ...] | None = None
 
     def __len__(self) -> int:
@@ -98,23 +109,44 @@ class Program:
         return f"<Program {self.file}: {len(self)} instructions, {len(self.names)} names>"
 
     def __iter__(self) -> Iterator[Instruction]:
-        # Each stream is consumed in order, so an instruction's operands are the
-        # next values of the streams its kinds name: tuple(map(next, ...)) per
-        # instruction, with the names looked up for the whole stream at once.
-        words = self.words.tolist()
-        kinds = _operand_kinds(self.opcodes, _TAKES["words"][self.opcodes], _WORD_KIND, len(words))
-        for j in np.flatnonzero(kinds == _NAME).tolist():
-            words[j] = self.names[words[j]]
-        streams = {"words": iter(words), "bytes": iter(self.bytes.tolist()),
-                   "numbers": iter(self.numbers.tolist())}
-        plans = {op.code: (op, tuple(streams[STREAM_OF_KIND[k]] for k in op.operands)) for op in OPCODES}
-        origins = self._origins()
-        for i, code in enumerate(self.opcodes.tolist()):
-            op, plan = plans[code]
-            yield Instruction(op, tuple(map(next, plan)), origins[i])
+        # A block of instructions at a time is made Python values, so that
+        # running a long film holds its columns and one block, never an
+        # object for every operand. Within a block each stream is consumed in
+        # order: an instruction's operands are the next values of the streams
+        # its kinds name (tuple(map(next, ...))), the names looked up for the
+        # block at once.
+        shared: dict[tuple, tuple[SourceLoc, ...]] = {}
+        at = dict.fromkeys(_STREAMS, 0)
+        for lo in range(0, len(self), _BLOCK):
+            opcodes = self.opcodes[lo:lo + _BLOCK]
+            takes = {s: int(_TAKES[s][opcodes].sum()) for s in _STREAMS}
+            words = self.words[at["words"]:at["words"] + takes["words"]].tolist()
+            kinds = _operand_kinds(opcodes, _TAKES["words"][opcodes], _WORD_KIND, len(words))
+            for j in np.flatnonzero(kinds == _NAME).tolist():
+                words[j] = self.names[words[j]]
+            streams = {"words": iter(words),
+                       "bytes": iter(self.bytes[at["bytes"]:at["bytes"] + takes["bytes"]].tolist()),
+                       "numbers": iter(self.numbers[at["numbers"]:at["numbers"] + takes["numbers"]].tolist())}
+            for st in _STREAMS:
+                at[st] += takes[st]
+            plans = {op.code: (op, tuple(streams[STREAM_OF_KIND[k]] for k in op.operands)) for op in OPCODES}
+            origins = self._origins(lo, lo + len(opcodes), shared)
+            spans = self._spans(lo, lo + len(opcodes))
+            for i, code in enumerate(opcodes.tolist()):
+                op, plan = plans[code]
+                yield Instruction(op, tuple(map(next, plan)), origins[i], spans[i])
 
     def instructions(self) -> list[Instruction]:
         return list(self)
+
+    def count(self, mnemonic: str) -> int:
+        """How many instructions of this kind the program has."""
+        return int(np.isin(self.opcodes, [op.code for op in BY_MNEMONIC[mnemonic]]).sum())
+
+    def where(self, *mnemonics: str) -> list[Instruction]:
+        """The instructions of these kinds (few, such as LOAD and READ), in order."""
+        codes = [op.code for m in mnemonics for op in BY_MNEMONIC[m]]
+        return [self[i] for i in np.flatnonzero(np.isin(self.opcodes, codes)).tolist()]
 
     def __getitem__(self, index: int) -> Instruction:
         count = len(self)
@@ -129,26 +161,35 @@ class Program:
         first, last = np.searchsorted(self.source_map[:, 0], [index, index + 1])
         origin = tuple(SourceLoc(self.names[f], line, col)
                        for _, f, line, col in self.source_map[first:last].tolist())
-        return Instruction(op, args, origin)
+        return Instruction(op, args, origin, self._spans(index, index + 1)[0])
 
-    def _origins(self) -> list[tuple[SourceLoc, ...]]:
-        """The origin of every instruction. A film repeats the same few
-        statements on every frame, so equal origins are one shared tuple, found
-        by the entries' integers (cheap to hash) rather than by SourceLocs."""
-        origins: list[tuple[SourceLoc, ...]] = [()] * len(self)
+    def _spans(self, lo: int, hi: int) -> list[Span | None]:
+        if self.spans is None:
+            return [None] * (hi - lo)
+        return [Span(self.file, *where) for where in self.spans[lo:hi].tolist()]
+
+    def _origins(self, lo: int, hi: int, shared: dict) -> list[tuple[SourceLoc, ...]]:
+        """The origin of every instruction from lo to hi. A film repeats the
+        same few statements on every frame, so equal origins are one shared
+        tuple, found by the entries' integers (cheap to hash) rather than by
+        SourceLocs."""
+        origins: list[tuple[SourceLoc, ...]] = [()] * (hi - lo)
         if not len(self.source_map):
             return origins
-        instruction = self.source_map[:, 0]
-        first = np.flatnonzero(np.concatenate(([True], instruction[1:] != instruction[:-1])))
-        bounds = first.tolist() + [len(instruction)]
-        entries = [tuple(entry) for entry in self.source_map[:, 1:].tolist()]
-        shared: dict[tuple, tuple[SourceLoc, ...]] = {}
-        for g, i in enumerate(instruction[first].tolist()):
-            key = tuple(entries[bounds[g]:bounds[g + 1]])
+        first, last = np.searchsorted(self.source_map[:, 0], [lo, hi]).tolist()
+        entries = self.source_map[first:last]
+        if not len(entries):
+            return origins
+        instruction = entries[:, 0]
+        starts = np.flatnonzero(np.concatenate(([True], instruction[1:] != instruction[:-1])))
+        bounds = starts.tolist() + [len(instruction)]
+        rows = [tuple(entry) for entry in entries[:, 1:].tolist()]
+        for g, i in enumerate(instruction[starts].tolist()):
+            key = tuple(rows[bounds[g]:bounds[g + 1]])
             origin = shared.get(key)
             if origin is None:
                 origin = shared[key] = tuple(SourceLoc(self.names[f], line, col) for f, line, col in key)
-            origins[i] = origin
+            origins[i - lo] = origin
         return origins
 
 
@@ -195,61 +236,121 @@ def name_problem(name) -> str | None:
     return None
 
 
+class _BadOrigin(ValueError):
+    """An origin the source map cannot hold."""
+
+
+class Builder:
+    """A program's columns, filled one instruction at a time: what `encode`
+    writes, and how a MOTION text is kept to be run (with `spans`). The name
+    table is canonical: operand names in order of first use, then the files
+    of the source map."""
+
+    def __init__(self, spans: bool = False):
+        self.opcodes = bytearray()
+        self.words = array("I")  # names as their index in the name table, and pixels
+        self.bytes = bytearray()
+        self.numbers = array("d")
+        self.names: dict[str, int] = {}
+        self.files: dict[str, int] = {}  # source-map files, numbered apart until the table is made
+        self.source_map = array("I")  # (instruction, file, line, col), the file by its number in `files`
+        self.spans = array("I") if spans else None
+
+    def __len__(self) -> int:
+        return len(self.opcodes)
+
+    def add(self, instruction: Instruction) -> None:
+        """Raises ValueError or TypeError for an instruction that breaks the
+        opcode table's rules (and leaves the columns as they were)."""
+        op, args = instruction.op, instruction.args
+        if BY_CODE.get(op.code) is not op:
+            raise ValueError("its opcode is not one of the MOTION opcode table")
+        if len(args) != len(op.operands):
+            raise ValueError(f"it has {len(args)} operands, not {len(op.operands)}")
+        marks = len(self.words), len(self.bytes), len(self.numbers), len(self.source_map)
+        try:
+            for kind, value in zip(op.operands, args):
+                stream = STREAM_OF_KIND[kind]
+                if stream == "numbers":
+                    self.numbers.append(value)
+                elif stream == "bytes":
+                    self.bytes.append(value)
+                elif kind in NAME_KINDS:
+                    index = self.names.get(value)
+                    if index is None:
+                        index = self.names[value] = len(self.names)
+                    self.words.append(index)
+                else:
+                    self.words.append(value)
+            for loc in instruction.origin:
+                index = self.files.get(loc.file)
+                if index is None:
+                    index = self.files[loc.file] = len(self.files)
+                try:
+                    self.source_map.extend((len(self.opcodes), index, loc.line, loc.col))
+                except (TypeError, OverflowError, AttributeError) as e:
+                    raise _BadOrigin(f"the origin {loc!r} of instruction {len(self.opcodes) + 1}: {e}") from None
+            if self.spans is not None:
+                span = instruction.span
+                self.spans.extend((span.line, span.col, span.end_line, span.end_col))
+        except BaseException:
+            for column, mark in zip((self.words, self.bytes, self.numbers, self.source_map), marks):
+                del column[mark:]
+            raise
+        self.opcodes.append(op.code)
+
+    def _table(self) -> tuple[list[str], np.ndarray]:
+        """The name table, and the source map with its files numbered in it."""
+        names = dict(self.names)
+        renumber = np.zeros(len(self.files), dtype=np.uint32)
+        for file, k in self.files.items():
+            index = names.get(file)
+            if index is None:
+                index = names[file] = len(names)
+            renumber[k] = index
+        source_map = np.frombuffer(self.source_map, dtype=np.uint32).reshape(-1, 4).copy()
+        source_map[:, 1] = renumber[source_map[:, 1]] if len(source_map) else source_map[:, 1]
+        return list(names), source_map
+
+    def program(self, file: str) -> Program:
+        """The program, as `decode` would give it, for instructions already
+        checked as they were made (a MOTION text's, by its assembler)."""
+        names, source_map = self._table()
+        spans = np.frombuffer(self.spans, dtype=np.uint32).reshape(-1, 4) if self.spans is not None else None
+        return Program(np.frombuffer(bytes(self.opcodes), dtype=np.uint8),
+                       np.frombuffer(self.words, dtype=np.uint32), np.frombuffer(bytes(self.bytes), dtype=np.uint8),
+                       np.frombuffer(self.numbers, dtype=np.float64), names, source_map, file, spans)
+
+    def bytecode(self) -> bytes:
+        names, source_map = self._table()
+        words, numbers = array("I", self.words), array("d", self.numbers)
+        source_map = array("I", source_map.tobytes())
+        if sys.byteorder == "big":
+            for column in (words, numbers, source_map):
+                column.byteswap()
+        return _pack(bytes(self.opcodes), words.tobytes(), bytes(self.bytes), numbers.tobytes(), names,
+                     source_map.tobytes(), len(source_map) // 4)
+
+
 def encode(instructions: Iterable[Instruction]) -> bytes:
     """The bytecode of a program. Each instruction's origin becomes its entries in
     the source map (none at all when no instruction has an origin). Raises
     ValueError for an instruction that breaks the opcode table's rules; what
-    encode returns always decodes."""
-    opcodes = bytearray()
-    words = array("I")  # names as their index in the name table, and pixels
-    bytes_ = bytearray()
-    numbers = array("d")
-    names: dict[str, int] = {}  # in order of first use, which makes the table canonical
-    origins: list[tuple[int, tuple[SourceLoc, ...]]] = []
+    encode returns always decodes. The instructions may be a stream: only
+    their columns are held."""
+    builder = Builder()
     i, op = 0, None
     try:
         for i, instruction in enumerate(instructions):
             op = instruction.op
-            if BY_CODE.get(op.code) is not op:
-                raise ValueError("its opcode is not one of the MOTION opcode table")
-            args = instruction.args
-            if len(args) != len(op.operands):
-                raise ValueError(f"it has {len(args)} operands, not {len(op.operands)}")
-            opcodes.append(op.code)
-            for kind, value in zip(op.operands, args):
-                stream = STREAM_OF_KIND[kind]
-                if stream == "numbers":
-                    numbers.append(value)
-                elif stream == "bytes":
-                    bytes_.append(value)
-                elif kind in NAME_KINDS:
-                    index = names.get(value)
-                    if index is None:
-                        index = names[value] = len(names)
-                    words.append(index)
-                else:
-                    words.append(value)
-            if instruction.origin:
-                origins.append((i, instruction.origin))
+            builder.add(instruction)
+    except _BadOrigin as e:
+        raise ValueError(f"cannot encode {e}") from None
     except (ValueError, TypeError, OverflowError) as e:
         # Counted from 1 in messages, as the VM counts them: instruction n is line n of `mopc dis`.
         where = f"instruction {i + 1} ({op.mnemonic})" if op is not None else f"instruction {i + 1}"
         raise ValueError(f"cannot encode {where}: {e}") from None
-    source_map = array("I")
-    for i, origin in origins:
-        for loc in origin:
-            index = names.get(loc.file)
-            if index is None:
-                index = names[loc.file] = len(names)
-            try:
-                source_map.extend((i, index, loc.line, loc.col))
-            except (TypeError, OverflowError, AttributeError) as e:
-                raise ValueError(f"cannot encode the origin {loc!r} of instruction {i + 1}: {e}") from None
-    if sys.byteorder == "big":
-        for column in (words, numbers, source_map):
-            column.byteswap()
-    return _pack(bytes(opcodes), words.tobytes(), bytes(bytes_), numbers.tobytes(), list(names),
-                 source_map.tobytes(), len(source_map) // 4)
+    return builder.bytecode()
 
 
 def pack(opcodes: np.ndarray, words: np.ndarray, bytes_: np.ndarray, numbers: np.ndarray,

@@ -21,7 +21,7 @@ from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 # A name the bytecode could not store is refused here, where it can be pointed at.
-from .bytecode import MAX_LOCATION, MAX_NAME_BYTES, name_problem
+from .bytecode import MAX_LOCATION, MAX_NAME_BYTES, Builder, Program, name_problem
 from .errors import MopError, MopErrors, Span, did_you_mean, in_order
 from .source import read_source
 from .syntax import Examples
@@ -119,6 +119,16 @@ def parse_motion_line(line: str, file: str = "<teletype>", lineno: int = 1) -> I
     return instructions[0] if instructions else None
 
 
+def load_motion(text: str, file: str) -> Program:
+    """The program of a MOTION text, to be run: checked as `parse_motion`
+    checks it, and kept in columns as bytecode is (runtime/bytecode.py), each
+    instruction with its span. A film of a million frames is then tens of
+    megabytes, not gigabytes of `Instruction` objects."""
+    builder = Builder(spans=True)
+    _assemble(text, file, into=builder.add)
+    return builder.program(file)
+
+
 def read_motion_file(path) -> list[Instruction]:
     """Read, decode (UTF-8) and parse a MOTION file; every failure is a MopError."""
     return parse_motion(read_source(path, "MOTION file"), str(path))
@@ -127,11 +137,13 @@ def read_motion_file(path) -> list[Instruction]:
 # ------------------------------------------------------------------ syntax
 
 
-def _assemble(text: str, file: str, offset: int = 0, source: str | None = None) -> list[Instruction]:
+def _assemble(text: str, file: str, offset: int = 0, source: str | None = None,
+              into=None) -> list[Instruction]:
     """The instructions of `text`, whose first line is line offset+1 of `source`
-    (the text the errors quote; `text` itself by default)."""
+    (the text the errors quote; `text` itself by default); given to `into`
+    as they are made, when it is given."""
     source = text if source is None else source
-    assembler = _Assembler(file, source)
+    assembler = _Assembler(file, source, into)
     for line_offset, lines in _parse_chunks(text, file, assembler.errors, offset, source):
         assembler.add(lines, line_offset)
     if assembler.errors:
@@ -324,9 +336,10 @@ class _Assembler:
     """Gives the parsed lines their meaning against the opcode table, collecting
     instructions and every error."""
 
-    def __init__(self, file: str, text: str):
+    def __init__(self, file: str, text: str, into=None):
         self.file, self.text = file, text
         self.instructions: list[Instruction] = []
+        self._made = into if into is not None else self.instructions.append
         self.errors: list[MopError] = []
         # A compiled film repeats each statement's annotation on every frame.
         self._origins: dict[str, SourceLoc] = {}
@@ -349,7 +362,7 @@ class _Assembler:
             origin = tuple(o for o in found if o is not None)
             if made is not None and len(origin) == len(found):
                 op, args, span = made
-                self.instructions.append(Instruction(op, args, origin, span))
+                self._made(Instruction(op, args, origin, span))
 
     def _instruction(self, word: Token, arguments: list[Token],
                      offset: int) -> tuple[OpInfo, tuple, Span] | None:

@@ -176,15 +176,21 @@ def gif_delays(count: int, fps: float) -> list[int]:
     from round(100·k/fps) to round(100·(k+1)/fps), so the delays add up to
     the film's length (24 frames a second: 4, 4, 5, 4, 4, 4 — never drifting
     as 4 each, 4 % fast, would), halves rounded up, in exact arithmetic."""
+    return [gif_delay(k, fps) for k in range(count)]
+
+
+def gif_delay(k: int, fps: float) -> int:
+    """The delay of frame k (from 0) of gif_delays, which depends on k alone."""
     rate = Fraction(fps).limit_denominator(1001)
-    at = [math.floor(Fraction(100 * k) / rate + Fraction(1, 2)) for k in range(count + 1)]
-    return [b - a for a, b in zip(at, at[1:])]
+    at = [math.floor(Fraction(100 * j) / rate + Fraction(1, 2)) for j in (k, k + 1)]
+    return at[1] - at[0]
 
 
 class Gif:
     """`-o film.gif`: an animated GIF that loops, each frame with its own
     palette, its delays adding up to the film's length (gif_delays). Its file
-    is opened on entry, as a still's is."""
+    is opened on entry, as a still's is, and each frame is written into it as
+    it comes (runtime/gif.py), so the GIF of a long film is never held whole."""
 
     def __init__(self, path: str | os.PathLike, fps: float):
         if fps > GIF_MOST_FPS:
@@ -192,33 +198,35 @@ class Gif:
                            f"of a second, and players slow those under 2), not {fps:g}: give --fps {GIF_MOST_FPS} "
                            "or less, or write an MP4")
         self.path, self.fps = Path(path), fps
-        self._frames: list = []
+        self._gif = None
+        self._count = 0
         self._stack = ExitStack()
 
     def __enter__(self):
+        from .gif import GifStream
+
         self._file = self._stack.enter_context(atomic_output(self.path))
+        self._gif = GifStream(self._file)
         return self
 
     def add(self, number: int, rgb: np.ndarray) -> None:
         from PIL import Image
 
-        self._frames.append(Image.fromarray(rgb).quantize(colors=256, dither=Image.Dither.NONE))
+        picture = Image.fromarray(rgb).quantize(colors=256, dither=Image.Dither.NONE)
+        # Pillow takes milliseconds and writes them as hundredths; identical
+        # frames it merges, adding their delays, so the length holds.
+        self._gif.add(picture, 10 * gif_delay(self._count, self.fps))
+        self._count += 1
 
     def __exit__(self, exc_type, exc, tb) -> bool:
         try:
             return _finish(self._stack, exc_type, exc, tb, self._write)
         finally:
-            self._frames = []
+            self._gif = None
 
     def _write(self) -> None:
-        if not self._frames:
+        if not self._gif.close():
             raise _Nothing()
-        first, *rest = self._frames
-        # Pillow takes milliseconds and writes them as hundredths; identical
-        # frames it merges, adding their delays, so the length holds.
-        delays = [10 * d for d in gif_delays(len(self._frames), self.fps)]
-        first.save(self._file, format="GIF", save_all=True, append_images=rest, loop=0,
-                   duration=delays if rest else delays[0], disposal=1)
 
 
 def mp4_problem(width: int, height: int) -> str | None:

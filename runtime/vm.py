@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
 from collections.abc import Callable, Iterable
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -27,6 +27,9 @@ from .atomic import raise_if_stopped
 from .source import folder_of
 from .subdivide import check_level
 from .pose import Pose
+
+if TYPE_CHECKING:
+    from .bytecode import Program
 
 
 # How deep READ may nest (a file READs one that READs one…): each level is a
@@ -293,11 +296,12 @@ class VM:
         self.colors[name] = tuple(rgb)
 
 
-def load_instructions(path: Path) -> list[Instruction] | Iterable[Instruction]:
-    """The instructions of a `.mob` (by its magic) or `.motion` file, read once
-    through the checked opener (runtime/source.py)."""
+def load_instructions(path: Path) -> Program:
+    """The program of a `.mob` (by its magic) or `.motion` file, read once
+    through the checked opener (runtime/source.py), and kept in columns: it
+    makes its instructions as the VM takes them."""
     from .bytecode import MAGIC, decode
-    from .motion import parse_motion
+    from .motion import load_motion
     from .source import MAX_BYTECODE_BYTES, MAX_TEXT_BYTES, decode_text, read_bytes, too_large
 
     bytecode = Path(path).suffix.lower() == ".mob"
@@ -308,7 +312,7 @@ def load_instructions(path: Path) -> list[Instruction] | Iterable[Instruction]:
         return decode(data, str(path))
     if len(data) > MAX_TEXT_BYTES:
         raise too_large(str(path), "MOTION file", MAX_TEXT_BYTES)
-    return parse_motion(decode_text(data, str(path)), str(path))
+    return load_motion(decode_text(data, str(path)), str(path))
 
 
 def _locate(err: MopError, ins: Instruction, index: int, source) -> MopError:

@@ -339,15 +339,16 @@ def encode(instructions: Iterable[Instruction]) -> bytes:
     encode returns always decodes. The instructions may be a stream: only
     their columns are held."""
     builder = Builder()
-    i, op = 0, None
+    op = None
     try:
-        for i, instruction in enumerate(instructions):
+        for instruction in instructions:
             op = instruction.op
             builder.add(instruction)
     except _BadOrigin as e:
         raise ValueError(f"cannot encode {e}") from None
     except (ValueError, TypeError, OverflowError) as e:
         # Counted from 1 in messages, as the VM counts them: instruction n is line n of `mopc dis`.
+        i = len(builder)  # the one that failed, which the builder left out
         where = f"instruction {i + 1} ({op.mnemonic})" if op is not None else f"instruction {i + 1}"
         raise ValueError(f"cannot encode {where}: {e}") from None
     return builder.bytecode()

@@ -63,6 +63,7 @@ class GifStream:
         diff = None
         bbox = None
         if self._pending is not None:
+            assert self._previous is not None  # set with the first pending frame
             delta, bbox = plugin._getbbox(self._previous, frame)
             if not bbox:  # the same picture: the frame before is shown longer
                 if info.get("duration"):
@@ -81,6 +82,7 @@ class GifStream:
         if not info.get("optimize") or frame.mode == "1":
             return None
         if "transparency" not in info:
+            assert frame.palette is not None  # a P image, as _normalize_palette made it
             try:
                 info["transparency"] = frame.palette._new_color_index(frame)
             except ValueError:
@@ -115,6 +117,7 @@ class GifStream:
         if self._pending is None:
             return False
         if self._written == 0:
+            assert self._first is not None
             # Every frame was the first picture: save_all writes a still, shown
             # for the film's whole length.
             self._first.save(self.fp, format="GIF", loop=self._info["loop"], disposal=self._info["disposal"],

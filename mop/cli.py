@@ -591,7 +591,8 @@ def cmd_repl(args) -> int:
 def cmd_compile(args) -> int:
     from .runtime.atomic import atomic_output, refuse_overwrites
     from .runtime.bytecode import decode
-    from .runtime.dis import disassemble
+    from .emit import count as how_many, stream
+    from .runtime.dis import format_instruction
 
     out = args.output or args.input.with_suffix(".mob" if args.emit == "bytecode" else ".motion")
     to_stdout = str(out) == "-"
@@ -611,14 +612,14 @@ def cmd_compile(args) -> int:
             f.write(data)
         count = len(decode(data, str(out)))
     else:
-        instructions = compiled.instructions(origins=args.source_map)
-        text = disassemble(instructions)
+        # Written as it is made: the text of a long film, not its instructions, is what is held.
+        lines = (format_instruction(ins) + "\n" for ins in stream(compiled.schedule, args.source_map))
         if to_stdout:
-            sys.stdout.write(text)
+            sys.stdout.writelines(lines)
             return 0
         with atomic_output(out, "w") as f:
-            f.write(text)
-        count = len(instructions)
+            f.writelines(lines)
+        count = how_many(compiled.schedule)[0]
     _wrote(out, f"{_count(compiled.schedule.frames, 'frame')}, {_count(count, 'instruction')}")
     return 0
 

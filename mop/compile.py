@@ -54,6 +54,7 @@ class Compiled:
         """The MOTION program with its source map, to be run as a stream."""
         if self.errors:
             raise MopErrors(self.errors)
+        assert self.schedule is not None  # a program without one has errors
         return Film(self.schedule)
 
     def bytecode(self, origins: bool = False) -> bytes:

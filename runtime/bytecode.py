@@ -292,10 +292,11 @@ class Builder:
                     raise _BadOrigin(f"the origin {loc!r} of instruction {len(self.opcodes) + 1}: {e}") from None
             if self.spans is not None:
                 span = instruction.span
+                # A MOTION text's instructions each span their line's words.
+                assert span is not None and span.end_line is not None and span.end_col is not None
                 self.spans.extend((span.line, span.col, span.end_line, span.end_col))
         except BaseException:
-            for column, mark in zip((self.words, self.bytes, self.numbers, self.source_map), marks):
-                del column[mark:]
+            del self.words[marks[0]:], self.bytes[marks[1]:], self.numbers[marks[2]:], self.source_map[marks[3]:]
             raise
         self.opcodes.append(op.code)
 
@@ -322,9 +323,9 @@ class Builder:
                        np.frombuffer(self.numbers, dtype=np.float64), names, source_map, file, spans)
 
     def bytecode(self) -> bytes:
-        names, source_map = self._table()
+        names, entries = self._table()
         words, numbers = array("I", self.words), array("d", self.numbers)
-        source_map = array("I", source_map.tobytes())
+        source_map = array("I", entries.tobytes())
         if sys.byteorder == "big":
             for column in (words, numbers, source_map):
                 column.byteswap()

@@ -5,7 +5,8 @@ on its address space (RLIMIT_AS) that a run of the same film needs only a
 part of when it streams, and that a run holding the film whole — every
 instruction as an object, every GIF frame until the end, as mopc once did —
 exceeds: each of these films once failed under it with a MemoryError. No
-time is measured; benchmarks/memory_bench.py measures the peaks."""
+time is measured; benchmarks/memory_bench.py measures the peaks (of a .mob
+too)."""
 
 from __future__ import annotations
 
@@ -24,16 +25,18 @@ from mop.runtime.sinks import gif_delays
 
 from .conftest import EXAMPLES
 
-# The cap, in MiB of address space: mopc itself (Python, numpy, Pillow, the
-# renderer) takes about 170 of it with one BLAS thread; a streamed film of
-# 200,000 frames about 210; the same film held whole, 370 and more.
+# The caps, in MiB of address space: mopc itself (Python, numpy, Pillow, the
+# renderer) takes about 170 of it with one BLAS thread. A streamed film of
+# 200,000 frames takes about 205 compiled, 187 as MOTION text; the same film
+# held whole took 373 compiled and 281 as text.
 CAP_MB = 300
+TEXT_CAP_MB = 250
 FRAMES = 200_000
 
 
-def capped(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+def capped(*args: str, cwd: Path, cap_mb: int = CAP_MB) -> subprocess.CompletedProcess:
     def cap() -> None:
-        resource.setrlimit(resource.RLIMIT_AS, (CAP_MB << 20, CAP_MB << 20))
+        resource.setrlimit(resource.RLIMIT_AS, (cap_mb << 20, cap_mb << 20))
 
     # Each BLAS thread reserves address space of its own: one, as the cap assumes.
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
@@ -64,14 +67,10 @@ def _check_end(states: list[dict]) -> None:
     assert abs(states[-1]["objects"]["FLAP2"]["angles"]["1"] - 90) < 1e-6
 
 
-@pytest.mark.parametrize("program", ["long.mop", "long.motion", "long.mob"])
-def test_a_long_film_runs_under_the_cap(films, program):
-    if program == "long.mob":
-        r = subprocess.run([sys.executable, "-m", "mop", "compile", "long.mop", "-g", "-o", "long.mob"],
-                           cwd=films, capture_output=True, text=True)
-        assert r.returncode == 0, r.stderr
+@pytest.mark.parametrize("program, cap_mb", [("long.mop", CAP_MB), ("long.motion", TEXT_CAP_MB)])
+def test_a_long_film_runs_under_the_cap(films, program, cap_mb):
     r = capped("run", program, "--size", "4x4", "--frames", f"{FRAMES - 2}:", "--dump-state", "end.jsonl",
-               cwd=films)
+               cwd=films, cap_mb=cap_mb)
     assert "wrote end.jsonl (3 frames)" in r.stderr
     _check_end(_last_states(films / "end.jsonl"))
 

@@ -200,11 +200,13 @@ class MopLanguageServer(LanguageServer):
         kept the line count and this line as they were."""
         found = self.cached(uri)
         doc = self.workspace.text_documents.get(uri)
-        before = self.analyses.get(uri)
-        if found is None and doc is not None and before is not None:
-            old, new = before[1].lines.lines, doc.source.split("\n")
-            if len(old) == len(new) and 0 <= line0 < len(new) and old[line0] == new[line0]:
-                return before[1]
+        if found is None and doc is not None:
+            new = doc.source.split("\n")
+            # the newest first: one whose diagnostics are out (its table of names is made), then the last whole one
+            for before in (self.early.get(uri), self.analyses.get(uri, (None, None))[1]):
+                old = before.lines.lines if before is not None else []
+                if len(old) == len(new) and 0 <= line0 < len(new) and old[line0] == new[line0]:
+                    return before
         return found if found is not None else await self.current(uri)
 
     def tell_partial(self, uri: str, a: Analysis | BodyAnalysis) -> None:

@@ -66,7 +66,12 @@ def place_conflicts(goals: list[PlaceGoal], conflict: Callable[[PlaceGoal, Place
     for same in by_object.values():
         for i, a in enumerate(same):
             for b in same[i + 1:]:
-                if (a.start is None) == (b.start is None) and (a.start is None or b.start <= a.end):
+                if a.start is None or b.start is None:
+                    overlap = a.start is None and b.start is None  # both at set-up
+                else:
+                    assert a.end is not None  # a timed goal has both ends
+                    overlap = b.start <= a.end
+                if overlap:
                     conflict(a, b)
                     bad.update((id(a), id(b)))
     return [g for same in by_object.values() for g in same if id(g) not in bad]
@@ -91,6 +96,7 @@ class Goal:
         """How much of its total it has made by the end of `frame`: its rate's
         C over its whole period (a goal cut by its call is cut, not hurried)."""
         inst = self.inst
+        assert inst.start is not None and inst.end is not None  # only a timed goal is done by a frame
         if frame < inst.start:
             return 0.0
         return float(inst.rate.fractions(inst.frames)[min(frame, inst.end) - inst.start + 1])
@@ -117,11 +123,16 @@ def clusters(goals: list[Goal], contradiction: Contradiction) -> list[list[Goal]
         by_channel.setdefault(g.channel, []).append(g)
     for channel in sorted(by_channel):
         group: list[Goal] = []
-        reach = None
+        reach: int | None = None
         for g in by_channel[channel]:
-            if group and (g.start is None or g.start <= reach):
+            # The goals asked for are all at set-up or all timed (both ends or neither).
+            if group and (g.start is None or (reach is not None and g.start <= reach)):
                 group.append(g)
-                reach = None if g.start is None else max(reach, g.end)
+                if g.start is None:
+                    reach = None
+                else:
+                    assert reach is not None and g.end is not None
+                    reach = max(reach, g.end)
                 continue
             if group:
                 out.extend(_consistent(group, contradiction))
@@ -135,14 +146,18 @@ def _consistent(group: list[Goal], contradiction: Contradiction) -> list[list[Go
     bad = False
     for i, a in enumerate(group):
         for b in group[i + 1:]:
-            shared = None if a.start is None else (max(a.start, b.start), min(a.end, b.end))
+            shared: tuple[int, int] | None = None
+            if a.start is not None:
+                # All of a group are timed when one is.
+                assert b.start is not None and a.end is not None and b.end is not None
+                shared = (max(a.start, b.start), min(a.end, b.end))
             if a.target != b.target and (shared is None or shared[0] <= shared[1]):
                 contradiction(a, b, shared)
                 bad = True
     return [[g] for g in group] if bad else [group]
 
 
-def solve(group: list[Goal], remaining: Callable[[Goal], float]) -> dict[int, float]:
+def solve(group: list[Goal], remaining: Callable[[Goal], float]) -> dict[int, float] | None:
     """The total of each goal of a group, by id of its instance: what makes
     each reach its target at its last frame. `remaining(g)` is how far g's
     target is from where the channel will be at g's last frame counting

@@ -217,6 +217,7 @@ def check(program: ast.Program, base: Path | None = None) -> tuple[Definitions, 
                 error(f"'{name}' is a reserved word and cannot be a label", label.name.span)
             elif name in d.labels or name in d.rate_items:
                 first = (d.labels.get(name) or d.rate_items.get(name))
+                assert first is not None  # the name is in one of them
                 first_line = first.item.span.line if isinstance(first, Routine) else first.span.line
                 error(f"the label '{name}' is already used at line {first_line}", label.name.span)
             elif name in d.rates:
@@ -238,9 +239,11 @@ def check(program: ast.Program, base: Path | None = None) -> tuple[Definitions, 
     for r in d.labels.values():
         free = _free_variables(r.item, bound)
         r.free = tuple(v.name for v in free)
-        if r.item.label.params is not None:
-            params = [p.text for p in r.item.label.params]
-            for i, p in enumerate(r.item.label.params):
+        label = r.item.label
+        assert label is not None  # a routine is a labelled item
+        if label.params is not None:
+            params = [p.text for p in label.params]
+            for i, p in enumerate(label.params):
                 if p.text in params[:i]:
                     error(f"the parameter '{p.text}' is declared twice", p.span)
                 elif p.text in FRAME_NAMES:
@@ -271,8 +274,7 @@ def check(program: ast.Program, base: Path | None = None) -> tuple[Definitions, 
     for item in program.items:
         if isinstance(item, ast.Assign):
             continue
-        word = item.instruction.text.upper() if isinstance(item, ast.Statement) else None
-        if word in ("LOAD", "FRAMES", "TABLE", "RATE"):
+        if isinstance(item, ast.Statement) and item.instruction.text.upper() in ("LOAD", "FRAMES", "TABLE", "RATE"):
             d.setup.append(item)
             continue
         if item.label is not None and item.label.name.text in d.labels:
@@ -335,6 +337,7 @@ def _never_runs(d: Definitions, r: Routine, callers: list[str], bound: set[str])
         head = f"{r.name} is called only by itself, so it never runs"
     else:
         head = f"{r.name} is never called, so it never runs"
+    assert r.item.label is not None  # a routine is a labelled item
     span = r.item.label.name.span
     free = [v for v in _free_variables(r.item, bound) if v.name not in FRAME_NAMES]
     frame_names = [n for n in FRAME_NAMES if n in r.free]
@@ -478,13 +481,15 @@ def load_bodies(d: Definitions, errors: list[MopError]) -> None:
     """Load the bodies in the order of their paths, so that the order of the
     LOAD statements never matters."""
     for path, st in sorted(d.loads, key=lambda ps: str(ps[0])):
+        written = st.args[0]
+        assert isinstance(written, ast.String)  # _load keeps only a LOAD of one quoted path
         try:
             d.scene.load_body(path)
         except MopError as err:
             for e in (err.errors if isinstance(err, MopErrors) else [err]):
                 # A body that cannot be read is the LOAD statement's problem, named as written.
-                errors.append(e if e.span else MopError(e.message.replace(str(path), st.args[0].value),
-                                                        st.args[0].span, text=d.text))
+                errors.append(e if e.span else MopError(e.message.replace(str(path), written.value),
+                                                        written.span, text=d.text))
 
 
 def _check_period(d: Definitions, period: ast.Period, errors: list[MopError]) -> None:
@@ -590,6 +595,7 @@ def _check_statement(d: Definitions, st: ast.Statement, errors: list[MopError]) 
               f"({params}), not {len(st.args)}", st.instruction.span)
     fixed = fixed_frames(d, routine.item) if st.period is not None else None
     if fixed is not None:
+        assert st.period is not None and fixed.period is not None  # a statement of fixed frames has a period
         error(f"{word} runs in frames of its own — every statement of it has a period of fixed frames "
               f"(line {fixed.span.line}: {_source_text(d, fixed.period.span)}) — so the frames of this call "
               f"would not apply: call it without a frame period, or write its periods from FIRST and LAST",

@@ -116,8 +116,8 @@ class _Printer:
     def operands(self, st: ast.Statement, word: str) -> str:
         """The instruction and its operands."""
         if not self.words:
-            args = ", ".join(self.expr(a) for a in st.args)
-            return word + (f" {args}" if args else "")
+            listed = ", ".join(self.expr(a) for a in st.args)
+            return word + (f" {listed}" if listed else "")
         slots = [_slot(word, i, len(st.args)) for i in range(len(st.args))]
         args = [self.string(a, slot) if isinstance(a, ast.String) else self.expr(a)
                 for a, slot in zip(st.args, slots)]
@@ -214,7 +214,7 @@ class _Row:
     trailing: str | None = None
 
 
-def _rows(items, printer: _Printer, begins: list[Token], depth: int, out: list[_Row]) -> None:
+def _rows(items, printer: _Lines, begins: list[Token], depth: int, out: list[_Row]) -> None:
     for item in items:
         if isinstance(item, ast.Assign):
             out.append(_Row(printer.assign(item), depth, item.span.line, item.span.end_line or item.span.line))
@@ -223,6 +223,7 @@ def _rows(items, printer: _Printer, begins: list[Token], depth: int, out: list[_
         else:
             start = (item.span.line, item.span.col)
             begin = next(t for t in begins if (t.line, t.column) >= start)
+            assert begin.line is not None  # the lexer places every token
             out.append(_Row(printer.line(item), depth, item.span.line, begin.line))
             _rows(item.members, printer, begins, depth + 1, out)
             end = item.span.end_line or item.span.line
@@ -238,7 +239,7 @@ class _Lines(_Printer):
         self.file = file
         self.style = style
         self.in_words = in_words
-        self.scene = None
+        self.scene: Scene | None = None
 
     def line(self, item) -> str:
         self.words = self.style == "natural" or (self.style is None and
@@ -256,10 +257,11 @@ class _Lines(_Printer):
         found = parse_statements(written, self.file)
         if found.errors or len(found.items) != 1:
             return False
-        got = found.items[0]
+        got: ast.Statement | ast.Assign | ast.Group = found.items[0]
         if self.scene is not None:
             got = bare.resolve(ast.Program(self.file, (got,), written), self.scene, {}, [], False, False).items[0]
         if isinstance(item, ast.Group):
+            assert isinstance(got, ast.Statement)  # a group's head line reads back as a statement
             return ast.without_places((item.label, item.period)) == ast.without_places((got.label, got.period)) and \
                 getattr(got, "instruction", None) is not None and got.instruction.text.upper() == "BEGIN"
         return ast.without_places(item) == ast.without_places(got)
@@ -286,7 +288,7 @@ def format_program(text: str, file: str = "<program>", style: str | None = None,
     names = None
     if scene is not None:
         globals_ = {it.name.text: it for it in items if isinstance(it, ast.Assign)}
-        items = bare.resolve(program, scene, globals_, [], False, False).items
+        items = list(bare.resolve(program, scene, globals_, [], False, False).items)
         names = _Names(scene, _variables(items))
     printer = _Lines(text, file, style, found.in_words, names)
     printer.scene = scene

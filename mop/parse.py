@@ -116,7 +116,8 @@ def _from_first_word(item, starts: dict[tuple[int, int], Token]):
     if first is None:
         return item
     s = item.span
-    return dataclasses.replace(item, span=Span(s.file, first.line, first.column, s.end_line, s.end_col))
+    line, col, _, _ = _at(first)
+    return dataclasses.replace(item, span=Span(s.file, line, col, s.end_line, s.end_col))
 
 
 def continues(line: str) -> bool | None:
@@ -170,7 +171,7 @@ def lex(text: str) -> tuple[list[Token], list[Comment]]:
     lark, collector = _lexer()
     collector.found = []
     tokens = list(lark.lex(text))
-    comments = [Comment(str(t).rstrip("\r"), t.line, t.column, t.column + len(str(t).rstrip("\r")))
+    comments = [Comment(str(t).rstrip("\r"), _at(t)[0], _at(t)[1], _at(t)[1] + len(str(t).rstrip("\r")))
                 for t in collector.found]
     collector.found = []
     return tokens, comments
@@ -194,8 +195,16 @@ def _parser() -> Lark:
 
 # ------------------------------------------------------------------ splitting
 
+def _at(tok: Token) -> tuple[int, int, int, int]:
+    """A token's line, column, end line and end column, which lark types as
+    optional but its lexer always sets."""
+    line, col, end_line, end_col = tok.line, tok.column, tok.end_line, tok.end_column
+    assert line is not None and col is not None and end_line is not None and end_col is not None
+    return line, col, end_line, end_col
+
+
 def _span(tok: Token, file: str) -> Span:
-    return Span(file, tok.line, tok.column, tok.end_line, tok.end_column)
+    return Span(file, *_at(tok))
 
 
 def _split(tokens, file: str, text: str, errors: list[MopError]):
@@ -256,7 +265,8 @@ def _classify(toks: list[Token], file: str, text: str, errors: list[MopError]) -
                                _span(out[-1], file), text=text))
         return None
     # The instruction: the first word that follows a whole `start, end[, rate]`.
-    depth, commas, instr = 0, [], None
+    depth, instr = 0, None
+    commas: list[int] = []
     for j in range(p, n):
         tok = out[j]
         if tok.type == "NAME" and depth == 0 and j > p and out[j - 1].type in _ENDS_EXPR:
@@ -363,8 +373,8 @@ def _parse_all(statements: list[list[Token]], file: str, text: str, errors: list
 def _syntax_error(err: UnexpectedToken, toks: list[Token], file: str, text: str) -> MopError:
     tok = err.token
     if tok.type == "$END":
-        last = toks[-1]
-        span = Span(file, last.end_line, last.end_column, last.end_line, last.end_column + 1)
+        _, _, end_line, end_col = _at(toks[-1])
+        span = Span(file, end_line, end_col, end_line, end_col + 1)
         if "RPAR" in err.expected:
             return MopError("missing ')'", span, text=text)
         return MopError("the statement ends too soon: an expression is missing", span, text=text)

@@ -56,7 +56,7 @@ another object (a finger's end, the palm's rings) are capped. docs/mop.md
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from collections.abc import Callable
+from collections.abc import Callable, Set as AbstractSet
 from typing import TYPE_CHECKING
 
 import fcl
@@ -168,8 +168,8 @@ def surfaces(scene: Scene) -> list[Surface]:
     for p, obj in enumerate(pose.poly_object.tolist()):
         tris_of[obj].extend(_fan(pose.poly_vertices[starts[p]:starts[p + 1]]))
     users: dict[int, set[int]] = {}  # point → the objects whose triangles use it
-    for obj, tris in tris_of.items():
-        for t in tris:
+    for obj, listed in tris_of.items():
+        for t in listed:
             for p in t:
                 users.setdefault(p, set()).add(obj)
     out = []
@@ -406,7 +406,7 @@ class Check:
     finds the pairs of boxes that meet (`sweep_and_prune`; the benchmark
     puts an all-pairs one beside it)."""
 
-    def __init__(self, scene: Scene, exempt: set[frozenset[int]] = frozenset(), meeting=None):
+    def __init__(self, scene: Scene, exempt: AbstractSet[frozenset[int]] = frozenset(), meeting=None):
         self.scene = scene
         self.meeting = meeting or sweep_and_prune
         self.tree = Tree.of(scene)
@@ -420,8 +420,8 @@ class Check:
         skip = joined(self.parts) | touching | set(exempt)
         # The pairs never tested, as codes of their rows (smaller row × rows + larger), sorted.
         n = len(self.parts)
-        rows = sorted((min(r), max(r)) for r in ([self.row.get(i) for i in p] for p in skip if len(p) == 2)
-                      if None not in r)
+        rows = sorted((min(r), max(r)) for r in ([self.row[i] for i in p] for p in skip
+                                                if len(p) == 2 and all(i in self.row for i in p)))
         self.skip_codes = np.unique(np.array([a * n + b for a, b in rows], dtype=np.int64))
         self.pair_count = n * (n - 1) // 2 - len(self.skip_codes)  # the pairs that may meet
         self._pair_objects: dict[tuple[int, int], tuple[int, ...]] = {}
@@ -581,7 +581,7 @@ class Check:
     def _key_rows(world: np.ndarray, frames: np.ndarray, objects: tuple[int, ...]) -> np.ndarray:
         """For each frame, the pose of some objects relative to the first of
         them, rounded to KEY_DECIMALS: one row a frame."""
-        w = world[np.ix_(frames, objects)]
+        w = world[np.ix_(frames, np.asarray(objects, dtype=np.intp))]
         base = w[:, 0]
         r_t = np.swapaxes(base[:, :3, :3], 1, 2)
         rot = r_t[:, None] @ w[:, 1:, :3, :3]
@@ -637,6 +637,7 @@ class Check:
                 local = (frame.points[s.soft_used] - w[:3, 3]) @ w[:3, :3]
                 obj = self.soft_trees[s.index][key] = fcl.CollisionObject(_tree(local, s.soft_faces), fcl.Transform())
                 self.trees_made += 1
+        assert obj is not None  # a rigid tree is asked for only of a surface that has rigid triangles
         obj.setTransform(frame.transform(s.index))
         return obj
 
@@ -802,6 +803,7 @@ def sweep_and_prune(lo: np.ndarray, hi: np.ndarray, limit: int):
         total = int(count.sum())
         if best is None or total < best[0]:
             best = (total, order, count)
+    assert best is not None  # set on the first axis
     _, order, count = best
     before = np.concatenate([[0], np.cumsum(count)])
     found_a, found_b, found = [], [], 0

@@ -192,6 +192,11 @@ class MopLanguageServer(LanguageServer):
             future = self.analyse_later(uri)
             if future is not None:
                 await asyncio.shield(future)
+            # Awaiting a future that is already done does not yield: give the
+            # loop a turn, so that its done-callback (which stores the
+            # analysis) runs before the next look; without it this loop spins
+            # for ever holding the event loop.
+            await asyncio.sleep(0)
         return None
 
     async def ready_for(self, uri: str, line0: int) -> Analysis | BodyAnalysis | None:

@@ -7,7 +7,7 @@ written into the folder itself instead, each under a temporary name and then
 renamed, so that the folder only ever holds whole frames, and a manifest
 beside them (`.mopc-resume`) says what made them: a digest of the program's
 instructions, of every file it reads (bodies, READ files), of the options that
-change a picture (--size, --shading, --frames) and of mopc's version, then one
+change a picture (--size, --shading, --subdivide, --aa, --frames) and of mopc's version, then one
 line a frame with the digest of its file. A later `--resume` of the same
 render draws only the frames that are missing, or whose file no longer has
 its digest; one of a changed program, body or option is refused, since its
@@ -148,7 +148,7 @@ class ResumableFrames:
 
     def _what_changed(self, key: str) -> str:
         if key == "options":
-            return "--size, --shading, --aa or --frames"
+            return "--size, --shading, --subdivide, --aa or --frames"
         if key == "mopc":
             return f"mopc's version ({self.ident.get(key)})"
         if key == "instructions":

@@ -460,8 +460,16 @@ def test_a_render_stopped_by_a_signal_leaves_nothing_behind(work, signame, outpu
 
     shutil.copy(EXAMPLES / "hand-minute.mop", work / "hand-minute.mop")
     env = {**os.environ, "PYTHONWARNINGS": "default"}
+
+    def default_disposition():
+        # A suite started under nohup hands its children SIGHUP ignored, and
+        # mopc rightly keeps a signal it finds ignored so: give the render the
+        # default, as a terminal would.
+        signal.signal(getattr(signal, signame), signal.SIG_DFL)
+
     process = subprocess.Popen([sys.executable, "-m", "mop", "run", "hand-minute.mop", "-o", output], cwd=work,
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                               preexec_fn=default_disposition)
     deadline = time.monotonic() + HANG_GUARD
     while not _parts(work) and process.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)  # until the render has begun writing

@@ -58,8 +58,8 @@ def test_a_folder_of_an_ordinary_render_is_drawn_again_in_place(film: Path, fres
 @pytest.mark.parametrize("change, said", [
     (("program", FILM.replace("60", "61")), "the program's instructions"),
     (("body", None), "a body the program loads 'hand.body'"),
-    (("option", ["--size", "80x60"]), "--size, --shading or --frames"),
-    (("option", ["--frames", "2:40"]), "--size, --shading or --frames"),
+    (("option", ["--size", "80x60"]), "--size, --shading, --subdivide, --aa or --frames"),
+    (("option", ["--frames", "2:40"]), "--size, --shading, --subdivide, --aa or --frames"),
 ])
 def test_a_changed_render_is_refused(film: Path, change, said):
     r = run_mopc("run", "film.mop", "-o", "out/", "--resume", "--frames", "1:12", cwd=film)

@@ -156,11 +156,13 @@ def test_a_drag_over_a_file_changed_since_the_page_read_it_writes_nothing(studio
 
 def test_play_runs_at_the_films_rate(studio, page):
     open_studio(page, studio)
-    # The frame counter over five seconds of the page's own clock.
+    # The frame counter over five seconds of the page's own clock, read in an
+    # animation frame: the counter moves only there, so a read between two
+    # of them (late, when the machine is busy) would see the last one's frame.
     first, last, ms = page.evaluate("""() => new Promise((done) => {
         document.getElementById('play').click();
         const t0 = performance.now(), f0 = window.studio.frame;
-        setTimeout(() => done([f0, window.studio.frame, performance.now() - t0]), 5000);
+        setTimeout(() => requestAnimationFrame((t) => done([f0, window.studio.frame, t - t0])), 5000);
     })""")
     advanced = last - first
     expected = 24 * ms / 1000

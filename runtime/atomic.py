@@ -63,15 +63,25 @@ def stop_on_signals() -> Iterator[None]:
         _stop_asked = signum
         raise Stopped(signum)
 
+    def unraisable(info, earlier=sys.unraisablehook):
+        # A signal that lands in a callback Python cannot raise from (a
+        # weakref's, as the import system's module locks use) has its Stopped
+        # printed as "Exception ignored" with a traceback: say nothing then,
+        # since the stop is recorded and raise_if_stopped raises it again.
+        if not isinstance(info.exc_value, Stopped):
+            earlier(info)
+
     before = {}
     if threading.current_thread() is threading.main_thread():  # only it may set handlers, and it gets signals
         for name in STOP_SIGNALS:
             sig = getattr(signal, name, None)
             if sig is not None and signal.getsignal(sig) in (signal.SIG_DFL, None):
                 before[sig] = signal.signal(sig, stop)
+    hook, sys.unraisablehook = sys.unraisablehook, unraisable
     try:
         yield
     finally:
+        sys.unraisablehook = hook
         for sig, handler in before.items():
             signal.signal(sig, handler)
         _stop_asked = None

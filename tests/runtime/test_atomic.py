@@ -91,3 +91,31 @@ def test_outputs_against_inputs_compare_files_not_names(tmp_path):
         refuse_overwrites([], [("-o", tmp_path / "a.gif", False), ("--dump-state", tmp_path / "x/../a.gif", False)])
     refuse_overwrites([("the program", tmp_path / "film.mop")],
                       [("-o", tmp_path / "film.mob", False), ("-o", "-", False), ("--ids", None, True)])
+
+
+def test_a_stop_that_python_cannot_raise_is_not_printed_and_other_errors_still_are(monkeypatch):
+    """A signal that lands in a weakref callback (the import system's module
+    locks use them) would have its Stopped printed as "Exception ignored" with
+    a traceback, in the middle of mopc's one-line message."""
+    import sys
+    import weakref
+
+    from mop.runtime.atomic import Stopped, stop_on_signals
+
+    reported = []
+    monkeypatch.setattr(sys, "unraisablehook", lambda info: reported.append(info.exc_type))
+
+    class Thing:
+        pass
+
+    def raise_stop(ref):
+        raise Stopped(15)
+
+    def raise_other(ref):
+        raise ValueError("a real fault")
+
+    with stop_on_signals():
+        a, b = Thing(), Thing()
+        refs = [weakref.ref(a, raise_stop), weakref.ref(b, raise_other)]
+        del a, b
+    assert reported == [ValueError] and len(refs) == 2

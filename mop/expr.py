@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 
 import numpy as np
 
@@ -122,28 +122,34 @@ class Unbound(MopError):
     """A variable with no value here: the caller decides what that means."""
 
 
-def variables(expr: ast.Expr):
-    """Every variable an expression uses, in order of appearance."""
-    if isinstance(expr, ast.Var):
-        yield expr
-    elif isinstance(expr, ast.Func):
+def subexpressions(expr: ast.Expr) -> Iterator[ast.Expr]:
+    """An expression and every expression inside it, each before those it
+    holds, left to right: the one walk of the tree that the finders of
+    variables and queries (here and in the language server) share."""
+    yield expr
+    if isinstance(expr, ast.Func):
         for a in expr.args:
-            yield from variables(a)
+            yield from subexpressions(a)
     elif isinstance(expr, ast.Unary):
-        yield from variables(expr.operand)
+        yield from subexpressions(expr.operand)
     elif isinstance(expr, ast.Binary):
-        yield from variables(expr.left)
-        yield from variables(expr.right)
+        yield from subexpressions(expr.left)
+        yield from subexpressions(expr.right)
+
+
+def variables(expr: ast.Expr) -> Iterator[ast.Var]:
+    """Every variable an expression uses, in order of appearance."""
+    return (e for e in subexpressions(expr) if isinstance(e, ast.Var))
+
+
+def queries(expr: ast.Expr) -> Iterator[ast.Func]:
+    """The calls of queries of the pose (ANGLE, TOGO, X …) inside an
+    expression, in order of appearance."""
+    return (e for e in subexpressions(expr) if isinstance(e, ast.Func) and e.name in QUERIES)
 
 
 def uses_query(expr: ast.Expr) -> bool:
-    if isinstance(expr, ast.Func):
-        return expr.name in QUERIES or any(uses_query(a) for a in expr.args)
-    if isinstance(expr, ast.Unary):
-        return uses_query(expr.operand)
-    if isinstance(expr, ast.Binary):
-        return uses_query(expr.left) or uses_query(expr.right)
-    return False
+    return any(True for _ in queries(expr))
 
 
 def evaluate(expr: ast.Expr, env: Mapping[str, object], query: Query | None = None, *,

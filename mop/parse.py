@@ -116,7 +116,7 @@ def _from_first_word(item, starts: dict[tuple[int, int], Token]):
     if first is None:
         return item
     s = item.span
-    line, col, _, _ = _at(first)
+    line, col, _, _ = token_place(first)
     return dataclasses.replace(item, span=Span(s.file, line, col, s.end_line, s.end_col))
 
 
@@ -171,7 +171,8 @@ def lex(text: str) -> tuple[list[Token], list[Comment]]:
     lark, collector = _lexer()
     collector.found = []
     tokens = list(lark.lex(text))
-    comments = [Comment(str(t).rstrip("\r"), _at(t)[0], _at(t)[1], _at(t)[1] + len(str(t).rstrip("\r")))
+    comments = [Comment(str(t).rstrip("\r"), token_place(t)[0], token_place(t)[1],
+                        token_place(t)[1] + len(str(t).rstrip("\r")))
                 for t in collector.found]
     collector.found = []
     return tokens, comments
@@ -195,7 +196,7 @@ def _parser() -> Lark:
 
 # ------------------------------------------------------------------ splitting
 
-def _at(tok: Token) -> tuple[int, int, int, int]:
+def token_place(tok: Token) -> tuple[int, int, int, int]:
     """A token's line, column, end line and end column, which lark types as
     optional but its lexer always sets."""
     line, col, end_line, end_col = tok.line, tok.column, tok.end_line, tok.end_column
@@ -204,7 +205,7 @@ def _at(tok: Token) -> tuple[int, int, int, int]:
 
 
 def _span(tok: Token, file: str) -> Span:
-    return Span(file, *_at(tok))
+    return Span(file, *token_place(tok))
 
 
 def _split(tokens, file: str, text: str, errors: list[MopError]):
@@ -373,7 +374,7 @@ def _parse_all(statements: list[list[Token]], file: str, text: str, errors: list
 def _syntax_error(err: UnexpectedToken, toks: list[Token], file: str, text: str) -> MopError:
     tok = err.token
     if tok.type == "$END":
-        _, _, end_line, end_col = _at(toks[-1])
+        _, _, end_line, end_col = token_place(toks[-1])
         span = Span(file, end_line, end_col, end_line, end_col + 1)
         if "RPAR" in err.expected:
             return MopError("missing ')'", span, text=text)

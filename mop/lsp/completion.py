@@ -16,7 +16,7 @@ from lark import Token
 
 from ..check import AXIS_SECOND, FRAME_NAMES
 from ..expr import AXIS_QUERIES, CONSTANTS, FUNCTIONS
-from ..parse import classify, lex
+from ..parse import classify, lex, token_place
 from ..runtime import opcodes as oc
 from ..runtime.scene import SceneObject
 from .document import Document
@@ -65,7 +65,8 @@ def completion(doc: Document, line: int, col: int) -> list[Completion]:
     if tokens:
         last = tokens[-1]
         u = doc.unit_at(line)
-        at_end = u is not None and (last.end_line + u.start - 1, last.end_column) == end
+        _, _, end_line, end_col = token_place(last)
+        at_end = u is not None and (end_line + u.start - 1, end_col) == end
         if at_end and last.type in ("NAME", "NUMBER", "BAD_STRING"):
             partial = last
             tokens = tokens[:-1]
@@ -103,7 +104,7 @@ def _string_completions(doc: Document, context: str | None, arg: int,
                     continue
                 for k, v in a.positions.items():
                     out.append(Completion(k, "position", f"{o.name} axis {a.number}: {v:g}°"))
-        unique = {}
+        unique: dict[str, Completion] = {}
         for c in out:
             unique.setdefault(c.label, c)
         return list(unique.values())

@@ -46,7 +46,9 @@ class Document:
 
     @property
     def definitions(self) -> Definitions:
-        return self.compiled.definitions
+        d = self.compiled.definitions
+        assert d is not None, "an analysis is made with the checker's definitions, if only empty ones"
+        return d
 
     @property
     def program(self) -> ast.Program:

@@ -12,11 +12,14 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
+
 from .. import ast
 from ..check import INSTRUCTIONS, Routine
 from ..expand import Instance
 from ..expr import CONSTANTS, FUNCTIONS
 from ..format import format_statement
+from ..parse import token_place
 from ..rates import BUILTIN
 from ..runtime import opcodes as oc
 from .document import Document
@@ -83,7 +86,7 @@ def _word(doc: Document, line: int, col: int) -> str | None:
         where = f" (line {item.span.line})" if item else ""
         return f"**{r.name}** = {shown} — global{where}"
     if r.kind == "param":
-        routine = d.labels.get(r.scope)
+        routine = d.labels.get(r.scope) if r.scope is not None else None
         k = routine.params.index(r.name) + 1 if routine and r.name in routine.params else 0
         how = "declared" if routine and routine.declared else "implicit, in order of first use"
         return f"**{r.name}** — parameter {k} of {r.scope} ({how}): bound by each call"
@@ -109,7 +112,7 @@ def _words_word(doc: Document, line: int, col: int) -> str | None:
         return None
     at = line - u.start + 1
     for t in u.parsed.tokens:
-        if t.type == "KEYWORD" and t.line == at and t.column <= col <= t.end_column:
+        if t.type == "KEYWORD" and t.line == at and token_place(t)[1] <= col <= token_place(t)[3]:
             return f"**{t.value.upper()}** (in words)\n\n{WORD_DOCS.get(t.value.upper(), '')}".rstrip()
     return None
 
@@ -242,14 +245,17 @@ def _change(inst: Instance) -> str:
     if total is None:
         return f"{word}: did not run (see the diagnostics)"
     if total.kind == "ROTATE":
+        assert isinstance(total.target, tuple), "a turn's target is (object, axis)"
         (obj, k), value = total.target, total.value
         if word == "POSITION":
             target = st.args[2].value if len(st.args) > 2 and isinstance(st.args[2], ast.String) else "its position"
             return f"POSITION {obj} axis {k} to {target}: by {value:.6g}°"
         return f"ROTATE {obj} axis {k} by {value:.6g}°"
     if total.kind == "MOVE":
+        assert isinstance(total.value, np.ndarray), "a move's total is (dx, dy, dz)"
         v = [float(x) for x in total.value]
         return f"MOVE {total.target} by ({', '.join(f'{x:.6g}' for x in v)})"
+    assert isinstance(total.value, tuple), "a setting's total is its operands"
     args = list(total.value)
     if word == "SHADING" and args:
         args = [oc.SHADING_MODES[int(args[0])]]

@@ -20,9 +20,12 @@ that is asked to stop (the text changed meanwhile) raises
 from __future__ import annotations
 
 import dataclasses
+import enum
+import types
 import typing
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, Final, TypeVar
 
 from .. import ast
 from ..parse import Statements, continues, nest_groups, parse_statements
@@ -45,7 +48,10 @@ class Unit:
 
 # ---------------------------------------------------------------- moving places
 
-def shifted(node, lines: int):
+Node = TypeVar("Node")
+
+
+def shifted(node: Node, lines: int) -> Node:
     """A syntax tree (any node of `mop.ast`, or a tuple of them) with every
     span moved down by `lines`. Worked out from the node classes' fields, so a
     field added to `mop/ast.py` needs nothing here."""
@@ -58,8 +64,17 @@ def shifted(node, lines: int):
 # Spans are made by the thousand when lines move; the slot setters skip the
 # frozen dataclass's __init__ (half the cost) and make an equal Span.
 _new = object.__new__
-_set_file, _set_line, _set_col = Span.file.__set__, Span.line.__set__, Span.col.__set__
-_set_end_line, _set_end_col = Span.end_line.__set__, Span.end_col.__set__
+
+
+def _slot_setter(name: str) -> Callable[[Span, object], None]:
+    # The class attribute of a slot is its member descriptor, which the type
+    # check takes for the field's value: read it from the class's namespace.
+    slot: types.MemberDescriptorType = vars(Span)[name]
+    return slot.__set__
+
+
+_set_file, _set_line, _set_col = _slot_setter("file"), _slot_setter("line"), _slot_setter("col")
+_set_end_line, _set_end_col = _slot_setter("end_line"), _slot_setter("end_col")
 
 
 def _shift_span(span: Span, d: int) -> Span:
@@ -80,11 +95,14 @@ def _unchanged(value, d: int):
     return value
 
 
-_SHIFTS = {Span: _shift_span, tuple: _shift_tuple}
+# Each shift takes and gives a node of the class it is filed under, which the
+# type of a table by class cannot say.
+Shift = Callable[[Any, int], Any]
+_SHIFTS: dict[type, Shift] = {Span: _shift_span, tuple: _shift_tuple}
 _PLAIN = (str, int, float, bool)  # fields of these types hold no span: copied as they are
 
 
-def _shift_of(cls: type):
+def _shift_of(cls: type) -> Shift:
     """The shift of one class, made once. For a dataclass it is written from
     the class's fields, as `dataclasses` writes an `__init__`: a new node of
     the class, each field copied (text and numbers), moved (a Span) or
@@ -105,15 +123,22 @@ def _shift_of(cls: type):
         hint = hints.get(f.name)
         value = f"node.{f.name}"
         parts.append(value if hint in _PLAIN else f"move({value}, d)" if hint is Span else f"shifted({value}, d)")
-    scope = {"cls": cls, "move": _shift_span, "shifted": shifted}
+    scope: dict[str, Any] = {"cls": cls, "move": _shift_span, "shifted": shifted}
     exec(f"def shift_node(node, d):\n    return cls({', '.join(parts)})\n", scope)
-    _SHIFTS[cls] = scope["shift_node"]
-    return scope["shift_node"]
+    shift: Shift = scope["shift_node"]
+    _SHIFTS[cls] = shift
+    return shift
 
 
 # ---------------------------------------------------------------- the parser
 
-_UNKNOWN = object()
+class _Unknown(enum.Enum):
+    """Not in a cache (None is a value there: a line that says nothing of the next)."""
+
+    UNKNOWN = enum.auto()
+
+
+_UNKNOWN: Final = _Unknown.UNKNOWN
 
 
 class Parser:
@@ -179,15 +204,16 @@ class Parser:
         the caches: the next parse, of a newer text, starts from there."""
         self.skipped = 0
         older = self._old_continues, self._old_relative, self._old_placed
-        last = self._continues, self._relative, self._placed
+        last_continues, last_relative, last_placed = last = self._continues, self._relative, self._placed
         self._old_continues, self._continues = self._continues, {}
         self._old_relative, self._relative = self._relative, {}
         self._old_placed, self._placed = self._placed, {}
         try:
             return self._cut(text, file)
         except BaseException:
-            for kept, new in zip(last, (self._continues, self._relative, self._placed)):
-                kept.update(new)
+            last_continues.update(self._continues)
+            last_relative.update(self._relative)
+            last_placed.update(self._placed)
             self._old_continues, self._old_relative, self._old_placed = older
             self._continues, self._relative, self._placed = last
             raise

@@ -43,11 +43,11 @@ def definition(doc: Document, line: int, col: int) -> list[Location]:
         return []
     d = doc.definitions
     if r.kind in ("label", "call", "rate"):
-        if r.name in d.labels:
-            return [Location(doc.file, d.labels[r.name].item.label.name.span)]
-        if r.name in d.rate_items:
-            return [Location(doc.file, d.rate_items[r.name].label.name.span)]
-        return []
+        item = d.labels[r.name].item if r.name in d.labels else d.rate_items.get(r.name)
+        if item is None:
+            return []
+        assert item.label is not None, "the checker files routines and rates by their labels"
+        return [Location(doc.file, item.label.name.span)]
     if r.kind == "global" and r.name in d.global_items:
         return [Location(doc.file, d.global_items[r.name].name.span)]
     if r.kind == "param":

@@ -174,8 +174,9 @@ class MopLanguageServer(LanguageServer):
         self.analyses[uri] = (text, result)
         self.tell_partial(uri, result)
         if self.cached(uri) is result:
-            if self.early.pop(uri, None) is result:  # its diagnostics are out: the second round follows
-                self.start_second_round(uri, result)
+            early = self.early.pop(uri, None)
+            if early is not None and early is result:  # its diagnostics are out: the second round follows
+                self.start_second_round(uri, early)
             else:
                 self.publish(uri)
 
@@ -245,7 +246,7 @@ class MopLanguageServer(LanguageServer):
         except MopError:
             return Lines("", self.encoding)
 
-    def publish(self, uri: str, second_round: bool = False, a: Analysis | None = None) -> None:
+    def publish(self, uri: str, second_round: bool = False, a: Analysis | BodyAnalysis | None = None) -> None:
         """The diagnostics of a document whose analysis is ready (when it is
         not, they are published as soon as it is), or of analysis `a`."""
         doc = self.workspace.get_text_document(uri)
@@ -310,6 +311,7 @@ class MopLanguageServer(LanguageServer):
             if a is None:
                 self.analyse_later(uri)
                 return
+            assert isinstance(a, BodyAnalysis), "an open body's text is analysed as a body"
             diagnostics = [diagnostic(e, a.lines, [x for x in (direct_fix(e, a.lines),) if x]) for e in a.errors]
             version = doc.version
         else:
@@ -528,7 +530,9 @@ async def references(ls: MopLanguageServer, params: types.ReferenceParams):
 @guarded()
 async def prepare_rename(ls: MopLanguageServer, params: types.PrepareRenameParams):
     a = await _program(ls, params.text_document.uri)
-    r = a.prepare_rename(*_place(a, params.position)) if a is not None else None
+    if a is None:
+        return None
+    r = a.prepare_rename(*_place(a, params.position))
     return lsp_range(r.span, a.lines) if r is not None else None
 
 

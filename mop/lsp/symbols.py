@@ -17,7 +17,7 @@ from pathlib import Path
 
 from .. import ast
 from ..check import FRAME_NAMES, OBJECT_FIRST, RESERVED, Definitions, Routine, statements_of
-from ..expr import CONSTANTS, OBJECT_ARGS, QUERIES
+from ..expr import CONSTANTS, OBJECT_ARGS, queries
 from ..runtime.errors import MopError, Span
 from ..runtime.scene import Scene, SceneObject
 
@@ -35,8 +35,28 @@ class Ref:
     span: Span
     definition: bool = False
     scope: str | None = None  # the routine of a parameter
-    item: object = None  # the statement or item it belongs to
-    extra: tuple = ()  # a position's (object, axis); a string's slot
+    item: ast.Item | None = None  # the statement or item it belongs to
+    extra: tuple = ()  # a position's (object, axis); a file's path
+
+    @property
+    def end_col(self) -> int:
+        """The column it ends before: a name of the tree always has an end."""
+        end = self.span.end_col
+        assert end is not None, "the parser gives every name an end"
+        return end
+
+
+@dataclass(frozen=True, slots=True)
+class Slot:
+    """What a routine's parameter stands for where the routine passes it on:
+    an object, or a named position of `obj`'s axis `axis`. The object of a
+    position is a name (`obj`), the call's argument `obj_param` when a
+    parameter names it, or neither when the program does not tell."""
+
+    kind: str  # "object" or "position"
+    obj: str | None = None
+    obj_param: int | None = None
+    axis: int | None = None
 
 
 def object_named(scene: Scene, name: str) -> SceneObject | None:
@@ -78,7 +98,7 @@ class SymbolTable:
         cursor at the end of a word is on that word)."""
         row = self._refs_by_line.get(line, ())
         for r in row:
-            if r.span.col <= col < r.span.end_col:
+            if r.span.col <= col < r.end_col:
                 return r
         for r in row:
             if r.span.end_col == col:
@@ -87,7 +107,8 @@ class SymbolTable:
 
     def callers(self, name: str) -> list[ast.Statement]:
         """The statements that call the routine `name`."""
-        return [r.item for r in self.refs if r.kind == "call" and r.name == name]
+        return [r.item for r in self.refs
+                if r.kind == "call" and r.name == name and isinstance(r.item, ast.Statement)]
 
     def _collect(self) -> list[Ref]:
         """Every ref of the program, in the order the tree holds them."""
@@ -181,14 +202,12 @@ class SymbolTable:
         return refs
 
     @cached_property
-    def _slots(self) -> dict[tuple[str, int], tuple]:
+    def _slots(self) -> dict[tuple[str, int], Slot]:
         """What each routine parameter stands for where the routine passes it
-        on, by (routine, parameter index): ("object",), or ("position",
-        object, axis) with the object a name, ("param", k) — the call's
-        argument k — or None. Followed through calls to a fixed point, so
-        FAN's WHERE is a named position because FINGER's is."""
+        on, by (routine, parameter index). Followed through calls to a fixed
+        point, so FAN's WHERE is a named position because FINGER's is."""
         routines = [r for r in self.definitions.labels.values() if r.is_routine and r.params]
-        slots: dict[tuple[str, int], tuple] = {}
+        slots: dict[tuple[str, int], Slot] = {}
         grew = True
         while grew:
             grew = False
@@ -208,72 +227,53 @@ class SymbolTable:
         if slot is None:
             a = call.args[i]
             return ("object", ()) if isinstance(a, ast.String) and self.object(a.value) is not None else None
-        if slot[0] == "object":
+        if slot.kind == "object":
             return "object", ()
-        obj = slot[1]
-        if isinstance(obj, tuple):
-            k = obj[1]
-            obj = call.args[k].value if k < len(call.args) and isinstance(call.args[k], ast.String) else None
-        return "position", (obj, slot[2])
+        obj = slot.obj
+        if (k := slot.obj_param) is not None:
+            named = call.args[k] if k < len(call.args) else None
+            obj = named.value if isinstance(named, ast.String) else None
+        return "position", (obj, slot.axis)
 
 
-def _queries(e):
-    """The ANGLE and TOGO calls inside an expression."""
-    if isinstance(e, ast.Func):
-        if e.name in QUERIES:
-            yield e
-        for a in e.args:
-            yield from _queries(a)
-    elif isinstance(e, ast.Unary):
-        yield from _queries(e.operand)
-    elif isinstance(e, ast.Binary):
-        yield from _queries(e.left)
-        yield from _queries(e.right)
-
-
-def _slots_of(st: ast.Statement, r: Routine, slots: dict) -> list[tuple[tuple[str, int], tuple]]:
+def _slots_of(st: ast.Statement, r: Routine, slots: dict[tuple[str, int], Slot]
+              ) -> list[tuple[tuple[str, int], Slot]]:
     """The parameters of `r` that `st` passes where an object or a named
     position goes: straight to an instruction, to ANGLE or TOGO, or to a
     routine whose slot is known."""
-    def param(e) -> int | None:
+    def param(e: ast.Expr) -> int | None:
         return r.params.index(e.name) if isinstance(e, ast.Var) and e.name in r.params else None
 
-    def obj(e):
-        if isinstance(e, ast.String):
-            return e.value
-        k = param(e)
-        return None if k is None else ("param", k)
+    def position(e: ast.Expr, axis: int | None) -> Slot:
+        return Slot("position", e.value if isinstance(e, ast.String) else None, param(e), axis)
 
-    def axis(e) -> int | None:
+    def axis(e: ast.Expr) -> int | None:
         return int(e.value) if isinstance(e, ast.Number) and e.value == int(e.value) else None
 
     word, args = st.instruction.text.upper(), st.args
-    out = []
+    out: list[tuple[tuple[str, int], Slot]] = []
     uses = [(word, args)] if word in OBJECT_FIRST else []
-    uses += [(f.name, f.args) for a in args for f in _queries(a)]
+    uses += [(f.name, f.args) for a in args for f in queries(a)]
     for name, a in uses:
         for i in OBJECT_ARGS.get(name, (0,)):
-            if len(a) > i and param(a[i]) is not None:
-                out.append(((r.name, param(a[i])), ("object",)))
-        if name in ("POSITION", "TOGO") and len(a) > 2 and param(a[2]) is not None:
-            out.append(((r.name, param(a[2])), ("position", obj(a[0]), axis(a[1]))))
+            if len(a) > i and (k := param(a[i])) is not None:
+                out.append(((r.name, k), Slot("object")))
+        if name in ("POSITION", "TOGO") and len(a) > 2 and (k := param(a[2])) is not None:
+            out.append(((r.name, k), position(a[0], axis(a[1]))))
     if word not in RESERVED:
-        for j, a in enumerate(args):
-            k, slot = param(a), slots.get((st.instruction.text, j))
+        for j, arg in enumerate(args):
+            k, slot = param(arg), slots.get((st.instruction.text, j))
             if k is None or slot is None:
                 continue
-            if slot[0] == "position" and isinstance(slot[1], tuple):
-                m = slot[1][1]
-                slot = ("position", obj(args[m]) if m < len(args) else None, slot[2])
+            if slot.kind == "position" and (m := slot.obj_param) is not None:
+                slot = position(args[m], slot.axis) if m < len(args) else Slot("position", axis=slot.axis)
             out.append(((r.name, k), slot))
     return out
 
 
-def _position_of(args) -> tuple:
+def _position_of(args: tuple[ast.Expr, ...]) -> tuple[str | None, int | None]:
     """(object, axis) of a POSITION or TOGO, as far as literals tell."""
     obj = args[0].value if args and isinstance(args[0], ast.String) else None
     axis = int(args[1].value) if len(args) > 1 and isinstance(args[1], ast.Number) and \
         args[1].value == int(args[1].value) else None
     return (obj, axis)
-
-

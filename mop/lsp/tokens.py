@@ -47,16 +47,19 @@ def _tokens(doc: Document) -> list[tuple]:
         for c in u.parsed.comments:
             add((c.line + shift, c.col, c.end_col, "comment", ()))
         for t in u.parsed.tokens:
-            line = t.line + shift
+            # Read here, not through parse.token_place: this loop meets every token of the program.
+            line, col = t.line, t.column
+            assert line is not None and col is not None, "the lexer places every token"
+            line += shift
             kind = _TOKEN_KIND.get(t.type)
             if kind is not None:
-                add((line, t.column, t.end_column, kind, ()))
+                add((line, col, t.end_column, kind, ()))
                 continue
             if t.type not in _NAMED:
                 continue
-            typ, mods = _classify_token(t, at.get((line, t.column)), d)
+            typ, mods = _classify_token(t, at.get((line, col)), d)
             if typ is not None:
-                add((line, t.column, t.end_column, typ, mods))
+                add((line, col, t.end_column, typ, mods))
     out.sort()
     return out
 

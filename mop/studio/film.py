@@ -12,10 +12,17 @@ the set-up runs through the VM, then each frame's merged change of an axis
 or an object is added to the state before it, in frame order — exactly the
 additions the VM makes, so that a frame drawn here is the same picture, bit
 for bit, as `mopc run --frames N:N` draws (tests/studio/test_film.py holds
-every frame's state to the VM's)."""
+every frame's state to the VM's).
+
+A frame's look (settings, camera, colours) changes only on the frames that
+have settings of their own (the schedule's events): the VM takes a DISPLAY
+on those frames alone, and every other frame has the look of the last one
+before it (a DISPLAY on all 1,440 frames of the minute film was half the
+time from a save to its picture)."""
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass
 from pathlib import Path
 from collections.abc import Iterator
@@ -75,6 +82,8 @@ class Film:
                                    [scene.axis(name, k).slot for name, k in sched.slot_names])
         self._moves = _accumulate(scene.translations, sched.mov, sched.frames,
                                   [scene.get(name).index for name in sched.object_names])
+        # Frame 1 always: its pose is the one the default camera frames.
+        self._look_frames = sorted({1, *(f for f in sched.events if 1 <= f <= self.frames)})
         self._vm.execute(self._frames(sched.events), path)
         self._looks = looks.looks
         self._renderer = Renderer()
@@ -82,15 +91,18 @@ class Film:
         self.width, self.height = first.width, first.height
 
     def _frames(self, events: dict) -> Iterator[Instruction]:
-        """Each frame's settings and its DISPLAY, the frame's state put in
-        place just before: the VM takes its instructions one at a time, so
-        one run of it takes every picture (a run a frame cost more than the
-        frames themselves)."""
+        """The settings and a DISPLAY of each frame whose look changes, the
+        frame's state put in place just before: the VM takes its
+        instructions one at a time, so one run of it takes every look."""
         display = Instruction(oc.DISPLAY, ())
-        for f in range(1, self.frames + 1):
+        for f in self._look_frames:
             self._pose(f)
             yield from events.get(f, ())
             yield display
+
+    def look(self, number: int) -> Look:
+        """The settings, camera and colours of frame `number` (from 1)."""
+        return self._looks[bisect_right(self._look_frames, number) - 1]
 
     @property
     def bodies(self) -> list[Path]:
@@ -108,7 +120,7 @@ class Film:
         if not 1 <= number <= self.frames:
             raise MopError(f"frame {number} is not in the film (1 to {self.frames})")
         self._pose(number)
-        look = self._looks[number - 1]
+        look = self.look(number)
         frame = Frame(number, look.settings, look.camera, self._vm.scene, look.colors)
         rgb, _ = render(frame, self._renderer, shading=shading)
         return rgb

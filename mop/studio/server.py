@@ -41,9 +41,9 @@ from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
 from ..compile import each_once
-from ..conflicts import Policy, find_conflicts
 from ..runtime.errors import MopError, MopErrors, tally
 from .actionmap import Placed, placed
+from .contacts import ContactWorker
 from .film import SHADINGS, Film, compile_film
 from .retime import Changed, Retimer, digest
 from .watch import watch
@@ -68,7 +68,12 @@ class Studio:
         self.checking = False  # whether the film's objects are being tested against each other
         self.film_version = 0  # the version of the last good film: frames drawn before it are stale
         self._compile_lock = threading.Lock()
+        self.contacts = ContactWorker()
         self.reload()
+
+    def close(self) -> None:
+        """End the contact worker's process."""
+        self.contacts.close()
 
     # -- compiling
 
@@ -103,17 +108,17 @@ class Studio:
                 _, self.rows, self.every = placed(film.compiled)
             if film is not None:
                 self.checking = True
-                threading.Thread(target=self._find_contacts, args=(self.version, compiled), daemon=True).start()
+                threading.Thread(target=self._find_contacts, args=(self.version, compiled, film.text),
+                                 daemon=True).start()
             return True
 
-    def _find_contacts(self, version: int, compiled) -> None:
+    def _find_contacts(self, version: int, compiled, text: str) -> None:
         """The film's objects tested against each other, after its first
-        picture is shown; what is found joins the diagnostics."""
-        errors: list[MopError] = []
-        try:
-            found = find_conflicts(compiled.definitions, compiled.schedule, Policy(limits="off"), errors)
-        except MopError as err:
-            found, errors = [], [err]
+        picture is shown, in the contact worker's process; what is found
+        joins the diagnostics."""
+        # No answer: a newer film's test took the worker (and the version
+        # below tells), or the worker went, and this film's test ends empty.
+        found, errors = self.contacts.find(self.path, text) or ([], [])
         with self._compile_lock:
             if version != self.version:
                 return
@@ -364,14 +369,18 @@ def serve(path: Path, port: int = 0, fps: float = 24.0, browser: bool = True) ->
     import uvicorn
 
     studio = Studio(path, fps)
-    sock = listen(port)
-    port = sock.getsockname()[1]
-    address = f"http://127.0.0.1:{port}/"
-    print(f"studio: {address}  ({path}; Ctrl-C stops it)", flush=True)
-    if studio.film is None:
-        print(studio.report(), file=sys.stderr, flush=True)
-    if browser:
-        threading.Thread(target=webbrowser.open, args=(address,), daemon=True).start()
-    config = uvicorn.Config(make_app(studio, port), log_level="warning", lifespan="on", timeout_graceful_shutdown=3)
-    uvicorn.Server(config).run(sockets=[sock])
+    try:
+        sock = listen(port)
+        port = sock.getsockname()[1]
+        address = f"http://127.0.0.1:{port}/"
+        print(f"studio: {address}  ({path}; Ctrl-C stops it)", flush=True)
+        if studio.film is None:
+            print(studio.report(), file=sys.stderr, flush=True)
+        if browser:
+            threading.Thread(target=webbrowser.open, args=(address,), daemon=True).start()
+        config = uvicorn.Config(make_app(studio, port), log_level="warning", lifespan="on",
+                                timeout_graceful_shutdown=3)
+        uvicorn.Server(config).run(sockets=[sock])
+    finally:
+        studio.close()
     return 0

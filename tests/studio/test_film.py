@@ -18,7 +18,8 @@ class _States:
         self.states = []
 
     def frame(self, frame):
-        self.states.append((frame.scene.axis_angles.copy(), frame.scene.translations.copy(), frame.camera))
+        self.states.append((frame.scene.axis_angles.copy(), frame.scene.translations.copy(), frame.camera,
+                            frame.settings, frame.colors))
 
 
 def test_every_frame_of_the_minute_film_has_the_vms_state_exactly():
@@ -28,11 +29,32 @@ def test_every_frame_of_the_minute_film_has_the_vms_state_exactly():
     sink = _States()
     VM(sink=sink, teletype=lambda line: None, limits="off").run_program(compiled.instructions(), path)
     assert len(sink.states) == 1440
-    for number, (angles, moves, camera) in enumerate(sink.states, 1):
+    for number, (angles, moves, camera, settings, colors) in enumerate(sink.states, 1):
         film._pose(number)
         assert np.array_equal(film._vm.scene.axis_angles, angles), number
         assert np.array_equal(film._vm.scene.translations, moves), number
-        assert film._looks[number - 1].camera == camera, number
+        look = film.look(number)
+        assert (look.camera, look.settings, look.colors) == (camera, settings, colors), number
+
+
+def test_a_look_set_part_way_through_holds_until_the_next_as_the_vm_runs_it(tmp_path):
+    # The film takes a DISPLAY only where the settings change: every frame
+    # between has the look of the last change before it.
+    path = hand_folder(tmp_path, text='LOAD "hand.body"\nRESOLUTION 64, 48\n1, 30 ROTATE "PALM", 1, 30\n'
+                       '10, 10 BACKGROUND 0.5, 0.25, 0\n20, 20 COLOR "PALM", 1, 0, 0\n'
+                       '25, 28 CAMERA 40, -60, 30, 0, 0, 0\nFRAMES 40\n')
+    film, compiled, diagnostics = compile_film(path)
+    assert film is not None and diagnostics == []
+    sink = _States()
+    VM(sink=sink, teletype=lambda line: None, limits="off").run_program(compiled.instructions(), path)
+    assert len(sink.states) == film.frames == 40
+    seen = []
+    for number, (_, _, camera, settings, colors) in enumerate(sink.states, 1):
+        look = film.look(number)
+        assert (look.camera, look.settings, look.colors) == (camera, settings, colors), number
+        seen.append((settings.background, colors.get("PALM")))
+    assert seen[8][0] == (0.0, 0.0, 0.0) and seen[9][0] == seen[39][0] == (0.5, 0.25, 0.0)
+    assert seen[18][1] != (1.0, 0.0, 0.0) and seen[19][1] == seen[39][1] == (1.0, 0.0, 0.0)
 
 
 def test_a_program_with_errors_has_no_film_and_says_why(tmp_path):

@@ -89,6 +89,33 @@ def test_a_broken_save_shows_the_error_with_its_line_and_keeps_the_last_picture(
     page.wait_for_selector("#errors[hidden]", state="attached", timeout=RELOAD_TIMEOUT_MS)
 
 
+CURLING = ('LOAD "hand.body"\nRESOLUTION 160, 120\nCURL(A): BEGIN\n  ROTATE "LITTLE1", 1, A\n'
+           '  ROTATE "LITTLE2", 1, A\n  ROTATE "LITTLE3", 1, 0.8 * A\nEND\n1, 40 CURL 100\n41, 60 CURL -100\n')
+
+
+def test_objects_passing_into_each_other_are_reported_after_the_picture_and_again_after_a_save(tmp_path, page):
+    # The test runs in a process of its own after the first picture; a save
+    # while it runs starts it again on the new film.
+    s = Studio(tmp_path, hand_folder(tmp_path, text=CURLING))
+    try:
+        open_studio(page, s)
+        page.wait_for_function("() => !window.studio.film.checking", timeout=60_000)
+        shown = page.inner_text("#errors")
+        assert "prog.mop:8:1: warning: frames 37–41: LITTLE3 passes into PALM" in shown
+        assert "prog.mop: 1 warning" in shown
+        assert page.locator("#map .conflict").count() == 1
+        before = page.evaluate("window.studio.film.film_version")
+        s.program.write_text(CURLING.replace("CURL 100", "CURL 99").replace("CURL -100", "CURL -99"))
+        page.wait_for_function("(v) => window.studio.film.film_version > v", arg=before, timeout=RELOAD_TIMEOUT_MS)
+        s.program.write_text(CURLING.replace("CURL 100", "CURL 50").replace("CURL -100", "CURL -50"))
+        page.wait_for_function("() => window.studio.film.rows.some((r) => r.label === 'CURL 50') "
+                               "&& !window.studio.film.checking", timeout=60_000)
+        assert page.locator("#errors").is_hidden()
+        assert page.locator("#map .conflict").count() == 0
+    finally:
+        s.stop()
+
+
 def bar_of(page, line: int):
     """The bar of the top-level row at a line of the program, and its row."""
     row = page.evaluate("(line) => window.studio.film.rows.find((r) => r.line === line)", line)

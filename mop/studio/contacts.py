@@ -104,6 +104,9 @@ def main() -> None:
     # Ctrl-C in the terminal reaches the whole group: the studio ends this
     # process itself, and a second report of the interrupt would only be noise.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # Below the server and the browser: on a busy machine the picture of a
+    # save comes first, the test of its objects after.
+    os.nice(10)
     requests, answers = sys.stdin.buffer, sys.stdout.buffer
     sys.stdout = sys.stderr  # nothing printed may land among the answers
     while True:

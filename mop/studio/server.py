@@ -67,9 +67,13 @@ class Studio:
         self.inputs: list[Path] = [path]
         self.checking = False  # whether the film's objects are being tested against each other
         self.film_version = 0  # the version of the last good film: frames drawn before it are stale
+        self.placed_digest = ""  # of the program's bytes the map's rows were made from: what a drag rewrites
+        self.compiles = 0  # the compiles so far: a contact test's answer is for the newest only
+        self._unplaced: tuple[Film, str] | None = None  # a new film whose map is not made yet, and its digest
         self._compile_lock = threading.Lock()
         self.contacts = ContactWorker()
         self.reload()
+        self.place()
 
     def close(self) -> None:
         """End the contact worker's process."""
@@ -79,12 +83,15 @@ class Studio:
 
     def reload(self) -> bool:
         """Compile the program as it is on disk now; False if nothing changed.
-        A program with errors keeps the last good film and shows its errors."""
+        A program with errors keeps the last good film and shows its errors.
+        A new film is shown before its map is made (`place`) and before its
+        objects are tested against each other (in the contact worker)."""
         with self._compile_lock:
             try:
                 data = self.retimer.read()
             except MopError as err:
                 self.diagnostics = [err]
+                self.compiles += 1
                 self.version += 1
                 return True
             bodies = [(p, _stamp(p)) for p in self.inputs[1:]]
@@ -101,26 +108,43 @@ class Studio:
             self.diagnostics = diagnostics
             if compiled is not None and compiled.definitions is not None:
                 self.inputs = [self.path, *dict.fromkeys(Path(p) for p, _ in compiled.definitions.loads)]
+            self.compiles += 1
             self.version += 1
             if film is not None:
                 self.film = film
                 self.film_version = self.version
-                _, self.rows, self.every = placed(film.compiled)
-            if film is not None:
+                self._unplaced = (film, self.digest)
                 self.checking = True
-                threading.Thread(target=self._find_contacts, args=(self.version, compiled, film.text),
+                threading.Thread(target=self._find_contacts, args=(self.compiles, compiled, film.text),
                                  daemon=True).start()
             return True
 
-    def _find_contacts(self, version: int, compiled, text: str) -> None:
+    def place(self) -> bool:
+        """Make the action map of the newest film, if it has none yet; False
+        if there was nothing to make. Outside the compile's lock: a save
+        meanwhile makes a newer film, and then this map is not kept."""
+        with self._compile_lock:
+            unplaced, self._unplaced = self._unplaced, None
+        if unplaced is None:
+            return False
+        film, made_from = unplaced
+        _, rows, every = placed(film.compiled)
+        with self._compile_lock:
+            if film is not self.film:
+                return False
+            self.rows, self.every, self.placed_digest = rows, every, made_from
+            self.version += 1
+            return True
+
+    def _find_contacts(self, compiles: int, compiled, text: str) -> None:
         """The film's objects tested against each other, after its first
         picture is shown, in the contact worker's process; what is found
-        joins the diagnostics."""
-        # No answer: a newer film's test took the worker (and the version
-        # below tells), or the worker went, and this film's test ends empty.
+        joins the diagnostics of the compile that made the film."""
+        # No answer: a newer film's test took the worker (and the count of
+        # compiles below tells), or the worker went, and this test ends empty.
         found, errors = self.contacts.find(self.path, text) or ([], [])
         with self._compile_lock:
-            if version != self.version:
+            if compiles != self.compiles:
                 return
             self.checking = False
             self.version += 1  # the page learns that the check is done, with or without findings
@@ -232,7 +256,9 @@ def make_app(studio: Studio, port: int) -> Starlette:
 
     async def reload_now() -> None:
         if await anyio.to_thread.run_sync(studio.reload):
-            notify()
+            notify()  # the new picture first, then its map
+            if await anyio.to_thread.run_sync(studio.place):
+                notify()
 
     async def changed(paths: set[str]) -> None:
         await reload_now()
@@ -310,6 +336,17 @@ def make_app(studio: Studio, port: int) -> Starlette:
         period = row.item.period
         if row.fixed is not None or period is None:
             return JSONResponse({"error": f"this bar cannot be dragged: {row.fixed}"}, status_code=400)
+        if seen != studio.placed_digest:
+            # The map is of another version of the file (the last good one,
+            # or one whose map is being made): its places are not this text's.
+            try:
+                on_disk = digest(await anyio.to_thread.run_sync(studio.retimer.read))
+            except MopError as err:
+                return JSONResponse({"error": err.message}, status_code=400)
+            since = "the page read it" if on_disk != seen else "its map was made"
+            await reload_now()
+            return JSONResponse({"error": f"'{os.fspath(studio.path)}' has changed since {since}; nothing was written",
+                                 "changed": True}, status_code=409)
         return await _write(lambda: studio.retimer.retime(seen, period, start, end))
 
     async def undo(request: Request):
@@ -369,6 +406,10 @@ def serve(path: Path, port: int = 0, fps: float = 24.0, browser: bool = True) ->
     import uvicorn
 
     studio = Studio(path, fps)
+    # The compile runs on a thread beside the event loop: a shorter switch
+    # between threads keeps a frame asked for meanwhile from waiting 5 ms
+    # for each turn at the interpreter.
+    sys.setswitchinterval(min(sys.getswitchinterval(), 0.0005))
     try:
         sock = listen(port)
         port = sock.getsockname()[1]

@@ -105,3 +105,25 @@ def test_a_port_in_use_is_an_error_that_says_so(studio):
     assert out.returncode == 1
     assert out.stderr == f"error: cannot listen on 127.0.0.1:{studio.port}: Address already in use\n"
     assert out.stdout == ""
+
+
+def test_a_drag_on_the_map_of_the_last_good_film_writes_nothing_while_the_program_has_errors(studio):
+    # The map's places are those of the text it was made from; the file on
+    # disk is another (broken) text, which a rewrite at those places would garble.
+    import time
+
+    state = json.loads(ask(studio, "GET", "/api/film")[1])
+    row = next(r for r in state["rows"] if r["line"] == 4)
+    broken = studio.program.read_text().replace('"PALM", 1, 90', '"PALMM", 1, 90').replace("\n", "\n\n", 1)
+    studio.program.write_text(broken)
+    deadline = time.monotonic() + 30
+    while state["ok"] and time.monotonic() < deadline:
+        time.sleep(0.05)
+        state = json.loads(ask(studio, "GET", "/api/film")[1])
+    assert not state["ok"] and [r["line"] for r in state["rows"]].count(4) == 1  # the last good film's map
+    status, body, _ = ask(studio, "POST", "/api/retime", {"row": row["id"], "start": 1, "end": 2,
+                                                         "digest": state["digest"]},
+                          Origin=f"http://127.0.0.1:{studio.port}")
+    assert (status, json.loads(body)) == (409, {"error": "'prog.mop' has changed since its map was made; "
+                                                         "nothing was written", "changed": True})
+    assert studio.program.read_text() == broken

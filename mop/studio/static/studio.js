@@ -25,6 +25,7 @@ const cache = new Map();        // key → ImageData
 const pending = new Map();      // key → Promise<ImageData|null>
 let inFlight = 0;
 const queue = [];
+const running = new Set();      // the jobs whose requests are out
 
 function key(n) {
   return `${studio.film.film_version}:${$("shading").value}:${n}`;
@@ -51,19 +52,16 @@ function pump() {
       continue;
     }
     inFlight++;
+    job.abort = new AbortController();
+    running.add(job);
     const url = `/api/frame?n=${job.n}&v=${job.version}` + (job.shading ? `&shading=${job.shading}` : "");
-    fetch(url).then(async (r) => {
+    fetch(url, { signal: job.abort.signal }).then(async (r) => {
       if (!r.ok) return null;
       const w = Number(r.headers.get("X-Width")), h = Number(r.headers.get("X-Height"));
-      const rgb = new Uint8Array(await r.arrayBuffer());
-      const image = new ImageData(w, h);
-      const d = image.data;
-      for (let i = 0, j = 0; i < rgb.length; i += 3, j += 4) {
-        d[j] = rgb[i]; d[j + 1] = rgb[i + 1]; d[j + 2] = rgb[i + 2]; d[j + 3] = 255;
-      }
-      return image;
+      return toImage(new Uint8Array(await r.arrayBuffer()), w, h);
     }).catch(() => null).then((image) => {
       inFlight--;
+      running.delete(job);
       pending.delete(job.k);
       if (image) {
         cache.set(job.k, image);
@@ -73,6 +71,26 @@ function pump() {
       pump();
     });
   }
+}
+
+// RGB bytes as the canvas's RGBA, a pixel a word where the machine is
+// little-endian (a word's lowest byte first: red), a byte at a time elsewhere.
+const LITTLE_ENDIAN = new Uint8Array(new Uint32Array([1]).buffer)[0] === 1;
+
+function toImage(rgb, w, h) {
+  const image = new ImageData(w, h);
+  if (LITTLE_ENDIAN) {
+    const out = new Uint32Array(image.data.buffer);
+    for (let i = 0, j = 0; j < out.length; i += 3, j++) {
+      out[j] = 0xff000000 | (rgb[i + 2] << 16) | (rgb[i + 1] << 8) | rgb[i];
+    }
+  } else {
+    const d = image.data;
+    for (let i = 0, j = 0; i < rgb.length; i += 3, j += 4) {
+      d[j] = rgb[i]; d[j + 1] = rgb[i + 1]; d[j + 2] = rgb[i + 2]; d[j + 3] = 255;
+    }
+  }
+  return image;
 }
 
 function paint(n, image) {
@@ -447,18 +465,21 @@ async function readFilm() {
   $("checking").textContent = film.checking ? "looking for objects passing into each other…" : "";
   if (film.frames < 1) return;
   $("scrub").max = String(film.frames);
+  const newFilm = !before || before.film_version !== film.film_version;
+  if (newFilm) {
+    // The older film's frames are not wanted now; the new picture is asked
+    // for before the map is drawn, so that the two overlap.
+    queue.length = 0;
+    for (const job of running) if (job.version !== film.film_version) job.abort.abort();
+    fetchFrame(Math.max(1, Math.min(film.frames, studio.frame)));
+  }
   // Redrawn only when it changed: a redraw under the pointer would end a drag.
   const map = JSON.stringify([film.rows, film.conflicts]);
   if (map !== drawnMap) {
     drawnMap = map;
     drawMap();
   }
-  if (!before || before.film_version !== film.film_version) {
-    queue.length = 0;
-    setFrame(studio.frame);
-  } else {
-    setFrame(studio.frame, false);
-  }
+  setFrame(studio.frame, newFilm);
 }
 
 function listen() {

@@ -13,13 +13,18 @@
     .venv/bin/python benchmarks/parallel_bench.py [--rounds 2] [--large-frames 2000] [--skip-large]
 
 Every render is a real `mopc run` in a process of its own, and every output
-is checked against `--jobs 1`'s, so a fast wrong answer cannot pass.
+is checked against `--jobs 1`'s, so a fast wrong answer cannot pass. Beside
+each wall time it reports the CPU seconds of the run's processes (which the
+machine's other work changes far less) and the load average over it: on a
+machine that others share, the wall times say little without them.
 """
 
 from __future__ import annotations
 
 import argparse
 import filecmp
+import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -32,9 +37,15 @@ EXAMPLES = HERE.parent / "examples"
 sys.path.insert(0, str(HERE))
 
 
+def cpu_of_children() -> float:
+    used = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return used.ru_utime + used.ru_stime
+
+
 def mopc(*args: str, cwd: Path) -> tuple[float, dict[str, float]]:
-    """Wall seconds of one `mopc run`, and its --timings rows."""
-    start = time.perf_counter()
+    """Wall seconds of one `mopc run`, and its --timings rows, with the CPU
+    seconds of all its processes as the row "cpu"."""
+    start, cpu = time.perf_counter(), cpu_of_children()
     r = subprocess.run([sys.executable, "-m", "mop", "run", *args, "--timings"], cwd=cwd,
                        capture_output=True, text=True)
     wall = time.perf_counter() - start
@@ -45,7 +56,12 @@ def mopc(*args: str, cwd: Path) -> tuple[float, dict[str, float]]:
         parts = line.rsplit(None, 2)
         if len(parts) == 3 and parts[2] == "s":
             rows[parts[0]] = float(parts[1])
+    rows["cpu"] = cpu_of_children() - cpu  # its workers are its children, and were waited for
     return wall, rows
+
+
+def load() -> str:
+    return f"{os.getloadavg()[0]:.1f}"
 
 
 def same_folders(a: Path, b: Path) -> bool:
@@ -54,26 +70,52 @@ def same_folders(a: Path, b: Path) -> bool:
     return names == sorted(p.name for p in b.iterdir()) and not mismatch and not errors
 
 
+def encoder_alone(work: Path, film: Path) -> str:
+    """The floor of an MP4 at any number of workers: the film's frames,
+    already drawn and converted, through mopc's own encoder (runtime/sinks.py
+    Mp4) in this process, wall and CPU seconds."""
+    import av
+
+    from mop.runtime.sinks import Mp4
+
+    with av.open(str(film)) as container:
+        planes = [f.to_ndarray(format="yuv420p") for f in container.decode(video=0)]
+    start, cpu = time.perf_counter(), time.process_time()
+    with Mp4(work / "alone.mp4", 24) as movie:
+        for number, frame in enumerate(planes, start=1):
+            movie.add_planes(number, frame)
+    return (f"the encoder alone (libx264 on the {len(planes):,} frames, drawn and converted): "
+            f"{time.perf_counter() - start:.2f} s, {time.process_time() - cpu:.2f} CPU seconds")
+
+
 def minute_film(work: Path, rounds: int) -> None:
     for name in ("hand.body", "hand-minute.mop"):
         shutil.copy(EXAMPLES / name, work)
     for kind, out in (("MP4", "film{}.mp4"), ("PNG folder", "frames{}/")):
-        walls = {1: [], 2: []}
-        encoding = {1: [], 2: []}
+        walls: dict[int, list[float]] = {1: [], 2: []}
+        encoding: dict[int, list[float]] = {1: [], 2: []}
+        cpu: dict[int, list[float]] = {1: [], 2: []}
+        loads = [load()]
         for _ in range(rounds):
             for jobs in (1, 2):
                 target = out.format(jobs)  # mopc replaces the last round's output whole
                 wall, rows = mopc("hand-minute.mop", "-o", target, "--jobs", str(jobs), cwd=work)
                 walls[jobs].append(wall)
                 encoding[jobs].append(rows.get("encoding", 0.0))
+                cpu[jobs].append(rows["cpu"])
+            loads.append(load())
         if kind == "MP4":
             same = (work / "film1.mp4").read_bytes() == (work / "film2.mp4").read_bytes()
+            print(encoder_alone(work, work / "film1.mp4"))
         else:
             same = same_folders(work / "frames1", work / "frames2")
         one, two = min(walls[1]), min(walls[2])
+        rounds_said = "; ".join(f"{a:.2f} / {b:.2f}" for a, b in zip(walls[1], walls[2]))
         print(f"minute film, {kind}: --jobs 1 {one:6.2f} s, --jobs 2 {two:6.2f} s, ratio {two / one:.2f} "
-              f"(best of {rounds}); encoder's share of the wall time: --jobs 1 {min(encoding[1]) / one:.0%}, "
-              f"--jobs 2 {min(encoding[2]) / two:.0%}; same bytes: {same}")
+              f"(best of {rounds}; rounds {rounds_said}); CPU seconds --jobs 1 {min(cpu[1]):.2f}, "
+              f"--jobs 2 {min(cpu[2]):.2f}; encoder's share of the wall time: --jobs 1 "
+              f"{min(encoding[1]) / one:.0%}, --jobs 2 {min(encoding[2]) / two:.0%} (workers' conversions "
+              f"and compressions added up); load average {' → '.join(loads)}; same bytes: {same}")
 
 
 def large_film(work: Path, frames: int) -> None:
@@ -84,8 +126,9 @@ def large_film(work: Path, frames: int) -> None:
                                     f'1, {frames} ROTATE "TORUS", 1, 360\n')
     results = {}
     for label, extra in (("1 process", ["--jobs", "1"]), ("2 processes", ["--jobs", "2"])):
-        wall, _ = mopc("large.mop", "-o", f"{label[0]}/", *extra, cwd=work)
-        results[label] = wall
+        before = load()
+        wall, rows = mopc("large.mop", "-o", f"{label[0]}/", *extra, cwd=work)
+        results[label] = (wall, rows["cpu"], f"{before} → {load()}")
     try:
         from distributed import LocalCluster
     except ImportError:
@@ -93,15 +136,18 @@ def large_film(work: Path, frames: int) -> None:
     else:
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                           dashboard_address=":0") as cluster:
+            before = load()
             wall, _ = mopc("large.mop", "-o", "cluster/", "--scheduler", cluster.scheduler_address, cwd=work)
-            results["LocalCluster, 2 workers"] = wall
+            # The cluster's workers are not mopc's children: their CPU is not counted.
+            results["LocalCluster, 2 workers"] = (wall, None, f"{before} → {load()}")
         if not same_folders(work / "1", work / "cluster"):
             raise SystemExit("the cluster's frames differ from --jobs 1's")
     if not same_folders(work / "1", work / "2"):
         raise SystemExit("--jobs 2's frames differ from --jobs 1's")
-    for label, wall in results.items():
+    for label, (wall, cpu, loads) in results.items():
+        used = f", {cpu:.1f} CPU seconds" if cpu is not None else ""
         print(f"large film (20,000 polygons, 1920×1080, {frames:,} frames), {label}: "
-              f"{frames / wall:6.2f} frames a second ({wall:.1f} s)")
+              f"{frames / wall:6.2f} frames a second ({wall:.1f} s{used}; load average {loads})")
 
 
 def main() -> int:

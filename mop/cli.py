@@ -232,17 +232,25 @@ def _policy(args):
     return Policy(limits=args.limits, contacts=args.contacts)
 
 
-def _compile(path: Path, werror: bool, relative_to: Path | None = None, policy=None):
-    """Compile a .mop program, its warnings shown on standard error; an
-    error, or a warning under --werror, raises MopErrors with all of them."""
+def _compile(path: Path, werror: bool, relative_to: Path | None = None, policy=None, say: bool = True):
+    """Compile a .mop program, its warnings shown on standard error (unless
+    not `say`); an error, or a warning under --werror, raises MopErrors with
+    all of them."""
     from .compile import compile_file
     from .conflicts import Policy
-    from .runtime.errors import MopErrors
 
     compiled = compile_file(path, relative_to=relative_to, werror=werror, policy=policy or Policy())
-    if compiled.warnings:
-        _say(MopErrors(compiled.warnings).format())
+    if say:
+        _say_warnings(compiled.warnings)
     return compiled
+
+
+def _say_warnings(warnings) -> None:
+    """A program's warnings, in the order of their places."""
+    from .runtime.errors import MopErrors, in_order
+
+    if warnings:
+        _say(MopErrors(in_order(warnings)).format())
 
 
 def _instructions(path: Path, werror: bool = False, policy=None):
@@ -331,8 +339,11 @@ def _nothing_to_draw(program, option: str, target, frames: int, first: int | Non
 
 
 def cmd_run(args) -> int:
-    from contextlib import ExitStack
+    from contextlib import ExitStack, nullcontext
+    from dataclasses import replace
     from time import perf_counter
+
+    from .aside import ContactsAside, goes_aside
 
     from .runtime.atomic import refuse_overwrites
     from .runtime.sinks import (Fanout, FrameRange, IdFrames, Pictures, SinglePng, StateDump, names_a_folder,
@@ -347,64 +358,88 @@ def cmd_run(args) -> int:
 
         if mp4_problem(*args.size):  # said before the program is even compiled
             raise MopError(mp4_problem(*args.size))
-    instructions = _instructions(args.input, args.werror, _policy(args))
+    # With workers to draw the film, its contact check runs beside them (mop/aside.py).
+    aside = goes_aside(args, _has_workers(args))
+    if aside:
+        try:
+            program = _compile(args.input, args.werror, policy=replace(_policy(args), contacts="off"), say=False)
+        except MopError:  # said with its contacts, as one process says it
+            program = _compile(args.input, args.werror, policy=_policy(args))
+        instructions = program.film()
+    else:
+        instructions = _instructions(args.input, args.werror, _policy(args))
     compiled = perf_counter()
-    to_folder = args.output is not None and names_a_folder(args.output)
-    if args.resume and not to_folder:
-        raise MopError("--resume goes on with a folder of frames: give -o DIR/")
-    scheduler = _scheduler(args, to_folder)
-    refuse_overwrites(_program_inputs(args.input, instructions),
-                      [("-o", args.output, to_folder), ("--ids", args.ids, True),
-                       ("--dump-state", args.dump_state, False)])
-    pictures = dump = None
-    vm = VM(overrides=overrides, limits=_vm_limits(args))
-    with ExitStack() as stack:
-        sinks = []
-        if args.dump_state is not None:
-            dump = stack.enter_context(StateDump(args.dump_state))
-            sinks.append(dump)
-        if args.output is not None or args.ids is not None:
-            shown = _frames_shown(instructions, first, last)
-            writer = _resumable(args, instructions, to_folder) if args.resume else (
-                picture_writer(args.output, args.fps) if args.output else None)
-            if isinstance(writer, SinglePng) and shown > 1:
-                raise MopError(f"'{args.output}' holds one picture, but {shown} frames would be drawn: write a "
-                               "folder (out/), a .gif or an .mp4, or pick one frame with --frames N:N")
-            if writer is not None:
-                stack.enter_context(writer)
-            ids = stack.enter_context(IdFrames(args.ids)) if args.ids else None
-            progress = stack.enter_context(_progress(shown))
-            shading = args.shading.upper() if args.shading else None
-            pictures = Pictures(writer, ids, shading=shading, progress=progress)
-            sinks.append(pictures)
-        done = frozenset(writer.done) if args.resume else frozenset()
-        workers = _workers(args.jobs, _frames_shown(instructions, first, last) - len(done)) if sinks else 1
-        if sinks and (workers > 1 or scheduler):
-            from .runtime.parallel import Gather, Workers, job_for, picture_kind
+    said = not aside  # whether the compile's warnings have been said
+    # Forked first, as the workers are, before any thread of mopc's own.
+    with ContactsAside(program) if aside else nullcontext() as contacts:
+        try:
+            to_folder = args.output is not None and names_a_folder(args.output)
+            if args.resume and not to_folder:
+                raise MopError("--resume goes on with a folder of frames: give -o DIR/")
+            scheduler = _scheduler(args, to_folder)
+            refuse_overwrites(_program_inputs(args.input, instructions),
+                              [("-o", args.output, to_folder), ("--ids", args.ids, True),
+                               ("--dump-state", args.dump_state, False)])
+            pictures = dump = None
+            vm = VM(overrides=overrides, limits=_vm_limits(args))
+            with ExitStack() as stack:
+                sinks = []
+                if args.dump_state is not None:
+                    dump = stack.enter_context(StateDump(args.dump_state))
+                    sinks.append(dump)
+                if args.output is not None or args.ids is not None:
+                    shown = _frames_shown(instructions, first, last)
+                    writer = _resumable(args, instructions, to_folder) if args.resume else (
+                        picture_writer(args.output, args.fps) if args.output else None)
+                    if isinstance(writer, SinglePng) and shown > 1:
+                        raise MopError(f"'{args.output}' holds one picture, but {shown} frames would be drawn: write a "
+                                       "folder (out/), a .gif or an .mp4, or pick one frame with --frames N:N")
+                    if writer is not None:
+                        stack.enter_context(writer)
+                    ids = stack.enter_context(IdFrames(args.ids)) if args.ids else None
+                    shading = args.shading.upper() if args.shading else None
+                    pictures = Pictures(writer, ids, shading=shading)
+                    sinks.append(pictures)
+                done = frozenset(writer.done) if args.resume else frozenset()
+                workers = _workers(args.jobs, _frames_shown(instructions, first, last) - len(done)) if sinks else 1
+                if sinks and (workers > 1 or scheduler):
+                    from .runtime.parallel import Gather, Workers, job_for, picture_kind
 
-            job = job_for(instructions, args.input, overrides=overrides, shading=pictures and pictures.shading,
-                          first=first, last=last, picture=picture_kind(pictures and pictures.writer),
-                          ids=bool(pictures and pictures.ids), dump=dump is not None, workers=workers,
-                          skip=done, limits=_vm_limits(args))
-            if scheduler:
-                take = _on_cluster(args, scheduler, stack, job, instructions, pictures and pictures.writer)
-                workers = 1
-            else:
-                pool = Workers(job)
-                stack.push(pool)  # before it starts: a signal at the end of its start still stops its workers
-                take = pool.__enter__().take
-            gather = Gather(take, pictures and pictures.writer, pictures and pictures.ids, dump,
-                            pictures and pictures.progress)
-            pictures = gather if pictures is not None else None
-            sinks = [gather]
-        vm.sink = FrameRange(Fanout(*sinks), first, last, skip=done) if sinks else None
-        vm.run_program(instructions, args.input)
-        _say_limit_warnings(vm, args.werror)
-        if pictures is not None and pictures.count == 0 and not done:
-            # Leaving the block with an error writes none of the outputs.
-            option, target = ("-o", args.output) if args.output is not None else ("--ids", args.ids)
-            raise _nothing_to_draw(args.input, option, target, vm.frame_number, first, last)
-        ran = perf_counter()
+                    job = job_for(instructions, args.input, overrides=overrides, shading=pictures and pictures.shading,
+                                  first=first, last=last, picture=picture_kind(pictures and pictures.writer),
+                                  ids=bool(pictures and pictures.ids), dump=dump is not None, workers=workers,
+                                  skip=done, limits=_vm_limits(args))
+                    if scheduler:
+                        take = _on_cluster(args, scheduler, stack, job, instructions, pictures and pictures.writer)
+                        workers = 1
+                    else:
+                        pool = Workers(job)
+                        stack.push(pool)  # before it starts: a signal at the end of its start still stops its workers
+                        take = pool.__enter__().take
+                    gather = Gather(take, pictures and pictures.writer, pictures and pictures.ids, dump)
+                    pictures = gather if pictures is not None else None
+                    sinks = [gather]
+                if pictures is not None:  # after the workers: its thread would keep them from being forked
+                    pictures.progress = stack.enter_context(_progress(shown))
+                vm.sink = FrameRange(Fanout(*sinks), first, last, skip=done) if sinks else None
+                vm.run_program(instructions, args.input)
+                if contacts is not None:
+                    _say_warnings(program.warnings + contacts.found())
+                    said = True
+                _say_limit_warnings(vm, args.werror)
+                if pictures is not None and pictures.count == 0 and not done:
+                    # Leaving the block with an error writes none of the outputs.
+                    option, target = ("-o", args.output) if args.output is not None else ("--ids", args.ids)
+                    raise _nothing_to_draw(args.input, option, target, vm.frame_number, first, last)
+                ran = perf_counter()
+        except MopError:
+            if not said:  # what one process would have said before the error
+                _say_warnings(program.warnings + _found_aside(contacts))
+                said = True
+            raise
+        finally:
+            if not said:  # stopped: the warnings found before
+                _say_warnings(program.warnings)
     finished = perf_counter()  # the writers have finished their files
     _say_what_ran(args, vm.frame_number, len(instructions), pictures, dump, to_folder)
     if args.timings:
@@ -488,6 +523,25 @@ def _picture_overrides(args) -> dict:
     if args.aa:
         overrides["antialias"] = True
     return overrides
+
+
+def _found_aside(contacts) -> list:
+    """What the contact check aside found, or nothing if it failed too."""
+    try:
+        return contacts.found()
+    except MopError:
+        return []
+
+
+def _has_workers(args) -> bool:
+    """Whether the frames may be drawn by worker processes of this machine
+    (`--jobs auto` decides how many once it knows the film's length)."""
+    from .runtime.cluster import ENVIRONMENT
+    from .runtime.parallel import cores
+
+    draws = args.output is not None or args.ids is not None or args.dump_state is not None
+    local = not (args.scheduler or os.environ.get(ENVIRONMENT))
+    return draws and local and (args.jobs > 1 if args.jobs != "auto" else cores() > 1)
 
 
 def _workers(jobs: int | str, frames: int) -> int:

@@ -16,7 +16,10 @@ length of the film.
 
 What a worker sends is what the writers write: a PNG folder's frames are
 encoded by the workers (the same bytes the parent would make), a movie's come
-as pixels for the parent's encoder, the state dump as its JSON lines.
+converted to the encoder's yuv420p planes (the same conversion the parent
+would make, and half the bytes of RGB through the pipe), the state dump as its
+JSON lines. So the parent does what only it can: run the program once and
+feed the writers and the encoder in order.
 """
 
 from __future__ import annotations
@@ -55,7 +58,7 @@ class Job:
     shading: str | None
     first: int | None
     last: int | None
-    picture: str | None  # "png": encoded PNG bytes; "rgb": pixels for a movie; None: no picture
+    picture: str | None  # "png": encoded PNG bytes; "yuv": a movie's planes; "rgb": pixels; None: no picture
     ids: bool
     dump: bool
     workers: int = 1
@@ -103,6 +106,10 @@ def draw(frame, renderer, job: Job) -> Drawn:
         t2 = perf_counter()
         if job.picture == "png":
             drawn.picture = png_bytes(rgb)
+        elif job.picture == "yuv":
+            from .sinks import yuv420p
+
+            drawn.picture = yuv420p(rgb)
         elif job.picture == "rgb":
             drawn.picture = rgb
         if job.ids:
@@ -154,10 +161,26 @@ def run_share(job: Job, index: int, put) -> None:
     vm.run_program(decode(job.bytecode, job.path), job.path)
 
 
-def _work(job: Job, index: int, frames) -> None:
-    """A worker process. Ctrl-C reaches every process of the terminal: the
-    parent alone decides what it means (it stops the workers)."""
+def helper_signals() -> None:
+    """Signals in a process that `mopc` started to help it. Ctrl-C reaches
+    every process of the terminal: the parent alone decides what it means
+    (it stops its helpers). The other stopping signals end a helper at once:
+    it has nothing of its own to clean up, and a forked one would otherwise
+    have mopc's handlers, which raise where the parent's outputs are."""
+    from .atomic import STOP_SIGNALS
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for name in STOP_SIGNALS:
+        sig = getattr(signal, name, None)
+        if sig is not None and callable(signal.getsignal(sig)):
+            signal.signal(sig, signal.SIG_DFL)
+    if hasattr(signal, "pthread_sigmask"):  # held by the parent while it started its helpers
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, HELD)
+
+
+def _work(job: Job, index: int, frames) -> None:
+    """A worker process."""
+    helper_signals()
     parent = os.getppid()
 
     def put(item) -> None:
@@ -186,6 +209,30 @@ def _portable(err: BaseException) -> BaseException:
         return MopError(f"a render worker failed: {type(err).__name__}: {err}")
 
 
+# The stopping signals the parent holds while it starts the workers.
+HELD = ({signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT}
+         if hasattr(signal, "SIGHUP") else set())
+
+
+def start_method() -> str:
+    """How worker processes are made. Forked, on Linux, while the parent has
+    no thread but its own: a forked worker has the parent's imports, and the
+    bodies it parsed, so it starts in milliseconds where a spawned one
+    imports everything again and parses every body anew (about a second for
+    the hand, much more for large bodies; docs/performance.md). `mopc run`
+    starts its workers before any thread of its own (the progress bar's, the
+    encoder's); with one already running, a fork could copy a lock that
+    thread holds, so then, and on other systems, workers are spawned."""
+    import multiprocessing
+    import sys
+    import threading
+
+    if (sys.platform.startswith("linux") and threading.active_count() == 1
+            and "fork" in multiprocessing.get_all_start_methods()):
+        return "fork"
+    return "spawn"
+
+
 class Workers:
     """N worker processes and their queues, as a context manager: leaving it,
     however, stops every worker."""
@@ -200,13 +247,13 @@ class Workers:
         # raised inside the imports and start-up of multiprocessing, code not
         # written to be interrupted. They are taken as soon as all have
         # started, and leaving (see __exit__) stops every worker started by then.
-        held = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT} if hasattr(signal, "SIGHUP") else set()
+        held = HELD
         before = signal.pthread_sigmask(signal.SIG_BLOCK, held) if held and hasattr(signal, "pthread_sigmask") else None
         try:
             import multiprocessing
 
-            # spawn, not fork: the parent may hold threads (a progress bar, an encoder's).
-            ctx = multiprocessing.get_context("spawn")
+            fork = start_method() == "fork"
+            ctx = multiprocessing.get_context("fork") if fork else multiprocessing.get_context("spawn")
             self.queues = [ctx.Queue(maxsize=self.job.run) for _ in range(self.job.workers)]
             for k, q in enumerate(self.queues):
                 p = ctx.Process(target=_work, args=(self.job, k, q), daemon=True, name=f"mopc-worker-{k}")
@@ -276,6 +323,8 @@ class Gather:
         if self.writer is not None:
             if isinstance(drawn.picture, bytes):
                 self.writer.add_encoded(drawn.number, drawn.picture)
+            elif drawn.picture is not None and hasattr(self.writer, "add_planes"):
+                self.writer.add_planes(drawn.number, drawn.picture)
             elif drawn.picture is not None:
                 self.writer.add(drawn.number, drawn.picture)
         if self.ids is not None:
@@ -291,10 +340,13 @@ class Gather:
 
 def picture_kind(writer) -> str | None:
     """How workers hand over pictures for this writer: encoded where the
-    writer only stores them (`add_encoded`), as pixels for an encoder."""
+    writer only stores them (`add_encoded`), converted for a movie's encoder
+    (`add_planes`), else as pixels."""
     if writer is None:
         return None
-    return "png" if hasattr(writer, "add_encoded") else "rgb"
+    if hasattr(writer, "add_encoded"):
+        return "png"
+    return "yuv" if hasattr(writer, "add_planes") else "rgb"
 
 
 def job_for(instructions, path: str | os.PathLike, **options) -> Job:

@@ -241,6 +241,21 @@ def mp4_problem(width: int, height: int) -> str | None:
             "or give a smaller --size")
 
 
+def yuv420p(rgb: np.ndarray) -> np.ndarray:
+    """A frame's pixels as the movie's encoder takes them: yuv420p planes,
+    Y then U then V, in one (3h/2, w) array, the picture padded by a pixel to
+    even sizes. It is FFmpeg's own conversion (the one its encoder would
+    make) on one thread: on small frames its threads cost twice the time they
+    save, and render workers convert frames side by side (runtime/parallel.py)."""
+    import av
+
+    h, w = rgb.shape[:2]
+    if h % 2 or w % 2:
+        rgb = np.pad(rgb, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
+    frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb24")
+    return frame.reformat(format="yuv420p", threads=1).to_ndarray()
+
+
 class Mp4:
     """`-o film.mp4`: H.264 in yuv420p, which every player plays. Odd picture
     sizes are padded by one pixel (yuv420p needs even ones)."""
@@ -267,23 +282,26 @@ class Mp4:
         return self
 
     def add(self, number: int, rgb: np.ndarray) -> None:
+        self.add_planes(number, yuv420p(rgb))
+
+    def add_planes(self, number: int, planes: np.ndarray) -> None:
+        """A frame already converted by `yuv420p`, here or by a render worker
+        (runtime/parallel.py): the encoder takes it as it is."""
         import av
         from fractions import Fraction
 
-        h, w = rgb.shape[:2]
-        if h % 2 or w % 2:
-            rgb = np.pad(rgb, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
+        h, w = planes.shape[0] * 2 // 3, planes.shape[1]
         if self._container is None:
             self._container = av.open(self._file, mode="w", format="mp4")
             self._stream = self._container.add_stream("libx264", rate=Fraction(self.fps).limit_denominator(1001))
-            self._stream.width, self._stream.height = rgb.shape[1], rgb.shape[0]
+            self._stream.width, self._stream.height = w, h
             self._stream.pix_fmt = "yuv420p"
             self._stream.options = {"crf": "18", "preset": "veryfast"}
             self._stream.thread_type = "AUTO"  # x264's frame threads: encoding is most of a film's time
-        elif (rgb.shape[1], rgb.shape[0]) != (self._stream.width, self._stream.height):
+        elif (w, h) != (self._stream.width, self._stream.height):
             raise MopError(f"frame {number} is {w}x{h}, but the movie began at "
                            f"{self._stream.width}x{self._stream.height}: an MP4 keeps one size")
-        frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb24")
+        frame = av.VideoFrame.from_ndarray(planes, format="yuv420p")
         for packet in self._stream.encode(frame):
             self._container.mux(packet)
 

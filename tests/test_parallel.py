@@ -136,3 +136,62 @@ def test_a_worker_waits_when_it_is_a_run_ahead(film: Path):
         assert all(p.is_alive() for p in pool.procs)
         numbers = [pool.take(n).number for n in range(1, 401)]
     assert numbers == list(range(1, 401))
+
+
+# Two boxes, a wall and a cube that a MOVE takes through it on frames 33–44
+# (tests/test_contacts.py works the frames out), between two routines that
+# never run: a contact warning between two of the compile's others.
+BOXES = ("NAME=WALL\nPOINTS\n1 0 -5 -5\n2 2 -5 -5\n3 2 5 -5\n4 0 5 -5\n5 0 -5 5\n6 2 -5 5\n7 2 5 5\n8 0 5 5\n"
+         "POLYGONS\n1 4 3 2\n5 6 7 8\n1 2 6 5\n2 3 7 6\n3 4 8 7\n4 1 5 8\nEND WALL\n"
+         "NAME=CUBE\nPOINTS\n1 10.1 -.5 -.5\n2 11.1 -.5 -.5\n3 11.1 .5 -.5\n4 10.1 .5 -.5\n"
+         "5 10.1 -.5 .5\n6 11.1 -.5 .5\n7 11.1 .5 .5\n8 10.1 .5 .5\n"
+         "POLYGONS\n1 4 3 2\n5 6 7 8\n1 2 6 5\n2 3 7 6\n3 4 8 7\n4 1 5 8\nEND CUBE\n")
+THROUGH = ('LOAD "boxes.body"\nRESOLUTION 64, 48\nCAMERA 5, 0, 40, 5, 0, 0, 30, 0, 1, 0\n'
+           'EARLY: MOVE "CUBE", DX, 0, 0\n1,100 MOVE "CUBE",-25,0,0\nLATE: MOVE "WALL", DY, 0, 0\n')
+
+
+@pytest.fixture
+def boxes(tmp_path: Path) -> Path:
+    (tmp_path / "boxes.body").write_text(BOXES)
+    (tmp_path / "through.mop").write_text(THROUGH)
+    return tmp_path
+
+
+def test_a_run_with_workers_says_the_warnings_one_process_says(boxes: Path):
+    """Its contact check runs beside the workers (mop/aside.py), and its
+    warnings come among the compile's others, in the order of their lines."""
+    one = run_mopc("run", "through.mop", "-o", "one/", "--jobs", "1", cwd=boxes)
+    two = run_mopc("run", "through.mop", "-o", "two/", "--jobs", "2", cwd=boxes)
+    assert one.returncode == two.returncode == 0, one.stderr + two.stderr
+    said = one.stderr.splitlines()
+    assert [line.split(": warning: ")[0] for line in said if ": warning: " in line] == [
+        "through.mop:4:21", "through.mop:5:1", "through.mop:6:20"]
+    assert "CUBE passes into WALL" in said[3] and said[-1] == "wrote one/ (100 frames)"
+    assert two.stderr == one.stderr.replace("one/", "two/")
+    assert files(boxes / "two") == files(boxes / "one")
+
+
+def test_a_run_with_workers_that_fails_still_says_every_warning(boxes: Path):
+    (boxes / "taken").mkdir()
+    (boxes / "taken" / "notes.txt").write_text("not mopc's")
+    one = run_mopc("run", "through.mop", "-o", "taken/", "--jobs", "1", cwd=boxes)
+    two = run_mopc("run", "through.mop", "-o", "taken/", "--jobs", "2", cwd=boxes)
+    assert one.returncode == two.returncode == 1
+    assert "CUBE passes into WALL" in two.stderr and "error:" in two.stderr.splitlines()[-1]
+    assert two.stderr == one.stderr
+
+
+def test_a_program_with_errors_says_its_contacts_too_with_workers(boxes: Path):
+    (boxes / "through.mop").write_text(THROUGH + 'ROTATE "CUBE", 1, 90\n')  # CUBE has no axis
+    one = run_mopc("run", "through.mop", "-o", "out/", "--jobs", "1", cwd=boxes)
+    two = run_mopc("run", "through.mop", "-o", "out/", "--jobs", "2", cwd=boxes)
+    assert one.returncode == two.returncode == 1
+    assert "CUBE passes into WALL" in one.stderr and "error:" in one.stderr
+    assert two.stderr == one.stderr
+
+
+@pytest.mark.parametrize("option", ["--werror", "--contacts=error"])
+def test_contacts_that_stop_the_program_stop_it_before_any_frame_with_workers(boxes: Path, option: str):
+    r = run_mopc("run", "through.mop", "-o", "out/", "--jobs", "2", option, cwd=boxes)
+    assert r.returncode == 1 and "CUBE passes into WALL" in r.stderr
+    assert sorted(p.name for p in boxes.iterdir()) == ["boxes.body", "through.mop"]

@@ -103,6 +103,17 @@ class Points:
 
 
 @dataclass(frozen=True, slots=True)
+class Shape:
+    """SHAPE NAME and the point lines under it: other places for some of the
+    object's own points, which a weight blends toward (docs/bodies.md, Shapes)."""
+
+    name: str
+    name_span: Span
+    lines: tuple[PointLine, ...]
+    span: Span  # the SHAPE keyword
+
+
+@dataclass(frozen=True, slots=True)
 class Ref:
     """A point reference: `own` n, `father` ↑n (^n, +n) or `brother` -n."""
 
@@ -151,7 +162,7 @@ class RangeLine:
 
 
 Statement = (NameLine | FatherLine | BrotherLine | ColorLine | TouchLine | ReferenceLine | EndLine | Points | Polygons
-             | AxisLine | PositionLine | RangeLine)
+             | Shape | AxisLine | PositionLine | RangeLine)
 
 
 # Point and axis numbers run up to this; a longer one is read as one past it
@@ -218,6 +229,9 @@ class _BodyTransformer(Transformer):
     def points(self, c):
         return Points(tuple(c[1:]), self._span(c[0]))
 
+    def shape(self, c):
+        return Shape(str(c[1]), self._span(c[1]), tuple(c[2:]), self._span(c[0]))
+
     def ref(self, c):
         tok = c[0]
         kind = {"INT": "own", "FATHER_REF": "father", "BROTHER_REF": "brother"}[tok.type]
@@ -259,6 +273,8 @@ _SYNTAX_EXAMPLES: dict[str, list[str]] = {
         "NAME=A\nPOINTS\n1 0 0 0\n-1 0 0 0\n", "NAME=A\nPOINTS\n1 0 0 0\n1 0 0\n",
         "NAME=A\nPOINTS\n1 0 0 0\n1 0\n", "NAME=A\nPOINTS\n1 0 0 0\n1\n",
         "NAME=A\nPOINTS\n1 0 0 0\n1 0 0 0 0\n",
+        "NAME=A\nSHAPE S\n1\n", "NAME=A\nSHAPE S\n1 0 0\n", "NAME=A\nSHAPE S\n1 0 0 0 0\n",
+        "NAME=A\nSHAPE S\n^1 0 0 0\n", "NAME=A\nSHAPE S\n1 0 0 0\n1 0\n",
     ],
     "expected point numbers: n for the object's own point, ↑n (or ^n, +n) for the "
     "father's, -n for the brother's": [
@@ -291,6 +307,10 @@ _SYNTAX_EXAMPLES: dict[str, list[str]] = {
     "its least to its greatest named position": [
         "NAME=A\nAXIS 1 1 2 3\nRANGE 1\n", "NAME=A\nAXIS 1 1 2 3\nRANGE 1 2 3\n",
         "NAME=A\nAXIS 1 1 2 3\nRANGE=1\n", "NAME=A\nAXIS 1 1 2 3\nRANGE A\n",
+    ],
+    "expected SHAPE and the shape's name (one word), alone on its line; its points follow it, one a line": [
+        "NAME=A\nSHAPE\n", "NAME=A\nSHAPE 1\n", "NAME=A\nSHAPE A B\n", "NAME=A\nSHAPE=A\n",
+        "NAME=A\nSHAPE A 1\n",
     ],
     "expected END and the object's name": [
         "NAME=A\nEND\n", "NAME=A\nEND A B\n",
@@ -509,6 +529,7 @@ class Draft:
     color: ColorLine | None = None
     points: dict[int, PointLine] = field(default_factory=dict)
     polygons: list[PolygonLine] = field(default_factory=list)
+    shapes: dict[str, Shape] = field(default_factory=dict)
     axes: list[DraftAxis] = field(default_factory=list)
     touches: list[TouchLine] = field(default_factory=list)
     reference: ReferenceLine | None = None
@@ -539,6 +560,8 @@ def _describe(st: Statement) -> str:
         return "POINTS"
     if isinstance(st, Polygons):
         return "POLYGONS"
+    if isinstance(st, Shape):
+        return f"SHAPE {st.name}"
     if isinstance(st, AxisLine):
         return f"AXIS {st.number}"
     return f"the named position {st.name}"
@@ -611,6 +634,8 @@ class _BodyChecker:
                     draft.points[p.number] = p
         elif isinstance(st, Polygons):
             draft.polygons.extend(st.lines)
+        elif isinstance(st, Shape):
+            self._shape(draft, st)
         elif isinstance(st, TouchLine):
             draft.touches.append(st)
         elif isinstance(st, AxisLine):
@@ -626,6 +651,36 @@ class _BodyChecker:
             self.error(f"END {st.name} does not match NAME={draft.name} "
                        f"(line {draft.line.span.line})", st.name_span)
         return None
+
+    def _shape(self, draft: Draft, st: Shape) -> None:
+        """A SHAPE section: its name once per object, each of its points once,
+        each coordinate in range. That its points are the object's own is
+        checked once every POINTS section is read (`_check_shapes`)."""
+        first = draft.shapes.get(st.name)
+        if first is not None:
+            self.error(f"'{draft.name}' already has a shape {st.name} (line {first.span.line}); each shape of an "
+                       "object has a name of its own", st.name_span)
+            return
+        seen: dict[int, PointLine] = {}
+        for p in st.lines:
+            if not all(abs(v) <= MAX_MAGNITUDE for v in p.xyz):
+                self.error(f"coordinates must be finite and at most {MAGNITUDE} in size (docs/limits.md)", p.span)
+            elif p.number in seen:
+                self.error(f"point {p.number} is given twice in shape {st.name} of '{draft.name}' "
+                           f"(first on line {seen[p.number].span.line})", p.number_span)
+            else:
+                seen[p.number] = p
+        draft.shapes[st.name] = Shape(st.name, st.name_span, tuple(seen.values()), st.span)
+
+    def _check_shapes(self, d: Draft) -> None:
+        for shape in d.shapes.values():
+            for p in shape.lines:
+                if p.number not in d.points:
+                    have = f" (its points are {min(d.points)} to {max(d.points)})" if d.points else \
+                        " (it has no points)"
+                    self.error(f"shape {shape.name} of '{d.name}' gives point {p.number}, but '{d.name}' has no "
+                               f"point {p.number} of its own{have}; a shape moves only the object's own points",
+                               p.number_span)
 
     def _header(self, draft: Draft, st: FatherLine | BrotherLine | ColorLine | ReferenceLine) -> None:
         attr = {FatherLine: "father", BrotherLine: "brother", ColorLine: "color",
@@ -800,6 +855,7 @@ class _BodyChecker:
                 fathers.pop(c.name, None)
 
     def _check_references(self, d: Draft, father, brother) -> None:
+        self._check_shapes(d)
         if d.reference is not None and d.reference.number not in d.points:
             self.error(f"REFERENCE={d.reference.number}: '{d.name}' has no point {d.reference.number} of its own"
                        + (f" (its points are {min(d.points)} to {max(d.points)})" if d.points else

@@ -63,7 +63,7 @@ _DEFINED = np.zeros(256, dtype=bool)
 _CHECKED = np.zeros(256, dtype=bool)
 _TAKES = {stream: np.zeros(256, dtype=np.int64) for stream in _STREAMS}
 _NAME, _PIXELS, _AXIS, _MODE, _SWITCH, _LEVELS = 1, 2, 1, 2, 3, 4  # word kinds, then byte kinds
-_KIND_CODE = {"O": _NAME, "S": _NAME, "P": _NAME, "I": _PIXELS, "A": _AXIS, "M": _MODE, "B": _SWITCH,
+_KIND_CODE = {"O": _NAME, "S": _NAME, "H": _NAME, "P": _NAME, "I": _PIXELS, "A": _AXIS, "M": _MODE, "B": _SWITCH,
               "L": _LEVELS}
 _WIDEST = {s: max(sum(STREAM_OF_KIND[k] == s for k in op.operands) for op in OPCODES) for s in _STREAMS}
 _WORD_KIND = np.zeros((256, max(_WIDEST["words"], 1)), dtype=np.uint8)

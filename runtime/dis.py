@@ -41,6 +41,7 @@ def format_location(loc: SourceLoc) -> str:
 _FORMAT_OF_KIND = {
     "O": format_name,
     "S": format_name,
+    "H": format_name,
     "P": format_path,
     "I": lambda pixels: str(int(pixels)),
     "A": lambda axis: str(int(axis)),

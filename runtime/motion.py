@@ -313,7 +313,7 @@ def _number(kind: str, token: Token) -> float:
     return value
 
 
-_CONVERT = {"O": _name, "S": _name, "P": _name, "A": _axis, "I": _pixels, "M": _mode, "B": _switch, "L": _levels,
+_CONVERT = {"O": _name, "S": _name, "H": _name, "P": _name, "A": _axis, "I": _pixels, "M": _mode, "B": _switch, "L": _levels,
             "F": _number}
 
 # (mnemonic, argument count) -> opcode: same-mnemonic opcodes differ by count.

@@ -45,11 +45,12 @@ SHADING_MODES = ("SMOOTH", "FLAT", "WIRE")
 _MODES_IN_WORDS = ", ".join(SHADING_MODES[:-1]) + " or " + SHADING_MODES[-1]
 SWITCHES = ("OFF", "ON")  # a switch's byte is its index here
 
-KIND_WORDS = {"O": "object", "S": "position", "P": "path", "I": "pixels",
+KIND_WORDS = {"O": "object", "S": "position", "H": "shape", "P": "path", "I": "pixels",
               "A": "axis", "M": "mode", "B": "switch", "L": "levels", "F": "number"}
 KIND_NAMES = {
     "O": "an object name",
     "S": "a named position",
+    "H": "a shape of the object",
     "P": "a file path",
     "I": "a whole number of pixels",
     "A": "an axis number",
@@ -58,14 +59,20 @@ KIND_NAMES = {
     "L": "a number of subdivision levels",
     "F": "a number",
 }
-STREAM_OF_KIND = {"O": "words", "S": "words", "P": "words", "I": "words",
+STREAM_OF_KIND = {"O": "words", "S": "words", "H": "words", "P": "words", "I": "words",
                   "A": "bytes", "M": "bytes", "B": "bytes", "L": "bytes", "F": "numbers"}
-NAME_KINDS = frozenset("OSP")
+NAME_KINDS = frozenset("OSHP")
 
 
 def _unit_interval(*values: float) -> str | None:
     if any(not 0.0 <= v <= 1.0 for v in values):
         return "colour components must lie between 0 and 1"
+    return None
+
+
+def _check_weight(args: tuple) -> str | None:
+    if not 0.0 <= args[2] <= 1.0:
+        return "a shape's weight lies between 0 (the object as its POINTS give it) and 1 (the shape itself)"
     return None
 
 
@@ -166,6 +173,9 @@ OPCODES: tuple[OpInfo, ...] = (
         "rules (0: the polygons as they are)"),
     _op(0x57, "ANTIALIAS", "B", "switch", "ON: edges without stair steps, each edge pixel by the exact share "
         "of it that each polygon covers; OFF (the default): each pixel by the polygon at its centre"),
+    _op(0x58, "SHAPE", "OHF", "object shape weight", "set how far the object is toward one of its shapes (0 to 1; "
+        "the shapes add up: each point at rest + Σ weight × (shape − rest), before the object turns)",
+        _check_weight),
 )
 
 BY_CODE: dict[int, OpInfo] = {op.code: op for op in OPCODES}
@@ -175,8 +185,9 @@ for _info in OPCODES:
 MNEMONICS: tuple[str, ...] = tuple(BY_MNEMONIC)
 
 # The opcode of each single-opcode mnemonic, for code that names one directly.
-LOAD, READ, ROTATE, MOVE, POSITION, DISPLAY, ANGLE, TOGO, WHERE = (
-    BY_MNEMONIC[m][0] for m in ("LOAD", "READ", "ROTATE", "MOVE", "POSITION", "DISPLAY", "ANGLE", "TOGO", "WHERE"))
+LOAD, READ, ROTATE, MOVE, POSITION, DISPLAY, ANGLE, TOGO, WHERE, SHAPE = (
+    BY_MNEMONIC[m][0] for m in ("LOAD", "READ", "ROTATE", "MOVE", "POSITION", "DISPLAY", "ANGLE", "TOGO", "WHERE",
+                                "SHAPE"))
 
 
 @dataclass(frozen=True, slots=True)
@@ -193,7 +204,7 @@ class SourceLoc:
 
 @dataclass(frozen=True, slots=True)
 class Instruction:
-    """One MOTION instruction. `args` follow `op.operands`: str for O/S/P, int for
+    """One MOTION instruction. `args` follow `op.operands`: str for O/S/H/P, int for
     I/A/M, float for F. `origin` is the source map (what made the instruction);
     `span` is where the instruction itself was written, when it came from text.
     Neither takes part in equality: two instructions are the same instruction."""

@@ -230,6 +230,11 @@ class PoseModel:
         self._model = model
         self._tables = tables
 
+        # The rest points a pose with shapes blended in reads instead (`pose`'s `rest`).
+        self._blended = np.zeros((n_pts, 3))
+        self._rest_cdata = model.rest
+        self._blended_cdata = ffi.from_buffer("double[]", self._blended)
+
         self._translations = np.zeros((n_obj, 3))
         self._angles = np.zeros(n_ax)
         frame = ffi.new("mop_pose_frame *")
@@ -238,11 +243,18 @@ class PoseModel:
         frame.translations, frame.angles = self._buffers[-2:]
         self._frame = frame
 
-    def pose(self, translations: np.ndarray, angles: np.ndarray) -> Pose:
+    def pose(self, translations: np.ndarray, angles: np.ndarray, rest: np.ndarray | None = None) -> Pose:
         """Pose the scene: `translations` (n_objects, 3) in each father's frame,
-        `angles` (n_axes,) in degrees, axes in load order."""
+        `angles` (n_axes,) in degrees, axes in load order; `rest`, the points
+        in the rest frame with the shapes blended in (Scene.blended_rest), or
+        None for the rest points the model was made with. A blended point is
+        posed by its object's transform, as its rest place would be: the
+        blend comes before the rotation."""
         self._translations[...] = translations
         self._angles[...] = angles
+        if rest is not None:
+            self._blended[...] = rest
+        self._model.rest = self._blended_cdata if rest is not None else self._rest_cdata
         # A new block every frame, since a Pose may be kept; C writes straight
         # into it, and one block costs one allocation and one buffer export
         # where four arrays would cost four of each.

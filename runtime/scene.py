@@ -19,7 +19,7 @@ import numpy as np
 
 from .body import Draft, Ref, check_body, parse_body, read_body_text
 from .errors import MopError, Span, did_you_mean
-from .opcodes import MAGNITUDE, MAX_MAGNITUDE, check_operand
+from .opcodes import MAGNITUDE, MAX_MAGNITUDE, SHAPE, check_operand, check_operands
 from .pose import Pose, PoseModel, axis_direction
 
 if TYPE_CHECKING:
@@ -55,6 +55,23 @@ class Axis:
     range: tuple[float, float] | None = None
 
 
+@dataclass(slots=True)
+class Shape:
+    """A shape of an object (its body file's SHAPE section): the global
+    indices of the points it gives and each one's offset from its rest
+    place; `slot` is its place in the scene's weight array."""
+
+    name: str
+    slot: int
+    indices: np.ndarray  # (n,) intp: global point indices
+    offsets: np.ndarray  # (n, 3): shape − rest, in the rest frame
+    span: Span | None = None
+
+    @property
+    def count(self) -> int:
+        return len(self.indices)
+
+
 @dataclass(slots=True, eq=False)
 class SceneObject:
     """One object of the scene. Its points are `first : first + count` of the
@@ -76,6 +93,7 @@ class SceneObject:
     point_index: dict[int, int] = field(default_factory=dict)  # point number -> global index
     touches: tuple[str, ...] = ()  # the objects its TOUCH= lines say it is meant to touch
     reference: int | None = None  # global index of its reference point (REFERENCE=, else its first); None: no points
+    shapes: dict[str, Shape] = field(default_factory=dict)  # its SHAPE sections, in file order
 
     def __repr__(self) -> str:
         return f"SceneObject({self.name!r}, index={self.index})"
@@ -83,10 +101,12 @@ class SceneObject:
 
 @dataclass(frozen=True, slots=True)
 class SceneState:
-    """A snapshot of what MOTION changes: every translation and every angle."""
+    """A snapshot of what MOTION changes: every translation, every angle and
+    every shape's weight (None: every weight 0)."""
 
     translations: np.ndarray
     axis_angles: np.ndarray
+    shape_weights: np.ndarray | None = None
 
 
 
@@ -97,13 +117,16 @@ class Scene:
 
     State arrays (replaced, longer, when a body is loaded):
     `translations` (n_objects, 3), each object's d in its father's frame, and
-    `axis_angles` (n_axes,) in degrees, the axes of the objects in load order."""
+    `axis_angles` (n_axes,) in degrees, the axes of the objects in load order;
+    `shape_weights` (n_shapes,), each from 0 to 1, the shapes in load order."""
 
     def __init__(self) -> None:
         self.objects: list[SceneObject] = []
         self._by_name: dict[str, SceneObject] = {}
         self.translations = np.zeros((0, 3))
         self.axis_angles = np.zeros(0)
+        self.shape_weights = np.zeros(0)
+        self._shapes: list[Shape] = []  # by slot
         self._rest = np.zeros((0, 3))
         self._poly_vertices = np.zeros(0, dtype=np.int32)
         self._poly_start = np.zeros(1, dtype=np.int32)
@@ -112,7 +135,7 @@ class Scene:
         self._mesh: Mesh | None = None
         self._subdivided: dict[int, SubdividedMesh] = {}
         self._pose: Pose | None = None
-        self._posed_state: tuple[bytes, bytes] | None = None
+        self._posed_state: tuple[bytes, bytes, bytes] | None = None
 
     # -- loading
 
@@ -157,7 +180,7 @@ class Scene:
               all_rest: np.ndarray) -> tuple[list[int], list[int], list[int]]:
         """Give the new objects their fathers, brothers, axes and polygons;
         returns the polygons' vertices, vertex counts and objects."""
-        n_poly, n_ax = len(self._poly_object), len(self.axis_angles)
+        n_poly, n_ax, n_shapes = len(self._poly_object), len(self.axis_angles), len(self.shape_weights)
         poly_vertices: list[int] = []
         poly_counts: list[int] = []
         poly_object: list[int] = []
@@ -173,6 +196,11 @@ class Scene:
                 poly_counts.append(len(poly.refs))
                 poly_object.append(obj.index)
             obj.polygons = slice(start, n_poly + len(poly_counts))
+            for sh in d.shapes.values():
+                indices = np.array([obj.point_index[p.number] for p in sh.lines], dtype=np.intp)
+                places = np.array([p.xyz for p in sh.lines], dtype=np.float64).reshape(-1, 3)
+                obj.shapes[sh.name] = Shape(sh.name, n_shapes, indices, places - all_rest[indices], sh.name_span)
+                n_shapes += 1
             for a in d.axes:
                 p1, p2, p3 = (all_rest[self._global_index(obj, r)] for r in a.line.refs)
                 direction = axis_direction(p1, p2, p3)
@@ -191,6 +219,9 @@ class Scene:
         self._rest = all_rest
         self.translations = np.concatenate([self.translations, np.zeros((len(new), 3))])
         self.axis_angles = np.concatenate([self.axis_angles, np.zeros(sum(len(o.axes) for o in new))])
+        added = [sh for o in new for sh in o.shapes.values()]
+        self._shapes.extend(added)
+        self.shape_weights = np.concatenate([self.shape_weights, np.zeros(len(added))])
         self._poly_vertices = np.concatenate([self._poly_vertices,
                                               np.array(poly_vertices, dtype=np.int32)])
         starts = self._poly_start[-1] + np.cumsum(poly_counts, dtype=np.int64)
@@ -261,6 +292,17 @@ class Scene:
             raise MopError(f"axis {axis} of '{name}' has no named position '{position}'{hint}")
         return value
 
+    def shape(self, name: str, shape: str) -> Shape:
+        """The shape called `shape` of the object called `name`."""
+        obj = self.get(name)
+        found = obj.shapes.get(shape)
+        if found is None:
+            hint = did_you_mean(shape, obj.shapes)
+            if not hint:
+                hint = f" (it has {', '.join(obj.shapes)})" if obj.shapes else " (it has no SHAPE in its body file)"
+            raise MopError(f"'{name}' has no shape '{shape}'{hint}")
+        return found
+
     # -- what MOTION changes
 
     def rotate(self, name: str, axis: int, degrees: float) -> None:
@@ -284,7 +326,22 @@ class Scene:
         value = self.named_position(name, axis, position)
         self.axis_angles[self.axis(name, axis).slot] = value
 
+    def set_shape(self, name: str, shape: str, weight: float) -> None:
+        """How far the object is toward its shape: 0 (its POINTS) to 1 (the shape)."""
+        slot = self.shape(name, shape).slot
+        weight = _finite(weight)
+        if not 0.0 <= weight <= 1.0:
+            raise MopError(check_operands(SHAPE, (name, shape, weight)) or "a weight lies between 0 and 1")
+        self.shape_weights[slot] = weight
+
     # -- queries
+
+    def weight(self, name: str, shape: str) -> float:
+        return float(self.shape_weights[self.shape(name, shape).slot])
+
+    def weights(self, name: str) -> dict[str, float]:
+        """The weight of each of the object's shapes, in file order."""
+        return {sh.name: float(self.shape_weights[sh.slot]) for sh in self.get(name).shapes.values()}
 
     def angle(self, name: str, axis: int) -> float:
         return float(self.axis_angles[self.axis(name, axis).slot])
@@ -334,12 +391,26 @@ class Scene:
     def pose(self) -> Pose:
         """The current pose. It is kept until the state changes (a Pose is
         read-only), and the state is compared by value, so writing into
-        `translations` or `axis_angles` directly is as good as calling `rotate`."""
-        state = (self.translations.tobytes(), self.axis_angles.tobytes())
+        `translations`, `axis_angles` or `shape_weights` directly is as good
+        as calling `rotate`."""
+        state = (self.translations.tobytes(), self.axis_angles.tobytes(), self.shape_weights.tobytes())
         if self._pose is None or state != self._posed_state:
-            self._pose = self._model.pose(self.translations, self.axis_angles)
+            self._pose = self._model.pose(self.translations, self.axis_angles, self.blended_rest())
             self._posed_state = state
         return self._pose
+
+    def blended_rest(self) -> np.ndarray | None:
+        """Every point in the rest frame with the shapes blended in,
+        `rest + Σ w · (shape − rest)` (docs/bodies.md, Shapes); None when
+        every weight is 0, so that a scene without shapes poses as it did."""
+        if not self.shape_weights.any():
+            return None
+        blended = self._rest.copy()
+        for sh in self._shapes:
+            w = float(self.shape_weights[sh.slot])
+            if w != 0.0:
+                blended[sh.indices] += w * sh.offsets  # a shape's indices are distinct
+        return blended
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """The min and max corners of every posed point; zeros for a scene with no points."""
@@ -349,7 +420,7 @@ class Scene:
         return points.min(axis=0), points.max(axis=0)
 
     def copy_state(self) -> SceneState:
-        return SceneState(self.translations.copy(), self.axis_angles.copy())
+        return SceneState(self.translations.copy(), self.axis_angles.copy(), self.shape_weights.copy())
 
     def restore_state(self, state: SceneState) -> None:
         """Put back a snapshot. Objects loaded after it was taken keep their state."""
@@ -358,6 +429,13 @@ class Scene:
             raise ValueError("the snapshot belongs to another scene")
         self.translations[:n_obj] = state.translations
         self.axis_angles[:n_ax] = state.axis_angles
+        weights = state.shape_weights
+        if weights is None:
+            self.shape_weights[:] = 0.0
+        else:
+            if len(weights) > len(self.shape_weights):
+                raise ValueError("the snapshot belongs to another scene")
+            self.shape_weights[:len(weights)] = weights
 
 
 def _finite(value: float) -> float:

@@ -83,6 +83,8 @@ class Frame:
                 "angles": {str(k): v for k, v in self.scene.angles(obj.name).items()},
                 "points": {str(n): p for n, p in zip(obj.point_numbers, own)},
             }
+            if obj.shapes:  # only then, so that a dump of a body without shapes reads as it always did
+                objects[obj.name]["shapes"] = self.scene.weights(obj.name)
         return {"frame": self.number, "camera": self.camera.to_json(), "objects": objects}
 
 
@@ -201,6 +203,9 @@ class VM:
     def _op_position(self, ins: Instruction, base: Path) -> None:
         self._turn(ins, self.scene.position)
 
+    def _op_shape(self, ins: Instruction, base: Path) -> None:
+        self.scene.set_shape(*ins.args)
+
     def _turn(self, ins: Instruction, change) -> None:
         """ROTATE or POSITION, remembered as the last to turn its axis (a
         range's error names it)."""
@@ -246,6 +251,8 @@ class VM:
         move = " ".join(format_number(v) for v in self.scene.translation(name))
         angles = " ".join(f"{k}:{format_number(v)}" for k, v in self.scene.angles(name).items())
         parts = [f"WHERE {name} = MOVE {move}", f"ANGLES {angles or '-'}"]
+        if obj.shapes:
+            parts.append("SHAPES " + " ".join(f"{k}:{format_number(v)}" for k, v in self.scene.weights(name).items()))
         if obj.count:
             first = self.scene.pose().points[obj.first]
             parts.append(f"POINT {obj.point_numbers[0]} AT " + " ".join(format_number(v) for v in first))

@@ -85,7 +85,7 @@ def test_the_parser_is_built_once():
 
 
 def test_keywords_come_from_the_grammar():
-    assert set(keywords()) == {"NAME", "FATHER", "BROTHER", "COLOR", "TOUCH", "REFERENCE", "POINTS", "POLYGONS", "AXIS",
+    assert set(keywords()) == {"NAME", "FATHER", "BROTHER", "COLOR", "TOUCH", "REFERENCE", "POINTS", "POLYGONS", "SHAPE", "AXIS",
                                "RANGE", "END"}
 
 

@@ -300,11 +300,11 @@ UNIT = st.one_of(st.floats(0.0, 1.0), st.sampled_from([0.0, -0.0, 1.0, 5e-324]))
 NON_NEGATIVE = st.floats(min_value=0.0, allow_infinity=False)
 POSITIVE = st.floats(min_value=5e-324, allow_infinity=False)
 FIELD_OF_VIEW = st.floats(0.0, 180.0, exclude_min=True, exclude_max=True)
-KIND = {"O": NAMES, "S": NAMES, "P": NAMES, "I": st.integers(1, MAX_PIXELS), "A": st.integers(1, 255),
+KIND = {"O": NAMES, "S": NAMES, "H": NAMES, "P": NAMES, "I": st.integers(1, MAX_PIXELS), "A": st.integers(1, 255),
         "M": st.integers(0, 2), "B": st.integers(0, 1), "L": st.integers(0, MAX_LEVELS), "F": NUMBERS}
 # Value ranges for the opcodes with checks, so that few drawn operands are thrown away.
 NUMBER_OF = {"BACKGROUND": UNIT, "COLOR": UNIT, "INTENSITY": NON_NEGATIVE, "AMBIENT": NON_NEGATIVE,
-             "CLIP": POSITIVE}
+             "CLIP": POSITIVE, "SHAPE": UNIT}
 
 
 def operands(op: OpInfo):
@@ -362,7 +362,7 @@ def loosely(instruction: Instruction, n: int) -> str:
     op = instruction.op
     words = [op.mnemonic.lower() if n % 2 else op.mnemonic.capitalize()]
     for k, (kind, value) in enumerate(zip(op.operands, instruction.args)):
-        if kind in "OSP":
+        if kind in "OSHP":
             words.append(f'"{value}"')
         elif kind == "F":
             spelled = repr(value)  # 30.0, -0.0, 1e+308: never the canonical spelling of a whole number
@@ -386,7 +386,7 @@ def sample_file() -> bytes:
     """A program with every opcode, names, origins: something to break."""
     program = []
     for op in OPCODES:
-        args = {"O": "PALM", "S": "CLOSED", "P": "hand.body", "I": 64, "A": 2, "M": 1, "B": 1, "L": 2, "F": 0.5}
+        args = {"O": "PALM", "S": "CLOSED", "H": "CUPPED", "P": "hand.body", "I": 64, "A": 2, "M": 1, "B": 1, "L": 2, "F": 0.5}
         values = tuple(args[k] for k in op.operands)
         if op.mnemonic == "CAMERA":
             values = (4.0, -6.0, 3.0, 1.0, 0.0, 1.0, 40.0, 0.0, 0.0, 1.0)[:len(op.operands)]

@@ -153,6 +153,8 @@ BAD_LINES = [
     # The opcode checks, on the arguments.
     ("BACKGROUND 0 0 2", "colour components must lie between 0 and 1", 12, 17),
     ("COLOR A 0.5 -0.1 0", "colour components must lie between 0 and 1", 7, 19),
+    ("SHAPE A CUPPED 1.5", "a shape's weight lies between 0 (the object as its POINTS give it) and 1 (the shape "
+     "itself)", 7, 19),
     ("INTENSITY -1", "the value must not be negative", 11, 13),
     ("AMBIENT -0.5", "the value must not be negative", 9, 13),
     ("LIGHT 0 0 0", "the light direction must not be zero", 7, 12),

@@ -47,7 +47,8 @@ A `Row`:
 * `setup`: whether the row changes something at set-up, before frame 1.
 * `frames`: (first, last) over all its bars, or None.
 * `totals`: what it changes in all, on the frames it runs: `"PALM axis 1"`:
-  degrees, `"FLAP2"`: [dx, dy, dz]; a setting has its values in `values`.
+  degrees, `"PALM shape CUPPED"`: a weight, `"FLAP2"`: [dx, dy, dz]; a setting has
+  its values in `values`.
 * `instances`: how many statement instances it stands for.
 
 `ActionMap.shown(depth)` lists the rows a picture to that depth shows, in
@@ -344,6 +345,9 @@ class _Builder:
         if total.kind == "ROTATE" and isinstance(total.target, tuple):
             key = f"{total.target[0]} axis {total.target[1]}"
             row.totals[key] = row.totals.get(key, 0.0) + changed
+        elif total.kind == "SHAPE" and isinstance(total.target, tuple):
+            key = f"{total.target[0]} shape {total.target[1]}"
+            row.totals[key] = row.totals.get(key, 0.0) + changed
         elif total.kind == "MOVE":
             key = str(total.target)
             before = row.totals.get(key, [0.0, 0.0, 0.0])
@@ -380,7 +384,7 @@ def _amount(inst: Instance, frames: int):
         _, c = inst.progress(frames)
         share = float(c[-1] - c[0]) if len(c) else 0.0
     value: Any = total.value
-    if total.kind == "ROTATE":
+    if total.kind in ("ROTATE", "SHAPE"):  # one number: degrees, or a shape's weight
         turn = float(value) * share
         return turn if abs(turn) > _NOTHING else None
     moved = [float(v) * share for v in value]

@@ -5,7 +5,8 @@ bodies. The checker knows them, so here, once the program's bodies are
 loaded, a variable that no global or parameter binds and that the bodies
 know is made the string it names: an object's name anywhere; where a named
 position goes (a POSITION's last operand, TOGO's third), a named position of
-an axis; a shading mode after SHADING. The program that comes out is the one
+an axis; a shape of an object after SHAPE's object; a shading mode after
+SHADING. The program that comes out is the one
 its quoted spelling would have made, so nothing after the checker sees a
 difference. A bare word that is both a variable and a name of the bodies is
 an error: which one was meant cannot be told.
@@ -18,7 +19,7 @@ from __future__ import annotations
 import dataclasses
 
 from . import ast
-from .expr import CONSTANTS, OBJECT_ARGS, PLACE_QUERIES
+from .expr import CONSTANTS, OBJECT_ARGS, PLACE_QUERIES, SHAPE_QUERIES
 from .runtime import opcodes as oc
 from .runtime.errors import MopError, did_you_mean
 from .runtime.scene import Scene
@@ -46,6 +47,7 @@ class _Names:
         self.globals = globals_
         self.objects = {o.name: o for o in scene.objects}
         self.positions = {p for o in scene.objects for a in o.axes for p in a.positions}
+        self.shapes = {sh for o in scene.objects for sh in o.shapes}
 
     def error(self, message: str, span) -> None:
         self.errors.append(MopError(message, span, text=self.text))
@@ -66,11 +68,11 @@ class _Names:
         if isinstance(e, ast.Var):
             name = e.name
             known = name in self.objects or (slot == "position" and name in self.positions) or \
-                name.upper() in CHOICES.get(slot, ())
+                (slot == "shape" and name in self.shapes) or name.upper() in CHOICES.get(slot, ())
             if not known:
                 # Outside routines no call can bind it: in a name's place, it is a misspelt name
                 # (the checker then says which it is close to).
-                if self.misspelt and slot in ("object", "position") and params is _TOP and self.objects and \
+                if self.misspelt and slot in ("object", "position", "shape") and params is _TOP and self.objects and \
                         self.variable(name, params) is None:
                     return ast.String(name, e.span)
                 return e
@@ -78,6 +80,7 @@ class _Names:
             if bound is not None:
                 what = "an object of the loaded bodies" if name in self.objects else \
                     "a named position of the loaded bodies" if slot == "position" else \
+                    "a shape of the loaded bodies" if slot == "shape" else \
                     "a shading mode" if slot == "mode" else "a switch"
                 self.error(f"'{name}' is both {what} and {bound}: write the name in quotes (\"{name}\") "
                            "or give the variable another name", e.span)
@@ -85,6 +88,7 @@ class _Names:
             return ast.String(name.upper() if slot in CHOICES and name not in self.objects else name, e.span)
         if isinstance(e, ast.Func):
             args = tuple(self.expr(a, params, "position" if e.name == "TOGO" and i == 2 else
+                                   "shape" if e.name in SHAPE_QUERIES and i == 1 else
                                    "object" if i in OBJECT_ARGS.get(e.name, ()) and e.name in PLACE_QUERIES else "")
                          for i, a in enumerate(e.args))
             return e if all(a is b for a, b in zip(args, e.args)) else dataclasses.replace(e, args=args)
@@ -108,6 +112,7 @@ class _Names:
         for i, a in enumerate(st.args):
             slot = ("position" if word == "POSITION" and (i == len(st.args) - 1 and i >= 1 or
                                                            i == 1 and len(st.args) == 3 and _is_name(a)) else
+                    "shape" if word == "SHAPE" and i == 1 else
                     SLOT_OF[word] if word in SLOT_OF else
                     "object" if i == 0 and word in OBJECT_FIRST or word == "TOUCH" else "")
             args.append(self.expr(a, params, slot))

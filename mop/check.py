@@ -23,10 +23,10 @@ from .runtime.scene import Scene
 
 # The MOTION instructions a MOP statement may name, with the kind of each
 # argument, derived from the opcode table: names are strings, the rest numbers.
-_MOTION_WORDS = ("ROTATE", "MOVE", "POSITION", "CAMERA", "RESOLUTION", "BACKGROUND", "INTENSITY",
+_MOTION_WORDS = ("ROTATE", "MOVE", "POSITION", "SHAPE", "CAMERA", "RESOLUTION", "BACKGROUND", "INTENSITY",
                  "AMBIENT", "LIGHT", "CLIP", "SHADING", "SUBDIVIDE", "ANTIALIAS", "COLOR",
                  "LOAD")
-_KIND = {k: ("string" if k in "OSPMB" else "number") for k in oc.KIND_NAMES}
+_KIND = {k: ("string" if k in "OSHPMB" else "number") for k in oc.KIND_NAMES}
 # The instructions whose first operand is an object, and those whose second is one of its axes.
 OBJECT_FIRST = tuple(w for w in _MOTION_WORDS if oc.BY_MNEMONIC[w][0].operands[:1] == "O")
 AXIS_SECOND = tuple(w for w in OBJECT_FIRST if oc.BY_MNEMONIC[w][0].operands[1:2] == "A")
@@ -644,6 +644,12 @@ def _check_names(d: Definitions, st: ast.Statement, word: str, errors: list[MopE
     if obj.value not in names:
         errors.append(MopError(f"unknown object '{obj.value}'" + did_you_mean(obj.value, names), obj.span,
                                text=d.text))
+        return
+    if word == "SHAPE" and isinstance(st.args[1], ast.String):
+        try:
+            d.scene.shape(obj.value, st.args[1].value)
+        except MopError as err:
+            errors.append(MopError(err.message, st.args[1].span, text=d.text))
         return
     if word in AXIS_SECOND:
         axis_arg = st.args[1]

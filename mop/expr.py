@@ -54,6 +54,8 @@ FUNCTIONS: dict[str, Function] = {f.name: f for f in (
              query=True),
     Function("TOGO", 3, 3, '"OBJ", axis, "NAME"',
              "how far an axis must turn to reach a named position, at the start of the period", query=True),
+    Function("WEIGHT", 2, 2, '"OBJ", "SHAPE"', "how far an object is toward one of its shapes (0 to 1), at the "
+             "start of the period", query=True),
     # The pose in space (docs/mop.md, "Asking where things are"): a place is an object's reference point.
     Function("X", 1, 2, '"OBJ"[, point]', "the x of an object's reference point (or of its point n) in the "
              "world, at the start of the period", query=True),
@@ -68,15 +70,17 @@ FUNCTIONS: dict[str, Function] = {f.name: f for f in (
              "period", query=True),
 )}
 # The queries whose arguments are objects (a bare name is an object's there: mop/bare.py), by position.
-OBJECT_ARGS = {"ANGLE": (0,), "TOGO": (0,), "X": (0,), "Y": (0,), "Z": (0,), "DISTANCE": (0, 1),
+OBJECT_ARGS = {"ANGLE": (0,), "TOGO": (0,), "WEIGHT": (0,), "X": (0,), "Y": (0,), "Z": (0,), "DISTANCE": (0, 1),
                "HEADING": (0, 1)}
 # name → (least, most arguments), for the evaluator
 ARITY = {f.name: (f.least, f.most) for f in FUNCTIONS.values()}
 QUERIES = frozenset(f.name for f in FUNCTIONS.values() if f.query)
 # The queries of where things are in space, which a body's reference points answer.
 PLACE_QUERIES = frozenset({"X", "Y", "Z", "DISTANCE", "HEADING"})
-# Those whose second argument is an axis of the first.
-AXIS_QUERIES = QUERIES - PLACE_QUERIES
+# Those whose second argument is an axis of the first, and the one whose second is a shape of it.
+AXIS_QUERIES = frozenset({"ANGLE", "TOGO"})
+SHAPE_QUERIES = frozenset({"WEIGHT"})
+assert AXIS_QUERIES | SHAPE_QUERIES | PLACE_QUERIES == QUERIES
 
 SCALAR = {
     "SIN": math.sin, "COS": math.cos, "TAN": math.tan, "ABS": abs,

@@ -76,7 +76,8 @@ class _Printer:
         if isinstance(e, ast.Var):
             return _ATOM, e.name
         if isinstance(e, ast.Func):
-            args = [self.string(a, "position") if e.name == "TOGO" and i == 2 and isinstance(a, ast.String)
+            slots = {("TOGO", 2): "position", ("WEIGHT", 1): "shape"}
+            args = [self.string(a, slots[e.name, i]) if (e.name, i) in slots and isinstance(a, ast.String)
                     else self.expr(a) for i, a in enumerate(e.args)]
             return _ATOM, f"{e.name}({', '.join(args)})"
         if isinstance(e, ast.Unary):
@@ -144,6 +145,8 @@ def _slot(word: str, i: int, n: int) -> str:
     """What an operand names, where a bare name could be read as more than an object."""
     if word == "POSITION" and i == n - 1 and i >= 1:
         return "position"
+    if word == "SHAPE" and i == 1:
+        return "shape"
     return bare.SLOT_OF.get(word, "")
 
 
@@ -154,6 +157,7 @@ class _Names:
     def __init__(self, scene: Scene, program_names: set[str]):
         self.objects = {o.name for o in scene.objects}
         self.positions = {p for o in scene.objects for a in o.axes for p in a.positions}
+        self.shapes = {sh for o in scene.objects for sh in o.shapes}
         self.taken = program_names | bare.BOUND_BY_MOP | RESERVED | natural.WORDS
 
     def bare(self, value: str, slot: str) -> bool:
@@ -161,6 +165,7 @@ class _Names:
             return False
         return value in self.objects or (slot == "position" and value in self.positions and
                                          value not in self.objects) or \
+            (slot == "shape" and value in self.shapes and value not in self.objects) or \
             value in bare.CHOICES.get(slot, ())
 
 

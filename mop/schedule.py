@@ -27,7 +27,7 @@ import numpy as np
 from . import ast
 from .check import INSTRUCTIONS, Definitions, type_message
 from .expand import Instance, Total, expand, in_call
-from .expr import PLACE_QUERIES, Poisoned, evaluate, uses_query, variables
+from .expr import PLACE_QUERIES, SHAPE_QUERIES, Poisoned, evaluate, uses_query, variables
 from .fades import GRADUAL, fades, write_fades
 from .goals import GOALS, Goal, PlaceGoal, clusters, place_conflicts, solve
 from .paths import PathError, camera_problem, camera_row, orbit, straight, turns_over
@@ -43,7 +43,9 @@ _OP = {m: oc.BY_MNEMONIC[m] for m in oc.MNEMONICS}
 NOT_SWEPT = ("TOUCH",)
 _ROTATE, _MOVE, _CAMERA10 = _OP["ROTATE"][0], _OP["MOVE"][0], _OP["CAMERA"][2]
 # The statements that move the camera over a period: the sweep leaves them to _cameras.
-_DEFAULTS = Settings()  # the settings MOTION starts with, which a fade starts from when nothing set them
+_DEFAULTS = Settings()
+# A shape's weight this close to 0 or 1 is that end (see _Scheduler._weights).
+WEIGHT_TOLERANCE = 1e-9  # the settings MOTION starts with, which a fade starts from when nothing set them
 _CAMERA_MOVES = ("CAMERA", "ORBIT")
 
 
@@ -56,7 +58,7 @@ class Schedule:
     setup: list[Instruction]
     rot: np.ndarray  # (slots, frames + 1): the merged change of each axis on each frame
     mov: np.ndarray  # (objects, frames + 1, 3)
-    events: dict[int, list[Instruction]]  # frame → settings and camera, in opcode order
+    events: dict[int, list[Instruction]]  # frame → settings, camera and shape weights, in opcode order
     slot_names: list[tuple[str, int]]  # slot → (object, axis number)
     object_slots: list[list[int]]  # object index → its rotation slots, by axis number
     object_names: list[str]
@@ -79,11 +81,29 @@ class _Film:
     setup_settings: dict[str, tuple]  # the set-up's settings: key → (opcode, operands, statement)
     events: dict[int, dict[str, tuple]]  # frame → its settings, as setup_settings
     fades: list = field(default_factory=list)  # (instance, total) of each setting that fades (mop/fades.py)
+    # Shape weights, kept as where each statement has taken them rather than
+    # as changes a frame, so that a weight reaches its total exactly (a sum
+    # of per-frame changes would miss it in the last bits, and a weight of
+    # 1.0000000000000002 is out of range): the weight of shape s on frame f
+    # is setup_shp[s] + shp[s, f] + shp_done[s, :f + 1].sum().
+    setup_shp: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (shapes,)
+    shp: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))  # (shapes, frames + 1): of the running statements
+    shp_done: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))  # (shapes, frames + 1): totals, at the end
+    shapers: list = field(default_factory=list)  # (instance, total, first, last frame) of each SHAPE over a period
 
     @classmethod
-    def empty(cls, frames: int, n_slots: int, n_obj: int) -> _Film:
+    def empty(cls, frames: int, n_slots: int, n_obj: int, n_shapes: int = 0) -> _Film:
         return cls(frames, np.zeros((n_slots, frames + 1)), np.zeros((n_obj, frames + 1, 3)),
-                   np.zeros(n_slots), np.zeros((n_obj, 3)), {}, {})
+                   np.zeros(n_slots), np.zeros((n_obj, 3)), {}, {}, setup_shp=np.zeros(n_shapes),
+                   shp=np.zeros((n_shapes, frames + 1)), shp_done=np.zeros((n_shapes, frames + 2)))
+
+    def weights(self) -> np.ndarray:
+        """(shapes, frames + 1): every shape's weight on every frame (column 0: after the set-up)."""
+        return self.setup_shp[:, None] + self.shp + np.cumsum(self.shp_done[:, :self.frames + 1], axis=1)
+
+    def weights_at(self, frame: int) -> np.ndarray:
+        """Every shape's weight at the end of `frame` (0: after the set-up)."""
+        return self.setup_shp + self.shp[:, frame] + self.shp_done[:, :frame + 1].sum(axis=1)
 
 
 class _Scheduler:
@@ -101,6 +121,7 @@ class _Scheduler:
         self.object_slots = [[a.slot for a in o.axes] for o in scene.objects]
         self.object_names = [o.name for o in scene.objects]
         self.object_index = {n: i for i, n in enumerate(self.object_names)}
+        self.shape_names = [(o.name, sh.name) for o in scene.objects for sh in o.shapes.values()]
         self.angles_before = None  # (slot, frame) → angle at the end of frame − 1, during the sweep
         self.state_before = None  # () → the whole state at the end of frame − 1, during the sweep
         self.goals: dict[int, Goal] = {}  # id of a goal's instance → its goal, once its arguments are known
@@ -124,6 +145,8 @@ class _Scheduler:
         """A query of the pose, answered from the pose before the frame being activated."""
         if name in PLACE_QUERIES:
             return self._place_query(name, args, node)
+        if name in SHAPE_QUERIES:
+            return self._weight_query(name, args, node)
         obj, axis = args[0], args[1]
         if not isinstance(obj, str):
             raise self.fail(f"{name} needs an object name in quotes first", node)
@@ -140,6 +163,19 @@ class _Scheduler:
             raise self.fail(f"{name} cannot give a frame number: the frames are fixed before anything moves", node)
         now = self.angles_before(slot)
         return target - now if name == "TOGO" else now
+
+    def _weight_query(self, name: str, args: tuple, node: ast.Func) -> float:
+        """WEIGHT: how far an object is toward one of its shapes, before the frame being activated."""
+        if not all(isinstance(a, str) for a in args):
+            raise self.fail(f"{name} needs an object name and one of its shapes (in quotes, or bare)", node)
+        try:
+            slot = self.scene.shape(args[0], args[1]).slot
+        except MopError as err:
+            raise self.fail(err.message, node) from None
+        if self.state_before is None:
+            raise self.fail(f"{name} cannot give a frame number: the frames are fixed before anything moves", node)
+        weights = self.state_before().shape_weights
+        return 0.0 if weights is None else float(weights[slot])
 
     def _place_query(self, name: str, args: tuple, node: ast.Func) -> float:
         """X, Y, Z, DISTANCE or HEADING: where reference points (or points) are in the world."""
@@ -194,7 +230,7 @@ class _Scheduler:
         frames = self.d.frames if self.d.frames is not None else last
         if self.d.frames is not None and last > frames:
             self._cut_by_frames(moving, frames)
-        film = _Film.empty(frames, len(self.slot_names), len(self.object_names))
+        film = _Film.empty(frames, len(self.slot_names), len(self.object_names), len(self.shape_names))
         setup = [i for i in moving if i.start is None and not self._orbit_at_setup(i)]
         timed = [i for i in moving if i.start is not None and i.applied[0] <= frames]
         cameras = [i for i in timed if i.statement.instruction.text.upper() in _CAMERA_MOVES]
@@ -202,8 +238,10 @@ class _Scheduler:
         self._sweep_setup(setup, film)
         self._sweep_frames(timed, film)
         self._check_magnitudes(film, setup + timed)
-        setup_instr = self._setup_instructions(film)
+        weights = self._weights(film, setup + timed)
+        setup_instr = self._setup_instructions(film, weights)
         event_instr = {f: _ordered(ev) for f, ev in film.events.items()}
+        self._shape_events(film, weights, event_instr)
         camera_at = self._cameras(cameras, film, event_instr)
         faded = write_fades(fades(film.fades), lambda key, f: self._in_force(film, camera_at, key, f), frames,
                             lambda message, inst: self.error(in_call(self.fail(message, inst.statement), inst.chain)),
@@ -265,7 +303,8 @@ class _Scheduler:
         """Set-up: everything asks about the rest pose, then all is applied;
         a goal at set-up counts the rest of the set-up."""
         self.angles_before = lambda slot: 0.0
-        self.state_before = lambda: SceneState(np.zeros((len(self.object_names), 3)), np.zeros(len(self.slot_names)))
+        self.state_before = lambda: SceneState(np.zeros((len(self.object_names), 3)), np.zeros(len(self.slot_names)),
+                                               np.zeros(len(self.shape_names)))
         goals = []
         places = []
         for inst, c in self._activated(setup):
@@ -277,6 +316,8 @@ class _Scheduler:
                 film.setup_rot[c.index] += c.value
             elif c.kind == "MOVE":
                 film.setup_mov[c.index] += c.value
+            elif c.kind == "SHAPE":
+                film.setup_shp[c.index] += c.value
             else:
                 self._setting(film.setup_settings, c, inst, "at set-up")
         for group in clusters(goals, self._contradiction):
@@ -463,6 +504,11 @@ class _Scheduler:
         stop = first + len(along) - 1
         if c.kind == "ROTATE":
             film.rot[c.index, first:stop] += np.diff(c.value * along)
+        elif c.kind == "SHAPE":
+            reached = c.value * (along - along[0])  # where this statement has taken the weight, frame by frame
+            film.shp[c.index, first:stop] += reached[1:]
+            film.shp_done[c.index, stop] += reached[-1]
+            film.shapers.append((inst, c, first, stop - 1))
         else:
             for axis in range(3):
                 film.mov[c.index, first:stop, axis] += np.diff(c.value[axis] * along)
@@ -501,6 +547,52 @@ class _Scheduler:
                 when = "at set-up" if frame is None else f"at frame {frame}"
                 message = f"this would {what.format(obj=obj, axis=axis, limit=oc.MAGNITUDE)} ({when}; docs/limits.md)"
                 self.error(in_call(self.fail(message, culprit.statement), culprit.chain))
+
+    def _weights(self, film: _Film, instances: list[Instance]) -> np.ndarray:
+        """Every shape's weight on every frame (column 0: after the set-up),
+        each within 0 and 1; else, on the first frame where one is not, a
+        statement that changes it then is refused. A weight within
+        WEIGHT_TOLERANCE of an end is that end: totals that add up to 1 in
+        decimals (0.7 + 0.2 + 0.1) need not in binary."""
+        weights = film.weights()
+        if not weights.size:
+            return weights
+        near = np.abs(weights - np.clip(weights, 0.0, 1.0)) <= WEIGHT_TOLERANCE
+        weights = np.where(near, np.clip(weights, 0.0, 1.0), weights)
+        bad = ~near
+        if not bad.any():
+            return weights
+        frame = int(bad.any(axis=0).argmax())
+        index = int(bad[:, frame].argmax())
+        obj, shape = self.shape_names[index]
+        value = float(weights[index, frame])
+        active = [i for i in instances if i.total is not None and i.total.kind == "SHAPE" and i.total.index == index
+                  and (i.start is None if frame == 0 else i.start is not None and i.applied[0] <= frame)]
+        if active:
+            # The one that began last took it out; among equals, the first written.
+            culprit = min(active, key=lambda i: (-(i.start or 0), i.statement.span.line, i.statement.span.col))
+            when = "at set-up" if frame == 0 else f"at frame {frame}"
+            self.error(in_call(self.fail(
+                f"this SHAPE takes the weight of shape {shape} of '{obj}' to {value:.6g} {when}; a shape's weight "
+                "lies between 0 (the object as its POINTS give it) and 1 (the shape itself)",
+                culprit.statement), culprit.chain))
+        return np.clip(weights, 0.0, 1.0)
+
+    def _shape_events(self, film: _Film, weights: np.ndarray, events: dict[int, list[Instruction]]) -> None:
+        """A SHAPE on each frame a weight changes, naming the statements that change it then."""
+        if not weights.size:
+            return
+        _SHAPE = oc.SHAPE
+        by_slot: dict[int, list] = {}
+        for inst, c, first, last in film.shapers:
+            by_slot.setdefault(c.index, []).append((first, last, source_loc(inst.statement)))
+        changed = weights[:, 1:] != weights[:, :-1]
+        for slot, frame in zip(*np.nonzero(changed)):
+            slot, f = int(slot), int(frame) + 1
+            obj, shape = self.shape_names[slot]
+            origin = tuple(sorted({loc for first, last, loc in by_slot.get(slot, ()) if first <= f <= last},
+                                  key=lambda l: (l.line, l.col, l.file)))
+            events.setdefault(f, []).append(Instruction(_SHAPE, (obj, shape, float(weights[slot, f])), origin))
 
     def _asks(self, inst: Instance) -> bool:
         st = inst.statement
@@ -666,6 +758,13 @@ class _Scheduler:
             o = self._object(args[0], a[0])
             moved = [self._bounded(v, node) for v, node in zip(args[1:4], a[1:4])]
             return Total("MOVE", self.object_names[o], np.array(moved, dtype=float), o)
+        if word == "SHAPE":
+            self._object(args[0], a[0])
+            try:
+                slot = self.scene.shape(args[0], args[1]).slot
+            except MopError as err:
+                raise self.fail(err.message, a[1]) from None
+            return Total("SHAPE", self.shape_names[slot], self._bounded(args[2], a[2]), slot)
         return self._setting_change(word, args, st, inst.start is not None)
 
     def _bounded(self, value: float, node) -> float:
@@ -740,8 +839,8 @@ class _Scheduler:
         value = getattr(_DEFAULTS, word.lower())
         return tuple(value) if isinstance(value, tuple) else (value,)
 
-    def _setup_instructions(self, film: _Film) -> list[Instruction]:
-        """LOAD, the set-up's settings, then what the set-up turns and moves."""
+    def _setup_instructions(self, film: _Film, weights: np.ndarray) -> list[Instruction]:
+        """LOAD, the set-up's settings, then what the set-up turns, moves and shapes."""
         setup_rot, setup_mov = film.setup_rot, film.setup_mov
         out = []
         for path, _ in sorted(self.d.loads, key=lambda ps: str(ps[0])):
@@ -754,6 +853,9 @@ class _Scheduler:
                     out.append(Instruction(_ROTATE, (*self.slot_names[s], float(setup_rot[s]))))
             if np.any(setup_mov[o] != 0.0):
                 out.append(Instruction(_MOVE, (self.object_names[o], *map(float, setup_mov[o]))))
+        for slot, (obj, shape) in enumerate(self.shape_names):
+            if weights[slot, 0] != 0.0:
+                out.append(Instruction(oc.SHAPE, (obj, shape, float(weights[slot, 0]))))
         return out
 
     def _cameras(self, cameras: list[Instance], film: _Film, events: dict[int, list[Instruction]]):
@@ -834,7 +936,8 @@ class _Scheduler:
         saved = scene.copy_state()
         try:
             scene.restore_state(SceneState(film.setup_mov + (film.mov[:, 1] if frames >= 1 else 0.0),
-                                           film.setup_rot + (film.rot[:, 1] if frames >= 1 else 0.0)))
+                                           film.setup_rot + (film.rot[:, 1] if frames >= 1 else 0.0),
+                                           np.clip(film.weights_at(min(frames, 1)), 0.0, 1.0)))
             lo, hi = scene.bounds() if scene.objects else (np.zeros(3), np.zeros(3))
         finally:
             scene.restore_state(saved)
@@ -845,7 +948,8 @@ class _Scheduler:
 def _state(film: _Film, frame: int) -> SceneState:
     """Every translation and angle at the end of `frame` (0: after the set-up), as added up so far."""
     return SceneState(film.setup_mov + film.mov[:, 1:frame + 1].sum(axis=1),
-                      film.setup_rot + film.rot[:, 1:frame + 1].sum(axis=1))
+                      film.setup_rot + film.rot[:, 1:frame + 1].sum(axis=1),
+                      np.clip(film.weights_at(frame), 0.0, 1.0))
 
 
 def _camera_after(frame: int, first: CameraSpec, segments: list) -> CameraSpec:

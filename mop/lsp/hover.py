@@ -255,6 +255,9 @@ def _change(inst: Instance) -> str:
         assert isinstance(total.value, np.ndarray), "a move's total is (dx, dy, dz)"
         v = [float(x) for x in total.value]
         return f"MOVE {total.target} by ({', '.join(f'{x:.6g}' for x in v)})"
+    if total.kind == "SHAPE":
+        (obj, shape), value = total.target, total.value
+        return f"SHAPE {obj} toward {shape} by {value:+.6g}"
     assert isinstance(total.value, tuple), "a setting's total is its operands"
     args = list(total.value)
     if word == "SHADING" and args:

@@ -256,6 +256,7 @@ def _change(inst: Instance) -> str:
         v = [float(x) for x in total.value]
         return f"MOVE {total.target} by ({', '.join(f'{x:.6g}' for x in v)})"
     if total.kind == "SHAPE":
+        assert isinstance(total.target, tuple), "a shape's target is (object, shape)"
         (obj, shape), value = total.target, total.value
         return f"SHAPE {obj} toward {shape} by {value:+.6g}"
     assert isinstance(total.value, tuple), "a setting's total is its operands"

@@ -128,7 +128,7 @@ typedef struct {
  * entries indexed by polygon number (neighbouring pixels see the same few
  * polygons); a ring with more corners (clipped, or a large polygon) is
  * integrated as it is every time. */
-#define AA_CACHE 32
+#define AA_CACHE 256
 #define AA_CORNERS 12
 typedef struct {
     int32_t poly;             /* −1: empty */
@@ -204,11 +204,11 @@ typedef struct {
  * corners: the first centre found showing a polygon gives its colour. */
 static const int NEIGHBOUR[9][2] = {{0, 0}, {-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-1, -1}, {1, -1}, {-1, 1}, {1, 1}};
 
-/* Pixel (x, row) remade from the polygons visible at its 3×3 centres.
- * above, here: the row above and this row as the scan painted them (this
- * one before it is changed); the row below is still the scan's in t->rgb. */
+/* Pixel (x, row) remade from the polygons visible at its 3×3 centres, into
+ * out: t->rgb is still the scan's picture around it (antialias() writes the
+ * remade pixels back only when no other pixel will read them). */
 static void antialias_pixel(const target_t *t, const mop_mesh *mesh, const mop_view *view, const layout_t *L,
-                            aa_ring_t *cache, int32_t x, int32_t row, const uint8_t *above, const uint8_t *here)
+                            aa_ring_t *cache, int32_t x, int32_t row, uint8_t *out)
 {
     fragment_t frag[9];
     int n = 0, background = 0;
@@ -220,9 +220,8 @@ static void antialias_pixel(const target_t *t, const mop_mesh *mesh, const mop_v
         int seen = 0;
         for (int j = 0; j < n; ++j) seen |= frag[j].poly == id;
         if (seen) continue;
-        const uint8_t *rowbytes = ny < row ? above : ny == row ? here : t->rgb + (size_t)ny * (size_t)t->stride * 3;
         frag[n].poly = id;
-        frag[n].color = rowbytes + 3 * (size_t)nx;
+        frag[n].color = t->rgb + ((size_t)ny * (size_t)t->stride + (size_t)nx) * 3;
         n++;
     }
     double px = (double)x, py = (double)row;
@@ -265,112 +264,182 @@ static void antialias_pixel(const target_t *t, const mop_mesh *mesh, const mop_v
         for (int c = 0; c < 3; ++c) sum[c] += v * frag[j].color[c];
     }
     double taken = 1.0 - left;
-    uint8_t *out = t->rgb + ((size_t)row * (size_t)t->stride + (size_t)x) * 3;
     if (background) {
         for (int c = 0; c < 3; ++c) sum[c] += left * t->bg[c];
     } else if (taken > 0.0) {
         for (int c = 0; c < 3; ++c) sum[c] /= taken;
     } else {
+        memcpy(out, t->rgb + ((size_t)row * (size_t)t->stride + (size_t)x) * 3, 3);   /* as it was */
         return;
     }
     for (int c = 0; c < 3; ++c) out[c] = (uint8_t)((sum[c] < 255.0 ? sum[c] : 255.0) + 0.5);
 }
 
-/* Which pixels of `row` have centres around them showing more than one
- * thing: need[x] is nonzero when two of its 3×3 centres, side by side or one
- * above the other, differ in the id buffer. */
-#if !MOP_SSE2
-static void antialias_mask(const target_t *t, int32_t row, uint8_t *across, uint8_t *down)
-{
-    const int32_t w = t->width;
-    const int32_t *mid = t->ids + (size_t)row * (size_t)t->stride;
-    const int32_t *up = row > 0 ? mid - t->stride : mid;
-    const int32_t *dn = row + 1 < t->height ? mid + t->stride : mid;
-    /* across[x]: some row of the three differs between x and x + 1;
-     * down[x]: column x differs between this row and the one above or below. */
-    for (int32_t x = 0; x + 1 < w; ++x)
-        across[x] = (uint8_t)((up[x] != up[x + 1]) | (mid[x] != mid[x + 1]) | (dn[x] != dn[x + 1]));
-    across[w - 1] = 0;
-    for (int32_t x = 0; x < w; ++x) down[x] = (uint8_t)((up[x] != mid[x]) | (dn[x] != mid[x]));
-}
-#endif
+/* ---------------------------------------------------------------- which pixels to remake */
 
-#if MOP_SSE2
-/* Whether pixel x of the row `mid` has 3×3 centres that do not all show
- * one thing (up and dn are the rows above and below, or mid itself at the
- * picture's top and bottom; columns outside the picture are not looked at). */
-static MOP_ALWAYS_INLINE int mixed_at(const int32_t *up, const int32_t *mid, const int32_t *dn, int32_t x,
-                                      int32_t w)
+/* Two polygons seen at neighbouring centres *join* when, in SMOOTH, they
+ * share a corner point and have the same colour: the scan's Gouraud colour
+ * is then continuous from one to the other (both interpolate the same
+ * corner colours along a shared edge), so the pixel's mean over its square
+ * is its colour at the centre, less a second-order term where the slopes
+ * differ, and the scan's picture there is kept.  Everything else — the
+ * background, another colour, polygons that meet at no point (an outline
+ * over what lies behind it), FLAT, whose facets differ — is remade.  A
+ * subdivided surface is nearly all such joins: at level 2 of the hand two
+ * thirds of its pixels have centres on two or more faces, and only those
+ * along outlines need their areas (docs/renderer.md, "Anti-aliased edges").
+ *
+ * A frame asks about the same few pairs over and over (every pixel along a
+ * seam), so answers are kept in a small table by the pair. */
+#define AA_MEMO 512
+typedef struct {
+    const mop_mesh *mesh;
+    int smooth;
+    uint64_t key[AA_MEMO];
+    uint8_t apart[AA_MEMO];
+} aa_joins_t;
+
+static int share_a_point(const mop_mesh *mesh, int32_t a, int32_t b)
 {
-    int32_t lo = x > 0 ? x - 1 : x, hi = x + 1 < w ? x + 1 : x, c = mid[x];
-    for (int32_t i = lo; i <= hi; ++i)
-        if ((up[i] != c) | (mid[i] != c) | (dn[i] != c)) return 1;
+    const int32_t *va = mesh->poly_vertices + mesh->poly_start[a], *vb = mesh->poly_vertices + mesh->poly_start[b];
+    int32_t na = mesh->poly_start[a + 1] - mesh->poly_start[a], nb = mesh->poly_start[b + 1] - mesh->poly_start[b];
+    for (int32_t i = 0; i < na; ++i)
+        for (int32_t j = 0; j < nb; ++j)
+            if (va[i] == vb[j]) return 1;
     return 0;
 }
 
-/* Which of pixels x .. x + 7 have 3×3 centres that do not all show one
- * thing (1 ≤ x, x + 9 ≤ w): a bit each, from eight compares of four ids at
- * once per half.  About 97% of a frame of the hand is pixels with none, so
- * those are passed over eight at a time. */
-static MOP_ALWAYS_INLINE unsigned mixed8(const int32_t *up, const int32_t *mid, const int32_t *dn, int32_t x)
+/* apart() of a pair not in the table: worked out, and kept in `slot`. */
+static int apart_new(aa_joins_t *J, int32_t lo, int32_t hi, uint64_t key, size_t slot)
 {
-    unsigned bits = 0;
-    for (int half = 0; half < 2; ++half, x += 4) {
-        const __m128i c = _mm_loadu_si128((const __m128i *)(mid + x));
-        __m128i eq = _mm_and_si128(_mm_cmpeq_epi32(c, _mm_loadu_si128((const __m128i *)(mid + x - 1))),
-                                   _mm_cmpeq_epi32(c, _mm_loadu_si128((const __m128i *)(mid + x + 1))));
-        const int32_t *rows[2] = {up, dn};
-        for (int k = 0; k < 2; ++k) {
-            const int32_t *r = rows[k];
-            eq = _mm_and_si128(eq, _mm_cmpeq_epi32(c, _mm_loadu_si128((const __m128i *)(r + x - 1))));
-            eq = _mm_and_si128(eq, _mm_cmpeq_epi32(c, _mm_loadu_si128((const __m128i *)(r + x))));
-            eq = _mm_and_si128(eq, _mm_cmpeq_epi32(c, _mm_loadu_si128((const __m128i *)(r + x + 1))));
-        }
-        bits |= (unsigned)(~_mm_movemask_ps(_mm_castsi128_ps(eq)) & 0xF) << (4 * half);
-    }
-    return bits;
+    const double *ca = J->mesh->poly_colors + 3 * (size_t)lo, *cb = J->mesh->poly_colors + 3 * (size_t)hi;
+    int far = !(ca[0] == cb[0] && ca[1] == cb[1] && ca[2] == cb[2]) || !share_a_point(J->mesh, lo, hi);
+    J->key[slot] = key;
+    J->apart[slot] = (uint8_t)far;
+    return far;
 }
-#endif
 
-/* Stage 5: every pixel whose neighbourhood shows more than one polygon, or
- * a polygon and the background, remade from their exact areas. */
+/* Whether the ids a ≠ b, seen at neighbouring centres, do not join. */
+static MOP_ALWAYS_INLINE int apart(aa_joins_t *J, int32_t a, int32_t b)
+{
+    if ((a | b) < 0 || !J->smooth) return 1;   /* −1 is the background */
+    int32_t lo = a < b ? a : b, hi = a < b ? b : a;
+    uint64_t key = (uint64_t)(uint32_t)lo << 32 | (uint32_t)hi;
+    size_t slot = (size_t)((key * 0x9E3779B97F4A7C15ull) >> 55) & (AA_MEMO - 1);
+    return J->key[slot] == key ? J->apart[slot] : apart_new(J, lo, hi, key, slot);
+}
+
+/* bits[x] = 1 where the ids u[x] and v[x] differ and do not join, for x in
+ * [x, n), n ≤ the row's width; the row of bits was cleared.  u and v are
+ * two rows (the pairs one above the other) or a row and itself one on (the
+ * pairs side by side).  Most pairs are equal (~97% in a frame of the hand):
+ * with SSE2 four are compared at once, and only those that differ are
+ * looked at one by one. */
+static void apart_bits(aa_joins_t *J, const int32_t *u, const int32_t *v, int32_t x, int32_t n, uint64_t *bits)
+{
+#if MOP_SSE2
+    /* Sixteen pairs a step, one branch for the lot: runs of one id are long. */
+    for (; x + 16 <= n; x += 16) {
+        unsigned same = 0;
+        for (int q = 0; q < 4; ++q) {
+            __m128i eq = _mm_cmpeq_epi32(_mm_loadu_si128((const __m128i *)(u + x + 4 * q)),
+                                         _mm_loadu_si128((const __m128i *)(v + x + 4 * q)));
+            same |= (unsigned)_mm_movemask_ps(_mm_castsi128_ps(eq)) << (4 * q);
+        }
+        if (same == 0xFFFF) continue;
+        for (unsigned differ = ~same & 0xFFFF; differ; differ &= differ - 1) {
+            int32_t i = x + __builtin_ctz(differ);
+            if (apart(J, u[i], v[i])) bits[i >> 6] |= 1ull << (i & 63);
+        }
+    }
+#endif
+    for (; x < n; ++x)
+        if (u[x] != v[x] && apart(J, u[x], v[x])) bits[x >> 6] |= 1ull << (x & 63);
+}
+
+/* The pairs side by side of a row of ids whose columns [extent[0],
+ * extent[1]) are not background: only those with a column there differ. */
+static void across_bits(aa_joins_t *J, const int32_t *ids, const int32_t *extent, int32_t w, uint64_t *bits)
+{
+    if (extent[0] == extent[1]) return;
+    int32_t first = extent[0] > 0 ? extent[0] - 1 : 0, last = extent[1] < w ? extent[1] : w - 1;
+    apart_bits(J, ids, ids + 1, first, last, bits);
+}
+
+/* Row `row`'s remade pixels (the bits of need) from `made` into the picture. */
+static void write_back(const target_t *t, int32_t row, const uint64_t *need, const uint8_t *made, size_t words)
+{
+    uint8_t *rgb = t->rgb + (size_t)row * (size_t)t->stride * 3;
+    for (size_t k = 0; k < words; ++k)
+        for (uint64_t bits = need[k]; bits; bits &= bits - 1) {
+            size_t x = k * 64 + (size_t)__builtin_ctzll(bits);
+            memcpy(rgb + 3 * x, made + 3 * x, 3);
+        }
+}
+
+/* Stage 5: every pixel whose 3×3 centres show things that do not join —
+ * a polygon and the background, polygons of different colours, an outline
+ * over what lies behind it — remade from their exact areas.  The pairs of
+ * neighbouring centres are tested once each, as rows of bits: side by side
+ * for rows row − 1, row and row + 1 (across), one above the other between
+ * row − 1 and row, and row and row + 1 (down); pixel x is remade when a pair
+ * among its nine centres is apart, one of across[x − 1], across[x] in the
+ * three rows or down[x − 1], down[x], down[x + 1] in the two (centres
+ * outside the picture are not looked at).  A remade pixel reads the scan's
+ * colours around it, so row r's are written back once row r + 1 is made. */
 static void antialias(const target_t *t, const mop_mesh *mesh, const mop_view *view, const layout_t *L)
 {
-    const int32_t w = t->width;
-    const size_t row_bytes = 3 * (size_t)w;
+    const int32_t w = t->width, h = t->height;
+    const size_t row_bytes = 3 * (size_t)w, words = L->aa_words, used = ((size_t)w + 63) / 64;
     memset(L->aa_ready, 0, (size_t)mesh->n_polys);
     aa_ring_t cache[AA_CACHE];
     for (int k = 0; k < AA_CACHE; ++k) cache[k].poly = -1;
-    uint8_t *saved[2] = {L->aa_rows, L->aa_rows + row_bytes};
-    for (int32_t row = 0; row < t->height; ++row) {
-        uint8_t *rgb = t->rgb + (size_t)row * (size_t)t->stride * 3;
-        const uint8_t *above = saved[(row + 1) & 1];
-        uint8_t *here = saved[row & 1];
-        memcpy(here, rgb, row_bytes);
-#if MOP_SSE2
-        const int32_t *mid = t->ids + (size_t)row * (size_t)t->stride;
-        const int32_t *up = row > 0 ? mid - t->stride : mid;
-        const int32_t *dn = row + 1 < t->height ? mid + t->stride : mid;
-        int32_t x = 0;
-        if (w >= 10) {
-            if (mixed_at(up, mid, dn, 0, w)) antialias_pixel(t, mesh, view, L, cache, 0, row, above, here);
-            for (x = 1; x + 9 <= w; x += 8) {
-                unsigned bits = mixed8(up, mid, dn, x);
-                for (int i = 0; bits; ++i, bits >>= 1)
-                    if (bits & 1) antialias_pixel(t, mesh, view, L, cache, x + i, row, above, here);
+    aa_joins_t *J = &(aa_joins_t){.mesh = mesh, .smooth = view->shading == MOP_SMOOTH};
+    memset(J->key, 0xFF, sizeof J->key);      /* no pair of ids ≥ −1 makes this key */
+    uint64_t *across[3] = {L->aa_bits, L->aa_bits + words, L->aa_bits + 2 * words};
+    uint64_t *down[2] = {L->aa_bits + 3 * words, L->aa_bits + 4 * words};
+    uint64_t *need[2] = {L->aa_bits + 5 * words, L->aa_bits + 6 * words};
+    uint8_t *made[2] = {L->aa_rows, L->aa_rows + row_bytes};
+    const int32_t *ids = t->ids;
+    const size_t stride = (size_t)t->stride;
+    /* Before row 0: no row above it (across[0], down[0] empty), row 0's pairs across. */
+    memset(L->aa_bits, 0, AA_BIT_ROWS * words * sizeof(uint64_t));
+    across_bits(J, ids, L->extent, w, across[1]);
+    for (int32_t row = 0; row < h; ++row) {
+        /* across: rows row − 1, row, row + 1; down: row − 1 to row, row to row + 1. */
+        memset(across[2], 0, words * sizeof(uint64_t));
+        memset(down[1], 0, words * sizeof(uint64_t));
+        if (row + 1 < h) {
+            const int32_t *next = ids + (size_t)(row + 1) * stride, *e = L->extent + 2 * (size_t)row;
+            across_bits(J, next, e + 2, w, across[2]);
+            /* Two rows differ only where one of them is not background. */
+            int32_t lo = e[0] == e[1] ? e[2] : e[2] == e[3] ? e[0] : e[0] < e[2] ? e[0] : e[2];
+            int32_t hi = e[1] > e[3] ? e[1] : e[3];
+            if (lo < hi) apart_bits(J, ids + (size_t)row * stride, next, lo, hi, down[1]);
+        }
+        uint64_t *mine = need[row & 1];
+        uint8_t *out = made[row & 1];
+        uint64_t carry_h = 0, carry_v = 0;
+        for (size_t k = 0; k < used; ++k) {
+            uint64_t H = across[0][k] | across[1][k] | across[2][k];
+            uint64_t V = down[0][k] | down[1][k];
+            uint64_t V_next = down[0][k + 1] | down[1][k + 1];
+            /* Bit x from x − 1 (the carries from the word before) and from x + 1. */
+            uint64_t bits = H | H << 1 | carry_h | V | V << 1 | carry_v | V >> 1 | V_next << 63;
+            carry_h = H >> 63;
+            carry_v = V >> 63;
+            if ((k + 1) * 64 > (size_t)w) bits &= (1ull << (size_t)w % 64) - 1;   /* the last, partial word */
+            mine[k] = bits;
+            for (; bits; bits &= bits - 1) {
+                int32_t x = (int32_t)(k * 64) + __builtin_ctzll(bits);
+                antialias_pixel(t, mesh, view, L, cache, x, row, out + 3 * (size_t)x);
             }
         }
-        for (; x < w; ++x)
-            if (mixed_at(up, mid, dn, x, w)) antialias_pixel(t, mesh, view, L, cache, x, row, above, here);
-#else
-        antialias_mask(t, row, L->aa_across, L->aa_down);
-        const uint8_t *across = L->aa_across, *down = L->aa_down;
-        for (int32_t x = 0; x < w; ++x) {
-            int need = across[x] | down[x];
-            if (x > 0) need |= across[x - 1] | down[x - 1];
-            if (x + 1 < w) need |= down[x + 1];
-            if (need) antialias_pixel(t, mesh, view, L, cache, x, row, above, here);
-        }
-#endif
+        if (row > 0) write_back(t, row - 1, need[(row + 1) & 1], made[(row + 1) & 1], used);
+        uint64_t *spare = across[0];
+        across[0] = across[1]; across[1] = across[2]; across[2] = spare;
+        spare = down[0];
+        down[0] = down[1]; down[1] = spare;
     }
+    if (h > 0) write_back(t, h - 1, need[(h - 1) & 1], made[(h - 1) & 1], used);
 }

@@ -163,6 +163,14 @@ typedef struct {
     double a, b, c;
 } aa_plane_t;
 
+/* The rows of bits the anti-aliasing keeps as it goes down the picture:
+ * three of pairs side by side, two of pairs one above the other, and the
+ * pixels remade in two rows. */
+#define AA_BIT_ROWS 7
+
+/* 64-bit words a row of bits takes, with one to spare at its end. */
+static inline size_t aa_words(int32_t width) { return (size_t)width / 64 + 2; }
+
 /* ---------------------------------------------------------------- the frame */
 
 /* The workspace, laid out by lay_out() (raster_workspace.c). */
@@ -195,8 +203,11 @@ typedef struct {
     aa_plane_t *aa_plane;   /* n_polys: depth planes, made when first needed in a frame */
     uint8_t *aa_ready;      /* n_polys: which of them are made */
     uint8_t *aa_rows;       /* 2 × width × 3: the scan's rows above and at the pixel */
-    uint8_t *aa_across;     /* width each: where the 3×3 centres differ */
-    uint8_t *aa_down;
+    int32_t *extent;        /* height × 2: the columns [first, last) of each row that
+                             * are not background, as the scan paints them */
+    uint64_t *aa_bits;      /* AA_BIT_ROWS × aa_words: where neighbouring centres show
+                             * things that do not join (raster_coverage.c) */
+    size_t aa_words;
     size_t edge_cap, ring_cap;
 } layout_t;
 
@@ -258,7 +269,7 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
 
 /* raster_segments.c: stage 4 for one line's spans, sorted by i0. */
 static void sweep(const target_t *t, const uint8_t *bg_row, int32_t row, const span_t *span, int n_spans,
-                  int32_t *active, double *depth);
+                  int32_t *active, double *depth, int32_t *extent);
 
 /* raster_paint.c: pixels [a, b) of a row, from a span or the background. */
 static void fill_rgb(uint8_t *dst, int n, uint8_t r, uint8_t g, uint8_t b);

@@ -130,9 +130,10 @@ static void sweep_cluster(const target_t *t, const uint8_t *bg_row, int32_t row,
  * weigh depths.  The cuts, the runs and so every pixel are those of one
  * sweep over the whole line: a span never reaches into another cluster. */
 static void sweep(const target_t *t, const uint8_t *bg_row, int32_t row, const span_t *span, int n_spans,
-                  int32_t *active, double *depth)
+                  int32_t *active, double *depth, int32_t *extent)
 {
     int x = 0, k = 0;             /* the line is painted up to x */
+    extent[0] = extent[1] = 0;
     while (k < n_spans) {
         const span_t *s = &span[k];
         if (s->i1 <= s->i0) {     /* an empty span */
@@ -143,6 +144,8 @@ static void sweep(const target_t *t, const uint8_t *bg_row, int32_t row, const s
         for (; j < n_spans && span[j].i0 < end; ++j)
             end = span[j].i1 > end ? span[j].i1 : end;
         if (x < s->i0) paint_background(t, bg_row, row, x, s->i0);
+        if (extent[1] == 0) extent[0] = s->i0;
+        extent[1] = end;
         if (j == k + 1)
             paint_span(t, row, s->i0, s->i1, s);
         else

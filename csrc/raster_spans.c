@@ -417,6 +417,7 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
         mact_next = swap_monos;
 
         if (n_ael == 0 && n_mact == 0) {
+            L->extent[2 * (size_t)row] = L->extent[2 * (size_t)row + 1] = 0;
             if (blank_from < 0) blank_from = row;
             continue;
         }
@@ -427,7 +428,7 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
         int n_spans = pair_crossings(L->span, L->open, ael, n_ael, T->edge, yc, width);
         int n_line;
         const span_t *line = merge_spans(L->aspan, L->span, n_spans, L->mspan, n_ms, &n_line);
-        sweep(t, L->bg_row, row, line, n_line, L->active, L->depth);
+        sweep(t, L->bg_row, row, line, n_line, L->active, L->depth, L->extent + 2 * (size_t)row);
     }
     if (blank_from >= 0) paint_background_rows(t, L->bg_row, blank_from, t->height);
 }

@@ -9,7 +9,7 @@
 enum {
     W_VERTEX, W_EDGE, W_AEL, W_AEL_NEXT, W_FRESH, W_SPAN, W_ACTIVE, W_DEPTH, W_BUCKET, W_FILL, W_OPEN,
     W_RING_A, W_RING_B, W_BG_ROW, W_MONO, W_MONO_BUCKET, W_MONO_FILL, W_MACT, W_MACT_NEXT, W_MFRESH,
-    W_MSPAN, W_ASPAN, W_SOLID, W_BACK, W_AA_PLANE, W_AA_READY, W_AA_ROWS, W_AA_ACROSS, W_AA_DOWN,
+    W_MSPAN, W_ASPAN, W_SOLID, W_BACK, W_AA_PLANE, W_AA_READY, W_AA_ROWS, W_AA_BITS, W_EXTENT,
     W_PARTS
 };
 
@@ -62,8 +62,8 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
         [W_AA_PLANE] = {polys, sizeof(aa_plane_t)},
         [W_AA_READY] = {polys, 1},
         [W_AA_ROWS] = {2 * (size_t)width, 3},
-        [W_AA_ACROSS] = {(size_t)width, 1},
-        [W_AA_DOWN] = {(size_t)width, 1},
+        [W_AA_BITS] = {AA_BIT_ROWS * aa_words(width), sizeof(uint64_t)},
+        [W_EXTENT] = {2 * rows, sizeof(int32_t)},
     };
     size_t off = 0, at[W_PARTS];
     for (int k = 0; k < W_PARTS; ++k)
@@ -100,8 +100,9 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
         L->aa_plane = (aa_plane_t *)(b + at[W_AA_PLANE]);
         L->aa_ready = (uint8_t *)(b + at[W_AA_READY]);
         L->aa_rows = (uint8_t *)(b + at[W_AA_ROWS]);
-        L->aa_across = (uint8_t *)(b + at[W_AA_ACROSS]);
-        L->aa_down = (uint8_t *)(b + at[W_AA_DOWN]);
+        L->aa_bits = (uint64_t *)(b + at[W_AA_BITS]);
+        L->aa_words = aa_words(width);
+        L->extent = (int32_t *)(b + at[W_EXTENT]);
         L->edge_cap = edge_cap;
         L->ring_cap = ring_cap;
     }

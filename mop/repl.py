@@ -249,6 +249,10 @@ class Completer:
                 return list(obj.axes[int(words[2]) - 1].positions) if obj else []
             except (ValueError, IndexError):
                 return []
+        if kind == "H" and len(words) >= 2:
+            name = words[1].strip('"')
+            obj = next((o for o in scene.objects if o.name == name), None)
+            return list(obj.shapes) if obj else []
         if kind == "M":
             return list(oc.SHADING_MODES)
         return []

@@ -62,6 +62,10 @@ class Schedule:
     slot_names: list[tuple[str, int]]  # slot → (object, axis number)
     object_slots: list[list[int]]  # object index → its rotation slots, by axis number
     object_names: list[str]
+    # (shapes, frames + 1): each shape's weight on each frame (column 0: the set-up's), as the
+    # SHAPEs of `setup` and `events` set it; the shapes in load order, named by shape_names.
+    weights: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))
+    shape_names: list[tuple[str, str]] = field(default_factory=list)  # shape slot → (object, shape)
 
 
 def source_loc(st: ast.Statement) -> SourceLoc:
@@ -251,7 +255,7 @@ class _Scheduler:
         for written in event_instr.values():
             written.sort(key=lambda ins: (ins.op.code, ins.args))
         return Schedule(frames, instances, setup_instr, film.rot, film.mov, event_instr, self.slot_names,
-                        self.object_slots, self.object_names)
+                        self.object_slots, self.object_names, weights, self.shape_names)
 
     def _cut_by_frames(self, instances: list[Instance], frames: int) -> None:
         """FRAMES n ends the film at frame n: a warning names the motions it

@@ -294,3 +294,36 @@ def test_the_natural_form_is_the_same_program(work):
     for name in ("p", "n"):
         assert run_mopc("compile", f"{name}.mop", "-o", f"{name}.mob", cwd=work).returncode == 0
     assert (work / "p.mob").read_bytes() == (work / "n.mob").read_bytes()
+
+
+def test_the_studio_draws_a_frame_with_its_weights(work):
+    from PIL import Image
+
+    from mop.studio.film import compile_film
+
+    program = 'LOAD "a.body"\nRESOLUTION 64, 48\nCAMERA 0.5, -4, 3, 0.5, 0.5, 0.5\n1, 4 SHAPE A, UP, 1\n'
+    (work / "p.mop").write_text(program)
+    film, _, errors = compile_film(work / "p.mop")
+    assert film is not None, errors
+    r = run_mopc("run", "p.mop", "-o", "frames/", cwd=work)
+    assert r.returncode == 0, r.stderr
+    for n in (2, 4):
+        drawn = np.asarray(Image.open(work / "frames" / f"frame_{n:04d}.png").convert("RGB"))
+        assert np.array_equal(film.picture(n), drawn)
+    assert not np.array_equal(film.picture(1), film.picture(4))  # the shape shows
+
+
+def test_the_teletype_completes_shapes_and_refuses_a_weight_out_of_range(work):
+    from mop.repl import Completer
+    from mop.runtime.vm import VM
+
+    vm = VM()
+    vm.scene.load_body(work / "a.body")
+    c = Completer(vm)
+    assert c.candidates("SHAPE ") == ["A", "B"]
+    assert c.candidates("SHAPE A ") == ["UP", "OUT"]
+    assert c.candidates("SHAPE B ") == []
+    r = run_mopc("repl", "a.body", cwd=work, stdin="SHAPE A UP 0.5\nSHAPE A UP 2\nWHERE A\nQUIT\n")
+    assert r.returncode == 1  # read from a pipe, a session with an error fails, as a script would
+    assert "<teletype>:2:7: error: a shape's weight lies between 0" in r.stderr
+    assert "SHAPES UP:0.5 OUT:0" in r.stdout  # the refused line left the weight as it was

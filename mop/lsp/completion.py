@@ -2,7 +2,8 @@
 it in the statement — an instruction or a routine where the instruction goes,
 a rate after a period's second comma, the names a routine's parameters and
 the program's globals where an expression goes, and inside strings the
-objects, named positions, body files and shading modes that fit the operand.
+objects, named positions, body files and shading modes that fit the operand;
+after SHAPE and its object (or WEIGHT and its object), the object's shapes.
 
 The statement before the cursor is lexed and classified by the parser's own
 functions (`mop.parse.lex`, `classify`), so completion agrees with how the
@@ -15,7 +16,7 @@ from dataclasses import dataclass
 from lark import Token
 
 from ..check import AXIS_SECOND, FRAME_NAMES
-from ..expr import AXIS_QUERIES, CONSTANTS, FUNCTIONS
+from ..expr import AXIS_QUERIES, CONSTANTS, FUNCTIONS, SHAPE_QUERIES
 from ..parse import classify, lex, token_place
 from ..runtime import opcodes as oc
 from ..runtime.scene import SceneObject
@@ -27,7 +28,7 @@ from .vocabulary import STATEMENT_WORDS, WORD_DOCS, instruction_doc, number_text
 @dataclass(frozen=True, slots=True)
 class Completion:
     label: str
-    kind: str  # keyword, routine, rate, global, param, constant, function, object, position, axis, file, mode
+    kind: str  # keyword, routine, rate, global, param, constant, function, object, position, shape, axis, file, mode
     detail: str = ""
     documentation: str = ""
     sort: str = "5"
@@ -71,6 +72,11 @@ def completion(doc: Document, line: int, col: int) -> list[Completion]:
             partial = last
             tokens = tokens[:-1]
     context, arg, args = _argument_context(tokens)
+    owner = _shape_owner(context, arg, args, tokens)
+    if owner is not None:
+        shapes = _shape_completions(doc, owner)
+        if shapes:
+            return shapes
     if partial is not None and partial.type == "BAD_STRING":
         return _string_completions(doc, context, arg, args)
     if (context in AXIS_SECOND or context in AXIS_QUERIES) and arg == 1 and args and args[0][:1] and \
@@ -109,6 +115,30 @@ def _string_completions(doc: Document, context: str | None, arg: int,
             unique.setdefault(c.label, c)
         return list(unique.values())
     return [Completion(o.name, "object", _object_detail(o)) for o in objects]
+
+
+def _shape_owner(context: str | None, arg: int, args: list[list[Token]], tokens: list[Token]) -> str | None:
+    """The object whose shapes go at the cursor: after SHAPE's (or WEIGHT's)
+    object and a comma, or after `SHAPE obj TOWARD` in words."""
+    def name(group: list[Token]) -> str | None:
+        if len(group) == 1 and group[0].type in ("STRING", "NAME"):
+            return group[0].value[1:-1] if group[0].type == "STRING" else group[0].value
+        return None
+
+    if context in ("SHAPE", *SHAPE_QUERIES) and arg == 1 and args:
+        return name(args[0])
+    if context == "SHAPE" and arg == 0 and len(tokens) >= 3 and tokens[-1].type == "NAME" and \
+            tokens[-1].value.upper() == "TOWARD" and tokens[-3].value.upper() == "SHAPE":
+        return name(tokens[-2:-1])
+    return None
+
+
+def _shape_completions(doc: Document, name: str) -> list[Completion]:
+    obj = doc.object(name)
+    if obj is None:
+        return []
+    return [Completion(sh.name, "shape", f"shape of {obj.name}: {sh.count} point{'s' if sh.count != 1 else ''}",
+                       sort="0") for sh in obj.shapes.values()]
 
 
 def _axis_completions(doc: Document, name: str) -> list[Completion]:

@@ -3,7 +3,8 @@
 An instruction shows its signature, what it does and — from the compiler's
 schedule — every frame it runs in and what it changes there; a routine its
 parameters and callers; a rate its definition and its curve; an object its
-axes and named positions; a global its value. On a statement blamed for a
+axes and named positions; a shape its object and the points it moves; a
+global its value. On a statement blamed for a
 conflict (mop/conflicts.py), the hover also tells the conflict's frames.
 Everything comes from the compiler's own check and schedule of the program."""
 
@@ -77,6 +78,8 @@ def _word(doc: Document, line: int, col: int) -> str | None:
         return _object(doc, r.name)
     if r.kind == "position":
         return _position(doc, r)
+    if r.kind == "shape":
+        return _shape(doc, r)
     if r.kind == "file":
         return _file(doc, r)
     if r.kind == "global":
@@ -219,6 +222,23 @@ def _position(doc: Document, r: Ref) -> str:
         if (axis is None or a.number == axis) and r.name in a.positions:
             return f"**{r.name}** = {a.positions[r.name]:g}° — named position of {obj.name} axis {a.number}"
     return f"**{r.name}**: {obj.name} has no such named position" + (f" on axis {axis}" if axis else "")
+
+
+def _shape(doc: Document, r: Ref) -> str:
+    obj = doc.object(r.extra[0]) if r.extra and r.extra[0] else None
+    if obj is None:
+        owners = [o for o in doc.scene.objects if r.name in o.shapes]
+        if len(owners) != 1:
+            return f"**{r.name}** — a shape"
+        obj = owners[0]
+    shape = obj.shapes.get(r.name)
+    if shape is None:
+        have = ", ".join(obj.shapes) or "none"
+        return f"**{r.name}**: {obj.name} has no such shape (its shapes: {have})"
+    where = f" ({Path(obj.file).name}, line {shape.span.line})" if shape.span else ""
+    points = f"{shape.count} point{'s' if shape.count != 1 else ''}"
+    return (f"**{r.name}** — shape of {obj.name}{where}: moves {points} of its {obj.count}; "
+            "weight 0 is the object as its POINTS give it, 1 the shape")
 
 
 def describe_instance(inst: Instance) -> str:

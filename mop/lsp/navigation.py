@@ -59,6 +59,10 @@ def definition(doc: Document, line: int, col: int) -> list[Location]:
     if r.kind == "position":
         found = _position_line(doc, r)
         return [found] if found else []
+    if r.kind == "shape":
+        obj = doc.object(r.extra[0]) if r.extra and r.extra[0] else None
+        shape = obj.shapes.get(r.name) if obj is not None else None
+        return [Location(obj.file, shape.span)] if obj is not None and shape is not None and shape.span else []
     if r.kind == "file":
         path = Path(r.extra[0])
         # os.path's test, not Path's: Path.is_file raises for a name too long to look up.
@@ -96,8 +100,8 @@ def _same(doc: Document, r: Ref):
         return lambda x: x.kind == "rate" and x.name == r.name
     if r.kind in ("param", "variable"):
         return lambda x: x.kind == r.kind and x.name == r.name and x.scope == r.scope
-    if r.kind == "position":
-        return lambda x: x.kind == "position" and x.name == r.name and x.extra[:1] == r.extra[:1]
+    if r.kind in ("position", "shape"):
+        return lambda x: x.kind == r.kind and x.name == r.name and x.extra[:1] == r.extra[:1]
     if r.kind in ("global", "object", "frame", "constant", "function"):
         return lambda x: x.kind == r.kind and x.name == r.name
     if r.kind == "instruction":
@@ -145,7 +149,7 @@ def rename(doc: Document, line: int, col: int, new_name: str) -> dict[str, list[
     if new_name in BUILTIN or new_name in CONSTANTS or new_name in FRAME_NAMES or new_name == "T":
         raise RenameError(f"'{new_name}' is a name MOP gives a meaning to")
     if new_name != r.name and any(x.name == new_name for x in doc.refs
-                                  if x.kind not in ("string", "object", "position", "number", "instruction")):
+                                  if x.kind not in ("string", "object", "position", "shape", "number", "instruction")):
         raise RenameError(f"'{new_name}' is already used in this program")
     same = _same(doc, r)
     return {doc.file: [(x.span, new_name) for x in doc.refs if same(x)]}

@@ -19,7 +19,7 @@ class Symbol:
     """An entry of the outline: `span` is all it covers, `selection` its name."""
 
     name: str
-    kind: str  # routine, statement, group, rate, global, object, axis
+    kind: str  # routine, statement, group, rate, global, object, axis, shape
     span: Span
     selection: Span
     detail: str = ""

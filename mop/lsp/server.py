@@ -63,13 +63,15 @@ _COMPLETION_KIND = {
     "rate": types.CompletionItemKind.EnumMember, "global": types.CompletionItemKind.Variable,
     "param": types.CompletionItemKind.Variable, "constant": types.CompletionItemKind.Constant,
     "function": types.CompletionItemKind.Function, "object": types.CompletionItemKind.Class,
-    "position": types.CompletionItemKind.EnumMember, "axis": types.CompletionItemKind.Value,
+    "position": types.CompletionItemKind.EnumMember, "shape": types.CompletionItemKind.EnumMember,
+    "axis": types.CompletionItemKind.Value,
     "file": types.CompletionItemKind.File, "mode": types.CompletionItemKind.EnumMember,
 }
 _SYMBOL_KIND = {
     "routine": types.SymbolKind.Function, "statement": types.SymbolKind.Event,
     "group": types.SymbolKind.Namespace, "rate": types.SymbolKind.EnumMember,
     "global": types.SymbolKind.Variable, "object": types.SymbolKind.Class, "axis": types.SymbolKind.Property,
+    "shape": types.SymbolKind.Property,
 }
 
 

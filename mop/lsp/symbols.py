@@ -17,7 +17,7 @@ from pathlib import Path
 
 from .. import ast
 from ..check import FRAME_NAMES, OBJECT_FIRST, RESERVED, Definitions, Routine, statements_of
-from ..expr import CONSTANTS, OBJECT_ARGS, queries
+from ..expr import CONSTANTS, OBJECT_ARGS, SHAPE_QUERIES, queries
 from ..runtime.errors import MopError, Span
 from ..runtime.scene import Scene, SceneObject
 
@@ -28,7 +28,7 @@ class Ref:
 
     kind: instruction (a reserved word), call (a label as an instruction),
     label, rate, global, param, frame (FIRST, LAST), constant (PI, T),
-    variable (bound by nothing), function, object, position, string, number."""
+    variable (bound by nothing), function, object, position, shape, string, number."""
 
     kind: str
     name: str
@@ -36,7 +36,7 @@ class Ref:
     definition: bool = False
     scope: str | None = None  # the routine of a parameter
     item: ast.Item | None = None  # the statement or item it belongs to
-    extra: tuple = ()  # a position's (object, axis); a file's path
+    extra: tuple = ()  # a position's (object, axis); a shape's (object,); a file's path
 
     @property
     def end_col(self) -> int:
@@ -147,7 +147,9 @@ class SymbolTable:
                 add(Ref("function", e.name, e.name_span, item=st))
                 for i, a in enumerate(e.args):
                     position = e.name == "TOGO" and i == 2
-                    if isinstance(a, ast.String) and (i in OBJECT_ARGS.get(e.name, ()) or position):
+                    if isinstance(a, ast.String) and e.name in SHAPE_QUERIES and i == 1:
+                        string(a, "shape", st, _shape_of(e.args))
+                    elif isinstance(a, ast.String) and (i in OBJECT_ARGS.get(e.name, ()) or position):
                         string(a, "position" if position else "object", st, _position_of(e.args) if position else ())
                     else:
                         expr(a, scopes, in_rate, st)
@@ -188,7 +190,9 @@ class SymbolTable:
                 add(Ref("call", instr.text, instr.span, item=it))
             for i, a in enumerate(it.args):
                 object_or_position = (word in OBJECT_FIRST and i == 0) or (word == "POSITION" and i == 2)
-                if isinstance(a, ast.String) and object_or_position:
+                if isinstance(a, ast.String) and word == "SHAPE" and i == 1:
+                    string(a, "shape", it, _shape_of(it.args))
+                elif isinstance(a, ast.String) and object_or_position:
                     string(a, "object" if i == 0 else "position", it, _position_of(it.args) if i else ())
                 elif isinstance(a, ast.String) and word == "LOAD" and i == 0:
                     string(a, "file", it, (str(self.base / a.value),))
@@ -277,3 +281,8 @@ def _position_of(args: tuple[ast.Expr, ...]) -> tuple[str | None, int | None]:
     axis = int(args[1].value) if len(args) > 1 and isinstance(args[1], ast.Number) and \
         args[1].value == int(args[1].value) else None
     return (obj, axis)
+
+
+def _shape_of(args: tuple[ast.Expr, ...]) -> tuple[str | None]:
+    """(object,) of a SHAPE or WEIGHT, as far as a literal tells."""
+    return (args[0].value if args and isinstance(args[0], ast.String) else None,)

@@ -118,7 +118,7 @@ def _classify_token(t: Token, r: Ref | None, d: Definitions) -> tuple[str | None
             return "function", ("defaultLibrary",)
         if r.kind == "variable":
             return "variable", ()
-        if r.kind in ("object", "position", "string"):
+        if r.kind in ("object", "position", "shape", "string"):
             return "string", ()  # a name written bare, as its quoted spelling is coloured
     # In a statement that did not parse: by the compiler's classification alone.
     if t.type == "INSTR" or t.value.upper() in ("BEGIN", "END"):

@@ -82,6 +82,8 @@ class Film:
                                    [scene.axis(name, k).slot for name, k in sched.slot_names])
         self._moves = _accumulate(scene.translations, sched.mov, sched.frames,
                                   [scene.get(name).index for name in sched.object_names])
+        self._weights = np.zeros((len(scene.shape_weights), sched.weights.shape[1]))
+        self._weights[[scene.shape(o, name).slot for o, name in sched.shape_names]] = sched.weights
         # Frame 1 always: its pose is the one the default camera frames.
         self._look_frames = sorted({1, *(f for f in sched.events if 1 <= f <= self.frames)})
         self._vm.execute(self._frames(sched.events), path)
@@ -113,6 +115,8 @@ class Film:
         scene = self._vm.scene
         scene.axis_angles[:] = self._angles[:, min(f, self._angles.shape[1] - 1)]
         scene.translations[:] = self._moves[:, min(f, self._moves.shape[1] - 1)]
+        if self._weights.size:  # the shapes' weights, as the film's SHAPEs set them (docs/mop.md, Shapes)
+            scene.shape_weights[:] = self._weights[:, min(f, self._weights.shape[1] - 1)]
 
     def picture(self, number: int, shading: str | None = None) -> np.ndarray:
         """Frame `number` (from 1) as an (H, W, 3) uint8 picture; `shading`

@@ -7,11 +7,17 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from mop.runtime.bytecode import decode, encode
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mop.compile import analyse
+from mop.emit import columns
+from mop.runtime.bytecode import decode, encode, pack
 from mop.runtime.dis import disassemble
 from mop.runtime.motion import parse_motion
 from mop.runtime.scene import Scene
@@ -327,3 +333,27 @@ def test_the_teletype_completes_shapes_and_refuses_a_weight_out_of_range(work):
     assert r.returncode == 1  # read from a pipe, a session with an error fails, as a script would
     assert "<teletype>:2:7: error: a shape's weight lies between 0" in r.stderr
     assert "SHAPES UP:0.5 OUT:0" in r.stdout  # the refused line left the weight as it was
+
+
+# The golden case's statements, whose order must not change a bit of the film.
+SHAPE_LINES = ['LOAD "palm.body"', "FRAMES 8", "UP: TABLE 0, 1, 3, 1", 'SHAPE "PALM", "SPREAD", 0.25',
+               '1, 4, UP SHAPE "PALM", "CUPPED", 1', '5, 8 SHAPE "PALM", "CUPPED", -0.5',
+               '3, 6, SINE SHAPE "PALM", "SPREAD", 0.75', '2, 8 SHAPE "FINGER", "CURLED", WEIGHT("PALM", "SPREAD")',
+               '1, 8 ROTATE "PALM", 1, 40']
+BODIES = Path(__file__).parent / "golden" / "_bodies"
+
+
+def shape_bytecode(lines: list[str]) -> bytes:
+    result = analyse("\n".join(lines) + "\n", "prog.mop", base=BODIES)
+    assert not result.errors, [e.format() for e in result.errors]
+    data = encode(list(result.instructions()))
+    assert pack(*columns(result.schedule)) == data  # the whole-film emitter makes the same bytes
+    return data
+
+
+@given(st.randoms(use_true_random=False))
+@settings(max_examples=10, deadline=None)
+def test_shuffled_shape_statements_give_identical_bytecode(rnd):
+    lines = list(SHAPE_LINES)
+    rnd.shuffle(lines)
+    assert shape_bytecode(lines) == shape_bytecode(SHAPE_LINES)

@@ -37,6 +37,7 @@ from ..runtime.opcodes import Instruction
 from ..runtime.picture import render
 from ..runtime.raster import Renderer
 from ..runtime.camera import Camera
+from ..runtime.scene import Scene
 from ..runtime.vm import VM, Frame, Settings
 
 SHADINGS = ("SMOOTH", "FLAT", "WIRE")
@@ -74,9 +75,13 @@ class Film:
         sched = compiled.schedule
         assert sched is not None, "a film is made of a program that compiled"
         looks = _Looks()
-        self._vm = VM(sink=looks, teletype=lambda line: None, limits="off")
+        scene = _rested(compiled)
+        self._vm = VM(scene=scene, sink=looks, teletype=lambda line: None, limits="off")
+        if scene is None:
+            self._vm.execute(sched.setup, path)
+        else:
+            self._vm.execute([ins for ins in sched.setup if ins.op is not oc.LOAD], path)
         scene = self._vm.scene
-        self._vm.execute(sched.setup, path)
         self.frames = max(sched.frames, 1)
         self._angles = _accumulate(scene.axis_angles, sched.rot, sched.frames,
                                    [scene.axis(name, k).slot for name, k in sched.slot_names])
@@ -93,12 +98,13 @@ class Film:
         self.width, self.height = first.width, first.height
 
     def _frames(self, events: dict) -> Iterator[Instruction]:
-        """The settings and a DISPLAY of each frame whose look changes, the
-        frame's state put in place just before: the VM takes its
-        instructions one at a time, so one run of it takes every look."""
+        """The settings and a DISPLAY of each frame whose look changes: the
+        VM takes its instructions one at a time, so one run of it takes every
+        look. Only the first DISPLAY reads the pose (the box that the default
+        camera frames), so only frame 1's state is put in place."""
         display = Instruction(oc.DISPLAY, ())
+        self._pose(1)
         for f in self._look_frames:
-            self._pose(f)
             yield from events.get(f, ())
             yield display
 
@@ -128,6 +134,19 @@ class Film:
         frame = Frame(number, look.settings, look.camera, self._vm.scene, look.colors)
         rgb, _ = render(frame, self._renderer, shading=shading)
         return rgb
+
+
+def _rested(compiled: Compiled) -> Scene | None:
+    """The scene the checker loaded the program's bodies into, put at rest:
+    the set-up's LOADs load the same files in the same order (by path), so
+    it is the scene they would make, without reading and checking the
+    bodies a second time. None if the checker loaded none."""
+    d = compiled.definitions
+    if d is None or not d.bodies_ok or not d.scene.objects:
+        return None
+    d.scene.axis_angles[:] = 0.0
+    d.scene.translations[:] = 0.0
+    return d.scene
 
 
 def _accumulate(start: np.ndarray, changes: np.ndarray, frames: int, rows: list[int]) -> np.ndarray:

@@ -6,7 +6,8 @@ Everything the page shows comes from a few routes:
     GET  /                the page (mop/studio/static/)
     GET  /api/film        the film: frames, size, rate, the action map's rows, the diagnostics
     GET  /api/frame?n=N   frame N as raw RGB bytes (exact pixels: no image codec in between)
-    GET  /api/events      server-sent events: a new version of the film or of its diagnostics
+    GET  /api/events      server-sent events: "VERSION FILM": a new version of the state, and of the last
+                          good film, whose picture the page asks for before it reads the rest
     POST /api/retime      a dragged bar: {row, start, end, digest} → the period rewritten
     POST /api/undo        the last retime undone, byte for byte
     GET  /files/NAME      a file of the program's folder, or a body it loads
@@ -232,16 +233,21 @@ class SameOrigin:
 
 
 def make_app(studio: Studio, port: int) -> Starlette:
-    listeners: set[MemoryObjectSendStream[int]] = set()
+    listeners: set[MemoryObjectSendStream[str]] = set()
     stop = anyio.Event()
     loop_token: dict[str, Any] = {}
+
+    def announce() -> str:
+        """What an event says: the version, and the version of the last good
+        film, whose picture the page asks for before it reads the rest."""
+        return f"{studio.version} {studio.film_version}"
 
     def notify() -> None:
         """Wake every event stream; callable from any thread."""
         def wake():
             for s in list(listeners):
                 try:
-                    s.send_nowait(studio.version)
+                    s.send_nowait(announce())
                 except (anyio.WouldBlock, anyio.BrokenResourceError, anyio.ClosedResourceError):
                     pass
         token = loop_token.get("token")
@@ -305,12 +311,12 @@ def make_app(studio: Studio, port: int) -> Starlette:
         return Response(data, media_type="application/octet-stream", headers=headers)
 
     async def events(request: Request):
-        send, receive = anyio.create_memory_object_stream[int](16)
+        send, receive = anyio.create_memory_object_stream[str](16)
         listeners.add(send)
 
         async def stream():
             try:
-                yield f"event: film\ndata: {studio.version}\n\n"
+                yield f"event: film\ndata: {announce()}\n\n"
                 while True:
                     with anyio.move_on_after(15) as waited:
                         try:

@@ -27,15 +27,19 @@ let inFlight = 0;
 const queue = [];
 const running = new Set();      // the jobs whose requests are out
 
+// The newest film the page knows of: from the event that announced it,
+// before its description has been read (its picture is asked for at once).
+let filmVersion = 0;
+
 function key(n) {
-  return `${studio.film.film_version}:${$("shading").value}:${n}`;
+  return `${filmVersion}:${$("shading").value}:${n}`;
 }
 
 function fetchFrame(n) {
   const k = key(n);
   if (cache.has(k)) return Promise.resolve(cache.get(k));
   if (pending.has(k)) return pending.get(k);
-  const version = studio.film.film_version;
+  const version = filmVersion;
   const shading = $("shading").value;
   const p = new Promise((resolve) => queue.push({ n, k, version, shading, resolve }));
   pending.set(k, p);
@@ -46,7 +50,7 @@ function fetchFrame(n) {
 function pump() {
   while (inFlight < IN_FLIGHT && queue.length) {
     const job = queue.shift();
-    if (job.version !== studio.film.film_version) {
+    if (job.version !== filmVersion) {
       pending.delete(job.k);
       job.resolve(null);
       continue;
@@ -58,7 +62,9 @@ function pump() {
     fetch(url, { signal: job.abort.signal }).then(async (r) => {
       if (!r.ok) return null;
       const w = Number(r.headers.get("X-Width")), h = Number(r.headers.get("X-Height"));
-      return toImage(new Uint8Array(await r.arrayBuffer()), w, h);
+      const image = toImage(new Uint8Array(await r.arrayBuffer()), w, h);
+      image.version = job.version;
+      return image;
     }).catch(() => null).then((image) => {
       inFlight--;
       running.delete(job);
@@ -100,16 +106,28 @@ function paint(n, image) {
   }
   ctx.putImageData(image, 0, 0);
   studio.shown = n;
-  studio.drawnVersion = studio.film.film_version;
+  studio.drawnVersion = image.version;
   canvas.dataset.frame = String(n);
-  canvas.dataset.version = String(studio.film.film_version);
+  canvas.dataset.version = String(image.version);
 }
 
-// Show frame n as soon as it is there (scrubbing, stepping, a reload).
+// Show frame n as soon as it is there (scrubbing, stepping, a reload); a
+// picture of a film older than the newest is never put over a newer one.
 async function show(n) {
   const image = await fetchFrame(n);
-  if (image && n === studio.frame) paint(n, image);
-  if (!studio.playing) prefetch(n);
+  if (image && n === studio.frame && image.version === filmVersion) paint(n, image);
+  if (!studio.playing && studio.film) prefetch(n);
+}
+
+// A new film: the older film's frames are not wanted now, and the picture
+// at the playhead is asked for at once.
+function newFilm(version) {
+  if (version <= filmVersion) return false;
+  filmVersion = version;
+  queue.length = 0;
+  for (const job of running) if (job.version !== version) job.abort.abort();
+  if (studio.film) show(studio.frame);
+  return true;
 }
 
 // The frames after the playhead, fetched while the page is idle, so that
@@ -465,27 +483,24 @@ async function readFilm() {
   $("checking").textContent = film.checking ? "looking for objects passing into each other…" : "";
   if (film.frames < 1) return;
   $("scrub").max = String(film.frames);
-  const newFilm = !before || before.film_version !== film.film_version;
-  if (newFilm) {
-    // The older film's frames are not wanted now; the new picture is asked
-    // for before the map is drawn, so that the two overlap.
-    queue.length = 0;
-    for (const job of running) if (job.version !== film.film_version) job.abort.abort();
-    fetchFrame(Math.max(1, Math.min(film.frames, studio.frame)));
-  }
+  studio.frame = Math.max(1, Math.min(film.frames, studio.frame));
+  // The picture is asked for before the map is drawn, so that the two overlap.
+  const fresh = newFilm(film.film_version) || !before || before.film_version !== film.film_version;
   // Redrawn only when it changed: a redraw under the pointer would end a drag.
   const map = JSON.stringify([film.rows, film.conflicts]);
   if (map !== drawnMap) {
     drawnMap = map;
     drawMap();
   }
-  setFrame(studio.frame, newFilm);
+  setFrame(studio.frame, fresh);
 }
 
 function listen() {
   const events = new EventSource("/api/events");
   events.addEventListener("film", (e) => {
-    if (!studio.film || Number(e.data) !== studio.film.version) loadFilm();
+    const [version, film] = e.data.split(" ").map(Number);
+    newFilm(film);
+    if (!studio.film || version !== studio.film.version) loadFilm();
   });
 }
 

@@ -12,7 +12,7 @@ Chromium driven by Playwright against the real `mopc studio`:
 The machines are shared and their speed swings, so the baselines run side
 by side with what they are compared to; docs/performance.md records results.
 
-    .venv/bin/python benchmarks/studio_bench.py [--saves 9] [--play 10]
+    .venv/bin/python benchmarks/studio_bench.py [--saves 9] [--play 10] [--only save,scrub,play]
 """
 
 from __future__ import annotations
@@ -147,7 +147,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--saves", type=int, default=9)
     ap.add_argument("--play", type=float, default=10.0)
+    ap.add_argument("--only", default="save,scrub,play", help="which to measure, of save, scrub and play")
     args = ap.parse_args()
+    only = set(args.only.split(","))
     from playwright.sync_api import sync_playwright
 
     folder = Path(tempfile.mkdtemp(prefix="studio-bench-"))
@@ -156,9 +158,12 @@ def main() -> None:
             shutil.copy(EXAMPLES / name, folder / name)
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
-            save_to_picture(browser, folder, args.saves)
-            scrubbing(browser, folder)
-            playback(browser, folder, args.play)
+            if "save" in only:
+                save_to_picture(browser, folder, args.saves)
+            if "scrub" in only:
+                scrubbing(browser, folder)
+            if "play" in only:
+                playback(browser, folder, args.play)
             browser.close()
     finally:
         shutil.rmtree(folder, ignore_errors=True)

@@ -7,7 +7,7 @@
 "use strict";
 
 const LABEL_WIDTH = 340;   // px: the map's column of statements
-const PREFETCH = 24;       // frames fetched ahead of the playhead while playing
+const PREFETCH = 48;       // frames fetched ahead of the playhead: two seconds at 24 a second
 const IN_FLIGHT = 4;       // frame requests at once
 const CACHE_SIZE = 240;    // pictures kept
 
@@ -167,7 +167,9 @@ function loopRange() {
 
 function due(now) {
   const [a, b] = loopRange();
-  const step = Math.floor(((now - clock.t0) / 1000) * studio.film.fps);
+  // An animation frame's time is when its frame began, which can be a
+  // moment before play was pressed: never a step back.
+  const step = Math.max(0, Math.floor(((now - clock.t0) / 1000) * studio.film.fps));
   let n = clock.f0 + step;
   if ($("loop").checked && clock.f0 >= a && clock.f0 <= b) {
     n = a + ((n - a) % (b - a + 1));

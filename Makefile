@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 BUILT  := $(VENV)/.built-c
 CSRC   := $(wildcard csrc/*)
 
-.PHONY: test lint demo bench fuzz asan scalar othercpu vscode browser clean
+.PHONY: test lint demo images bench fuzz asan scalar othercpu vscode browser clean
 
 $(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -67,11 +67,12 @@ othercpu: $(BUILT)
 	  tests/runtime/test_solids.py tests/runtime/test_vm.py tests/test_tutorial.py
 
 # The sample movies: the paper's one-minute film of the hand, its Figure 2 and
-# the film's action map (its Figure 6); and CHARLIE walking to the table.
+# the film's action map (its Figure 6); and CHARLIE walking to the table. The
+# hand is drawn as a smooth skin (subdivided twice) with anti-aliased edges.
 demo: $(BUILT)
 	mkdir -p out
-	$(VENV)/bin/mopc run examples/hand-minute.mop --size 640x480 -o out/hand-minute.mp4 --timings
-	$(VENV)/bin/mopc contact examples/figure2.mop --frames 11 -o out/figure2.png
+	$(VENV)/bin/mopc run examples/hand-minute.mop --size 640x480 --subdivide 2 --aa -o out/hand-minute.mp4 --timings
+	$(VENV)/bin/mopc contact examples/figure2.mop --frames 11 --subdivide 2 --aa -o out/figure2.png
 	$(VENV)/bin/mopc timeline examples/hand-minute.mop -o out/hand-minute-map.svg
 	$(VENV)/bin/mopc run examples/charlie.mop -o out/charlie.mp4
 	@echo
@@ -79,6 +80,11 @@ demo: $(BUILT)
 	@echo "Figure 2:          out/figure2.png"
 	@echo "the action map:    out/hand-minute-map.svg"
 	@echo "the walk:          out/charlie.mp4  (IN FRAMES T TO T+400 WALK CHARLIE TO TABLE)"
+
+# The pictures of the hand in README.md and docs/, drawn again from the films
+# (after a change to examples/make_hand.py).
+images: $(BUILT)
+	$(PY) docs/images/make_images.py
 
 bench: $(BUILT)
 	$(PY) benchmarks/pose_bench.py

@@ -6,9 +6,9 @@
 Catmull's hand had "some 270 corner points … about 350 polygons" in sixteen
 parts: the palm, and three parts for the thumb and for each finger, in a tree
 (PALM → INDEX1 → INDEX2 → INDEX3, and so on; part 1 is the knuckle). This
-script builds a body of that size and organisation from a few measurements,
-so that the hand is a program rather than a table of numbers, and writes it in
-the paper's body format (docs/bodies.md).
+script builds a body of that organisation and about that size from a few
+measurements, so that the hand is a program rather than a table of numbers,
+and writes it in the paper's body format (docs/bodies.md).
 
 Where the hand is. Units are about a centimetre. At rest the hand lies flat,
 palm down: +y runs from the wrist (y = 0) to the fingertips (the middle
@@ -19,23 +19,37 @@ y axis.
 The surface is closed. Every edge of every polygon is shared by exactly two
 polygons, and each polygon's points run counter-clockwise seen from outside,
 so every normal points out (`orient` turns polygons round until they agree,
-`check_closed` checks the result).
+`check_closed` checks the result). Every quadrilateral is planar (`planar`):
+a twisted quad draws as two creased halves whose fold the renderer cannot
+know, and showed through as a bright sliver.
 
-* The palm is a tube of three cross-sections of 24 points (at the wrist, in
-  the middle of the palm, and under the knuckles), closed at the wrist by a
-  fan round the wrist's centre. At its far end the tube meets the four finger
-  rings (six points each, which belong to the palm) and three web quads that
-  join each finger's side to its neighbour's. On the radial side near the
-  wrist two of the tube's quads are left out, and a collar of six quads joins
-  that hole to the thumb's ring: the ball of the thumb. These five rings are
-  the palm's openings, the only places where its surface is not closed on its
-  own.
-* Each part of a digit is a tube of hexagonal rings. Its first band of
-  polygons borrows the ring of its father (`↑n`), so when the part turns the
-  band stretches across the joint: the skin of the knuckle flexes, as the
-  paper's joints did. The bands across the second and third joints, which
-  bend furthest, are triangles, so that no polygon twists out of its plane.
-  The last part of each digit is capped by a fan round the fingertip.
+* Each digit is a tube of rings of eight points, rounded (the diagonal points
+  stand out from the ellipse, toward a rounded square). All the rings of a
+  digit have one profile at different scales, and that is what keeps the
+  quadrilaterals flat: two rings of one part lie in parallel planes, one a
+  scaled copy of the other about a point on the digit's line, so the lines
+  joining their points meet in that point and each quad between them is
+  planar. Across a joint, the child's first ring is the mirror image of the
+  father's last one in the plane that halves the joint, so the quads across
+  the joint are planar too, even where the thumb's parts turn back at rest.
+  These bands across the joints borrow the father's ring (`↑n`): when the part
+  turns, they stretch, and the skin of the knuckle flexes as the paper's did.
+* The last part of each digit is closed by a dome: its ring of eight narrows
+  to four points (the top one forward and high, the nail; the bottom one back
+  and low, the pad) and four triangles meet in the fingertip.
+* The palm is a tube of two cross-sections of 26 points (at the wrist and in
+  the middle of the palm), joined to the loop that the four finger rings and
+  the webs between them make behind the knuckles, and closed at the wrist by
+  a ladder of quads across it. Its back arches across the hand and its palm
+  side is hollow between the ball of the thumb and the heel of the hand. The
+  wrist's cross-section is a scaled copy of the middle one, so the quads
+  between them are flat. On the radial side three of those quads are left
+  out, and a collar joins that hole to the thumb's ring: the ball of the
+  thumb, the thenar pad, bulging on the palm side. A quad that cannot be
+  flat, one whose corners are fixed by a smooth palm on one side and by the
+  finger rings on the other (under the knuckles, the webs, the collar), is
+  cut into two triangles along its shorter diagonal (`flat_or_halved`):
+  moving the palm's points until those quads are flat would ridge the palm.
 
 The axes. Every joint turns about an axis through the joint's centre: a point
 of the father that no polygon uses (as the paper's FLAP1 has point 5 only for
@@ -60,7 +74,10 @@ Point 1 of every part is its far end (the centre of its next joint, or the
 fingertip), so `WHERE INDEX3` tells where the index fingertip is; point 1 of
 the palm is the centre of the wrist.
 
-The output is deterministic: the same text on every run.
+The output is deterministic: the same text on every run and every machine
+(the arithmetic is IEEE additions, products, square roots and the C
+library's sines and cosines, in a fixed order; no linear algebra library,
+whose kernels differ from one CPU to another, is used).
 """
 
 from __future__ import annotations
@@ -73,9 +90,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 SKIN = (0.93, 0.75, 0.63)
-RING = 6   # points round each digit
-LOOP = 24  # points round each cross-section of the palm
+RING = 8   # points round each digit
+LOOP = 26  # points round each cross-section of the palm
 X, Y, Z = np.eye(3)
+# How far the diagonal points of a ring stand out from the ellipse through the
+# others: 1 is an ellipse, √2 a rectangle.
+ROUNDING = 1.1
+# A quad is planar when its corners lie within this fraction of its longer
+# diagonal of the plane through their centre across the two diagonals.
+PLANAR = 0.002
 
 # ---------------------------------------------------------------- the measurements
 
@@ -87,32 +110,34 @@ class Finger:
     knuckle: float                       # y of the knuckle (the first joint's centre)
     lengths: tuple[float, float, float]  # knuckle → second joint → third joint → tip
     width: tuple[float, float]           # half width at the knuckle and at the tip
-    depth: tuple[float, float]           # half thickness at the knuckle and at the tip
+    depth: float                         # half thickness over half width (one profile a digit)
     closed: tuple[float, float, float]   # CLOSED of each part's flexion, degrees
     spread: float                        # SPREAD of the first part (positive: toward the little finger)
     splay: float                         # how far the finger points outward at rest, degrees
 
 
 FINGERS = (
-    Finger("INDEX", -2.04, 9.45, (4.0, 2.4, 1.9), (1.14, 0.9), (0.84, 0.64), (88, 100, 70), -15, -2.0),
-    Finger("MIDDLE", 0.0, 9.75, (4.4, 2.7, 2.0), (1.17, 0.92), (0.86, 0.66), (90, 102, 70), -5, 0.0),
-    Finger("RING", 1.99, 9.4, (4.1, 2.6, 1.95), (1.1, 0.86), (0.82, 0.62), (92, 100, 68), 10, 1.5),
-    Finger("LITTLE", 3.8, 8.6, (3.2, 1.9, 1.75), (0.95, 0.74), (0.72, 0.55), (89, 91, 62), 20, 4.0),
+    Finger("INDEX", -2.04, 9.45, (4.0, 2.4, 1.9), (0.97, 0.75), 0.78, (88, 100, 70), -15, -2.0),
+    Finger("MIDDLE", 0.0, 9.75, (4.4, 2.7, 2.0), (1.0, 0.77), 0.78, (90, 102, 70), -5, 0.0),
+    Finger("RING", 1.99, 9.4, (4.1, 2.6, 1.95), (0.94, 0.72), 0.78, (92, 100, 68), 10, 1.5),
+    Finger("LITTLE", 3.8, 8.6, (3.2, 1.9, 1.75), (0.81, 0.63), 0.79, (89, 91, 62), 20, 4.0),
 )
 
 # The thumb: the centre of its joint with the wrist (inside the ball of the
 # thumb), its direction at rest, the way its pad faces (the way it closes),
 # the lengths of its parts, how far each part is turned back from the one
-# before at rest, and the half width and half thickness at each joint and the tip.
+# before at rest, and the half width at each joint and the tip (its half
+# thickness is THUMB_DEPTH times that).
 THUMB_BASE = np.array([-2.0, 2.0, -0.75])
 THUMB_DIRECTION = np.array([-0.6, 0.78, -0.14])
 THUMB_PAD = np.array([0.8, 0.2, -0.6])
 THUMB_LENGTHS = (3.7, 2.7, 2.3)
 THUMB_BACK = (0.0, 8.0, 6.0)
-THUMB_WIDTH = (1.45, 1.05, 1.0, 0.85)
-THUMB_DEPTH = (1.2, 1.0, 0.9, 0.72)
+THUMB_WIDTH = (1.3, 0.97, 0.9, 0.77)
+THUMB_DEPTH = 0.86
 THUMB_CLOSED = (35, 45, 65)
 THUMB_SPREAD = 20
+THUMB_RING_OUT = 2.0  # how far along the thumb from its joint's centre the palm's thumb ring is
 
 # How far each joint can turn (its RANGE), in degrees, as a real hand's do.
 # A finger's joints straighten and go a few degrees past straight, no more;
@@ -125,24 +150,87 @@ FINGER_SPREAD_RANGE = (-25, 25)
 THUMB_RANGES = ((-15, 50), (-10, 60), (-15, 80))
 THUMB_SPREAD_RANGE = (-10, 50)
 WRIST_RANGES = ((-10, 185), (-70, 80), (-35, 20))  # turn, bend, swing
-THUMB_RING_OUT = 1.1  # how far along the thumb from its joint's centre the palm's thumb ring is
 
 # The ring before a joint and the ring after it stand this far from the joint's
-# centre, as a fraction of the digit's depth there: the skin that stretches.
+# centre, as a fraction of the digit's half thickness there: the skin that stretches.
 JOINT_GAP = 0.55
-# How far before the fingertip the last ring is, as a fraction of the depth there.
-TIP = 0.8
+# The palm's rings for the fingers stand across the hand at this y, behind
+# the knuckles, so that the webs between them face forward.
+PALM_RINGS = 8.2
+# The fingertip's dome: where its four points stand before the tip, and how
+# far out from the digit's line, as fractions of the half thickness (forward
+# along the digit, up toward the back) and of the half width (across).
+NAIL = (0.55, 0.95)        # the top point: the nail, flat and high
+PAD = (0.75, -0.8)         # the bottom point: the pad, fuller and further back
+DOME_SIDE = (0.65, 0.72)   # the two side points: before the tip, across
 
 # The palm's cross-sections: y; x of the radial and the ulnar edge; z of the
 # back and of the palm side; how much the back arches down toward the edges;
-# how much the edges are rounded; how much the back rises over each knuckle.
-WRIST_SECTION = (0.0, -2.45, 2.8, 1.35, -1.55, 0.25, 0.5, 0.0)
-MIDDLE_SECTION = (4.8, -3.15, 4.4, 1.25, -1.45, 0.35, 0.45, 0.0)
-KNUCKLE_SECTION = (8.2, -3.05, 4.6, 1.05, -1.3, 0.3, 0.45, 0.12)
+# how hollow the palm side is in its middle; how far the ball of the thumb
+# stands out below the palm side on the radial side.
+MIDDLE_SECTION = (3.5, -3.05, 4.45, 1.25, -1.4, 0.3, 0.35, 0.45)
+# The wrist's cross-section is the middle one scaled by WRIST_SCALE about
+# WRIST_CENTRE, which puts it at y = 0.
+WRIST_SCALE = 0.78
+WRIST_CENTRE = np.array([0.4, -3.5 * WRIST_SCALE / (1.0 - WRIST_SCALE), -0.1])
+# How far the palm's columns are drawn from their places in the knuckle row
+# toward even spacing across the hand.
+EVEN = 0.7
+# The columns near either edge of a cross-section are drawn in this much
+# toward the middle of the section's thickness, to round the sides.
+EDGE_ROUND = 0.8
+
+# ---------------------------------------------------------------- vectors, in plain IEEE arithmetic
+
+def dot(a, b) -> float:
+    return float(a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+
+
+def cross(a, b) -> np.ndarray:
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def norm(v) -> float:
+    return math.sqrt(dot(v, v))
+
+
+def unit(v) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    return v / norm(v)
+
+
+def turn(v, axis, degrees) -> np.ndarray:
+    """v turned about the unit axis by degrees (right-hand rule)."""
+    t = math.radians(degrees)
+    return v * math.cos(t) + cross(axis, v) * math.sin(t) + axis * dot(axis, v) * (1 - math.cos(t))
+
+
+def lerp(a, b, t):
+    return a + (b - a) * t
+
+
+def mirror(p, centre, normal) -> np.ndarray:
+    """p reflected in the plane through `centre` across the unit `normal`."""
+    return p - normal * (2.0 * dot(p - centre, normal))
+
+
+def planarity(ps) -> float:
+    """How far a quad's corners lie from the plane through their centre
+    across its two diagonals, as a fraction of its longer diagonal (0: flat)."""
+    d1, d2 = ps[2] - ps[0], ps[3] - ps[1]
+    n = unit(cross(d1, d2))
+    c = (ps[0] + ps[1] + ps[2] + ps[3]) / 4.0
+    return max(abs(dot(p - c, n)) for p in ps) / max(norm(d1), norm(d2))
+
 
 # ---------------------------------------------------------------- a little mesh builder
 
 Handle = tuple[str, int]  # (object, point number)
+
+# A ring's profile: (across, up) for each of its points, point 0 on the back,
+# point 2 on the side toward s = u × n, point 4 on the palm side.
+_D = ROUNDING * math.sqrt(0.5)
+PROFILE = ((0.0, 1.0), (_D, _D), (1.0, 0.0), (_D, -_D), (0.0, -1.0), (-_D, -_D), (-1.0, 0.0), (-_D, _D))
 
 
 @dataclass
@@ -159,47 +247,18 @@ class Part:
         self.points.append(np.asarray(p, dtype=float))
         return (self.name, len(self.points))
 
-    def ring(self, centre, u, n, rx, rz) -> list[Handle]:
-        """RING points round `centre`, across the direction u: point 0 on the
-        back (+n), then on toward the side s = u × n, point 3 on the palm side."""
-        s = np.cross(u, n)
-        out = []
-        for j in range(RING):
-            psi = math.radians(90.0 - 360.0 / RING * j)
-            out.append(self.add(centre + rx * math.cos(psi) * s + rz * math.sin(psi) * n))
-        return out
+    def ring(self, centre, u, n, width, depth) -> list[Handle]:
+        """RING points round `centre`, across the direction u, half `width`
+        across and half `depth` up (toward the back n)."""
+        s = cross(u, n)
+        return [self.add(centre + width * a * s + depth * b * n) for a, b in PROFILE]
 
 
-def band(part: Part, a: list[Handle], b: list[Handle], triangles: bool = False) -> None:
-    """Polygons joining two rings of equal length, point j to point j."""
+def band(part: Part, a: list[Handle], b: list[Handle]) -> None:
+    """Quads joining two rings of equal length, point j to point j."""
     k = len(a)
     for j in range(k):
-        a0, a1, b0, b1 = a[j], a[(j + 1) % k], b[j], b[(j + 1) % k]
-        if triangles:
-            part.polygons += [[a0, a1, b1], [a0, b1, b0]]
-        else:
-            part.polygons.append([a0, a1, b1, b0])
-
-
-def fan(part: Part, loop: list[Handle], centre: Handle) -> None:
-    k = len(loop)
-    for j in range(k):
-        part.polygons.append([loop[j], loop[(j + 1) % k], centre])
-
-
-def unit(v) -> np.ndarray:
-    v = np.asarray(v, dtype=float)
-    return v / np.linalg.norm(v)
-
-
-def turn(v, axis, degrees) -> np.ndarray:
-    """v turned about the unit axis by degrees (right-hand rule)."""
-    t = math.radians(degrees)
-    return v * math.cos(t) + np.cross(axis, v) * math.sin(t) + axis * np.dot(axis, v) * (1 - math.cos(t))
-
-
-def lerp(a, b, t):
-    return a + (b - a) * t
+        part.polygons.append([a[j], a[(j + 1) % k], b[(j + 1) % k], b[j]])
 
 
 class Hand:
@@ -213,25 +272,43 @@ class Hand:
     def pos(self, h: Handle) -> np.ndarray:
         return self.parts[h[0]].points[h[1] - 1]
 
+    def place(self, h: Handle, p) -> None:
+        self.parts[h[0]].points[h[1] - 1] = np.asarray(p, dtype=float)
+
     def axis(self, part: Part, p1: Handle, p2: Handle, p3: Handle, want, positions, limits) -> None:
         """An AXIS through p2 that must lie along `want`: p1 and p3 are
         swapped if need be, so that a positive angle turns the way `want` says;
         `limits` is its RANGE."""
-        d = unit(np.cross(self.pos(p1) - self.pos(p2), self.pos(p3) - self.pos(p2)))
+        d = unit(cross(self.pos(p1) - self.pos(p2), self.pos(p3) - self.pos(p2)))
         want = unit(want)
-        if np.dot(d, want) < 0:
+        if dot(d, want) < 0:
             p1, p3, d = p3, p1, -d
-        assert np.dot(d, want) > 0.9999, (part.name, d, want)
+        assert dot(d, want) > 0.9999, (part.name, d, want)
         assert all(limits[0] <= v <= limits[1] for _, v in positions), (part.name, positions, limits)
         part.axes.append(((p1, p2, p3), positions, limits))
 
 
 # ---------------------------------------------------------------- the hand
 
+# The far end of the palm, round the back from the radial edge and back along
+# the palm side: which point of which finger's ring each column is. The
+# points left out (2 of the first three rings, 6 of the last three) are the
+# webs' middles.
+FAR_LOOP = (("INDEX", 6), ("INDEX", 7), ("INDEX", 0), ("INDEX", 1), ("MIDDLE", 7), ("MIDDLE", 0), ("MIDDLE", 1),
+            ("RING", 7), ("RING", 0), ("RING", 1), ("LITTLE", 7), ("LITTLE", 0), ("LITTLE", 1), ("LITTLE", 2),
+            ("LITTLE", 3), ("LITTLE", 4), ("LITTLE", 5), ("RING", 3), ("RING", 4), ("RING", 5), ("MIDDLE", 3),
+            ("MIDDLE", 4), ("MIDDLE", 5), ("INDEX", 3), ("INDEX", 4), ("INDEX", 5))
+RADIAL_EDGE, ULNAR_EDGE = 0, 13     # the columns at the sides of the hand
+NEAR_EDGE = (1, 12, 14, 25)          # the columns beside them
+THUMB_HOLE = (24, 25, 0)             # the quads between the wrist and the middle left out for the thumb
+
+
 def build() -> Hand:
     hand = Hand()
     palm = hand.part("PALM")
     wrist = palm.add([0.0, 0.0, 0.0])  # point 1: the centre of the wrist
+    # Two points that only the wrist's axes use, a unit up and across from its centre.
+    up, across = palm.add([0.0, 0.0, 1.0]), palm.add([1.0, 0.0, 0.0])
 
     # The palm holds the centre of each digit's first joint, and its first ring.
     knuckles: dict[str, Handle] = {}
@@ -241,71 +318,94 @@ def build() -> Hand:
         frames[f.name] = (turn(Y, -Z, f.splay), Z)
         knuckles[f.name] = palm.add([f.x, f.knuckle, 0.0])
     thumb_u = unit(THUMB_DIRECTION)
-    thumb_n = unit(-THUMB_PAD - np.dot(-THUMB_PAD, thumb_u) * thumb_u)  # the way the thumbnail faces
+    thumb_n = unit(-THUMB_PAD - thumb_u * dot(-THUMB_PAD, thumb_u))  # the way the thumbnail faces
     knuckles["THUMB"] = palm.add(THUMB_BASE)
     for f in FINGERS:
         u, n = frames[f.name]
         c = hand.pos(knuckles[f.name])
-        rings[f.name] = palm.ring(c - JOINT_GAP * f.depth[0] * u, u, n, f.width[0], f.depth[0])
-    rings["THUMB"] = palm.ring(THUMB_BASE + THUMB_RING_OUT * thumb_u, thumb_u, thumb_n,
-                               THUMB_WIDTH[0], THUMB_DEPTH[0])
+        w, d = f.width[0], f.width[0] * f.depth
+        rings[f.name] = palm.ring(c - u * ((c[1] - PALM_RINGS) / u[1]), u, n, w, d)
+    rings["THUMB"] = palm.ring(THUMB_BASE + thumb_u * THUMB_RING_OUT, thumb_u, thumb_n,
+                               THUMB_WIDTH[0], THUMB_WIDTH[0] * THUMB_DEPTH)
 
     # The far end of the palm: the finger rings and the webs between them make
-    # one loop of 24 points, which the palm's last cross-section joins.
-    I, M, R, L = (rings[f.name] for f in FINGERS)
-    far = [I[4], I[5], I[0], I[1], M[5], M[0], M[1], R[5], R[0], R[1], L[5], L[0], L[1], L[2],
-           L[3], L[4], R[2], R[3], R[4], M[2], M[3], M[4], I[2], I[3]]
+    # one loop, which the palm's middle cross-section joins.
+    far = [rings[f][j] for f, j in FAR_LOOP]
     assert len(far) == LOOP
-    for a, b in ((I, M), (M, R), (R, L)):
-        palm.polygons.append([a[1], a[2], b[4], b[5]])  # the web between two fingers
+    webs = []
+    for a, b in zip(FINGERS, FINGERS[1:]):
+        ra, rb = rings[a.name], rings[b.name]
+        webs += [[ra[1], ra[2], rb[6], rb[7]], [ra[2], ra[3], rb[5], rb[6]]]
 
-    # The cross-sections have a column for each point of that loop: it keeps
-    # the point's place across the hand, and its side (back or palm).
     far_pos = [hand.pos(h) for h in far]
-    lo, hi = far_pos[0][0], far_pos[12][0]  # the radial and the ulnar edge of the knuckle row
+    lo, hi = far_pos[RADIAL_EDGE][0], far_pos[ULNAR_EDGE][0]
 
-    def section(y, x0, x1, top, bottom, arch, rounding, bumps) -> list[Handle]:
-        """24 points at height y: each column's x scaled from the knuckle row
-        onto [x0, x1] (x = 0, the middle finger's line, stays), on the back at
-        z = top, arched down toward the edges, or on the palm side at
-        z = bottom; the columns near the edges drawn in toward the middle to
-        round the sides; the back raised over each knuckle by `bumps`."""
+    def section(y, x0, x1, top, bottom, arch, hollow, pad) -> list[Handle]:
+        """LOOP points at height y, a column for each point of the far loop:
+        its x scaled from the knuckle row onto [x0, x1] (x = 0, the middle
+        finger's line, stays); on the back at z = top, arched down toward
+        the edges; on the palm side at z = bottom, hollow toward the middle
+        and lower by `pad` under the ball of the thumb; the sides rounded."""
         out = []
+        middle = 0.5 * (top + bottom)
         for j, p in enumerate(far_pos):
-            x = x0 * p[0] / lo if p[0] < 0 else x1 * p[0] / hi
-            t = (p[0] - lo) / (hi - lo)
-            shrink = 1.0 - rounding * max(0.0, 1.0 - min(t, 1 - t) / 0.12) ** 2
-            if p[2] > 0:
-                z = top * (1.0 - arch * (2 * t - 1) ** 2) + (bumps if j in (2, 5, 8, 11) else 0.0)
+            # Across the hand: the column's place in the knuckle row, drawn
+            # toward even spacing so that the palm shows no ridges.
+            even = j / ULNAR_EDGE if j <= ULNAR_EDGE else (LOOP - j) / ULNAR_EDGE
+            t = lerp((p[0] - lo) / (hi - lo), even, EVEN)
+            x = lerp(x0, x1, t)
+            across = (2.0 * t - 1.0) ** 2
+            if j in (RADIAL_EDGE, ULNAR_EDGE):
+                z = middle
+            elif j < ULNAR_EDGE:
+                z = top * (1.0 - arch * across)
             else:
-                z = bottom
-            out.append(palm.add([x, y, z * shrink]))
+                z = bottom + hollow * (1.0 - across) - pad * max(0.0, 1.0 - t / 0.4)
+            if j in NEAR_EDGE:
+                z = middle + EDGE_ROUND * (z - middle)
+            out.append(palm.add([x, y, z]))
         return out
 
-    wrist_loop = section(*WRIST_SECTION)
     middle_loop = section(*MIDDLE_SECTION)
-    knuckle_loop = section(*KNUCKLE_SECTION)
+    wrist_loop = [palm.add(hand.pos(h)) for h in middle_loop]  # placed below
 
-    fan(palm, wrist_loop, wrist)
-    # The thumb's hole: the quads of columns 23–0–1 between the wrist and the
-    # middle of the palm are left out, and a collar joins the hole to the ring.
-    for j in range(LOOP):
-        if j not in (23, 0):
-            k = (j + 1) % LOOP
-            palm.polygons.append([wrist_loop[j], wrist_loop[k], middle_loop[k], middle_loop[j]])
-    band(palm, middle_loop, knuckle_loop)
-    band(palm, knuckle_loop, far)
-    hole = [wrist_loop[23], wrist_loop[0], wrist_loop[1], middle_loop[1], middle_loop[0], middle_loop[23]]
-    palm.polygons += collar(hand, hole, rings["THUMB"], thumb_u)
+    # The wrist is closed by a ladder of quads across it, back to palm side,
+    # with a triangle at either edge; it is flat, so each of them is.
+    cap = [[wrist_loop[RADIAL_EDGE], wrist_loop[1], wrist_loop[LOOP - 1]],
+           [wrist_loop[ULNAR_EDGE - 1], wrist_loop[ULNAR_EDGE], wrist_loop[ULNAR_EDGE + 1]]]
+    cap += [[wrist_loop[j], wrist_loop[j + 1], wrist_loop[LOOP - j - 1], wrist_loop[LOOP - j]]
+            for j in range(1, ULNAR_EDGE - 1)]
+    tube = [[wrist_loop[j], wrist_loop[(j + 1) % LOOP], middle_loop[(j + 1) % LOOP], middle_loop[j]]
+            for j in range(LOOP) if j not in THUMB_HOLE]
+    knuckle_band = [[middle_loop[j], middle_loop[(j + 1) % LOOP], far[(j + 1) % LOOP], far[j]] for j in range(LOOP)]
+    h0, h1 = THUMB_HOLE[0], (THUMB_HOLE[-1] + 1) % LOOP
+    columns = list(range(h0, LOOP)) + list(range(0, h1 + 1))
+    hole = [wrist_loop[j] for j in columns] + [middle_loop[j] for j in reversed(columns)]
+
+    # The wrist's cross-section is a scaled copy of the middle one, seen from
+    # a point far down the forearm, so that the quads between the two are
+    # flat (the lines joining their points meet there).
+    for w, m in zip(wrist_loop, middle_loop):
+        hand.place(w, WRIST_CENTRE + (hand.pos(m) - WRIST_CENTRE) * WRIST_SCALE)
+    thenar = collar(hand, hole, rings["THUMB"], thumb_u)
+    palm.polygons += cap
+    for quad in tube + knuckle_band + thenar + webs:
+        palm.polygons += flat_or_halved(hand, quad)
 
     # The fingers, and the thumb, whose parts turn back a little at rest.
     for f in FINGERS:
         u, n = frames[f.name]
-        digit(hand, f.name, knuckles[f.name], rings[f.name], [(u, n)] * 3, f.lengths,
-              [lerp(f.width[0], f.width[1], t) for t in (0, 0.45, 0.8, 1.0)],
-              [lerp(f.depth[0], f.depth[1], t) for t in (0, 0.45, 0.8, 1.0)], f.closed, FINGER_RANGES)
-    side = np.cross(thumb_u, thumb_n)
-    thumb_frames = [(turn(thumb_u, side, back), turn(thumb_n, side, back)) for back in np.cumsum(THUMB_BACK)]
+        total = sum(f.lengths)
+        at = (0.0, f.lengths[0], f.lengths[0] + f.lengths[1], total)
+        widths = [lerp(f.width[0], f.width[1], a / total) for a in at]
+        digit(hand, f.name, knuckles[f.name], rings[f.name], [(u, n)] * 3, f.lengths, widths, f.depth,
+              f.closed, FINGER_RANGES)
+    side = cross(thumb_u, thumb_n)
+    thumb_frames = []
+    back = 0.0
+    for b in THUMB_BACK:
+        back += b
+        thumb_frames.append((turn(thumb_u, side, back), turn(thumb_n, side, back)))
     digit(hand, "THUMB", knuckles["THUMB"], rings["THUMB"], thumb_frames, THUMB_LENGTHS,
           THUMB_WIDTH, THUMB_DEPTH, THUMB_CLOSED, THUMB_RANGES, one_ring_first=True)
 
@@ -313,8 +413,8 @@ def build() -> Hand:
     # or on the middle finger's line x = 0, so that each is exact).
     middle = knuckles["MIDDLE"]
     turning, bending, swinging = WRIST_RANGES
-    hand.axis(palm, wrist_loop[1], wrist, wrist_loop[5], Y, [("DOWN", 0), ("SIDE", 90), ("UP", 180)], turning)
-    hand.axis(palm, middle, wrist, wrist_loop[20], -X, [("STRAIGHT", 0), ("BENT", 50), ("BACK", -40)], bending)
+    hand.axis(palm, up, wrist, across, Y, [("DOWN", 0), ("SIDE", 90), ("UP", 180)], turning)
+    hand.axis(palm, middle, wrist, up, -X, [("STRAIGHT", 0), ("BENT", 50), ("BACK", -40)], bending)
     hand.axis(palm, middle, wrist, knuckles["INDEX"], Z, [("STRAIGHT", 0), ("RADIAL", 15), ("ULNAR", -25)], swinging)
     # The spreads: each finger about the palm's normal through its knuckle.
     names = [f.name for f in FINGERS]
@@ -324,7 +424,7 @@ def build() -> Hand:
         hand.axis(part, (part.name, 1), knuckles[f.name], other, -Z, [("TOGETHER", 0), ("SPREAD", f.spread)],
                   FINGER_SPREAD_RANGE)
     t1 = hand.parts["THUMB1"]
-    away = -np.cross(thumb_u, hand.pos(knuckles["INDEX"]) - THUMB_BASE)
+    away = -cross(thumb_u, hand.pos(knuckles["INDEX"]) - THUMB_BASE)
     hand.axis(t1, (t1.name, 1), knuckles["THUMB"], knuckles["INDEX"], away,
               [("TOGETHER", 0), ("SPREAD", THUMB_SPREAD)], THUMB_SPREAD_RANGE)
     return hand
@@ -337,47 +437,84 @@ def collar(hand: Hand, hole: list[Handle], ring: list[Handle], outward) -> list[
     rp = [hand.pos(h) for h in ring]
 
     def winding(ps) -> float:
-        return float(np.dot(sum(np.cross(a, b) for a, b in zip(ps, ps[1:] + ps[:1])), outward))
+        total = np.zeros(3)
+        for a, b in zip(ps, ps[1:] + ps[:1]):
+            total = total + cross(a, b)
+        return dot(total, outward)
 
     if (winding(hp) > 0) != (winding(rp) > 0):
         ring, rp = ring[::-1], rp[::-1]
     k = len(hole)
-    best = min(range(k), key=lambda s: sum(np.linalg.norm(hp[j] - rp[(j + s) % k]) ** 2 for j in range(k)))
+    best = min(range(k), key=lambda s: sum(dot(hp[j] - rp[(j + s) % k], hp[j] - rp[(j + s) % k]) for j in range(k)))
     ring = ring[best:] + ring[:best]
     return [[hole[j], hole[(j + 1) % k], ring[(j + 1) % k], ring[j]] for j in range(k)]
 
 
+def flat_or_halved(hand: Hand, quad: list[Handle]) -> list[list[Handle]]:
+    """The quad, if it is flat; otherwise its two triangles across its shorter diagonal."""
+    ps = [hand.pos(h) for h in quad]
+    if planarity(ps) <= PLANAR / 4:  # with room for the file's four decimals
+        return [quad]
+    a, b, c, d = quad
+    if norm(ps[2] - ps[0]) <= norm(ps[3] - ps[1]):
+        return [[a, b, c], [a, c, d]]
+    return [[a, b, d], [b, c, d]]
+
+
 def digit(hand: Hand, name: str, knuckle: Handle, base_ring: list[Handle], frames, lengths,
-          widths, depths, closed, ranges, one_ring_first: bool = False) -> None:
+          widths, depth, closed, ranges, one_ring_first: bool = False) -> None:
     """The three parts of a digit, growing from the palm's ring `base_ring`
     and turning first about the joint centre `knuckle`, a point of the palm.
-    `frames` gives each part's direction u and its back n; `widths` and
-    `depths` the half sizes at each joint and at the tip, `ranges` the
-    RANGE of each part's flexion. With
+    `frames` gives each part's direction u and its back n; `widths` the half
+    widths at each joint and at the tip, `depth` the half thickness over the
+    half width, `ranges` the RANGE of each part's flexion. With
     `one_ring_first`, the first part has a single ring, before its far joint
     (the thumb's first part, whose near end is the palm's collar)."""
     father, father_ring, joint = "PALM", base_ring, knuckle
     centre = hand.pos(knuckle)
+    u_before = frames[0][0]
     for k, (u, n) in enumerate(frames):
         part = hand.part(f"{name}{k + 1}", father)
-        tip = k == 2
-        end = centre + lengths[k] * u
+        end = centre + u * lengths[k]
         far_end = part.add(end)  # point 1: the next joint's centre, or the fingertip
-        own = []
-        if k > 0 or not one_ring_first:
-            own.append(part.ring(centre + JOINT_GAP * depths[k] * u, u, n, widths[k], depths[k]))
-        back = (TIP if tip else JOINT_GAP) * depths[k + 1]
-        own.append(part.ring(end - back * u, u, n, widths[k + 1], depths[k + 1]))
-        band(part, father_ring, own[0], triangles=k > 0)  # across the joint
-        for a, b in zip(own, own[1:]):
-            band(part, a, b)
-        if tip:
-            fan(part, own[-1], far_end)
+        if k == 0 and one_ring_first:
+            near = father_ring
+        elif k == 0:  # the palm's ring moved along the finger to just past the knuckle
+            near = part.ring(centre + u * (JOINT_GAP * depth * widths[0]), u, n, widths[0], depth * widths[0])
+        else:         # the father's last ring mirrored in the plane that halves the joint
+            m = unit(u_before + u)
+            near = [part.add(mirror(hand.pos(h), centre, m)) for h in father_ring]
+        if near is not father_ring:
+            band(part, father_ring, near)  # across the joint
+        if k < 2:
+            w = widths[k + 1]
+            far = part.ring(end - u * (JOINT_GAP * depth * w), u, n, w, depth * w)
+            band(part, near, far)
+        else:
+            dome(part, near, far_end, end, u, n, widths[3], depth * widths[3])
+            far = near
         # Flexion: through the joint's centre, turning this part's palm-side
         # point toward its father's, about −s: positive curls toward the palm.
-        hand.axis(part, own[0][3], joint, father_ring[3], -np.cross(u, n), [("OPEN", 0), ("CLOSED", closed[k])],
+        flexing = near if near is not father_ring else far
+        hand.axis(part, flexing[4], joint, father_ring[4], -cross(u, n), [("OPEN", 0), ("CLOSED", closed[k])],
                   ranges[k])
-        father, father_ring, joint, centre = part.name, own[-1], far_end, end
+        father, father_ring, joint, centre, u_before = part.name, far, far_end, end, u
+
+
+def dome(part: Part, ring: list[Handle], tip: Handle, end, u, n, width, depth) -> None:
+    """Close a digit: its last ring narrows to four points (nail, side, pad,
+    side), and four triangles meet in the fingertip."""
+    s = cross(u, n)
+    four = [part.add(end - u * (NAIL[0] * depth) + n * (NAIL[1] * depth)),
+            part.add(end - u * (DOME_SIDE[0] * depth) + s * (DOME_SIDE[1] * width)),
+            part.add(end - u * (PAD[0] * depth) + n * (PAD[1] * depth)),
+            part.add(end - u * (DOME_SIDE[0] * depth) - s * (DOME_SIDE[1] * width))]
+    for k in range(4):
+        a0, a1, a2 = ring[2 * k], ring[2 * k + 1], ring[(2 * k + 2) % RING]
+        b0, b1 = four[k], four[(k + 1) % 4]
+        part.polygons += [[a0, a1, b0], [a1, b1, b0], [a1, a2, b1]]
+    for k in range(4):
+        part.polygons.append([four[k], four[(k + 1) % 4], tip])
 
 
 # ---------------------------------------------------------------- orienting, checking, writing
@@ -416,7 +553,7 @@ def orient(hand: Hand) -> None:
     volume = 0.0
     for part, i in polys:
         ps = [hand.pos(h) for h in part.polygons[i]]
-        volume += sum(np.dot(ps[0], np.cross(a, b)) for a, b in zip(ps[1:-1], ps[2:])) / 6.0
+        volume += sum(dot(ps[0], cross(a, b)) for a, b in zip(ps[1:-1], ps[2:])) / 6.0
     if volume < 0:
         for part in hand.parts.values():
             part.polygons = [p[::-1] for p in part.polygons]
@@ -428,6 +565,14 @@ def check_closed(hand: Hand) -> None:
     assert len(edges) == len(set(edges)), "an edge is run twice in the same direction"
     present = set(edges)
     assert all((b, a) in present for a, b in edges), "an edge belongs to one polygon only"
+
+
+def check_planar(hand: Hand) -> None:
+    """Every quad flat."""
+    for part in hand.parts.values():
+        for poly in part.polygons:
+            if len(poly) == 4:
+                assert planarity([hand.pos(h) for h in poly]) <= PLANAR / 4, (part.name, poly)
 
 
 def _number(v: float) -> str:
@@ -473,6 +618,7 @@ def hand_body_text() -> str:
     hand = build()
     orient(hand)
     check_closed(hand)
+    check_planar(hand)
     return body_text(hand)
 
 

@@ -87,7 +87,7 @@ def test_a_finger_that_closes_into_the_palm(tmp_path):
     c = compile_in(tmp_path, {}, 'LOAD "hand.body"\n' + program)
     (conflict,) = contacts(c)
     assert conflict.objects == ("LITTLE3", "PALM")
-    assert (conflict.first, conflict.last, conflict.worst) == (37, 41, 40)
+    assert (conflict.first, conflict.last, conflict.worst) == (40, 40, 40)
     # The call that curls it is blamed; the one that uncurls it starts after the deepest frame.
     assert [b.line for b in conflict.blamed] == [7]
     assert conflict.message.endswith("moved there by line 7 (CURL 100)")

@@ -74,6 +74,12 @@ def test_the_body_file_is_what_the_generator_writes():
     assert any("make_hand.py" in line for line in first)
 
 
+def test_the_generator_writes_the_same_bytes_every_time(tmp_path):
+    for name in ("one.body", "two.body"):
+        subprocess.run([sys.executable, str(EXAMPLES / "make_hand.py"), "-o", str(tmp_path / name)], check=True, cwd=ROOT)
+    assert (tmp_path / "one.body").read_bytes() == (tmp_path / "two.body").read_bytes() == HAND.read_bytes()
+
+
 def test_sixteen_parts_in_one_tree(scene):
     names = [o.name for o in scene.objects]
     assert sorted(names) == sorted(["PALM", *PARTS])
@@ -88,8 +94,9 @@ def test_sixteen_parts_in_one_tree(scene):
 
 def test_the_size_of_the_papers_hand(scene):
     pose = rest(scene).pose()
-    assert 250 <= len(pose.points) <= 300
-    assert 320 <= len(pose.poly_start) - 1 <= 380
+    # The paper's "some 270 corner points"; rings of eight round the digits for about thirty more.
+    assert 250 <= len(pose.points) <= 330
+    assert 320 <= len(pose.poly_start) - 1 <= 400  # "about 350 polygons"
     lo, hi = pose.points.min(axis=0), pose.points.max(axis=0)
     assert 18.0 <= hi[1] - lo[1] <= 19.5  # wrist to the middle fingertip
 
@@ -118,6 +125,69 @@ def test_the_surface_is_closed_and_faces_out(scene):
     assert volume > 100.0
 
 
+def planarity(corners: np.ndarray) -> float:
+    """How far a quad's corners lie from the plane through their centre
+    across its two diagonals, as a fraction of its longer diagonal."""
+    d1, d2 = corners[2] - corners[0], corners[3] - corners[1]
+    n = np.cross(d1, d2)
+    n = n / np.linalg.norm(n)
+    return float(np.max(np.abs((corners - corners.mean(axis=0)) @ n)) / max(np.linalg.norm(d1), np.linalg.norm(d2)))
+
+
+def test_every_quad_is_planar(scene):
+    # A twisted quad draws as two creased halves and showed through its
+    # neighbours as a bright sliver at the thumb's web.
+    pose = rest(scene).pose()
+    quads = [p for p in range(len(pose.poly_start) - 1) if pose.poly_start[p + 1] - pose.poly_start[p] == 4]
+    assert len(quads) > 200
+    worst = {p: planarity(pose.points[pose.poly_vertices[pose.poly_start[p]:pose.poly_start[p + 1]]]) for p in quads}
+    assert max(worst.values()) <= 0.002, sorted(worst.items(), key=lambda kv: -kv[1])[:3]
+    # The measure sees a twist: one corner of a unit square lifted by 1% of its diagonal.
+    square = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0.01 * 2 ** 0.5], [0, 1, 0]], dtype=float)
+    assert planarity(square) > 0.002
+
+
+def test_fingertips_are_domes(scene):
+    pose = rest(scene).pose()
+    for d in DIGITS:
+        tip = scene.get(f"{d}3")
+        centre = tip.first + tip.point_numbers.index(1)
+        around = [p for p in range(tip.polygons.start, tip.polygons.stop)
+                  if centre in pose.poly_vertices[pose.poly_start[p]:pose.poly_start[p + 1]]]
+        # Four triangles meet in the fingertip, from four points of a
+        # narrower ring before it, not from the digit's full ring.
+        assert len(around) == 4 and all(pose.poly_start[p + 1] - pose.poly_start[p] == 3 for p in around), d
+        dome = {int(v) for p in around for v in pose.poly_vertices[pose.poly_start[p]:pose.poly_start[p + 1]]}
+        assert len(dome - {centre}) == 4, d
+
+
+def test_subdivided_the_hand_is_one_closed_surface(scene):
+    from mop.runtime.subdivide import Subdivision
+
+    pose = rest(scene).pose()
+    sub = Subdivision(pose.poly_vertices, pose.poly_start, len(pose.points), 2)
+    assert sub.n_polys == 4 * len(pose.poly_vertices)
+    assert 5000 <= sub.n_polys <= 6000  # the size the renderer's benchmarks measure
+    quads = sub.poly_vertices.reshape(-1, 4)
+    edges = np.stack([quads, np.roll(quads, -1, axis=1)], axis=2).reshape(-1, 2)
+    # Manifold and closed: each directed edge once, and its reverse once, so
+    # no edge was taken for a crease or a boundary.
+    directed = {tuple(e) for e in edges.tolist()}
+    assert len(directed) == len(edges) and all((b, a) in directed for a, b in directed)
+    # Connected: the borrowed points join the sixteen parts into one surface.
+    parent = list(range(sub.n_points))
+
+    def root(v):
+        while parent[v] != v:
+            parent[v] = parent[parent[v]]
+            v = parent[v]
+        return v
+
+    for a, b in edges.tolist():
+        parent[root(a)] = root(b)
+    assert len({root(int(v)) for v in quads.reshape(-1)}) == 1
+
+
 def _owner(scene, index):
     return next(o.name for o in scene.objects if o.first <= index < o.first + o.count)
 
@@ -141,16 +211,16 @@ def test_the_palm_is_open_where_the_digits_attach(scene):
     pose = rest(scene).pose()
     palm = scene.get("PALM")
     _, boundary = _loops(pose, range(palm.polygons.start, palm.polygons.stop))
-    # The palm's own polygons leave five holes of six edges each, and each is
+    # The palm's own polygons leave five holes of eight edges each, and each is
     # the ring of palm points that the first part of a digit borrows.
     borrowed = set()
     for d in DIGITS:
         part = scene.get(f"{d}1")
         verts = pose.poly_vertices[pose.poly_start[part.polygons.start]:pose.poly_start[part.polygons.stop]]
         borrowed.add(frozenset(int(v) for v in verts if _owner(scene, v) == "PALM"))
-    assert len(boundary) == 30
+    assert len(boundary) == 40
     assert set(_cycles(boundary)) == borrowed
-    assert all(len(ring) == 6 for ring in borrowed)
+    assert all(len(ring) == 8 for ring in borrowed)
 
 
 def test_every_part_is_a_tube_that_borrows_its_fathers_ring(scene):
@@ -159,10 +229,10 @@ def test_every_part_is_a_tube_that_borrows_its_fathers_ring(scene):
         part = scene.get(name)
         _, boundary = _loops(pose, range(part.polygons.start, part.polygons.stop))
         owners = {_owner(scene, v) for e in boundary for v in e}
-        if name.endswith("3"):  # a fingertip: capped, open only at the joint
-            assert len(boundary) == 6 and owners == {part.father.name}
+        if name.endswith("3"):  # a fingertip: closed by its dome, open only at the joint
+            assert len(boundary) == 8 and owners == {part.father.name}
         else:  # open at both ends: the father's ring and its own far ring
-            assert len(boundary) == 12 and owners == {part.father.name, name}
+            assert len(boundary) == 16 and owners == {part.father.name, name}
 
 
 def test_axes_and_named_positions(scene):

@@ -385,8 +385,8 @@ def build() -> Hand:
     # The wrist's cross-section is a scaled copy of the middle one, seen from
     # a point far down the forearm, so that the quads between the two are
     # flat (the lines joining their points meet there).
-    for w, m in zip(wrist_loop, middle_loop):
-        hand.place(w, WRIST_CENTRE + (hand.pos(m) - WRIST_CENTRE) * WRIST_SCALE)
+    for at_wrist, at_middle in zip(wrist_loop, middle_loop):
+        hand.place(at_wrist, WRIST_CENTRE + (hand.pos(at_middle) - WRIST_CENTRE) * WRIST_SCALE)
     thenar = collar(hand, hole, rings["THUMB"], thumb_u)
     palm.polygons += cap
     for quad in tube + knuckle_band + thenar + webs:
@@ -403,8 +403,8 @@ def build() -> Hand:
     side = cross(thumb_u, thumb_n)
     thumb_frames = []
     back = 0.0
-    for b in THUMB_BACK:
-        back += b
+    for turned in THUMB_BACK:
+        back += turned
         thumb_frames.append((turn(thumb_u, side, back), turn(thumb_n, side, back)))
     digit(hand, "THUMB", knuckles["THUMB"], rings["THUMB"], thumb_frames, THUMB_LENGTHS,
           THUMB_WIDTH, THUMB_DEPTH, THUMB_CLOSED, THUMB_RANGES, one_ring_first=True)

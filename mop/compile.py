@@ -17,7 +17,7 @@ from . import ast
 from .check import Definitions, check
 from .conflicts import Conflict, Policy, find_conflicts
 from .emit import columns, count, instructions, stream
-from .parse import parse
+from .parse import StatementCache, parse
 from .runtime.bytecode import encode, pack
 from .runtime.source import folder_of, read_source
 from .runtime.errors import MopError, MopErrors, errors_of, in_order, tally, warnings_of
@@ -109,15 +109,16 @@ class Film:
 
 
 def analyse(text: str, file: str, base: Path | None = None, relative_to: Path | None = None,
-            policy: Policy = Policy()) -> Compiled:
+            policy: Policy = Policy(), cache: StatementCache | None = None) -> Compiled:
     """Everything the compiler knows of a program, and all its diagnostics;
     never raises for bad input (the language server uses this). `file` names
     the program in messages; LOAD paths are relative to `base` (by default the
     file's folder); the MOTION it makes names bodies relative to `relative_to`
     (by default `base`: where the output will be read from). `policy` says
-    what to do with the conflicts of the film (mop/conflicts.py)."""
+    what to do with the conflicts of the film (mop/conflicts.py); a `cache`
+    keeps the statements parsed from one call to the next (mop/parse.py)."""
     base = base if base is not None else folder_of(file)
-    program, errors = parse(text, file)
+    program, errors = parse(text, file, cache)
     definitions, check_errors = check(program, base)
     errors.extend(check_errors)
     # Without its bodies the film cannot be run: the loader's errors say why.

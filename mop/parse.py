@@ -37,10 +37,12 @@ _ENDS_EXPR = frozenset({"NUMBER", "NAME", "RPAR", "STRING"})
 _CLASSIFIED = frozenset({"LABEL", "INSTR", "RATE", "KEYWORD"})
 
 
-def parse(text: str, file: str = "<program>") -> tuple[ast.Program, list[MopError]]:
+def parse(text: str, file: str = "<program>", cache: StatementCache | None = None
+          ) -> tuple[ast.Program, list[MopError]]:
     """Parse a whole program. Returns the tree of everything that parsed and
-    the diagnostics of everything that did not."""
-    found = parse_statements(text, file)
+    the diagnostics of everything that did not. With a `cache`, statements
+    parsed by the cache's last parse are not parsed again."""
+    found = parse_statements(text, file, cache)
     errors = list(found.errors)
     items = nest_groups(found.items, file, text, errors)
     return ast.Program(file, tuple(items), text), in_order(errors)
@@ -58,7 +60,7 @@ class Statements:
     in_words: frozenset[tuple[int, int]] = frozenset()
 
 
-def parse_statements(text: str, file: str = "<program>") -> Statements:
+def parse_statements(text: str, file: str = "<program>", cache: StatementCache | None = None) -> Statements:
     """Every statement of a text that parses, and the errors of those that do
     not; `nest_groups` makes the program's items of them. Statements written
     in words (mop/natural.py) are read as the classic ones they spell."""
@@ -79,7 +81,7 @@ def parse_statements(text: str, file: str = "<program>") -> Statements:
             in_words.add((toks[0].line, toks[0].column))
             if (classified[0].line, classified[0].column) != (toks[0].line, toks[0].column):
                 starts[(classified[0].line, classified[0].column)] = toks[0]
-    items = _parse_all(statements, file, text, errors)
+    items = _parse_all(statements, file, text, errors) if cache is None else cache.parse(statements, file, text, errors)
     if starts:
         items = [_from_first_word(item, starts) for item in items]
     retyped = {(t.line, t.column): t for st in statements for t in st if t.type in _CLASSIFIED}
@@ -369,6 +371,32 @@ def _parse_all(statements: list[list[Token]], file: str, text: str, errors: list
         except UnexpectedToken as err:
             errors.append(_syntax_error(err, st, file, text))
     return items
+
+
+class StatementCache:
+    """The syntax trees of the statements of the last parse, by their tokens
+    (type, text and place), for a caller that parses one program again after
+    each edit (the studio, after each save): the lexing is done again, the
+    parse only of the statements that changed or moved. The trees equal an
+    uncached parse's; a parse with a syntax error is done whole, uncached."""
+
+    def __init__(self) -> None:
+        self._last: dict[tuple, object] = {}
+
+    def parse(self, statements: list[list[Token]], file: str, text: str, errors: list[MopError]) -> list:
+        keys = [(file, *((t.type, str(t), t.line, t.column, t.end_line, t.end_column) for t in st))
+                for st in statements]
+        found = [self._last.get(k) for k in keys]
+        missing = [st for st, item in zip(statements, found) if item is None]
+        fresh: list[MopError] = []
+        parsed = _parse_all(missing, file, text, fresh)
+        if fresh or len(parsed) != len(missing):
+            self._last = {}
+            return _parse_all(statements, file, text, errors)
+        made = iter(parsed)
+        items = [item if item is not None else next(made) for item in found]
+        self._last = dict(zip(keys, items))
+        return items
 
 
 def _syntax_error(err: UnexpectedToken, toks: list[Token], file: str, text: str) -> MopError:

@@ -31,6 +31,7 @@ import numpy as np
 
 from ..compile import Compiled, analyse, read_program
 from ..conflicts import Policy
+from ..parse import StatementCache
 from ..runtime import opcodes as oc
 from ..runtime.errors import MopError, MopErrors
 from ..runtime.opcodes import Instruction
@@ -160,14 +161,17 @@ def _accumulate(start: np.ndarray, changes: np.ndarray, frames: int, rows: list[
     return np.cumsum(steps, axis=1)
 
 
-def compile_film(path: Path, text: str | None = None) -> tuple[Film | None, Compiled | None, list[MopError]]:
+def compile_film(path: Path, text: str | None = None, cache: StatementCache | None = None
+                 ) -> tuple[Film | None, Compiled | None, list[MopError]]:
     """The film of the program at `path` (its text, if already read), the
-    compiler's answer, and the diagnostics; no film if there are errors."""
+    compiler's answer, and the diagnostics; no film if there are errors.
+    The studio keeps a `cache` of parsed statements from one save to the
+    next: a save parses only the statements it changed."""
     try:
         text = read_program(path) if text is None else text
     except MopError as err:
         return None, None, [err]
-    compiled = analyse(text, str(path), policy=FIRST_POLICY)
+    compiled = analyse(text, str(path), policy=FIRST_POLICY, cache=cache)
     if compiled.errors:
         return None, compiled, compiled.diagnostics
     try:

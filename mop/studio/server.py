@@ -42,6 +42,7 @@ from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
 from ..compile import each_once
+from ..parse import StatementCache
 from ..runtime.errors import MopError, MopErrors, tally
 from .actionmap import Placed, placed
 from .contacts import ContactWorker
@@ -72,6 +73,7 @@ class Studio:
         self.compiles = 0  # the compiles so far: a contact test's answer is for the newest only
         self._unplaced: tuple[Film, str] | None = None  # a new film whose map is not made yet, and its digest
         self._compile_lock = threading.Lock()
+        self._parsed = StatementCache()  # used under the compile's lock only
         self.contacts = ContactWorker()
         self.reload()
         self.place()
@@ -104,7 +106,7 @@ class Studio:
                 text = data.decode("utf-8").removeprefix("\ufeff")
             except UnicodeDecodeError:
                 text = None  # compile_film reports it at its line and column
-            film, compiled, diagnostics = compile_film(self.path, text)
+            film, compiled, diagnostics = compile_film(self.path, text, self._parsed)
             self.digest = digest(data)
             self.diagnostics = diagnostics
             if compiled is not None and compiled.definitions is not None:

@@ -79,3 +79,26 @@ def test_the_minute_films_map_names_every_row_and_says_which_can_be_dragged():
     assert "period" not in bend
     setup = next(r for r in rows if r["label"].startswith("RESOLUTION"))
     assert (setup["first"], setup["bars"], setup["setup"]) == (None, [], True)
+
+
+def test_a_save_parses_only_the_statements_it_changed_and_the_program_is_the_uncached_parse():
+    from mop.parse import StatementCache, parse, parse_statements
+
+    text = (EXAMPLES / "hand-minute.mop").read_text()
+    edited = text.replace('169, 312, B ROTATE "PALM", 1, 180', '169, 312, B ROTATE "PALM", 1, 170')
+    assert edited != text
+    cache = StatementCache()
+    first = parse_statements(text, "hand-minute.mop", cache).items
+    again = parse_statements(edited, "hand-minute.mop", cache).items
+    assert again == parse_statements(edited, "hand-minute.mop").items
+    assert len(again) == len(first) > 100
+    # Every statement but the edited one is the tree the last parse made.
+    assert sum(a is not b for a, b in zip(first, again)) == 1
+    program, errors = parse(edited, "hand-minute.mop", cache)
+    assert (program, errors) == parse(edited, "hand-minute.mop")
+    # A broken statement: the whole text is parsed as without the cache, its error and all.
+    broken = edited.replace('1, 170', '1, 170 +')
+    program, errors = parse(broken, "hand-minute.mop", cache)
+    assert (program, [str(e) for e in errors]) == \
+        (lambda p, e: (p, [str(x) for x in e]))(*parse(broken, "hand-minute.mop"))
+    assert errors

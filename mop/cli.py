@@ -8,10 +8,14 @@ import os
 import re
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from . import __version__
 from .runtime.errors import MopError
 from .runtime.opcodes import MAX_LEVELS, SHADING_MODES
+
+if TYPE_CHECKING:
+    from .runtime.parallel import Gather
 
 
 def _frames(text: str) -> tuple[int | None, int | None]:
@@ -348,7 +352,7 @@ def cmd_run(args) -> int:
     from .runtime.atomic import refuse_overwrites
     from .runtime.sinks import (Fanout, FrameRange, IdFrames, Pictures, SinglePng, StateDump, names_a_folder,
                                 picture_writer)
-    from .runtime.vm import VM
+    from .runtime.vm import VM, FrameSink
 
     started = perf_counter()
     first, last = args.frames
@@ -356,8 +360,9 @@ def cmd_run(args) -> int:
     if args.size and args.output is not None and str(args.output).lower().endswith(".mp4"):
         from .runtime.sinks import mp4_problem
 
-        if mp4_problem(*args.size):  # said before the program is even compiled
-            raise MopError(mp4_problem(*args.size))
+        problem = mp4_problem(*args.size)
+        if problem:  # said before the program is even compiled
+            raise MopError(problem)
     # With workers to draw the film, its contact check runs beside them (mop/aside.py).
     aside = goes_aside(args, _has_workers(args))
     if aside:
@@ -380,10 +385,11 @@ def cmd_run(args) -> int:
             refuse_overwrites(_program_inputs(args.input, instructions),
                               [("-o", args.output, to_folder), ("--ids", args.ids, True),
                                ("--dump-state", args.dump_state, False)])
-            pictures = dump = None
+            pictures: Pictures | None = None
+            dump = None
             vm = VM(overrides=overrides, limits=_vm_limits(args))
             with ExitStack() as stack:
-                sinks = []
+                sinks: list[FrameSink] = []
                 if args.dump_state is not None:
                     dump = stack.enter_context(StateDump(args.dump_state))
                     sinks.append(dump)
@@ -400,8 +406,10 @@ def cmd_run(args) -> int:
                     shading = args.shading.upper() if args.shading else None
                     pictures = Pictures(writer, ids, shading=shading)
                     sinks.append(pictures)
-                done = frozenset(writer.done) if args.resume else frozenset()
+                # --resume is refused without -o DIR/, so there is a writer that knows what is done.
+                done = frozenset(writer.done) if args.resume and writer is not None else frozenset()
                 workers = _workers(args.jobs, _frames_shown(instructions, first, last) - len(done)) if sinks else 1
+                drawing: Pictures | Gather | None = pictures  # what draws the pictures: here, or the workers
                 if sinks and (workers > 1 or scheduler):
                     from .runtime.parallel import Gather, Workers, job_for, picture_kind
 
@@ -417,17 +425,17 @@ def cmd_run(args) -> int:
                         stack.push(pool)  # before it starts: a signal at the end of its start still stops its workers
                         take = pool.__enter__().take
                     gather = Gather(take, pictures and pictures.writer, pictures and pictures.ids, dump)
-                    pictures = gather if pictures is not None else None
+                    drawing = gather if pictures is not None else None
                     sinks = [gather]
-                if pictures is not None:  # after the workers: its thread would keep them from being forked
-                    pictures.progress = stack.enter_context(_progress(shown))
+                if drawing is not None:  # after the workers: its thread would keep them from being forked
+                    drawing.progress = stack.enter_context(_progress(shown))
                 vm.sink = FrameRange(Fanout(*sinks), first, last, skip=done) if sinks else None
                 vm.run_program(instructions, args.input)
                 if contacts is not None:
                     _say_warnings(program.warnings + contacts.found())
                     said = True
                 _say_limit_warnings(vm, args.werror)
-                if pictures is not None and pictures.count == 0 and not done:
+                if drawing is not None and drawing.count == 0 and not done:
                     # Leaving the block with an error writes none of the outputs.
                     option, target = ("-o", args.output) if args.output is not None else ("--ids", args.ids)
                     raise _nothing_to_draw(args.input, option, target, vm.frame_number, first, last)
@@ -441,9 +449,9 @@ def cmd_run(args) -> int:
             if not said:  # stopped: the warnings found before
                 _say_warnings(program.warnings)
     finished = perf_counter()  # the writers have finished their files
-    _say_what_ran(args, vm.frame_number, len(instructions), pictures, dump, to_folder)
+    _say_what_ran(args, vm.frame_number, len(instructions), drawing, dump, to_folder)
     if args.timings:
-        spent = dict(pictures.seconds) if pictures else {"posing": 0.0, "rendering": 0.0, "encoding": 0.0}
+        spent = dict(drawing.seconds) if drawing else {"posing": 0.0, "rendering": 0.0, "encoding": 0.0}
         spent["encoding"] += finished - ran
         rows = [("compile" if args.input.suffix == ".mop" else "read", compiled - started), *spent.items()]
         rows.append(("the VM and the rest", (finished - started) - sum(t for _, t in rows)))
@@ -550,7 +558,7 @@ def _workers(jobs: int | str, frames: int) -> int:
     film is drawn in this process, sooner than workers could start."""
     from .runtime.parallel import RUN, cores
 
-    if jobs != "auto":
+    if isinstance(jobs, int):  # else "auto", the one word _jobs takes
         return jobs
     return max(1, min(cores(), frames // (2 * RUN)))
 

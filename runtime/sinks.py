@@ -9,16 +9,22 @@ from __future__ import annotations
 import json
 import math
 import os
-from contextlib import ExitStack
+from contextlib import AbstractContextManager, ExitStack
 from fractions import Fraction
 from pathlib import Path
-from typing import IO
+from typing import IO, TYPE_CHECKING
 
 import numpy as np
 
 from .atomic import atomic_directory, atomic_output
 from .errors import MopError
 from .vm import Frame
+
+if TYPE_CHECKING:  # imported when the first frame comes: a run without an MP4 never loads PyAV
+    from av.container import OutputContainer
+    from av.video.stream import VideoStream
+
+    from .gif import GifStream
 
 
 class FrameRange:
@@ -52,7 +58,7 @@ class StateDump:
     def __init__(self, path: str | os.PathLike):
         self.path = path
         self.count = 0
-        self._out = None
+        self._out: AbstractContextManager[IO] | None = None
         self._file: IO | None = None
 
     def __enter__(self) -> StateDump:
@@ -62,6 +68,7 @@ class StateDump:
 
     def __exit__(self, *exc) -> bool:
         out, self._out, self._file = self._out, None, None
+        assert out is not None, "left only after it was entered"
         return bool(out.__exit__(*exc))
 
     def frame(self, frame: Frame) -> None:
@@ -69,6 +76,7 @@ class StateDump:
 
     def add_line(self, line: str) -> None:
         """A frame's line, made by a render worker (runtime/parallel.py)."""
+        assert self._file is not None, "lines come only inside the with block"
         self._file.write(line)
         self.count += 1
 
@@ -93,16 +101,17 @@ class PngFrames:
     def add(self, number: int, rgb: np.ndarray) -> None:
         from PIL import Image
 
-        Image.fromarray(rgb).save(self._tmp / f"{self.prefix}{number:04d}{self.suffix}", compress_level=3)
+        Image.fromarray(rgb).save(self.staging / f"{self.prefix}{number:04d}{self.suffix}", compress_level=3)
 
     @property
     def staging(self) -> Path:
         """The folder being filled, which takes the place of `folder` at the end."""
+        assert self._tmp is not None, "frames come only inside the with block"
         return self._tmp
 
     def add_encoded(self, number: int, data: bytes) -> None:
         """A frame already encoded, by a render worker (runtime/parallel.py)."""
-        (self._tmp / f"{self.prefix}{number:04d}{self.suffix}").write_bytes(data)
+        (self.staging / f"{self.prefix}{number:04d}{self.suffix}").write_bytes(data)
 
 
 class IdFrames(PngFrames):
@@ -112,7 +121,7 @@ class IdFrames(PngFrames):
         super().__init__(folder, suffix=".npy")
 
     def add(self, number: int, ids: np.ndarray) -> None:
-        np.save(self._tmp / f"{self.prefix}{number:04d}{self.suffix}", ids.astype(np.int32, copy=False))
+        np.save(self.staging / f"{self.prefix}{number:04d}{self.suffix}", ids.astype(np.int32, copy=False))
 
 
 class SinglePng:
@@ -198,7 +207,7 @@ class Gif:
                            f"of a second, and players slow those under 2), not {fps:g}: give --fps {GIF_MOST_FPS} "
                            "or less, or write an MP4")
         self.path, self.fps = Path(path), fps
-        self._gif = None
+        self._gif: GifStream | None = None
         self._count = 0
         self._stack = ExitStack()
 
@@ -215,6 +224,7 @@ class Gif:
         picture = Image.fromarray(rgb).quantize(colors=256, dither=Image.Dither.NONE)
         # Pillow takes milliseconds and writes them as hundredths; identical
         # frames it merges, adding their delays, so the length holds.
+        assert self._gif is not None, "frames come only inside the with block"
         self._gif.add(picture, 10 * gif_delay(self._count, self.fps))
         self._count += 1
 
@@ -225,6 +235,7 @@ class Gif:
             self._gif = None
 
     def _write(self) -> None:
+        assert self._gif is not None, "written on leaving the with block, before the stream is let go"
         if not self._gif.close():
             raise _Nothing()
 
@@ -263,7 +274,8 @@ class Mp4:
     def __init__(self, path: str | os.PathLike, fps: float):
         self.path, self.fps = Path(path), fps
         self._stack = ExitStack()
-        self._container = self._stream = None
+        self._container: OutputContainer | None = None
+        self._stream: VideoStream | None = None
         self._size: tuple[int, int] | None = None
 
     def check_size(self, number: int, width: int, height: int) -> None:
@@ -291,24 +303,26 @@ class Mp4:
         from fractions import Fraction
 
         h, w = planes.shape[0] * 2 // 3, planes.shape[1]
-        if self._container is None:
-            self._container = av.open(self._file, mode="w", format="mp4")
-            self._stream = self._container.add_stream("libx264", rate=Fraction(self.fps).limit_denominator(1001))
-            self._stream.width, self._stream.height = w, h
-            self._stream.pix_fmt = "yuv420p"
-            self._stream.options = {"crf": "18", "preset": "veryfast"}
-            self._stream.thread_type = "AUTO"  # x264's frame threads: encoding is most of a film's time
-        elif (w, h) != (self._stream.width, self._stream.height):
-            raise MopError(f"frame {number} is {w}x{h}, but the movie began at "
-                           f"{self._stream.width}x{self._stream.height}: an MP4 keeps one size")
+        if self._container is None or self._stream is None:
+            self._container = container = av.open(self._file, mode="w", format="mp4")
+            self._stream = stream = container.add_stream("libx264", rate=Fraction(self.fps).limit_denominator(1001))
+            stream.width, stream.height = w, h
+            stream.pix_fmt = "yuv420p"
+            stream.options = {"crf": "18", "preset": "veryfast"}
+            stream.thread_type = "AUTO"  # x264's frame threads: encoding is most of a film's time
+        else:
+            container, stream = self._container, self._stream
+            if (w, h) != (stream.width, stream.height):
+                raise MopError(f"frame {number} is {w}x{h}, but the movie began at "
+                               f"{stream.width}x{stream.height}: an MP4 keeps one size")
         frame = av.VideoFrame.from_ndarray(planes, format="yuv420p")
-        for packet in self._stream.encode(frame):
-            self._container.mux(packet)
+        for packet in stream.encode(frame):
+            container.mux(packet)
 
     def __exit__(self, exc_type, exc, tb) -> bool:
         try:
             if self._container is not None:
-                if exc_type is None:
+                if exc_type is None and self._stream is not None:
                     for packet in self._stream.encode():
                         self._container.mux(packet)
                 self._container.close()

@@ -26,6 +26,7 @@ from .check import INSTRUCTIONS, MAX_FRAMES, Definitions, fixed_frames
 from .expr import Poisoned, evaluate, uses_query, variables
 from .rates import LINEAR, Rate
 from .runtime.errors import MopError, MopWarning
+from .runtime.opcodes import OpInfo
 
 MAX_DEPTH = 100_000  # calls within calls: a walk may call itself once a step, for as long as the film
 _REPEAT_WINDOW = 64  # how many enclosing calls are searched for one with the same routine and frames
@@ -51,10 +52,41 @@ class Total:
     arguments are evaluated: the sweep adds it in, the source map, the hovers
     and the action map show it."""
 
-    kind: str  # ROTATE: an axis turns (by ROTATE or POSITION); MOVE: an object moves; else SETTING
-    target: object  # (object, axis number) for ROTATE; the object for MOVE; a SETTING's opcode
-    value: object  # degrees; (dx, dy, dz) as an array; a SETTING's operands
-    index: int = -1  # the axis slot (ROTATE) or the object's index (MOVE) that the change goes to
+    kind: str  # ROTATE: an axis turns (by ROTATE or POSITION); MOVE: an object moves; SHAPE: a weight; else SETTING
+    target: object  # (object, axis number) for ROTATE; the object for MOVE; (object, shape) for SHAPE; a SETTING's opcode
+    value: object  # degrees; (dx, dy, dz) as an array; a SHAPE's change of weight; a SETTING's operands
+    index: int = -1  # the axis slot (ROTATE), the object's index (MOVE) or the shape's (SHAPE) it goes to
+
+    # What each kind holds, read as its type (the sweep makes each kind so).
+    @property
+    def turned(self) -> float:
+        """A ROTATE's degrees."""
+        assert self.kind == "ROTATE" and isinstance(self.value, float), "a turn is by degrees"
+        return self.value
+
+    @property
+    def moved(self) -> np.ndarray:
+        """A MOVE's (dx, dy, dz)."""
+        assert self.kind == "MOVE" and isinstance(self.value, np.ndarray), "a move is by (dx, dy, dz)"
+        return self.value
+
+    @property
+    def shaped(self) -> float:
+        """A SHAPE's change of weight."""
+        assert self.kind == "SHAPE" and isinstance(self.value, float), "a shape changes by a weight"
+        return self.value
+
+    @property
+    def amount(self) -> float | np.ndarray:
+        """How far a turn, a move or a shape goes, whichever it is."""
+        return self.moved if self.kind == "MOVE" else self.shaped if self.kind == "SHAPE" else self.turned
+
+    @property
+    def setting(self) -> tuple[OpInfo, tuple]:
+        """A SETTING's opcode and operands."""
+        assert self.kind == "SETTING" and isinstance(self.target, OpInfo) and isinstance(self.value, tuple), \
+            "a setting is an opcode and its operands"
+        return self.target, self.value
 
 
 @dataclass(frozen=True, slots=True)
@@ -102,19 +134,35 @@ class Instance:
         return tuple(reversed(out))
 
     @property
+    def period(self) -> tuple[int, int] | None:
+        """(start, end) of its period; None at set-up. The two ends are set
+        together: an instance's period is a whole period or none."""
+        if self.start is None:
+            return None
+        assert self.end is not None, "a period has both ends"
+        return self.start, self.end
+
+    @property
+    def timed_period(self) -> tuple[int, int]:
+        """(start, end) of the period of an instance that is not at set-up."""
+        period = self.period
+        assert period is not None, "asked only of a timed instance"
+        return period
+
+    @property
     def frames(self) -> int:
         """The length of its period, over which its change is integrated."""
-        return 0 if self.start is None else self.end - self.start + 1
+        period = self.period
+        return 0 if period is None else period[1] - period[0] + 1
 
     @property
     def applied(self) -> tuple[int, int] | None:
         """The frames it moves anything on: its period, cut to the frames of
         the calls that made it; None at set-up."""
-        if self.start is None:
-            return None
-        if self.bound is None:
-            return (self.start, self.end)
-        return (max(self.start, self.bound[0]), min(self.end, self.bound[1]))
+        period = self.period
+        if period is None or self.bound is None:
+            return period
+        return (max(period[0], self.bound[0]), min(period[1], self.bound[1]))
 
     def progress(self, frames: int) -> tuple[int, np.ndarray]:
         """The first frame it moves anything on, and how far along its change
@@ -122,9 +170,11 @@ class Instance:
         frame after, up to the last frame it moves on (its applied frames,
         cut to the film's `frames`). The differences are the share of its
         change on each of those frames."""
-        first, last = self.applied
+        applied, period = self.applied, self.period
+        assert applied is not None and period is not None, "only a timed instance progresses"
+        (first, last), start = applied, period[0]
         c = self.rate.fractions(self.frames)
-        return first, c[first - self.start:max(min(last, frames) - self.start + 2, first - self.start)]
+        return first, c[first - start:max(min(last, frames) - start + 2, first - start)]
 
 
 def in_call(err: MopError, chain: Call | None) -> MopError:
@@ -149,7 +199,13 @@ def expand(d: Definitions, report: Callable[[MopError], None], query: Query) -> 
 _DEFINITION, _INSTRUCTION, _CALL = "definition", "instruction", "call"
 
 
-def _kind(item):
+# A group's kind is its members, last first, as the work list pops them.
+_Kind = str | tuple[ast.Statement | ast.Group, ...]
+# A frame period made numbers: (start, end, rate).
+_Period = tuple[int, int, Rate]
+
+
+def _kind(item: ast.Statement | ast.Group) -> _Kind:
     if isinstance(item, ast.Group):
         return tuple(m for m in reversed(item.members) if not isinstance(m, ast.Assign))
     word = item.instruction.text.upper()
@@ -179,9 +235,11 @@ class _Expander:
         return MopError(message, node.span, text=self.d.text)
 
     def run(self) -> list[Instance]:
+        # (item, its variables, the period it inherits, the call it is in, the entry of the known list it is of)
+        work: list[tuple[ast.Statement | ast.Group, dict, _Period | None, Call | None, ast.Statement | ast.Group]]
         work = [(item, dict(self.d.globals), None, None, item) for item in self.d.known]
         pop, push = work.pop, work.append
-        kinds: dict[int, object] = {}  # id of an item → what it is: its members if a group
+        kinds: dict[int, _Kind] = {}  # id of an item → what it is: its members if a group
         while work:
             item, env, inherited, calls, root = pop()
             self.steps += 1
@@ -206,30 +264,34 @@ class _Expander:
                     continue
                 if period[0] > period[1]:
                     continue  # an empty period: the instance is not made
-            if kind is _INSTRUCTION:
+            if isinstance(kind, tuple):
+                for m in kind:
+                    push((m, env, period, calls, root))
+            elif kind is _INSTRUCTION:
+                assert isinstance(item, ast.Statement), "a group's kind is its members"
                 self._instance(item, env, period, calls, root)
                 if self.instance_frames > MAX_INSTANCE_FRAMES:
                     self.report(self._too_many_frames(calls, root))
                     return []
-            elif kind is _CALL:
-                work.extend(self._call(item, env, period, calls, root))
             else:
-                for m in kind:
-                    push((m, env, period, calls, root))
+                assert isinstance(item, ast.Statement), "a group's kind is its members"
+                work.extend(self._call(item, env, period, calls, root))
         for warning in self._cut_warnings():
             self.report(warning)
         return self.instances
 
-    def _instance(self, item: ast.Statement, env: dict, period, calls: Call | None, root) -> None:
+    def _instance(self, item: ast.Statement, env: dict, period: _Period | None, calls: Call | None, root) -> None:
         """Make an instance of an instruction."""
-        start, end, rate = period if period else (None, None, LINEAR)
         bound = calls.bound if calls is not None else None
-        if start is not None and bound is not None and not self._within(start, end, calls):
+        if period is not None and calls is not None and bound is not None and \
+                not self._within(period[0], period[1], calls):
             return  # nothing of it is inside its calls' frames
+        start, end, rate = period if period else (None, None, LINEAR)
         inst = Instance(item, env, start, end, rate, calls, root, bound=bound)
         self.instances.append(inst)
-        if start is not None:
-            first, last = inst.applied
+        applied = inst.applied
+        if applied is not None:
+            first, last = applied
             self.instance_frames += last - first + 1
 
     def _too_many_steps(self, item, calls: Call | None, root) -> MopError:
@@ -262,7 +324,7 @@ class _Expander:
             chain += " (×n: n calls one inside another)"
         return f" in the calls {chain}" if names else ""
 
-    def _call(self, item: ast.Statement, env: dict, period, calls: Call | None, root) -> list:
+    def _call(self, item: ast.Statement, env: dict, period: _Period | None, calls: Call | None, root) -> list:
         """The routine's statement to expand for a call, with the callee's
         variables bound; none when the call cannot be made."""
         word = item.instruction.text
@@ -290,7 +352,8 @@ class _Expander:
         if period is not None:
             callee["FIRST"], callee["LAST"] = float(period[0]), float(period[1])
         outer = calls.bound if calls is not None else None
-        if period is not None and outer is not None and not self._within(period[0], period[1], calls):
+        if period is not None and calls is not None and outer is not None and \
+                not self._within(period[0], period[1], calls):
             return []  # the call lies wholly outside its callers' frames
         bound = outer if period is None else (period[0], period[1]) if outer is None else \
             (max(outer[0], period[0]), min(outer[1], period[1]))
@@ -308,6 +371,7 @@ class _Expander:
     def _within(self, start: int, end: int, calls: Call) -> bool:
         """Whether frames start..end reach inside the frames the calls allow;
         what they cut is recorded for its warning."""
+        assert calls.bound is not None, "asked only inside calls that bound their frames"
         first, last = calls.bound
         if end > last:
             self._cut(calls, "end", last, end)
@@ -318,13 +382,15 @@ class _Expander:
     def _cut(self, calls: Call, side: str, at: int, reach: int) -> None:
         """Record a cut at the call that set the bound: the outermost whose frames end (or start) there."""
         index = 1 if side == "end" else 0
-        link, cutter = calls, calls
+        link: Call | None = calls
+        cutter = calls
         while link is not None and link.bound is not None and link.bound[index] == at:
             cutter = link
             link = link.parent
         # A cut of the routine's own recursion (a call of it inside the call that cut) is its last cycle.
-        inner, cycle = calls, False
-        while inner is not cutter:
+        inner: Call | None = calls
+        cycle = False
+        while inner is not None and inner is not cutter:  # the cutter is on the chain: never past its end
             cycle = cycle or inner.routine == cutter.routine
             inner = inner.parent
         found = self.cuts.setdefault((id(cutter.statement), side), [cutter, False, reach, set()])
@@ -332,7 +398,7 @@ class _Expander:
         found[2] = max(found[2], reach) if side == "end" else min(found[2], reach)
         found[3].add(at)
 
-    def _cut_warnings(self) -> list[MopWarning]:
+    def _cut_warnings(self) -> list[MopError]:
         """One warning a call that cut what it started, at its frame period."""
         out = []
         for (_, side), (cutter, cycle, farthest, ats) in self.cuts.items():
@@ -351,7 +417,7 @@ class _Expander:
             out.append(in_call(MopWarning(message, node.span, text=self.d.text), cutter.parent))
         return out
 
-    def _period(self, period: ast.Period, env: dict):
+    def _period(self, period: ast.Period, env: dict) -> _Period:
         """(start, end, rate) of a frame period."""
         bounds = []
         for e in (period.start, period.end):

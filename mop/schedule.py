@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -35,7 +36,7 @@ from .runtime import opcodes as oc
 from .runtime.camera import DEFAULT_HEIGHT, DEFAULT_WIDTH, CameraSpec, resolve_camera
 from .runtime.errors import MopError, MopWarning, did_you_mean
 from .runtime.opcodes import Instruction, SourceLoc
-from .runtime.scene import SceneState, unknown_object
+from .runtime.scene import SceneObject, SceneState, unknown_object
 from .runtime.vm import Settings
 
 _OP = {m: oc.BY_MNEMONIC[m] for m in oc.MNEMONICS}
@@ -73,6 +74,10 @@ def source_loc(st: ast.Statement) -> SourceLoc:
     return SourceLoc(st.span.file, st.span.line, st.span.col)
 
 
+# What a setting is filed by: its instruction, or (COLOR, the object) for a colour, which each object has.
+SettingKey = str | tuple[str, str]
+
+
 @dataclass
 class _Film:
     """What the sweep has added up so far."""
@@ -82,8 +87,8 @@ class _Film:
     mov: np.ndarray  # (objects, frames + 1, 3)
     setup_rot: np.ndarray  # (slots,): the set-up's turns
     setup_mov: np.ndarray  # (objects, 3)
-    setup_settings: dict[str, tuple]  # the set-up's settings: key → (opcode, operands, statement)
-    events: dict[int, dict[str, tuple]]  # frame → its settings, as setup_settings
+    setup_settings: dict[SettingKey, tuple]  # the set-up's settings: key → (opcode, operands, statement)
+    events: dict[int, dict[SettingKey, tuple]]  # frame → its settings, as setup_settings
     fades: list = field(default_factory=list)  # (instance, total) of each setting that fades (mop/fades.py)
     # Shape weights, kept as where each statement has taken them rather than
     # as changes a frame, so that a weight reaches its total exactly (a sum
@@ -126,8 +131,10 @@ class _Scheduler:
         self.object_names = [o.name for o in scene.objects]
         self.object_index = {n: i for i, n in enumerate(self.object_names)}
         self.shape_names = [(o.name, sh.name) for o in scene.objects for sh in o.shapes.values()]
-        self.angles_before = None  # (slot, frame) → angle at the end of frame − 1, during the sweep
-        self.state_before = None  # () → the whole state at the end of frame − 1, during the sweep
+        # slot → its angle at the end of frame − 1, during the sweep
+        self.angles_before: Callable[[int], float] | None = None
+        # () → the whole state at the end of frame − 1, during the sweep
+        self.state_before: Callable[[], SceneState] | None = None
         self.goals: dict[int, Goal] = {}  # id of a goal's instance → its goal, once its arguments are known
         self.place_goals: dict[int, PlaceGoal] = {}  # likewise for a MOVE … TO an object (goals.PlaceGoal)
         self.contradictions: set[tuple[int, int]] = set()  # pairs of goal statements reported
@@ -230,13 +237,13 @@ class _Scheduler:
         instances = expand(self.d, self.error, self.query)
         # TOUCH moves nothing: it exempts two objects from the conflict check (mop/conflicts.py).
         moving = [i for i in instances if i.statement.instruction.text.upper() not in NOT_SWEPT]
-        last = max((i.applied[1] for i in moving if i.start is not None), default=0)
+        last = max((a[1] for i in moving if (a := i.applied) is not None), default=0)
         frames = self.d.frames if self.d.frames is not None else last
         if self.d.frames is not None and last > frames:
             self._cut_by_frames(moving, frames)
         film = _Film.empty(frames, len(self.slot_names), len(self.object_names), len(self.shape_names))
         setup = [i for i in moving if i.start is None and not self._orbit_at_setup(i)]
-        timed = [i for i in moving if i.start is not None and i.applied[0] <= frames]
+        timed = [i for i in moving if (a := i.applied) is not None and a[0] <= frames]
         cameras = [i for i in timed if i.statement.instruction.text.upper() in _CAMERA_MOVES]
         timed = [i for i in timed if i.statement.instruction.text.upper() not in _CAMERA_MOVES]
         self._sweep_setup(setup, film)
@@ -262,13 +269,14 @@ class _Scheduler:
         cuts while they still run (a call's by the call)."""
         running: dict[int, tuple[ast.Statement, int]] = {}
         for inst in instances:
-            if inst.start is None:
+            applied = inst.applied
+            if applied is None:
                 continue
             word = inst.statement.instruction.text.upper()
             # A switch (RESOLUTION, CLIP, SHADING, SUBDIVIDE) is done at its first frame; the rest run to
             # their last.
             lasting = word not in ("RESOLUTION", "CLIP", "SHADING", "SUBDIVIDE", "ANTIALIAS")
-            first, last = inst.applied
+            first, last = applied
             if (last if lasting else first) > frames:
                 st = inst.calls[0] if inst.chain is not None else inst.statement
                 if id(st) not in running or running[id(st)][1] < last:
@@ -333,7 +341,7 @@ class _Scheduler:
         for pg in place_conflicts(places, self._place_conflict):
             total = self._place_total(pg, _state(film, 0))
             if total is not None:
-                pg.inst.total = replace(pg.inst.total, value=total)
+                pg.inst.total = replace(_total(pg.inst), value=total)
                 film.setup_mov[pg.obj] += total
 
     def _sweep_frames(self, timed: list[Instance], film: _Film) -> None:
@@ -348,17 +356,17 @@ class _Scheduler:
         quiet = []
         for inst in rest:
             if self._asks(inst):
-                asking.setdefault(inst.start, []).append(inst)
+                asking.setdefault(inst.timed_period[0], []).append(inst)
             else:
                 quiet.append(inst)
         self._add_timed(quiet, film)
         groups: dict[int, list[list[Goal]]] = {}
         for group in clusters(self._known_goals(goals), self._contradiction):
-            groups.setdefault(min(g.start for g in group), []).append(group)
+            groups.setdefault(min(g.inst.timed_period[0] for g in group), []).append(group)
         places: dict[int, list[PlaceGoal]] = {}
         for pg in place_conflicts([self.place_goals[id(i)] for i in goals if id(i) in self.place_goals],
                                   self._place_conflict):
-            places.setdefault(pg.start, []).append(pg)
+            places.setdefault(pg.inst.timed_period[0], []).append(pg)
         solved: list[Goal] = []
         placed: list[PlaceGoal] = []
         for start in sorted(set(asking) | set(groups) | set(places)):
@@ -373,10 +381,10 @@ class _Scheduler:
                 solved.extend(group)
             for pg in places.get(start, ()):
                 # At its last frame, with everything known by its first counted.
-                total = self._place_total(pg, _state(film, min(pg.end, film.frames)))
+                total = self._place_total(pg, _state(film, min(pg.inst.timed_period[1], film.frames)))
                 if total is not None:
-                    pg.inst.total = replace(pg.inst.total, value=total)
-                    self._add(pg.inst, pg.inst.total, film)
+                    pg.inst.total = placed_total = replace(_total(pg.inst), value=total)
+                    self._add(pg.inst, placed_total, film)
                 placed.append(pg)
 
     def _known_goals(self, insts: list[Instance]) -> list[Goal]:
@@ -396,16 +404,17 @@ class _Scheduler:
         """Solve a group of goals of one axis at its first frame and add them
         in: each reaches its target at its last frame, every other change of
         the axis known by then counted."""
-        slot, first = group[0].channel[1], min(g.start for g in group)
+        slot, first = group[0].channel[1], min(g.inst.timed_period[0] for g in group)
         before = float(film.setup_rot[slot] + film.rot[slot, 1:first].sum())
 
         def remaining(g: Goal) -> float:
-            return (g.target - before) - float(film.rot[slot, first:min(g.end, film.frames) + 1].sum())
+            end = g.inst.timed_period[1]
+            return (g.target - before) - float(film.rot[slot, first:min(end, film.frames) + 1].sum())
 
         totals = self._solved(group, remaining)
-        for g in sorted(group, key=lambda g: _key(g.inst, g.inst.total)):
+        for g in sorted(group, key=lambda g: _key(g.inst, _total(g.inst))):
             if id(g.inst) in totals:
-                self._add(g.inst, g.inst.total, film)
+                self._add(g.inst, _total(g.inst), film)
 
     def _solved(self, group: list[Goal], remaining) -> dict[int, float]:
         """A group's totals, kept as each instance's total (empty when it
@@ -424,7 +433,7 @@ class _Scheduler:
             except MopError as err:
                 self.error(in_call(err, g.inst.chain))
                 continue
-            g.inst.total = replace(g.inst.total, value=value)
+            g.inst.total = replace(_total(g.inst), value=value)
             out[id(g.inst)] = value
         return out
 
@@ -449,8 +458,9 @@ class _Scheduler:
         for inst, c in added:
             if c.kind != "ROTATE":
                 continue
+            start = inst.timed_period[0]
             for g in solved:
-                if g.channel == ("ROTATE", c.index) and g.start < inst.start <= g.end:
+                if g.channel == ("ROTATE", c.index) and g.inst.timed_period[0] < start <= g.inst.timed_period[1]:
                     obj, k = self.slot_names[c.index]
                     self.error(in_call(self.fail(
                         f"this {inst.statement.instruction.text.upper()} turns axis {k} of '{obj}' within the "
@@ -468,8 +478,9 @@ class _Scheduler:
             if c.kind not in ("MOVE", "ROTATE"):
                 continue
             moved = c.index if c.kind == "MOVE" else self.object_index[self.slot_names[c.index][0]]
+            start = inst.timed_period[0]
             for g in placed:
-                if moved in self._carriers(g.obj) and g.start < inst.start <= g.end:
+                if moved in self._carriers(g.obj) and g.inst.timed_period[0] < start <= g.inst.timed_period[1]:
                     name = self.object_names[g.obj]
                     self.error(in_call(self.fail(
                         f"this {inst.statement.instruction.text.upper()} moves '{name}' within the MOVE {name} TO "
@@ -481,7 +492,7 @@ class _Scheduler:
     def _carriers(self, index: int) -> set[int]:
         """An object and its fathers: what moves its reference point."""
         out = set()
-        obj = self.scene.objects[index]
+        obj: SceneObject | None = self.scene.objects[index]
         while obj is not None:
             out.add(obj.index)
             obj = obj.father
@@ -497,25 +508,27 @@ class _Scheduler:
 
     def _add(self, inst: Instance, c: Total, film: _Film) -> None:
         """One instance's change added into the film."""
-        if c.kind == "SETTING" and c.target.mnemonic in GRADUAL:
-            film.fades.append((inst, c))
-            return
         if c.kind == "SETTING":
-            self._setting(film.events.setdefault(inst.start, {}), c, inst, f"at frame {inst.start}")
+            if c.setting[0].mnemonic in GRADUAL:
+                film.fades.append((inst, c))
+            else:
+                start = inst.timed_period[0]
+                self._setting(film.events.setdefault(start, {}), c, inst, f"at frame {start}")
             return
         # Integrated over its whole period, applied only where its calls and the film let it move.
         first, along = inst.progress(film.frames)
         stop = first + len(along) - 1
         if c.kind == "ROTATE":
-            film.rot[c.index, first:stop] += np.diff(c.value * along)
+            film.rot[c.index, first:stop] += np.diff(c.turned * along)
         elif c.kind == "SHAPE":
-            reached = c.value * (along - along[0])  # where this statement has taken the weight, frame by frame
+            reached = c.shaped * (along - along[0])  # where this statement has taken the weight, frame by frame
             film.shp[c.index, first:stop] += reached[1:]
             film.shp_done[c.index, stop] += reached[-1]
             film.shapers.append((inst, c, first, stop - 1))
         else:
+            moved = c.moved
             for axis in range(3):
-                film.mov[c.index, first:stop, axis] += np.diff(c.value[axis] * along)
+                film.mov[c.index, first:stop, axis] += np.diff(moved[axis] * along)
 
     def _check_magnitudes(self, film: _Film, instances: list[Instance]) -> None:
         """Every angle and translation stays within MAX_MAGNITUDE on every
@@ -543,8 +556,8 @@ class _Scheduler:
                 continue
             obj, axis = self.slot_names[index] if kind == "ROTATE" else (self.object_names[index], None)
             active = [i for i in instances if i.total is not None and i.total.kind == kind
-                      and i.total.index == index and (i.start is None if frame is None
-                                                      else i.applied[0] <= frame <= i.applied[1])]
+                      and i.total.index == index and (i.applied is None if frame is None else
+                                                      (a := i.applied) is not None and a[0] <= frame <= a[1])]
             if active:
                 # The one that began last pushed it over; among equals, the first written.
                 culprit = min(active, key=lambda i: (-(i.start or 0), i.statement.span.line, i.statement.span.col))
@@ -571,7 +584,7 @@ class _Scheduler:
         obj, shape = self.shape_names[index]
         value = float(weights[index, frame])
         active = [i for i in instances if i.total is not None and i.total.kind == "SHAPE" and i.total.index == index
-                  and (i.start is None if frame == 0 else i.start is not None and i.applied[0] <= frame)]
+                  and (i.applied is None if frame == 0 else (a := i.applied) is not None and a[0] <= frame)]
         if active:
             # The one that began last took it out; among equals, the first written.
             culprit = min(active, key=lambda i: (-(i.start or 0), i.statement.span.line, i.statement.span.col))
@@ -610,9 +623,10 @@ class _Scheduler:
         st = inst.statement
         word = st.instruction.text.upper()
         env = dict(inst.env)
-        if inst.start is not None:
-            env.setdefault("FIRST", float(inst.start))
-            env.setdefault("LAST", float(inst.end))
+        period = inst.period
+        if period is not None:
+            env.setdefault("FIRST", float(period[0]))
+            env.setdefault("LAST", float(period[1]))
         try:
             text = self.d.text
             args = [_literal(a, text) if isinstance(a, _LITERALS) else evaluate(a, env, self.query, text=text)
@@ -724,8 +738,10 @@ class _Scheduler:
     def _place_conflict(self, a: PlaceGoal, b: PlaceGoal) -> None:
         name = self.object_names[a.obj]
         sa, sb = a.inst.statement, b.inst.statement
-        when = "at set-up" if a.start is None else \
-            f"on frames {max(a.start, b.start)} to {min(a.end, b.end)}"
+        # Two goals conflict when both are at set-up or both are timed and overlap (goals.place_conflicts).
+        when = "at set-up" if a.inst.period is None else \
+            f"on frames {max(a.inst.timed_period[0], b.inst.timed_period[0])} to " \
+            f"{min(a.inst.timed_period[1], b.inst.timed_period[1])}"
         self.error(in_call(self.fail(
             f"this MOVE {name} TO {b.target} and the MOVE {name} TO {a.target} at line {sa.span.line} both take "
             f"'{name}' somewhere {when}: each would have to count the other, so neither can; give them periods "
@@ -805,19 +821,19 @@ class _Scheduler:
             op = next(o for o in _OP["CAMERA"] if len(o.operands) == len(args))
         else:
             op = _OP[word][0]
-        args = tuple(float(v) if isinstance(v, float) else v for v in args)
+        operands = tuple(float(v) if isinstance(v, float) else v for v in args)
         if word in _CAMERA_MOVES and timed:
             # A move's goal keeps the up vector and field of view it leaves
             # out from the camera it starts from: every frame is judged in _cameras.
-            problem = next(filter(None, (oc.check_operand(k, v) for k, v in zip(op.operands, args))), None)
+            problem = next(filter(None, (oc.check_operand(k, v) for k, v in zip(op.operands, operands))), None)
         else:
-            problem = oc.check_operands(op, args)
+            problem = oc.check_operands(op, operands)
         if problem:
             raise self.fail(problem, st)
-        return Total("SETTING", op, args)
+        return Total("SETTING", op, operands)
 
     def _setting(self, into: dict, total: Total, inst: Instance, when: str) -> None:
-        op, args = total.target, total.value
+        op, args = total.setting
         word = op.mnemonic
         key = (word, args[0]) if word == "COLOR" else word
         if key in into and into[key][1] != args:
@@ -827,7 +843,7 @@ class _Scheduler:
             return
         into[key] = (op, args, inst.statement)
 
-    def _in_force(self, film: _Film, camera_at, key: tuple, frame: int) -> tuple:
+    def _in_force(self, film: _Film, camera_at, key: tuple[str, str], frame: int) -> tuple:
         """The operands of a setting in force before `frame` when no fade of
         it came first: the set-up's, or MOTION's default."""
         word, obj = key
@@ -871,27 +887,30 @@ class _Scheduler:
         if not cameras:
             return lambda f: self._first_camera(film)
         done = [i for i in cameras if self._activate(i) is not None]
-        done.sort(key=lambda i: (i.start, i.end, i.statement.instruction.text.upper(), str(i.total.value)))
+        done.sort(key=lambda i: (*i.timed_period, i.statement.instruction.text.upper(), str(_total(i).value)))
         current = first = self._first_camera(film)
         segments = []  # (first frame, the move's cameras, where it ends)
-        before = None
+        before: Instance | None = None
+        before_applied = (0, 0)
         for inst in done:
-            if before is not None and inst.applied[0] <= before.applied[1]:
+            applied = inst.applied
+            assert applied is not None, "a camera move has a period"
+            if before is not None and applied[0] <= before_applied[1]:
                 self.error(self.fail(f"two camera moves overlap at frame {inst.start} (the other, "
                                      f"{before.statement.instruction.text.upper()}, is at line "
                                      f"{before.statement.span.line})", inst.statement))
                 continue
-            before = inst
-            target = CameraSpec.from_operands(inst.total.value, like=current)
+            before, before_applied = inst, applied
+            target = CameraSpec.from_operands(_total(inst).setting[1], like=current)
             rows = self._camera_path(inst, current, target, film.frames)
             if rows is not None and len(rows):
                 loc = (source_loc(inst.statement),)
-                for f, row in enumerate(rows.tolist(), start=inst.applied[0]):
+                for f, row in enumerate(rows.tolist(), start=applied[0]):
                     events.setdefault(f, []).append(Instruction(_CAMERA10, tuple(row), loc))
-                if inst.applied[1] < inst.end:  # cut by its call: it stops where it is
+                if applied[1] < inst.timed_period[1]:  # cut by its call: it stops where it is
                     r = rows[-1]
                     target = CameraSpec(tuple(r[0:3]), tuple(r[3:6]), float(r[6]), tuple(r[7:10]))
-                segments.append((inst.applied[0], rows, target))
+                segments.append((applied[0], rows, target))
             current = target
         return lambda f: _camera_after(f, first, segments)
 
@@ -986,9 +1005,17 @@ def _key(inst: Instance, total: Total) -> tuple:
     """The order contributions are added in: by what they are, never by where
     they were written, so that shuffling statements changes no bit."""
     if total.kind == "SETTING":
-        return (1, inst.start or 0, total.target.mnemonic, str(total.value))
-    value = tuple(np.atleast_1d(total.value).tolist())
+        op, operands = total.setting
+        return (1, inst.start or 0, op.mnemonic, str(operands))
+    value = tuple(np.atleast_1d(total.amount).tolist())
     return (0, inst.start or 0, inst.end or 0, total.kind, total.index, inst.rate.name, value)
+
+
+def _total(inst: Instance) -> Total:
+    """The total of an instance the sweep has activated: a goal's, which
+    solving it fills in."""
+    assert inst.total is not None, "a goal's total is set when it is activated"
+    return inst.total
 
 
 def _ordered(settings: dict) -> list[Instruction]:

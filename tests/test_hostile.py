@@ -331,6 +331,15 @@ def test_concurrent_moves_past_the_limit_are_refused_at_the_statement(work):
     assert '"move":[1000000000000000.0,0.0,0.0]' in last and '"1":-1000000000000000.0' in last
 
 
+def test_a_turn_past_the_limit_on_top_of_the_set_up_is_refused_at_the_timed_statement(work):
+    # The set-up's turn of the axis is not running on the frame: the statement that is is blamed.
+    (work / "p.mop").write_text('LOAD "flaps.body"\nROTATE "FLAP2", 1, 9e14\n1, 10 ROTATE "FLAP2", 1, 9e14\n')
+    refused(mopc("compile", "p.mop", cwd=work),
+            r"p\.mop:3:1: error: this would turn axis 1 of 'FLAP2' past 1e15 degrees, the most an angle may be",
+            "(at frame 2; docs/limits.md)")
+    assert not (work / "p.mob").exists()
+
+
 def test_a_table_of_huge_values_is_the_same_rate_as_its_shape(work):
     for name, table in (("huge", "1e308, 1e308, 5e307"), ("small", "1, 1, 0.5")):
         (work / f"{name}.mop").write_text(f'LOAD "flaps.body"\nB: TABLE {table}\n1, 10, B ROTATE "FLAP2", 1, 30\n')

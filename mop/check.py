@@ -11,6 +11,7 @@ reports what only shows when values are bound. The language server reuses both."
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -146,30 +147,30 @@ def statements_of(item):
             yield from statements_of(m)
 
 
+def expressions_of(item: ast.Item) -> Iterator[ast.Expr]:
+    """The expressions an item is run with: each period's ends and each
+    statement's arguments, its members' included, in source order. A
+    global's value is not one of them: it is worked out once, before."""
+    if isinstance(item, ast.Assign):
+        return
+    if item.period is not None:
+        yield item.period.start
+        yield item.period.end
+    if isinstance(item, ast.Statement):
+        yield from item.args
+    else:
+        for m in item.members:
+            yield from expressions_of(m)
+
+
 def _free_variables(item, bound: set[str]) -> list[ast.Var]:
     """Variables an item uses that `bound` (globals, constants) does not bind,
     in order of first appearance, FIRST and LAST included."""
     seen: dict[str, ast.Var] = {}
-
-    def visit(expr):
+    for expr in expressions_of(item):
         for v in variables(expr):
             if v.name not in bound and v.name not in seen:
                 seen[v.name] = v
-
-    def visit_item(it):
-        if isinstance(it, ast.Assign):
-            return
-        if it.period is not None:
-            visit(it.period.start)
-            visit(it.period.end)
-        if isinstance(it, ast.Statement):
-            for a in it.args:
-                visit(a)
-        else:
-            for m in it.members:
-                visit_item(m)
-
-    visit_item(item)
     return list(seen.values())
 
 

@@ -31,7 +31,8 @@ from pathlib import Path
 from lark import Token
 
 from . import ast, bare, natural
-from .check import RESERVED, scene_of
+from .check import RESERVED, expressions_of, scene_of, walk
+from .expr import variables
 from .parse import Comment, nest_groups, parse_statements
 from .runtime.errors import MopErrors, in_order
 from .runtime.scene import Scene
@@ -172,38 +173,15 @@ class _Names:
 def _variables(items) -> set[str]:
     """Every name a program uses as a variable, binds or declares."""
     out: set[str] = set()
-
-    def expr(e):
-        if isinstance(e, ast.Var):
-            out.add(e.name)
-        elif isinstance(e, ast.Func):
-            for a in e.args:
-                expr(a)
-        elif isinstance(e, ast.Unary):
-            expr(e.operand)
-        elif isinstance(e, ast.Binary):
-            expr(e.left)
-            expr(e.right)
-
-    def item(it):
+    for it in walk(items):
         if isinstance(it, ast.Assign):
             out.add(it.name.text)
-            expr(it.value)
-            return
-        if it.label is not None:
+            out.update(v.name for v in variables(it.value))
+        elif it.label is not None:
             out.update(p.text for p in it.label.params or ())
-        if it.period is not None:
-            expr(it.period.start)
-            expr(it.period.end)
-        if isinstance(it, ast.Statement):
-            for a in it.args:
-                expr(a)
-        else:
-            for m in it.members:
-                item(m)
-
     for it in items:
-        item(it)
+        for e in expressions_of(it):
+            out.update(v.name for v in variables(e))
     return out
 
 

@@ -29,6 +29,21 @@ def run_mopc(*args: str, cwd: Path | None = None, stdin: str | None = None) -> s
                           capture_output=True, text=True, timeout=120)
 
 
+def checked(folder: Path, program: str, returncode: int) -> list[str]:
+    """`mopc check prog.mop` of `program`, written into `folder` beside its
+    bodies: its exit status asserted, the lines it wrote to stderr."""
+    (folder / "prog.mop").write_text(program, encoding="utf-8")
+    r = run_mopc("check", "prog.mop", cwd=folder)
+    assert r.returncode == returncode, r.stderr
+    return r.stderr.splitlines()
+
+
+def compile_refused(folder: Path, *options: str) -> None:
+    """`mopc compile prog.mop` with `options` fails and writes no film."""
+    r = run_mopc("compile", "prog.mop", *options, cwd=folder)
+    assert r.returncode == 1 and not (folder / "prog.mob").exists(), r.stderr
+
+
 def pytest_addoption(parser):
     parser.addoption("--update-golden", action="store_true", default=False,
                      help="rewrite the expected files of tests/golden/ from what the compiler makes now")

@@ -13,7 +13,7 @@ import pytest
 from mop.compile import analyse
 from mop.conflicts import Policy
 
-from .conftest import EXAMPLES, run_mopc
+from .conftest import EXAMPLES, checked, compile_refused, run_mopc
 
 
 def box(name: str, lo, hi, extra: str = "") -> str:
@@ -167,10 +167,7 @@ def test_a_father_carries_both_alike_and_is_not_blamed(tmp_path):
 
 def test_check_prints_the_conflicts_and_their_table(tmp_path):
     (tmp_path / "boxes.body").write_text(WALL + CUBE, encoding="utf-8")
-    (tmp_path / "prog.mop").write_text('LOAD "boxes.body"\n1,100 MOVE "CUBE",-25,0,0\n', encoding="utf-8")
-    r = run_mopc("check", "prog.mop", cwd=tmp_path)
-    assert r.returncode == 0
-    assert r.stderr.splitlines() == [
+    assert checked(tmp_path, 'LOAD "boxes.body"\n1,100 MOVE "CUBE",-25,0,0\n', 0) == [
         'prog.mop:2:1: warning: frames 33–44: CUBE passes into WALL (deepest at frame 39, 0.98 inside); moved '
         'there by line 2 (MOVE "CUBE",-25,0,0)',
         '    1,100 MOVE "CUBE",-25,0,0',
@@ -184,8 +181,7 @@ def test_check_prints_the_conflicts_and_their_table(tmp_path):
     assert run_mopc("check", "prog.mop", "--werror", cwd=tmp_path).returncode == 1
     r = run_mopc("check", "prog.mop", "--contacts", "off", cwd=tmp_path)
     assert r.returncode == 0 and r.stderr == "prog.mop: no problems\n"
-    r = run_mopc("compile", "prog.mop", "--contacts", "error", cwd=tmp_path)
-    assert r.returncode == 1 and not (tmp_path / "prog.mob").exists()
+    compile_refused(tmp_path, "--contacts", "error")
 
 
 # ---------------------------------------------------------------- the limit of the check

@@ -11,7 +11,7 @@ import pytest
 from mop.compile import analyse
 from mop.conflicts import Policy, conflict_table
 
-from .conftest import run_mopc
+from .conftest import checked, compile_refused, run_mopc
 
 # An upper arm and a forearm that bends at the elbow, 0° to 100°.
 ARM = """\
@@ -133,10 +133,7 @@ def test_the_summary_table(work):
 # ---------------------------------------------------------------- through the command line
 
 def test_check_and_compile_report_and_fail(work):
-    (work / "prog.mop").write_text('LOAD "arm.body"\n1,20 ROTATE "FORE",1,400\n', encoding="utf-8")
-    r = run_mopc("check", "prog.mop", cwd=work)
-    assert r.returncode == 1
-    assert r.stderr.splitlines() == [
+    assert checked(work, 'LOAD "arm.body"\n1,20 ROTATE "FORE",1,400\n', 1) == [
         'prog.mop:2:1: error: FORE axis 1 reaches 400° at frame 20 (its range is 0° to 100°); out from frame 6, '
         'to the end of the film; moved there by line 2 (ROTATE "FORE",1,400: +400°)',
         '    1,20 ROTATE "FORE",1,400',
@@ -146,8 +143,7 @@ def test_check_and_compile_report_and_fail(work):
         "  error  6–20    20     FORE axis 1 reaches 400° (range 0° to 100°)  line 2",
         "prog.mop: 1 error",
     ]
-    r = run_mopc("compile", "prog.mop", cwd=work)
-    assert r.returncode == 1 and not (work / "prog.mob").exists()
+    compile_refused(work)
     r = run_mopc("compile", "prog.mop", "--limits", "warning", cwd=work)
     assert r.returncode == 0 and "warning: FORE axis 1 reaches 400°" in r.stderr
     assert run_mopc("compile", "prog.mop", "--limits", "warning", "--werror", "-o", "x.mob", cwd=work).returncode == 1

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import random
 import shutil
 import statistics
@@ -135,51 +136,88 @@ def bench_analysis(work: Path, text: str, n_edits: int, n_hovers: int) -> dict[s
     return results
 
 
-async def bench_server(work: Path, text: str, n_edits: int, n_hovers: int) -> dict[str, list[float]]:
+class _Session:
+    """A client of the real server over stdio (`python -m mop.lsp`), editing
+    one document: the setup and the waiting that every measurement shares."""
+
+    def __init__(self, client: LanguageClient, uri: str):
+        self.client, self.uri = client, uri
+        self.doc = types.TextDocumentIdentifier(uri=uri)
+        self.published: dict[int, asyncio.Future] = {}
+
+    def expect(self, version: int) -> asyncio.Future:
+        """The diagnostics of `version`, once the server publishes them."""
+        self.published[version] = asyncio.get_running_loop().create_future()
+        return self.published[version]
+
+    def open(self, text: str) -> None:
+        self.client.text_document_did_open(types.DidOpenTextDocumentParams(text_document=types.TextDocumentItem(
+            uri=self.uri, language_id="mop", version=1, text=text)))
+
+    def change(self, version: int, new: str) -> None:
+        self.client.text_document_did_change(types.DidChangeTextDocumentParams(
+            text_document=types.VersionedTextDocumentIdentifier(uri=self.uri, version=version),
+            content_changes=[types.TextDocumentContentChangeWholeDocument(text=new)]))
+
+    async def until(self, version: int, send, timeout: float) -> tuple[float, types.PublishDiagnosticsParams]:
+        """Seconds from `send()` to the diagnostics of `version`, and those."""
+        future = self.expect(version)
+        t = time.perf_counter()
+        send()
+        params = await asyncio.wait_for(future, timeout)
+        return time.perf_counter() - t, params
+
+    async def timed(self, request) -> float:
+        """Seconds from sending a request (`request()` sends it) to its answer."""
+        t = time.perf_counter()
+        await request()
+        return time.perf_counter() - t
+
+
+@contextlib.asynccontextmanager
+async def _session(work: Path, name: str):
     client = LanguageClient("lsp-bench", "1")
-    published: dict[int, asyncio.Future] = {}
+    session = _Session(client, from_fs_path(str(work / name)))
 
     @client.feature(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
     def on_diagnostics(params: types.PublishDiagnosticsParams):
-        future = published.get(params.version)
+        future = session.published.get(params.version)
         if future is not None and not future.done():
             future.set_result(params)
 
+    @client.feature(types.WINDOW_SHOW_MESSAGE)
+    def on_message(params: types.ShowMessageParams):
+        pass
+
     await client.start_io(sys.executable, "-m", "mop.lsp")
-    await client.initialize_async(types.InitializeParams(capabilities=types.ClientCapabilities(),
-                                                         root_uri=from_fs_path(str(work))))
-    client.initialized(types.InitializedParams())
-    uri = from_fs_path(str(work / "big.mop"))
-    doc = types.TextDocumentIdentifier(uri=uri)
-    loop = asyncio.get_running_loop()
+    try:
+        await client.initialize_async(types.InitializeParams(capabilities=types.ClientCapabilities(),
+                                                             root_uri=from_fs_path(str(work))))
+        client.initialized(types.InitializedParams())
+        yield session
+        await client.shutdown_async(None)
+        client.exit(None)
+    finally:
+        await client.stop()
+
+
+async def bench_server(work: Path, text: str, n_edits: int, n_hovers: int) -> dict[str, list[float]]:
     results: dict[str, list[float]] = {"first open": [], "diagnostics after an edit": [], "hover": []}
+    async with _session(work, "big.mop") as s:
+        async def until_clean(version: int, send) -> float:
+            seconds, params = await s.until(version, send, 60)
+            assert not params.diagnostics, params.diagnostics[:3]
+            return seconds
 
-    async def until_published(version: int, send) -> float:
-        published[version] = loop.create_future()
-        t = time.perf_counter()
-        send()
-        params = await asyncio.wait_for(published[version], 60)
-        assert not params.diagnostics, params.diagnostics[:3]
-        return time.perf_counter() - t
-
-    results["first open"].append(await until_published(1, lambda: client.text_document_did_open(
-        types.DidOpenTextDocumentParams(text_document=types.TextDocumentItem(
-            uri=uri, language_id="mop", version=1, text=text)))))
-    for version, (new, _) in enumerate(edits(text, n_edits), start=2):
-        results["diagnostics after an edit"].append(await until_published(version, lambda new=new, v=version: (
-            client.text_document_did_change(types.DidChangeTextDocumentParams(
-                text_document=types.VersionedTextDocumentIdentifier(uri=uri, version=v),
-                content_changes=[types.TextDocumentContentChangeWholeDocument(text=new)])))))
-    last = edits(text, n_edits)[-1][0]
-    spots = [pos for _, pos in edits(last, n_hovers, seed=3)]
-    for line, col in spots:
-        t = time.perf_counter()
-        await client.text_document_hover_async(types.HoverParams(
-            text_document=doc, position=types.Position(line=line - 1, character=col - 1)))
-        results["hover"].append(time.perf_counter() - t)
-    await client.shutdown_async(None)
-    client.exit(None)
-    await client.stop()
+        results["first open"].append(await until_clean(1, lambda: s.open(text)))
+        for version, (new, _) in enumerate(edits(text, n_edits), start=2):
+            results["diagnostics after an edit"].append(
+                await until_clean(version, lambda new=new, v=version: s.change(v, new)))
+        last = edits(text, n_edits)[-1][0]
+        spots = [pos for _, pos in edits(last, n_hovers, seed=3)]
+        for line, col in spots:
+            hover = types.HoverParams(text_document=s.doc, position=types.Position(line=line - 1, character=col - 1))
+            results["hover"].append(await s.timed(lambda hover=hover: s.client.text_document_hover_async(hover)))
     return results
 
 
@@ -205,79 +243,35 @@ def full_analysis(work: Path, text: str) -> float:
 
 async def bench_big_server(work: Path, name: str, text: str) -> dict[str, float]:
     """Seconds for each step of an editor's session on a big document."""
-    client = LanguageClient("lsp-bench", "1")
-    published: dict[int, asyncio.Future] = {}
-
-    @client.feature(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
-    def on_diagnostics(params: types.PublishDiagnosticsParams):
-        future = published.get(params.version)
-        if future is not None and not future.done():
-            future.set_result(params)
-
-    @client.feature(types.WINDOW_SHOW_MESSAGE)
-    def on_message(params: types.ShowMessageParams):
-        pass
-
-    await client.start_io(sys.executable, "-m", "mop.lsp")
-    await client.initialize_async(types.InitializeParams(capabilities=types.ClientCapabilities(),
-                                                         root_uri=from_fs_path(str(work))))
-    client.initialized(types.InitializedParams())
-    uri = from_fs_path(str(work / name))
-    doc = types.TextDocumentIdentifier(uri=uri)
-    loop = asyncio.get_running_loop()
     out: dict[str, float] = {}
+    async with _session(work, name) as s:
+        out["open, until diagnostics"] = (await s.until(1, lambda: s.open(text), 600))[0]
+        lines = text.split("\n")
+        at = max(1, len(lines) // 2)
+        keyed = "\n".join([*lines[:at], lines[at] + " ", *lines[at + 1:]])
+        out["keystroke, until diagnostics"] = (await s.until(2, lambda: s.change(2, keyed), 600))[0]
+        # a hover and a completion asked right after a keystroke, on a line it left alone
+        hover_line = next(i for i, line in enumerate(lines) if " ROTATE " in line)
+        place = types.Position(line=hover_line, character=lines[hover_line].index(" ROTATE ") + 2)
+        third = s.expect(3)
+        s.change(3, keyed.rstrip("\n") + " \n")
+        out["hover just after a keystroke"] = await s.timed(lambda: s.client.text_document_hover_async(
+            types.HoverParams(text_document=s.doc, position=place)))
+        out["completion just after a keystroke"] = await s.timed(lambda: s.client.text_document_completion_async(
+            types.CompletionParams(text_document=s.doc, position=place)))
+        await asyncio.wait_for(third, 600)
 
-    def change(version: int, new: str) -> None:
-        client.text_document_did_change(types.DidChangeTextDocumentParams(
-            text_document=types.VersionedTextDocumentIdentifier(uri=uri, version=version),
-            content_changes=[types.TextDocumentContentChangeWholeDocument(text=new)]))
+        def burst() -> None:
+            new = keyed
+            for version in range(4, 25):
+                new = new.rstrip("\n") + "\n# typed\n"
+                s.change(version, new)
 
-    async def until(version: int, send) -> float:
-        published[version] = loop.create_future()
-        t = time.perf_counter()
-        send()
-        await asyncio.wait_for(published[version], 600)
-        return time.perf_counter() - t
-
-    out["open, until diagnostics"] = await until(1, lambda: client.text_document_did_open(
-        types.DidOpenTextDocumentParams(text_document=types.TextDocumentItem(
-            uri=uri, language_id="mop", version=1, text=text))))
-    lines = text.split("\n")
-    at = max(1, len(lines) // 2)
-    keyed = "\n".join([*lines[:at], lines[at] + " ", *lines[at + 1:]])
-    out["keystroke, until diagnostics"] = await until(2, lambda: change(2, keyed))
-    # a hover and a completion asked right after a keystroke, on a line it left alone
-    hover_line = next(i for i, line in enumerate(lines) if " ROTATE " in line)
-    character = lines[hover_line].index(" ROTATE ") + 2
-    published[3] = loop.create_future()
-    change(3, keyed.rstrip("\n") + " \n")
-    t = time.perf_counter()
-    await client.text_document_hover_async(types.HoverParams(
-        text_document=doc, position=types.Position(line=hover_line, character=character)))
-    out["hover just after a keystroke"] = time.perf_counter() - t
-    t = time.perf_counter()
-    await client.text_document_completion_async(types.CompletionParams(
-        text_document=doc, position=types.Position(line=hover_line, character=character)))
-    out["completion just after a keystroke"] = time.perf_counter() - t
-    await asyncio.wait_for(published[3], 600)
-    burst = keyed
-    t = time.perf_counter()
-    published[24] = loop.create_future()
-    for version in range(4, 25):
-        burst = burst.rstrip("\n") + "\n# typed\n"
-        change(version, burst)
-    await asyncio.wait_for(published[24], 600)
-    out["20 keystrokes at once, until diagnostics"] = time.perf_counter() - t
-    t = time.perf_counter()
-    await client.text_document_semantic_tokens_full_async(types.SemanticTokensParams(text_document=doc))
-    out["semantic tokens"] = time.perf_counter() - t
-    t = time.perf_counter()
-    await client.text_document_formatting_async(types.DocumentFormattingParams(
-        text_document=doc, options=types.FormattingOptions(tab_size=2, insert_spaces=True)))
-    out["formatting"] = time.perf_counter() - t
-    await client.shutdown_async(None)
-    client.exit(None)
-    await client.stop()
+        out["20 keystrokes at once, until diagnostics"] = (await s.until(24, burst, 600))[0]
+        out["semantic tokens"] = await s.timed(lambda: s.client.text_document_semantic_tokens_full_async(
+            types.SemanticTokensParams(text_document=s.doc)))
+        out["formatting"] = await s.timed(lambda: s.client.text_document_formatting_async(types.DocumentFormattingParams(
+            text_document=s.doc, options=types.FormattingOptions(tab_size=2, insert_spaces=True))))
     return out
 
 

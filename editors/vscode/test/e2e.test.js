@@ -11,45 +11,22 @@
 
 "use strict";
 
-const { test, before, after } = require("node:test");
+const { test, before } = require("node:test");
 const assert = require("node:assert/strict");
-const childProcess = require("node:child_process");
 const fs = require("node:fs");
-const os = require("node:os");
 const path = require("node:path");
 const { pathToFileURL } = require("node:url");
 
 const vscode = require("./vscode-stand-in");
+const { EXTENSION, ROOT, VENV_MOPC, realSpawn, spawned, workFolder, context } = require("./extension-harness");
 
 const { standIn } = vscode;
 
-const EXTENSION = path.resolve(__dirname, "..", "dist", "extension.js");
-const ROOT = path.resolve(__dirname, "..", "..", "..");
-const VENV_MOPC = path.join(ROOT, ".venv", process.platform === "win32" ? "Scripts\\mopc.exe" : "bin/mopc");
 const FINGER = path.join(ROOT, "tests", "golden", "_bodies", "finger.body");
 const PROGRAM = 'LOAD "finger.body"\n1, 5 ROTATE "PALMM", 1, 3\n';
 
-// Every process the client spawns, as it spawned it.
-const spawned = [];
-const realSpawn = childProcess.spawn;
-childProcess.spawn = function (command, args, options) {
-  const child = realSpawn.call(this, command, args, options);
-  const exited = new Promise((resolve) => child.on("exit", (code, signal) => resolve({ code, signal })));
-  spawned.push({ command, args: [...args], options, exited });
-  return child;
-};
-
-let folder;
-before(() => {
-  standIn.install();
-  folder = fs.mkdtempSync(path.join(os.tmpdir(), "mop-e2e-"));
-  fs.copyFileSync(FINGER, path.join(folder, "finger.body"));
-});
-after(() => fs.rmSync(folder, { recursive: true, force: true }));
-
-function context() {
-  return { subscriptions: [], extensionPath: path.resolve(__dirname, ".."), extensionUri: undefined };
-}
+before(() => standIn.install());
+const workspace = workFolder("mop-e2e-", { "finger.body": FINGER });
 
 test("the extension starts the workspace's .venv/bin/mopc with the real language client and gets diagnostics", async () => {
   assert.ok(fs.existsSync(VENV_MOPC), `${VENV_MOPC} is missing: run make test (it makes .venv)`);
@@ -66,7 +43,7 @@ test("the extension starts the workspace's .venv/bin/mopc with the real language
   assert.deepEqual(server.args, ["lsp", "--stdio"]);
   assert.equal(server.options.cwd, ROOT);
 
-  const file = path.join(folder, "palm.mop");
+  const file = path.join(workspace(), "palm.mop");
   standIn.openDocument(file, "mop", PROGRAM);
   const [d] = await standIn.diagnosticsOf(pathToFileURL(file));
   assert.equal(d.message, "unknown object 'PALMM'; did you mean 'PALM'?");
@@ -134,7 +111,7 @@ test("exactly the command line the extension gave the client serves initialize, 
   const server = realSpawn(command, args, { cwd: options.cwd, stdio: ["pipe", "pipe", "inherit"] });
   const exited = new Promise((resolve) => server.on("exit", (code, signal) => resolve({ code, signal })));
   const until = reader(server.stdout);
-  const uri = pathToFileURL(path.join(folder, "palm.mop")).href;
+  const uri = pathToFileURL(path.join(workspace(), "palm.mop")).href;
 
   server.stdin.write(frame({ id: 1, method: "initialize",
     params: { processId: process.pid, rootUri: pathToFileURL(ROOT).href, capabilities: {} } }));

@@ -8,48 +8,29 @@
 
 "use strict";
 
-const { test, before, after } = require("node:test");
+const { test, before } = require("node:test");
 const assert = require("node:assert/strict");
-const childProcess = require("node:child_process");
 const fs = require("node:fs");
-const os = require("node:os");
 const path = require("node:path");
 
 const vscode = require("./vscode-stand-in");
+const { EXTENSION, ROOT, VENV_MOPC, spawned, workFolder, context } = require("./extension-harness");
 
 const { standIn } = vscode;
 
-const EXTENSION = path.resolve(__dirname, "..", "dist", "extension.js");
-const ROOT = path.resolve(__dirname, "..", "..", "..");
-const VENV_MOPC = path.join(ROOT, ".venv", process.platform === "win32" ? "Scripts\\mopc.exe" : "bin/mopc");
 const HAND = path.join(ROOT, "examples", "hand.body");
 const PROGRAM = 'LOAD "hand.body"\nRESOLUTION 160, 120\n1, 48 ROTATE "PALM", 1, 90\n49, 96 ROTATE "PALM", 2, 30\n';
 
-const spawned = [];
-const realSpawn = childProcess.spawn;
-childProcess.spawn = function (command, args, options) {
-  const child = realSpawn.call(this, command, args, options);
-  const exited = new Promise((resolve) => child.on("exit", (code, signal) => resolve({ code, signal })));
-  spawned.push({ command, args: [...args], options, exited });
-  return child;
-};
-
-let folder;
-before(() => {
-  standIn.install();
-  folder = fs.mkdtempSync(path.join(os.tmpdir(), "mop-studio-"));
-  fs.copyFileSync(HAND, path.join(folder, "hand.body"));
-  fs.writeFileSync(path.join(folder, "palm.mop"), PROGRAM);
-});
-after(() => fs.rmSync(folder, { recursive: true, force: true }));
+before(() => standIn.install());
+const workspace = workFolder("mop-studio-", { "hand.body": HAND, "palm.mop": { text: PROGRAM } });
 
 test("MOP: Open Studio starts mopc studio, shows its page beside the editor and tells it where the cursor is", async () => {
   assert.ok(fs.existsSync(VENV_MOPC), `${VENV_MOPC} is missing: run make test (it makes .venv)`);
   standIn.reset({ folders: [ROOT] });
   const extension = require(EXTENSION);
-  const ctx = { subscriptions: [], extensionPath: path.resolve(__dirname, ".."), extensionUri: undefined };
+  const ctx = context();
   await extension.activate(ctx);
-  const file = path.join(folder, "palm.mop");
+  const file = path.join(workspace(), "palm.mop");
   const doc = standIn.openDocument(file, "mop", PROGRAM);
   const editor = standIn.textEditor(doc, 0);
   standIn.state.activeTextEditor = editor;
@@ -78,7 +59,7 @@ test("MOP: Open Studio starts mopc studio, shows its page beside the editor and 
   standIn.moveCursor(editor, 3);
   assert.deepEqual(panel.posted, [{ type: "cursor", line: 4 }]);
   // Another file's cursor is not this studio's business.
-  standIn.moveCursor(standIn.textEditor(standIn.textDocument(path.join(folder, "other.mop"), "mop", ""), 0), 0);
+  standIn.moveCursor(standIn.textEditor(standIn.textDocument(path.join(workspace(), "other.mop"), "mop", ""), 0), 0);
   assert.equal(panel.posted.length, 1);
 
   panel.dispose();
@@ -91,7 +72,7 @@ test("MOP: Open Studio starts mopc studio, shows its page beside the editor and 
 test("the command refuses an editor that holds no saved .mop file", async () => {
   standIn.reset({ folders: [ROOT] });
   const extension = require(EXTENSION);
-  const ctx = { subscriptions: [], extensionPath: path.resolve(__dirname, ".."), extensionUri: undefined };
+  const ctx = context();
   await extension.activate(ctx);
   standIn.state.activeTextEditor = undefined;
   await vscode.commands.executeCommand("mop.openStudio");

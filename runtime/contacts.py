@@ -24,7 +24,7 @@ Most pairs are far apart on most frames, and most frames repeat a pose: the
 test is staged so that the expensive part runs rarely.
 
 1. The world transform of every object on every frame, in numpy, a block of
-   frames at a time (`world_transforms`, the pose model of DESIGN §3).
+   frames at a time (`world_transforms`, the pose model of docs/design.md, Pose).
 2. A box round each object's posed points. The broad phase: the boxes
    round a whole block of frames, sorted along one axis (`sweep_and_prune`),
    give the pairs that may meet in the block — never the list of all pairs,
@@ -251,7 +251,7 @@ class Tree:
 
 def _turns(origin: np.ndarray, direction: np.ndarray, degrees: np.ndarray) -> np.ndarray:
     """(F, 4, 4): the rotation by each angle about the line through `origin`
-    along `direction` (Rodrigues), as DESIGN §3 defines an axis."""
+    along `direction` (Rodrigues), as docs/design.md (Pose) defines an axis."""
     k = direction
     cross = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
     theta = np.radians(degrees)[:, None, None]

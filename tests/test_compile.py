@@ -204,9 +204,17 @@ def test_random_programs_give_diagnostics_not_exceptions(rnd, size):
 @given(st.text(max_size=300))
 @settings(max_examples=300, deadline=None)
 def test_random_text_gives_diagnostics_not_exceptions(text):
+    # Each error points into the text (a line it has, a column on that line
+    # or just past its end) and is reported there, with the line and a caret.
     result = analyse(text, "prog.mop", base=BODIES)
+    lines = text.split("\n")
     for e in result.errors:
-        e.format()
+        assert e.span is not None, e.message
+        assert 1 <= e.span.line <= len(lines) and 1 <= e.span.col <= len(lines[e.span.line - 1]) + 1, \
+            (e.span, e.message, text)
+        report = e.format()
+        assert report.startswith(f"prog.mop:{e.span.line}:{e.span.col}: error: {e.message}"), report
+        assert report.split("\n")[-1].strip().startswith("^"), report
 
 
 # The golden cases that compile (those with an expected MOTION text).

@@ -13,6 +13,8 @@ import sys
 
 import pytest
 import pytest_lsp
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from lsprotocol import types
 from pygls.uris import from_fs_path
 from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities
@@ -91,6 +93,16 @@ def test_random_edits_never_break_the_analysis(seed: int, tmp_path):
             a = analyse(text, str(tmp_path / "prog.mop"), tmp_path, parser)
             assert a.internal_error is None, (a.internal_error, text)
             ask_everything(a, rng)
+
+
+@given(st.text(max_size=300))
+@settings(max_examples=200, deadline=None)
+def test_random_text_gets_diagnostics_in_the_text_and_every_answer(text):
+    # Any text at all, not a mutated program: every diagnostic's range lies in
+    # the text, and every request after it is answered.
+    a = analyse(text, str(FINGER.parent / "prog.mop"), FINGER.parent)
+    assert a.internal_error is None, (a.internal_error, text)
+    ask_everything(a, random.Random(len(text)))
 
 
 # Inputs on which the compiler itself once raised: the analysis keeps the

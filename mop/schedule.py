@@ -802,7 +802,8 @@ class _Scheduler:
         if word == "SHADING":
             mode = args[0].upper()
             if mode not in oc.SHADING_MODES:
-                raise self.fail("SHADING is \"SMOOTH\", \"FLAT\" or \"WIRE\"", a[0])
+                quoted = [f'"{m}"' for m in oc.SHADING_MODES]
+                raise self.fail(f"SHADING is {', '.join(quoted[:-1])} or {quoted[-1]}", a[0])
             args = [oc.SHADING_MODES.index(mode)]
         if word == "ANTIALIAS":
             switch = args[0].upper()

@@ -41,7 +41,7 @@ from ..runtime.camera import Camera
 from ..runtime.scene import Scene
 from ..runtime.vm import VM, Frame, Settings
 
-SHADINGS = ("SMOOTH", "FLAT", "WIRE")
+SHADINGS = oc.SHADING_MODES  # the renderer's modes, which a picture of the film may ask for
 
 # The first picture after a save is drawn before the film's objects are tested
 # against each other (a warning by default, and seconds of work on a long

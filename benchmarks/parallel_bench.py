@@ -10,7 +10,7 @@
    PNG frames: frames a second with 1 and 2 worker processes and on a
    LocalCluster of 2 workers on 127.0.0.1 (needs `mop-lang[cluster]`).
 
-    .venv/bin/python benchmarks/parallel_bench.py [--rounds 2] [--large-frames 2000] [--skip-large]
+    .venv/bin/python benchmarks/parallel_bench.py [--rounds 2] [--large-frames 2000] [--skip-large|--skip-minute]
 
 Every render is a real `mopc run` in a process of its own, and every output
 is checked against `--jobs 1`'s, so a fast wrong answer cannot pass. Beside
@@ -155,9 +155,11 @@ def main() -> int:
     p.add_argument("--rounds", type=int, default=2)
     p.add_argument("--large-frames", type=int, default=2000)
     p.add_argument("--skip-large", action="store_true")
+    p.add_argument("--skip-minute", action="store_true")
     args = p.parse_args()
     with tempfile.TemporaryDirectory(prefix="mop-parallel-bench-") as tmp:
-        minute_film(Path(tmp), args.rounds)
+        if not args.skip_minute:
+            minute_film(Path(tmp), args.rounds)
         if not args.skip_large:
             large_film(Path(tmp), args.large_frames)
     return 0

@@ -16,6 +16,7 @@ runs here, before the film, as it always did.
 
 from __future__ import annotations
 
+import os
 from typing import TYPE_CHECKING, Any, Literal
 
 from .runtime.errors import MopError
@@ -41,6 +42,9 @@ def _look(compiled, answer) -> None:
     from .runtime.parallel import helper_signals
 
     helper_signals()
+    # Below the workers and the encoder: it has until the film ends, and
+    # takes what they leave of the cores, not what they need.
+    os.nice(10)
     try:
         result: object = _check(compiled)
     except BaseException as err:  # said by the parent, as an error of the run

@@ -44,6 +44,16 @@ def test_the_cluster_draws_the_same_bytes(cluster, film: Path):
                                                        "one.jsonl", "shared"]
 
 
+def test_a_movie_from_the_cluster_is_the_movie_of_one_process(cluster, film: Path):
+    """Its workers convert the frames to the encoder's planes, as local workers do."""
+    address, _ = cluster
+    one = run_mopc("run", "film.mop", "-o", "one.mp4", "--jobs", "1", cwd=film)
+    back = run_mopc("run", "film.mop", "-o", "back.mp4", "--scheduler", address, cwd=film)
+    assert (one.returncode, back.returncode, back.stderr) == (0, 0, "wrote back.mp4 (40 frames)\n")
+    # The same frames in the same order into the same encoder: the same bytes.
+    assert (film / "back.mp4").read_bytes() == (film / "one.mp4").read_bytes()
+
+
 def test_the_scheduler_comes_from_the_environment(cluster, film: Path):
     address, _ = cluster
     env = {**os.environ, "MOPC_SCHEDULER": address}

@@ -24,6 +24,7 @@ import sys
 import threading
 from pathlib import Path
 
+from ..parse import StatementCache
 from ..runtime.errors import MopError, MopErrors
 
 Answer = tuple[list, list[MopError]]  # the contacts found (mop.conflicts.Conflict), and their diagnostics
@@ -83,13 +84,14 @@ class ContactWorker:
                 pipe.close()
 
 
-def contacts_of(file: str, text: str) -> Answer:
+def contacts_of(file: str, text: str, cache: StatementCache | None = None) -> Answer:
     """What the studio's thread once found: the film compiled as its first
-    picture was (mop/studio/film.py), then its objects tested."""
+    picture was (mop/studio/film.py), then its objects tested. A `cache`
+    keeps the statements parsed from one film to the next."""
     from ..compile import analyse
     from ..conflicts import Policy, find_conflicts
 
-    compiled = analyse(text, file, policy=Policy(limits="off", contacts="off"))
+    compiled = analyse(text, file, policy=Policy(limits="off", contacts="off"), cache=cache)
     if compiled.errors or compiled.schedule is None or compiled.definitions is None:
         return [], []  # the server has the errors already, from its own compile
     errors: list[MopError] = []
@@ -109,13 +111,14 @@ def main() -> None:
     os.nice(10)
     requests, answers = sys.stdin.buffer, sys.stdout.buffer
     sys.stdout = sys.stderr  # nothing printed may land among the answers
+    cache = StatementCache()
     while True:
         try:
             file, text = pickle.load(requests)
         except EOFError:
             return
         try:
-            pickle.dump(contacts_of(file, text), answers)
+            pickle.dump(contacts_of(file, text, cache), answers)
             answers.flush()
         except BrokenPipeError:
             return  # the studio went

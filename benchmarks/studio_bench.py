@@ -3,7 +3,8 @@ Chromium driven by Playwright against the real `mopc studio`:
 
 * save to picture: from writing an edit of the program to the page showing
   the new film's frame (the median of several saves), beside the compile
-  alone (the film made in memory, in this process) as the baseline;
+  alone (the film made in memory, in this process, its parse cached from
+  the edit before as the studio's is) as the baseline;
 * scrubbing: each frame the page asks for while scrubbing at 640×480, from
   the request to the picture's bytes in the page, beside drawing the frame
   in this process;
@@ -62,6 +63,7 @@ def ms(values: list[float]) -> str:
 
 
 def save_to_picture(browser, folder: Path, saves: int) -> None:
+    from mop.parse import StatementCache
     from mop.studio.film import compile_film
 
     program = folder / "hand-minute.mop"
@@ -74,6 +76,8 @@ def save_to_picture(browser, folder: Path, saves: int) -> None:
                                  s.dispatchEvent(new Event('input', {bubbles: true})); }""")
         page.wait_for_function("window.studio.shown === 240")
         shown, compiles = [], []
+        cache = StatementCache()  # as the studio keeps one: a save parses the statements it changed
+        compile_film(program, None, cache)
         for i in range(saves):
             before = page.evaluate("window.studio.film.film_version")
             # Within the palm's RANGE (a turn past it is an error, and no new film).
@@ -88,7 +92,7 @@ def save_to_picture(browser, folder: Path, saves: int) -> None:
             # slower: both want the interpreter).
             page.wait_for_function("() => !window.studio.film.checking", timeout=60_000)
             t0 = time.perf_counter()
-            compile_film(program)
+            compile_film(program, None, cache)
             compiles.append((time.perf_counter() - t0) * 1000)
         print(f"save to picture   {ms(shown)}   (target: under 150 ms)")
         print(f"  compile alone   {ms(compiles)}   ratio {statistics.median(shown) / statistics.median(compiles):.2f}")

@@ -101,7 +101,8 @@ def test_objects_passing_into_each_other_are_reported_after_the_picture_and_agai
         open_studio(page, s)
         page.wait_for_function("() => !window.studio.film.checking", timeout=60_000)
         shown = page.inner_text("#errors")
-        assert "prog.mop:8:1: warning: frames 37–41: LITTLE3 passes into PALM" in shown
+        # The frames are the contact check's business (tests/test_contacts.py); here, that it is reported.
+        assert "prog.mop:8:1: warning: " in shown and "LITTLE3 passes into PALM" in shown
         assert "prog.mop: 1 warning" in shown
         assert page.locator("#map .conflict").count() == 1
         before = page.evaluate("window.studio.film.film_version")

@@ -21,10 +21,15 @@ It exits 1 if a median over the server misses the target.
 
 `--big` measures instead the documents of docs/limits.md, "The language
 server", over the real server: a program of 20,000 lines (634 KB) and one
-line of 43,000 statements (1,032 KB, within the 1 MiB that mopc reads). For each: the open, until its
-diagnostics; a keystroke, until the diagnostics of the new text; a burst of
-keystrokes sent back to back, until the diagnostics of the last; a hover and
-a completion on a line the keystroke left alone, asked at once after it; the
+line of 43,000 statements (1,032 KB, within the 1 MiB that mopc reads). For
+each: the open, until its first diagnostics (those of the lines read so far,
+which a long parse publishes as it goes), a hover on a line near the top
+asked at once after them, and the open until the diagnostics of the whole
+text; a keystroke, until the diagnostics of the new text; a hover and a
+completion on a line the keystroke left alone, asked at once after it; a
+new line typed near the top (every statement below it moves), until its
+diagnostics, and a hover below it asked at once after another; a burst of
+keystrokes sent back to back, until the diagnostics of the last; the
 semantic tokens and the formatting. Beside them, in the same run, the
 baseline: the compiler's full analysis of the same text in this process
 (what the server did at every keystroke before it bounded a document's
@@ -136,6 +141,9 @@ def bench_analysis(work: Path, text: str, n_edits: int, n_hovers: int) -> dict[s
     return results
 
 
+READING = "still being read in the editor"  # the diagnostic of a parse still under way (docs/limits.md)
+
+
 class _Session:
     """A client of the real server over stdio (`python -m mop.lsp`), editing
     one document: the setup and the waiting that every measurement shares."""
@@ -143,12 +151,23 @@ class _Session:
     def __init__(self, client: LanguageClient, uri: str):
         self.client, self.uri = client, uri
         self.doc = types.TextDocumentIdentifier(uri=uri)
-        self.published: dict[int, asyncio.Future] = {}
+        self.published: dict[int, asyncio.Future] = {}  # version → its diagnostics of the whole text
+        self.first: dict[int, asyncio.Future] = {}  # version → its first, maybe of the lines read so far
 
     def expect(self, version: int) -> asyncio.Future:
-        """The diagnostics of `version`, once the server publishes them."""
-        self.published[version] = asyncio.get_running_loop().create_future()
+        """The diagnostics of `version`'s whole text, once the server publishes them
+        (`first[version]`: the first it publishes, maybe of the lines read so far)."""
+        loop = asyncio.get_running_loop()
+        self.first[version] = loop.create_future()
+        self.published[version] = loop.create_future()
         return self.published[version]
+
+    def heard(self, params: types.PublishDiagnosticsParams) -> None:
+        whole = not any(READING in d.message for d in params.diagnostics)
+        for futures, ready in ((self.first, True), (self.published, whole)):
+            future = futures.get(params.version)
+            if ready and future is not None and not future.done():
+                future.set_result(params)
 
     def open(self, text: str) -> None:
         self.client.text_document_did_open(types.DidOpenTextDocumentParams(text_document=types.TextDocumentItem(
@@ -181,9 +200,7 @@ async def _session(work: Path, name: str):
 
     @client.feature(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
     def on_diagnostics(params: types.PublishDiagnosticsParams):
-        future = session.published.get(params.version)
-        if future is not None and not future.done():
-            future.set_result(params)
+        session.heard(params)
 
     @client.feature(types.WINDOW_SHOW_MESSAGE)
     def on_message(params: types.ShowMessageParams):
@@ -245,29 +262,48 @@ async def bench_big_server(work: Path, name: str, text: str) -> dict[str, float]
     """Seconds for each step of an editor's session on a big document."""
     out: dict[str, float] = {}
     async with _session(work, name) as s:
-        out["open, until diagnostics"] = (await s.until(1, lambda: s.open(text), 600))[0]
         lines = text.split("\n")
+        hover_line = next(i for i, line in enumerate(lines) if " ROTATE " in line)
+        character = lines[hover_line].index(" ROTATE ") + 2
+
+        def hover(line: int):
+            return lambda: s.client.text_document_hover_async(types.HoverParams(
+                text_document=s.doc, position=types.Position(line=line, character=character)))
+
+        whole = s.expect(1)
+        t = time.perf_counter()
+        s.open(text)
+        await asyncio.wait_for(s.first[1], 600)
+        out["open, first diagnostics (the lines read so far)"] = time.perf_counter() - t
+        out["hover just after them, near the top"] = await s.timed(hover(hover_line))
+        await asyncio.wait_for(whole, 600)
+        out["open, until the diagnostics of the whole text"] = time.perf_counter() - t
         at = max(1, len(lines) // 2)
         keyed = "\n".join([*lines[:at], lines[at] + " ", *lines[at + 1:]])
         out["keystroke, until diagnostics"] = (await s.until(2, lambda: s.change(2, keyed), 600))[0]
         # a hover and a completion asked right after a keystroke, on a line it left alone
-        hover_line = next(i for i, line in enumerate(lines) if " ROTATE " in line)
-        place = types.Position(line=hover_line, character=lines[hover_line].index(" ROTATE ") + 2)
+        place = types.Position(line=hover_line, character=character)
         third = s.expect(3)
         s.change(3, keyed.rstrip("\n") + " \n")
-        out["hover just after a keystroke"] = await s.timed(lambda: s.client.text_document_hover_async(
-            types.HoverParams(text_document=s.doc, position=place)))
+        out["hover just after a keystroke"] = await s.timed(hover(hover_line))
         out["completion just after a keystroke"] = await s.timed(lambda: s.client.text_document_completion_async(
             types.CompletionParams(text_document=s.doc, position=place)))
         await asyncio.wait_for(third, 600)
+        # a new line typed near the top: every statement below it moves
+        entered = "\n".join([*lines[:3], "", *lines[3:]])
+        out["a new line near the top, until diagnostics"] = (await s.until(4, lambda: s.change(4, entered), 600))[0]
+        fifth = s.expect(5)
+        s.change(5, "\n".join([*lines[:3], "", "", *lines[3:]]))
+        out["hover just after a new line, below it"] = await s.timed(hover(hover_line + 2))
+        await asyncio.wait_for(fifth, 600)
 
         def burst() -> None:
             new = keyed
-            for version in range(4, 25):
+            for version in range(6, 26):
                 new = new.rstrip("\n") + "\n# typed\n"
                 s.change(version, new)
 
-        out["20 keystrokes at once, until diagnostics"] = (await s.until(24, burst, 600))[0]
+        out["20 keystrokes at once, until diagnostics"] = (await s.until(25, burst, 600))[0]
         out["semantic tokens"] = await s.timed(lambda: s.client.text_document_semantic_tokens_full_async(
             types.SemanticTokensParams(text_document=s.doc)))
         out["formatting"] = await s.timed(lambda: s.client.text_document_formatting_async(types.DocumentFormattingParams(
@@ -279,9 +315,9 @@ def main_big(work: Path) -> int:
     for name, text in (("big.mop", program(20_000)), ("line.mop", one_long_line())):
         print(f"\n{name}: {text.count(chr(10)):,} lines, {len(text):,} characters")
         base = full_analysis(work, text)
-        print(f"  baseline: the full analysis in-process          {base * 1000:9.1f} ms")
+        print(f"  {'baseline: the full analysis in-process':50} {base * 1000:9.1f} ms")
         for step, seconds in asyncio.run(bench_big_server(work, name, text)).items():
-            print(f"  {step:46} {seconds * 1000:9.1f} ms   {base / seconds:8.1f}x faster than the baseline")
+            print(f"  {step:50} {seconds * 1000:9.1f} ms   {base / seconds:8.1f}x faster than the baseline")
     return 0
 
 

@@ -26,7 +26,13 @@ A document past the sizes of `sizes.py` gets less: its syntax only (the
 checker and the scheduler are not run, `Analysis.partial` says why, and one
 diagnostic tells the user), or nothing at all past what `mopc` reads.
 `analyse` takes a `stop` to ask now and then whether the text has changed
-meanwhile; when it says so, `mop.runtime.contacts.Stopped` is raised."""
+meanwhile; when it says so, `mop.runtime.contacts.Stopped` is raised.
+
+A parse that takes long (a large program opened) hands `progress` an
+analysis of the lines parsed so far now and then: the syntax of those lines,
+`Analysis.reading` saying how far it got, and one diagnostic saying that the
+rest follows. The server publishes it and answers from it about those
+lines."""
 
 from __future__ import annotations
 
@@ -42,34 +48,42 @@ from ..runtime.contacts import Stopped
 from ..runtime.errors import MopError, MopErrors, Span, in_order
 from ..schedule import schedule
 from . import completion, fixes, hints, hover, navigation, outline, tokens
-from .document import Document
-from .incremental import Parser
-from .sizes import FULL_ANALYSIS_CHARACTERS, MAX_PROGRAM_BYTES, not_read, syntax_only, too_slow
+from .document import Document, Memos
+from .incremental import Parser, Unit, assemble
+from .sizes import FULL_ANALYSIS_CHARACTERS, MAX_PROGRAM_BYTES, not_read, reading, syntax_only, too_slow
 from .symbols import Ref
 
 
 def analyse(text: str, file: str, base: Path | None = None, parser: Parser | None = None,
-            encoding: str = "utf-16", stop: Callable[[], bool] | None = None, full: bool = True) -> Analysis:
+            encoding: str = "utf-16", stop: Callable[[], bool] | None = None, full: bool = True,
+            progress: Callable[[Analysis], None] | None = None, memos: Memos | None = None) -> Analysis:
     """Everything known of a program, as `mop.compile.analyse` makes it (with
     the incremental parse), or its syntax only when it is too large for more
     (or `full` is False). Never raises but `Stopped`: a failure inside the
-    compiler becomes `Analysis.internal_error` and the parse still serves."""
+    compiler becomes `Analysis.internal_error` and the parse still serves.
+    `progress`, if given, is handed the analysis of the lines parsed so far
+    when the parse takes long, from the thread that parses. `memos` are the
+    document's, kept from its analysis before (`document.Memos`)."""
     base = base if base is not None else Path(file).parent
     parser = parser if parser is not None else Parser()
     size = len(text.encode("utf-8", "surrogatepass"))
     if size > MAX_PROGRAM_BYTES:
         return _syntax(text, file, base, ast.Program(file, (), text), [not_read(file, size)], [], encoding,
-                       "the program is larger than MOP reads")
-    program, errors, units = parser.parse(text, file, stop)
+                       "the program is larger than MOP reads", memos)
+    shown = None
+    if progress is not None:
+        def shown(units: list[Unit], lines: int) -> None:
+            progress(_so_far(text, file, base, units, lines, encoding, full, memos))
+    program, errors, units = parser.parse(text, file, stop, shown)
     if parser.skipped:
         return _syntax(text, file, base, program, errors, units, encoding,
-                       "a statement of the program is too long to check in the editor")
+                       "a statement of the program is too long to check in the editor", memos)
     if len(text) > FULL_ANALYSIS_CHARACTERS:
         return _syntax(text, file, base, program, [syntax_only(file, len(text)), *errors], units, encoding,
-                       "the program is too large for full analysis in the editor")
+                       "the program is too large for full analysis in the editor", memos)
     if not full:
         return _syntax(text, file, base, program, [too_slow(file), *errors], units, encoding,
-                       "the program's full analysis took too long")
+                       "the program's full analysis took too long", memos)
     internal = None
     definitions, result = None, None
     try:
@@ -87,7 +101,7 @@ def analyse(text: str, file: str, base: Path | None = None, parser: Parser | Non
         if definitions is None:
             definitions = Definitions(file, text)
     compiled = Compiled(definitions.program or program, definitions, result, each_once(errors), conflicts)
-    return Analysis(text, file, base, compiled, units, internal, encoding)
+    return Analysis(text, file, base, compiled, units, internal, encoding, memos)
 
 
 def _asked(stop: Callable[[], bool] | None) -> None:
@@ -96,11 +110,31 @@ def _asked(stop: Callable[[], bool] | None) -> None:
 
 
 def _syntax(text: str, file: str, base: Path, program: ast.Program, errors: list[MopError], units: list,
-            encoding: str, why: str) -> Analysis:
+            encoding: str, why: str, memos: Memos | None) -> Analysis:
     """The analysis of a program's syntax alone: no names, bodies or film."""
     compiled = Compiled(program, Definitions(file, text), None, in_order(errors), [])
-    a = Analysis(text, file, base, compiled, units, None, encoding)
+    a = Analysis(text, file, base, compiled, units, None, encoding, memos)
     a.partial = why
+    return a
+
+
+def _so_far(text: str, file: str, base: Path, units: list[Unit], lines: int, encoding: str,
+            full: bool, memos: Memos | None) -> Analysis:
+    """The analysis of the first `lines` lines of a program still being
+    parsed: their syntax, and a warning that the rest follows."""
+    program, errors = assemble(units, file, text, nesting=False)
+    total = text.count("\n") + 1
+    notes = [reading(file, lines, total)]
+    if len(text) > FULL_ANALYSIS_CHARACTERS:
+        notes.append(syntax_only(file, len(text)))
+        why = "the program is too large for full analysis in the editor"
+    elif not full:
+        notes.append(too_slow(file))
+        why = "the program's full analysis took too long"
+    else:
+        why = f"the program is still being read in the editor (line {lines:,} of {total:,} so far)"
+    a = _syntax(text, file, base, program, [*notes, *errors], units, encoding, why, memos)
+    a.reading = lines
     return a
 
 
@@ -127,6 +161,8 @@ class Analysis(Document):
         once = {(d.span, d.message) for c in self.compiled.conflicts for d in [c.diagnostic()]}
         found = [e for e in self.compiled.diagnostics if (e.span, e.message) not in once]
         found += [e for c in self.conflicts for e in c.diagnostics()]
+        if self.contacts_skipped is not None:
+            found.append(self.contacts_skipped)
         for e in in_order(found):
             out.setdefault(e.span.file if e.span else self.file, []).append(e)
         return out

@@ -19,10 +19,23 @@ from ..check import Definitions
 from ..compile import Compiled
 from ..conflicts import Conflict
 from ..expand import Instance
+from ..runtime.errors import MopWarning
 from ..runtime.scene import Scene, SceneObject
 from .incremental import Unit
 from .positions import Lines
-from .symbols import Ref, SymbolTable, object_named
+from .symbols import Memo, Ref, SymbolTable, object_named
+
+
+class Memos:
+    """What the analyses of one document keep for the next (`symbols.Memo`):
+    the refs of its statements and the semantic tokens of its units. Kept
+    only by analyses of the syntax alone, where these depend on the part
+    alone, so that a keystroke in a program too large for more costs the
+    statement it changed, not the table and the tokens of all."""
+
+    def __init__(self) -> None:
+        self.refs = Memo()
+        self.tokens = Memo()
 
 
 class Document:
@@ -30,8 +43,10 @@ class Document:
     it works out once."""
 
     def __init__(self, text: str, file: str, base: Path, compiled: Compiled, units: list[Unit],
-                 internal_error: str | None = None, encoding: str = "utf-16"):
+                 internal_error: str | None = None, encoding: str = "utf-16", memos: Memos | None = None):
         self.text = text
+        self.encoding = encoding
+        self.memos = memos
         self.file = file
         self.base = base  # the folder LOAD paths are relative to
         self.compiled = compiled
@@ -41,8 +56,12 @@ class Document:
         self._unit_starts = [u.start for u in units]
         # Objects passing into each other: the server's second round puts them here when they come.
         self.contacts: list[Conflict] = []
+        # ...and the warning that the check of them stopped at its limit (docs/limits.md), if it did.
+        self.contacts_skipped: MopWarning | None = None
         # Why only the syntax was analysed (docs/limits.md); None after a full analysis.
         self.partial: str | None = None
+        # While the program is still being parsed: how many of its lines this analysis holds.
+        self.reading: int | None = None
 
     @property
     def definitions(self) -> Definitions:
@@ -64,9 +83,24 @@ class Document:
         second's once it has come."""
         return self.compiled.conflicts + self.contacts
 
+    def knows(self, line: int) -> bool:
+        """Whether this analysis can answer about a line: one it has parsed."""
+        return self.reading is None or line <= self.reading
+
+    @property
+    def has_table(self) -> bool:
+        """Whether the symbol table is made (answers that read it cost nothing more)."""
+        return "table" in self.__dict__
+
+    @property
+    def memo(self) -> Memos | None:
+        """The document's memos, for an analysis of the syntax alone (None otherwise)."""
+        return self.memos if self.partial is not None else None
+
     @cached_property
     def table(self) -> SymbolTable:
-        return SymbolTable(self.program, self.definitions, self.base)
+        memo = self.memo
+        return SymbolTable(self.program, self.definitions, self.base, memo.refs if memo is not None else None)
 
     @property
     def refs(self) -> list[Ref]:

@@ -15,12 +15,22 @@ a million characters takes the parser half a minute): it stands in the
 program as nothing, with a warning that says so (`Parser.skipped` counts
 them), and the analysis checks only the syntax of such a program. A parse
 that is asked to stop (the text changed meanwhile) raises
-`mop.runtime.contacts.Stopped` between units."""
+`mop.runtime.contacts.Stopped` between units.
+
+A parse that has much to do (a large program opened) shows what it has so
+far, now and then, through `progress`: the editor gets the diagnostics and
+hovers of the lines already parsed instead of waiting for the last one.
+While it parses, Python's cycle collector is held off (what garbage the
+parse leaves is collected once it ends): each full collection walks every
+syntax tree made so far, which was a fifth of the time of a large
+program's parse (docs/performance.md)."""
 
 from __future__ import annotations
 
 import dataclasses
 import enum
+import gc
+import time
 import types
 import typing
 from collections.abc import Callable
@@ -132,6 +142,13 @@ def _shift_of(cls: type) -> Shift:
 
 # ---------------------------------------------------------------- the parser
 
+# The least time between two showings of a parse's progress; never less than
+# four times what the last showing took, so that showing stays a small part.
+PROGRESS_SECONDS = 0.25
+
+Progress = Callable[[list[Unit], int], None]
+
+
 class _Unknown(enum.Enum):
     """Not in a cache (None is a value there: a line that says nothing of the next)."""
 
@@ -157,6 +174,8 @@ class Parser:
         self._old_placed: dict[tuple[str, str, int], Unit] = {}
         self.skipped = 0  # units of the last parse too long to parse
         self._stop: Callable[[], bool] | None = None
+        self._progress: Progress | None = None
+        self._progress_at = 0.0  # when progress is shown next
 
     def _line_continues(self, line: str) -> bool | None:
         flag = self._continues.get(line, _UNKNOWN)
@@ -208,6 +227,8 @@ class Parser:
         self._old_continues, self._continues = self._continues, {}
         self._old_relative, self._relative = self._relative, {}
         self._old_placed, self._placed = self._placed, {}
+        collecting = gc.isenabled()
+        gc.disable()
         try:
             return self._cut(text, file)
         except BaseException:
@@ -217,6 +238,9 @@ class Parser:
             self._old_continues, self._old_relative, self._old_placed = older
             self._continues, self._relative, self._placed = last
             raise
+        finally:
+            if collecting:
+                gc.enable()
 
     def _cut(self, text: str, file: str) -> list[Unit]:
         lines = text.split("\n")
@@ -229,23 +253,44 @@ class Parser:
             if not going_on or i == len(lines) - 1:
                 units.append(self._place("\n".join(lines[first:i + 1]), file, first + 1, i + 1, text))
                 first, going_on = i + 1, False
+                if self._progress is not None and i < len(lines) - 1 and time.monotonic() >= self._progress_at:
+                    self._show_progress(units, i + 1)
         return units
 
-    def parse(self, text: str, file: str, stop: Callable[[], bool] | None = None
-              ) -> tuple[ast.Program, list[MopError], list[Unit]]:
+    def _show_progress(self, units: list[Unit], lines: int) -> None:
+        assert self._progress is not None
+        began = time.monotonic()
+        self._progress(list(units), lines)
+        now = time.monotonic()
+        self._progress_at = now + max(PROGRESS_SECONDS, 4 * (now - began))
+
+    def parse(self, text: str, file: str, stop: Callable[[], bool] | None = None,
+              progress: Progress | None = None) -> tuple[ast.Program, list[MopError], list[Unit]]:
         """The program, its syntax errors (as `mop.parse.parse` gives them) and
-        its units. `stop` is asked before each unit that must be parsed."""
-        self._stop = stop
+        its units. `stop` is asked before each unit that must be parsed;
+        `progress`, when the parse has taken `PROGRESS_SECONDS`, is given the
+        units parsed so far and the count of lines they hold, and again
+        from time to time (from the thread that parses)."""
+        self._stop, self._progress = stop, progress
+        self._progress_at = time.monotonic() + PROGRESS_SECONDS
         try:
             units = self.units(text, file)
         finally:
-            self._stop = None
-        items: list = []
-        errors: list[MopError] = []
-        for u in units:
-            items.extend(u.items)
-            errors.extend(u.errors)
-        for e in errors:
-            e.text = text
-        items = nest_groups(items, file, text, errors)
-        return ast.Program(file, tuple(items), text), in_order(errors), units
+            self._stop = self._progress = None
+        program, errors = assemble(units, file, text)
+        return program, errors, units
+
+
+def assemble(units: list[Unit], file: str, text: str, nesting: bool = True) -> tuple[ast.Program, list[MopError]]:
+    """The program of some units in order and its syntax errors; without
+    `nesting`, the errors of nesting groups are left out (the units of a
+    parse still under way: a group may close in the units to come)."""
+    items: list = []
+    errors: list[MopError] = []
+    for u in units:
+        items.extend(u.items)
+        errors.extend(u.errors)
+    for e in errors:
+        e.text = text
+    nested = nest_groups(items, file, text, errors if nesting else [])
+    return ast.Program(file, tuple(nested), text), in_order(errors)

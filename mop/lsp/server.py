@@ -47,6 +47,7 @@ from ..runtime.errors import MopError, Span
 from ..runtime.source import read_bytes
 from .analysis import Analysis, analyse
 from .bodies import BodyAnalysis, analyse_body
+from .document import Memos
 from .fixes import Fix, direct_fix
 from .incremental import Parser
 from .navigation import RenameError
@@ -83,6 +84,7 @@ class MopLanguageServer(LanguageServer):
     def __init__(self) -> None:
         super().__init__("mop-lsp", __version__, text_document_sync_kind=types.TextDocumentSyncKind.Full)
         self.parsers: dict[str, Parser] = {}
+        self.memos: dict[str, Memos] = {}  # like the parsers: one a document, for its worker's analyses
         self.analyses: dict[str, tuple[str, Analysis | BodyAnalysis]] = {}
         # body URI → program URI → the diagnostics that program's LOAD found in it
         self.body_reports: dict[str, dict[str, list[types.Diagnostic]]] = {}
@@ -137,16 +139,22 @@ class MopLanguageServer(LanguageServer):
                     lambda: BodyAnalysis(text, path, [too_slow(path, body=True)], [], encoding))
         base = Path(path).parent if to_fs_path(uri) else Path.cwd()
         parser = self.parsers.setdefault(uri, Parser())  # used by the worker's thread alone
+        memos = self.memos.setdefault(uri, Memos())
         loop = asyncio.get_running_loop()
 
+        def so_far(a: Analysis) -> None:
+            # Of the lines parsed so far: published, and with its table of names made, answering about them.
+            _ = a.table
+            loop.call_soon_threadsafe(self._diagnosed, uri, text, a)
+
         def make(stop) -> Analysis:
-            a = analyse(text, path, base, parser, encoding, stop)
-            _ = a.table  # the quick fixes read it
+            a = analyse(text, path, base, parser, encoding, stop, progress=so_far, memos=memos)
             # The diagnostics need nothing more: published now, before the rest is worked out.
             loop.call_soon_threadsafe(self._diagnosed, uri, text, a)
             return a.warm()
 
-        return make, lambda: analyse(text, path, base, parser, encoding, full=False).warm()
+        return make, lambda: analyse(text, path, base, parser, encoding, full=False, progress=so_far,
+                                     memos=memos).warm()
 
     def _diagnosed(self, uri: str, text: str, a: Analysis) -> None:
         """An analysis whose diagnostics are ready, the rest of it not yet."""
@@ -155,7 +163,8 @@ class MopLanguageServer(LanguageServer):
         if pending is None or pending[0] != text or doc is None or doc.source != text:
             return
         self.early[uri] = a
-        self.tell_partial(uri, a)
+        if a.reading is None:  # of the whole text: what it leaves out is known
+            self.tell_partial(uri, a)
         self.publish(uri, second_round=True, a=a)
 
     def _analysed(self, uri: str, text: str, future: asyncio.Future) -> None:
@@ -210,8 +219,11 @@ class MopLanguageServer(LanguageServer):
         doc = self.workspace.text_documents.get(uri)
         if found is None and doc is not None:
             new = doc.source.split("\n")
-            # the newest first: one whose diagnostics are out (its table of names is made), then the last whole one
+            # The newest first: one whose diagnostics are out (once its table of names is made; while the
+            # program is still parsed, about the lines it has), then the last whole one.
             for before in (self.early.get(uri), self.analyses.get(uri, (None, None))[1]):
+                if isinstance(before, Analysis) and not (before.has_table and before.knows(line0 + 1)):
+                    continue
                 old = before.lines.lines if before is not None else []
                 if len(old) == len(new) and 0 <= line0 < len(new) and old[line0] == new[line0]:
                     return before
@@ -264,6 +276,8 @@ class MopLanguageServer(LanguageServer):
         found = a.diagnostics()
         own = [diagnostic(e, a.lines, a.quick_fixes(e)) for e in found.pop(a.file, [])]
         self.send_diagnostics(uri, doc.version, own)
+        if a.reading is not None:
+            return  # the LOADs may be in the lines still to read: what the bodies have stays until they are
         bodies = {}
         for f, errs in found.items():
             lines = self.lines_of(f, a)
@@ -300,8 +314,8 @@ class MopLanguageServer(LanguageServer):
         except Exception as err:  # a bug in the check: said, never fatal to the editor
             self.log(f"the conflict check failed on {uri}: {err!r}\n{traceback.format_exc()}")
             return
-        if found and current() and uri in self.workspace.text_documents:
-            a.contacts = found
+        if (found or check.skipped) and current() and uri in self.workspace.text_documents:
+            a.contacts, a.contacts_skipped = found, check.skipped
             self.publish(uri, second_round=True)
 
     def publish_body(self, uri: str) -> None:
@@ -343,6 +357,7 @@ class MopLanguageServer(LanguageServer):
             self.worker.stop(uri)
         self.analyses.pop(uri, None)
         self.parsers.pop(uri, None)
+        self.memos.pop(uri, None)
         self.fixes.pop(uri, None)
         for body_uri, by in list(self.body_reports.items()):
             if by.pop(uri, None) is not None:

@@ -34,7 +34,7 @@ STATEMENT_CHARACTERS = 20_000
 ANALYSIS_SECONDS = 20.0
 
 __all__ = ["ANALYSIS_SECONDS", "FULL_ANALYSIS_CHARACTERS", "MAX_PROGRAM_BYTES", "STATEMENT_CHARACTERS",
-           "long_statement", "not_read", "syntax_only", "too_slow"]
+           "long_statement", "not_read", "reading", "syntax_only", "too_slow"]
 
 _CHECK = "`mopc check` checks it all"
 
@@ -51,6 +51,12 @@ def long_statement(file: str, line: int, characters: int) -> MopWarning:
     return MopWarning(f"this statement is too long to check in the editor ({characters:,} characters; the most is "
                       f"{STATEMENT_CHARACTERS:,}), and with it the program is only checked for syntax; {_CHECK}",
                       Span(file, line, 1))
+
+
+def reading(file: str, line: int, lines: int) -> MopWarning:
+    """The diagnostic of a program whose parse is still under way."""
+    return MopWarning(f"this program is still being read in the editor: its statements are checked up to line "
+                      f"{line:,} of {lines:,} so far, and the rest follow", Span(file, 1, 1))
 
 
 def not_read(file: str, size: int) -> MopWarning:

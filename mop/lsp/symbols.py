@@ -11,9 +11,12 @@ last operand a named position, through any chain of calls."""
 
 from __future__ import annotations
 
+import bisect
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 from .. import ast
 from ..check import FRAME_NAMES, OBJECT_FIRST, RESERVED, Definitions, Routine, statements_of
@@ -67,36 +70,74 @@ def object_named(scene: Scene, name: str) -> SceneObject | None:
         return None
 
 
-class SymbolTable:
-    """The refs of one program, found once, with the lookups made of them."""
+class Memo:
+    """Values worked out from the parts of a document (its statements, its
+    units), kept by the part's identity from one analysis to the next: what
+    an edit left alone is the same object in the next parse
+    (`incremental.py`), so its value is found again, and an edit costs the
+    parts it changed. Holds what the last two analyses used."""
 
-    def __init__(self, program: ast.Program, definitions: Definitions, base: Path):
+    def __init__(self) -> None:
+        self._now: dict[int, tuple[object, Any]] = {}
+        self._old: dict[int, tuple[object, Any]] = {}
+
+    def turn(self) -> None:
+        """A new analysis begins: what the one before last used may go."""
+        self._old, self._now = self._now, {}
+
+    def get(self, part: object, make: Callable[[Any], Any]) -> Any:
+        key = id(part)
+        hit = self._now.get(key)
+        if hit is None or hit[0] is not part:
+            hit = self._old.get(key)
+            if hit is None or hit[0] is not part:
+                hit = (part, make(part))
+            self._now[key] = hit
+        return hit[1]
+
+
+class SymbolTable:
+    """The refs of one program, found once, with the lookups made of them.
+
+    With a `memo`, the refs of each statement are kept in it and found there
+    again by the next table of the document. That is right only where a
+    statement's refs depend on the statement alone — an analysis of the
+    syntax alone, whose definitions are empty (no routine, global or object
+    to look up)."""
+
+    def __init__(self, program: ast.Program, definitions: Definitions, base: Path, memo: Memo | None = None):
         self.program = program
         self.definitions = definitions
         self.base = base
+        self._memo = memo
+        if memo is not None:
+            memo.turn()
+        # Where each top-level item's refs lie in `refs`: (its first line, first ref, end), in order.
+        self._pieces: list[tuple[int, int, int]] = []
         self.refs: list[Ref] = self._collect()
+        self._piece_lines = [p[0] for p in self._pieces]
 
     def object(self, name: str) -> SceneObject | None:
         return object_named(self.definitions.scene, name)
-
-    @cached_property
-    def _refs_by_line(self) -> dict[int, list[Ref]]:
-        out: dict[int, list[Ref]] = {}
-        for r in self.refs:
-            out.setdefault(r.span.line, []).append(r)
-        for v in out.values():
-            v.sort(key=lambda r: r.span.col)
-        return out
 
     @cached_property
     def refs_at(self) -> dict[tuple[int, int], Ref]:
         """The refs by the place (line, column) each starts at."""
         return {(r.span.line, r.span.col): r for r in self.refs}
 
+    def _row(self, line: int) -> list[Ref]:
+        """The refs on a line, by column: those of the item it is in (the
+        items are in the order of their lines and never overlap)."""
+        i = bisect.bisect_right(self._piece_lines, line) - 1
+        if i < 0:
+            return []
+        _, first, end = self._pieces[i]
+        return sorted((r for r in self.refs[first:end] if r.span.line == line), key=lambda r: r.span.col)
+
     def ref_at(self, line: int, col: int) -> Ref | None:
         """The name, number or string at a place (or just before it: the
         cursor at the end of a word is on that word)."""
-        row = self._refs_by_line.get(line, ())
+        row = self._row(line)
         for r in row:
             if r.span.col <= col < r.end_col:
                 return r
@@ -112,8 +153,27 @@ class SymbolTable:
 
     def _collect(self) -> list[Ref]:
         """Every ref of the program, in the order the tree holds them."""
-        d = self.definitions
         refs: list[Ref] = []
+        item = self._collector(refs, self._memo)
+        lines = []
+        for top in self.program.items:
+            first = len(refs)
+            item(top, ())
+            self._pieces.append((top.span.line, first, len(refs)))
+            lines.append(top.span.line)
+        if lines != sorted(lines):  # never from the parser; but ref_at must not lose a ref if it were
+            self._pieces = [(min(lines, default=1), 0, len(refs))]
+        return refs
+
+    def refs_of(self, it: ast.Item) -> list[Ref]:
+        """The refs of one item, worked out afresh (with this table's definitions)."""
+        refs: list[Ref] = []
+        self._collector(refs, None)(it, ())
+        return refs
+
+    def _collector(self, refs: list[Ref], memo: Memo | None) -> Callable[[Any, tuple[Routine, ...]], None]:
+        """The function that adds an item's refs (its members' with it) to `refs`."""
+        d = self.definitions
         add = refs.append
 
         def var(v: ast.Var, scopes: tuple[Routine, ...], in_rate: bool, st) -> None:
@@ -160,6 +220,10 @@ class SymbolTable:
                 expr(e.right, scopes, in_rate, st)
 
         def item(it, scopes) -> None:
+            if memo is not None and not isinstance(it, ast.Group):
+                # A group is made anew by each parse, its members are not: they are looked up one by one.
+                refs.extend(memo.get(it, self.refs_of))
+                return
             if isinstance(it, ast.Assign):
                 add(Ref("global", it.name.text, it.name.span, definition=True, item=it))
                 expr(it.value, scopes, False, it)
@@ -201,9 +265,7 @@ class SymbolTable:
                 else:
                     expr(a, scopes, word == "RATE", it)
 
-        for top in self.program.items:
-            item(top, ())
-        return refs
+        return item
 
     @cached_property
     def _slots(self) -> dict[tuple[str, int], Slot]:

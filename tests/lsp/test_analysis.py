@@ -324,3 +324,31 @@ def test_the_quick_fixes_read_the_suggestion_the_checker_writes():
     assert suggestion("axis 2 of 'PALM' has no named position 'TURNEDD'" + suggest("TURNEDD", ["TURNED"])
                       + " (in TOPOS called at line 3)") == ("TURNEDD", "TURNED")
     assert suggestion("unknown object 'XYZ'" + suggest("XYZ", ["PALM"])) is None
+
+
+def test_a_syntax_only_analysis_keeps_its_names_and_tokens_from_one_edit_to_the_next(work, monkeypatch):
+    # Past the size of a full analysis the table of names and the tokens are kept statement by
+    # statement (document.Memos); after any edit they must equal those worked out afresh.
+    import mop.lsp.analysis as analysis
+    from mop.lsp.document import Memos
+
+    monkeypatch.setattr(analysis, "FULL_ANALYSIS_CHARACTERS", 100)
+    file = str(work / "hand.mop")
+    parser, memos = Parser(), Memos()
+    rng = random.Random(18)
+    text = HAND + "".join(PROGRAMS[i].read_text(encoding="utf-8") for i in range(3))
+    edits = [lambda t: t, lambda t: t.replace("30", "31", 1), lambda t: "\n" + t,
+             lambda t: t.replace("END", "", 1), lambda t: t.replace("END", "END\nEND", 1),
+             lambda t: t.replace("ROTATE", "ROTATE )", 1), lambda t: "X = 1\n" + t[:len(t) // 2] + "\n" + t[len(t) // 2:]]
+    for step in range(12):
+        text = edits[step % len(edits)](text) if step < len(edits) else \
+            "\n".join(rng.sample(text.split("\n"), len(text.split("\n"))))
+        kept = analyse(text, file, work, parser, memos=memos)
+        fresh = analyse(text, file, work, Parser())
+        assert kept.partial and fresh.partial
+        assert kept.refs == fresh.refs
+        assert kept.encoded_semantic_tokens() == fresh.encoded_semantic_tokens()  # the latter has no memo: whole
+        lines = text.split("\n")
+        for line in range(1, len(lines) + 1):
+            for col in range(1, len(lines[line - 1]) + 2):
+                assert kept.ref_at(line, col) == fresh.ref_at(line, col)

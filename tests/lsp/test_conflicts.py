@@ -36,7 +36,8 @@ async def published(client: LanguageClient, uri: str, version: int, ready=lambda
     """The first diagnostics published for a version of a document that `ready` accepts."""
     while True:
         params = await client.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
-        if params.uri == uri and params.version == version and ready(params.diagnostics):
+        if params.uri == uri and params.version == version and ready(params.diagnostics) and \
+                not any("still being read in the editor" in d.message for d in params.diagnostics):
             return list(params.diagnostics)
 
 

@@ -34,13 +34,43 @@ def folder(client: LanguageClient) -> Path:
     return path
 
 
+def of_whole_text(diagnostics) -> bool:
+    """Whether diagnostics are those of the whole text, not of the lines a
+    long parse has read so far (which the server publishes meanwhile)."""
+    return not any("still being read in the editor" in d.message for d in diagnostics)
+
+
+def published(client: LanguageClient) -> list[types.PublishDiagnosticsParams]:
+    """Every publishDiagnostics the client has had since this was first
+    asked. A waiter for a notification hears only the first of those that
+    come in one read, and a long parse publishes several in a row."""
+    log = getattr(client, "published_log", None)
+    if log is None:
+        log = client.published_log = []
+        handle = client.protocol._handle_notification
+
+        def recording(method, params):
+            if method == types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS:
+                log.append(params)
+            handle(method, params)
+
+        client.protocol._handle_notification = recording
+    return log
+
+
 async def diagnostics_for(client: LanguageClient, uri: str, version: int | None = None) -> list[types.Diagnostic]:
-    """The next diagnostics published for a document the test just opened or
-    changed (the server publishes a document's own before any other)."""
+    """The next diagnostics of the whole text published for a document the
+    test just opened or changed (the server publishes a document's own
+    before any other). Called at once after the open or the change."""
+    log = published(client)
+    seen = len(log)
     while True:
-        params = await client.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
-        if params.uri == uri and (version is None or params.version == version):
-            return list(params.diagnostics)
+        for params in log[seen:]:
+            if params.uri == uri and (version is None or params.version == version) and \
+                    of_whole_text(params.diagnostics):
+                return list(params.diagnostics)
+        seen = len(log)
+        await client.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
 
 
 async def wait_until(client: LanguageClient, ready) -> None:

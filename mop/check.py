@@ -63,6 +63,10 @@ def _motion_signature(word: str) -> Signature:
 
 
 INSTRUCTIONS: dict[str, Signature] = {w: _motion_signature(w) for w in _MOTION_WORDS}
+# MOTION's SHAPE sets a weight; MOP's changes it over the period, as ROTATE changes an angle (docs/mop.md, Shapes).
+INSTRUCTIONS["SHAPE"] = Signature("SHAPE", INSTRUCTIONS["SHAPE"].shapes, ("object", "shape", "amount"),
+                                  "changes how far the object is toward one of its shapes by the amount, spread "
+                                  "over the period (each weight from 0, the object's POINTS, to 1, the shape)")
 INSTRUCTIONS["TABLE"] = Signature("TABLE", (), ("v1", "v2", "…"), "a rate: samples at equal times, linear between")
 INSTRUCTIONS["RATE"] = Signature("RATE", (("number",),), ("formula",), "a rate given by a formula, T from 0 to 1")
 INSTRUCTIONS["FRAMES"] = Signature("FRAMES", (("number",),), ("n",), "the film has n frames", setup_only=True)

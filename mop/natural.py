@@ -102,7 +102,7 @@ FORMS: tuple[Form, ...] = (
     Form("POSITION", "MOVE", "<object> TO <position>"),
     Form("POSITION", "MOVE", "<object> <axis> TO <position>"),
     Form("POSITION", "MOVE", "<object> TO <place> SHORT BY <distance>"),
-    Form("SHAPE", "SHAPE", "<object> TOWARD <shape> BY <weight>"),
+    Form("SHAPE", "SHAPE", "<object> TOWARD <shape> BY <amount>"),
     Form("CAMERA", "CAMERA", _CAMERA),
     Form("ORBIT", "ORBIT", _CAMERA),
     Form("RESOLUTION", "RESOLUTION", "<width> BY <height>"),

@@ -192,10 +192,40 @@ static double cached_coverage(const aa_ring_t *r, double px, double py)
     return sum < 1.0 ? sum : 1.0;
 }
 
-/* One polygon seen near the pixel: its share of the pixel, its depth at the
- * pixel centre, the colour it was painted with nearest the pixel. */
+/* Polygon p's ring in the table of kept rings, made (with its depth plane,
+ * the first time in the frame) when it is not there. */
+static aa_ring_t *kept_ring(const target_t *t, const mop_mesh *mesh, const mop_view *view, const layout_t *L,
+                            aa_ring_t *cache, int32_t p)
+{
+    aa_ring_t *r = &cache[p & (AA_CACHE - 1)];
+    if (r->poly != p) {
+        corner_t *ring = NULL;
+        int m = screen_ring(mesh, view, L, p, (double)t->width, (double)t->height, &ring);
+        if (m > 0) aa_ring_make(r, ring, m); else r->n = 0;
+        r->poly = p;
+        if (!L->aa_ready[p]) {
+            L->aa_plane[p] = m > 0 ? depth_plane(ring, m) : (aa_plane_t){0.0, 0.0, 0.0};
+            L->aa_ready[p] = 1;
+        }
+    }
+    return r;
+}
+
+/* Polygon p's share of the pixel whose top-left corner is (px, py). */
+static double fragment_area(const target_t *t, const mop_mesh *mesh, const mop_view *view, const layout_t *L,
+                            aa_ring_t *cache, int32_t p, double px, double py)
+{
+    const aa_ring_t *r = kept_ring(t, mesh, view, L, cache, p);
+    if (r->n >= 0) return cached_coverage(r, px, py);
+    corner_t *ring = NULL;
+    int m = screen_ring(mesh, view, L, p, (double)t->width, (double)t->height, &ring);
+    return m > 0 ? ring_coverage(ring, m, px, py) : 0.0;
+}
+
+/* One polygon seen near the pixel: its depth at the pixel centre, the
+ * colour it was painted with nearest the pixel. */
 typedef struct {
-    double area, z;
+    double z;
     const uint8_t *color;
     int32_t poly;
 } fragment_t;
@@ -212,9 +242,11 @@ static void antialias_pixel(const target_t *t, const mop_mesh *mesh, const mop_v
 {
     fragment_t frag[9];
     int n = 0, background = 0;
+    /* Away from the picture's border (nearly every pixel) all nine are there. */
+    const int inside = x > 0 && x + 1 < t->width && row > 0 && row + 1 < t->height;
     for (int k = 0; k < 9; ++k) {
         int32_t nx = x + NEIGHBOUR[k][0], ny = row + NEIGHBOUR[k][1];
-        if (nx < 0 || nx >= t->width || ny < 0 || ny >= t->height) continue;
+        if (!inside && (nx < 0 || nx >= t->width || ny < 0 || ny >= t->height)) continue;
         int32_t id = t->ids[(size_t)ny * (size_t)t->stride + (size_t)nx];
         if (id < 0) { background = 1; continue; }
         int seen = 0;
@@ -227,25 +259,8 @@ static void antialias_pixel(const target_t *t, const mop_mesh *mesh, const mop_v
     double px = (double)x, py = (double)row;
     for (int j = 0; j < n; ++j) {
         int32_t p = frag[j].poly;
-        aa_ring_t *r = &cache[p & (AA_CACHE - 1)];
-        if (r->poly != p) {
-            corner_t *ring = NULL;
-            int m = screen_ring(mesh, view, L, p, (double)t->width, (double)t->height, &ring);
-            if (m > 0) aa_ring_make(r, ring, m); else r->n = 0;
-            r->poly = p;
-            if (!L->aa_ready[p]) {
-                L->aa_plane[p] = m > 0 ? depth_plane(ring, m) : (aa_plane_t){0.0, 0.0, 0.0};
-                L->aa_ready[p] = 1;
-            }
-        }
-        if (r->n >= 0) {
-            frag[j].area = cached_coverage(r, px, py);
-        } else {
-            corner_t *ring = NULL;
-            int m = screen_ring(mesh, view, L, p, (double)t->width, (double)t->height, &ring);
-            frag[j].area = m > 0 ? ring_coverage(ring, m, px, py) : 0.0;
-        }
-        const aa_plane_t *q = &L->aa_plane[frag[j].poly];
+        if (!L->aa_ready[p]) kept_ring(t, mesh, view, L, cache, p);
+        const aa_plane_t *q = &L->aa_plane[p];
         frag[j].z = q->a * (px + 0.5) + q->b * (py + 0.5) + q->c;
     }
     /* Nearest first; equal depths to the polygon first in the table, as in the scan. */
@@ -256,9 +271,12 @@ static void antialias_pixel(const target_t *t, const mop_mesh *mesh, const mop_v
             frag[i] = frag[i - 1];
         frag[i] = f;
     }
+    /* The areas in that order, each only when the nearer ones leave some of
+     * the pixel: a polygon that covers it all hides the rest. */
     double left = 1.0, sum[3] = {0.0, 0.0, 0.0};
     for (int j = 0; j < n && left > 0.0; ++j) {
-        double v = frag[j].area < left ? frag[j].area : left;
+        double area = fragment_area(t, mesh, view, L, cache, frag[j].poly, px, py);
+        double v = area < left ? area : left;
         if (!(v > 0.0)) continue;
         left -= v;
         for (int c = 0; c < 3; ++c) sum[c] += v * frag[j].color[c];

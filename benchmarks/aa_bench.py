@@ -84,8 +84,8 @@ def main() -> int:
 
     def subdivided(antialias: bool):
         def frame(i):
-            points = sub.rules.points(poses[i % len(poses)].points)
-            renderer.draw(sub.mesh, points, sub.rules.normals(points), sub_colors, camera, antialias=antialias)
+            points, normals = sub.rules.frame(poses[i % len(poses)].points)
+            renderer.draw(sub.mesh, points, normals, sub_colors, camera, antialias=antialias)
         return frame
 
     level = f"level {args.level}"
@@ -96,7 +96,8 @@ def main() -> int:
     # Where a level-2 frame's time goes: the sparse product and the normals, timed alone.
     points = [sub.rules.points(p.points) for p in poses]
     stages = timed_together({"product": lambda i: sub.rules.points(poses[i % len(poses)].points),
-                             "normals": lambda i: sub.rules.normals(points[i % len(points)])},
+                             "normals": lambda i: sub.rules.normals(points[i % len(points)]),
+                             "both": lambda i: sub.rules.frame(poses[i % len(poses)].points)},
                             args.seconds, clock=time.perf_counter)
 
     plain_counts = [remade_pixels(renderer.draw(mesh, p.points, p.normals, colors, camera, ids=True)[1], mesh, colors)

@@ -29,8 +29,8 @@ def render(frame: Frame, renderer: Renderer, *, shading: str | None = None,
     colors = polygon_colors(frame)
     if s.subdivide:
         sub = frame.scene.subdivided(s.subdivide)
-        mesh, points, colors = sub.mesh, sub.rules.points(pose.points), colors[sub.rules.origin]
-        normals = sub.rules.normals(points)
+        mesh, colors = sub.mesh, colors[sub.rules.origin]
+        points, normals = sub.rules.frame(pose.points)   # kept by the rules: drawn at once, below
     else:
         mesh, points, normals = frame.scene.mesh(), pose.points, pose.normals
     rgb, id_buffer = renderer.draw(mesh, points, normals, colors, frame.camera, light=s.light, ambient=s.ambient,

@@ -28,6 +28,7 @@ and id buffers."""
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -70,9 +71,12 @@ class _Level:
     def apply(self, points: np.ndarray) -> np.ndarray:
         src = _rows(points, self.n_in)
         out = np.empty((self.n_out, 3))
-        lib.mop_subdivide_apply(self.n_out, *self._c, ffi.from_buffer("double[]", src),
-                                ffi.from_buffer("double[]", out))
+        self.apply_into(ffi.from_buffer("double[]", src), ffi.from_buffer("double[]", out))
         return out
+
+    def apply_into(self, src, out) -> None:
+        """apply() between cffi buffers of n_in and n_out rows of 3 doubles."""
+        lib.mop_subdivide_apply(self.n_out, *self._c, src, out)
 
 
 def _rows(points, n: int) -> np.ndarray:
@@ -132,6 +136,7 @@ class Subdivision:
         self.n_points = n
         self.origin = origin   # (F,) the body file's polygon each face came from
         self._normals = _NormalRule(self.poly_vertices, self.poly_start, n)
+        self._buffers = threading.local()   # frame()'s, one set a thread
 
     @property
     def n_polys(self) -> int:
@@ -149,6 +154,27 @@ class Subdivision:
         the vector areas of the faces around it (not unit length; zero for a
         point on no face)."""
         return self._normals.apply(points)
+
+    def frame(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`points(points)` and their `normals()` for drawing a frame, made into
+        arrays this Subdivision keeps and overwrites at the thread's next call:
+        a film draws one frame after another, and fresh arrays of the hand's
+        5,000 points at level 2 are fresh pages from the system every frame."""
+        made = getattr(self._buffers, "made", None)
+        if made is None:
+            outs = [np.empty((rule.n_out, 3)) for rule in self._levels]
+            normals = np.empty((self.n_points, 3))
+            made = ([(out, ffi.from_buffer("double[]", out)) for out in outs],
+                    (normals, ffi.from_buffer("double[]", normals)))
+            self._buffers.made = made
+        levels, (normals, normals_c) = made
+        src = _rows(points, self._levels[0].n_in)
+        current = ffi.from_buffer("double[]", src)
+        for rule, (_, out_c) in zip(self._levels, levels):
+            rule.apply_into(current, out_c)
+            current = out_c
+        self._normals.apply_into(current, normals_c)
+        return levels[-1][0], normals
 
 
 @dataclass(frozen=True)
@@ -172,9 +198,12 @@ class _NormalRule:
     def apply(self, points: np.ndarray) -> np.ndarray:
         src = _rows(points, self.n_points)
         out = np.empty((self.n_points, 3))
-        lib.mop_quad_normals(self.n_quads, self._c, self.n_points, ffi.from_buffer("double[]", src),
-                             ffi.from_buffer("double[]", out))
+        self.apply_into(ffi.from_buffer("double[]", src), ffi.from_buffer("double[]", out))
         return out
+
+    def apply_into(self, src, out) -> None:
+        """apply() between cffi buffers of n_points rows of 3 doubles."""
+        lib.mop_quad_normals(self.n_quads, self._c, self.n_points, src, out)
 
 
 def _one_level(verts: np.ndarray, starts: np.ndarray, n: int):

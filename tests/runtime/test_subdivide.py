@@ -113,6 +113,18 @@ def test_the_normals_of_a_subdivided_cube_point_outward():
     assert unit[7] == pytest.approx([3 ** -0.5] * 3, abs=1e-9)
 
 
+def test_a_frame_is_the_points_and_normals_made_into_arrays_kept_for_the_next():
+    s, _ = ours(CUBE_POINTS, CUBE_FACES, 2)
+    first, turned = np.array(CUBE_POINTS), np.array(CUBE_POINTS) @ np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1.0]])
+    points, normals = s.frame(first)
+    assert (points == s.points(first)).all() and (normals == s.normals(points)).all()
+    again, again_normals = s.frame(turned)
+    assert again is points and again_normals is normals   # no new arrays a frame
+    assert (again == s.points(turned)).all() and (again_normals == s.normals(s.points(turned))).all()
+    with pytest.raises(MopError):
+        s.frame(first[:5])
+
+
 def test_levels_and_sizes_past_the_limits_are_refused_before_anything_is_made():
     check_level(6, 10, 3)
     with pytest.raises(MopError, match="subdivision levels run from 0 to 6, not 7"):

@@ -488,6 +488,10 @@ async function readFilm() {
   studio.frame = Math.max(1, Math.min(film.frames, studio.frame));
   // The picture is asked for before the map is drawn, so that the two overlap.
   const fresh = newFilm(film.film_version) || !before || before.film_version !== film.film_version;
+  // The new picture is painted before the map is compared and drawn, which
+  // would hold the page's thread while the picture waits.
+  const picture = pending.get(key(studio.frame));
+  if (fresh && picture) await picture;
   // Redrawn only when it changed: a redraw under the pointer would end a drag.
   const map = JSON.stringify([film.rows, film.conflicts]);
   if (map !== drawnMap) {

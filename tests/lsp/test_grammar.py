@@ -63,6 +63,16 @@ def test_the_extension_contributes_both_languages():
     assert package["engines"]["vscode"] == "^1.91.0"
 
 
+def test_the_extension_is_versioned_with_the_toolchain():
+    # The extension and the server it starts are released together, so the
+    # version written once in mop/__init__.py is the extension's too.
+    import mop
+
+    package = json.loads((EXTENSION / "package.json").read_text(encoding="utf-8"))
+    lock = json.loads((EXTENSION / "package-lock.json").read_text(encoding="utf-8"))
+    assert package["version"] == lock["version"] == lock["packages"][""]["version"] == mop.__version__
+
+
 def test_the_mop_grammar_knows_the_words_of_statements_in_words():
     from mop import natural
 

@@ -51,6 +51,12 @@ know, and showed through as a bright sliver.
   cut into two triangles along its shorter diagonal (`flat_or_halved`):
   moving the palm's points until those quads are flat would ridge the palm.
 
+The palm has a shape, CUPPED (docs/bodies.md, "Shapes"): bent across the
+hand round a line along it below the palm side, so that its sides come down
+and the hollow deepens; the rings of the digits go a little of the way, so
+that the knuckles' skin stretches to digits that do not bend with it. The
+minute film cups it as the hand makes a fist.
+
 The axes. Every joint turns about an axis through the joint's centre: a point
 of the father that no polygon uses (as the paper's FLAP1 has point 5 only for
 FLAP2's axis). AXIS 1 of each part is its flexion, perpendicular to the plane
@@ -176,6 +182,14 @@ WRIST_CENTRE = np.array([0.4, -3.5 * WRIST_SCALE / (1.0 - WRIST_SCALE), -0.1])
 # How far the palm's columns are drawn from their places in the knuckle row
 # toward even spacing across the hand.
 EVEN = 0.7
+# The palm's shape CUPPED: the palm bent across the hand round a line along
+# it, CUP_RADIUS below the palm side at x = CUP_MIDDLE, so that its sides come
+# down toward the palm side; fully from the wrist to the middle of the palm,
+# and by CUP_AT_KNUCKLES at the rings of the fingers and the thumb, which
+# stay joined to digits that do not bend with it.
+CUP_RADIUS = 5.5
+CUP_MIDDLE = 0.4
+CUP_AT_KNUCKLES = 0.45
 # The columns near either edge of a cross-section are drawn in this much
 # toward the middle of the section's thickness, to round the sides.
 EDGE_ROUND = 0.8
@@ -242,6 +256,7 @@ class Part:
     # (p1, p2, p3), the named positions, the range
     axes: list[tuple[tuple[Handle, Handle, Handle], list[tuple[str, float]], tuple[float, float]]] = \
         field(default_factory=list)
+    shapes: dict[str, dict[int, np.ndarray]] = field(default_factory=dict)  # name: {point number: place}
 
     def add(self, p) -> Handle:
         self.points.append(np.asarray(p, dtype=float))
@@ -391,6 +406,7 @@ def build() -> Hand:
     palm.polygons += cap
     for quad in tube + knuckle_band + thenar + webs:
         palm.polygons += flat_or_halved(hand, quad)
+    palm.shapes["CUPPED"] = cupped(hand, palm, wrist_loop + middle_loop, [h for r in rings.values() for h in r])
 
     # The fingers, and the thumb, whose parts turn back a little at rest.
     for f in FINGERS:
@@ -428,6 +444,23 @@ def build() -> Hand:
     hand.axis(t1, (t1.name, 1), knuckles["THUMB"], knuckles["INDEX"], away,
               [("TOGETHER", 0), ("SPREAD", THUMB_SPREAD)], THUMB_SPREAD_RANGE)
     return hand
+
+
+def cupped(hand: Hand, palm: Part, sections: list[Handle], rings: list[Handle]) -> dict[int, np.ndarray]:
+    """The palm's points in its shape CUPPED (those that move): bent round a
+    line along the hand below the palm side, the cross-sections fully and
+    the digits' rings by CUP_AT_KNUCKLES."""
+    out = {}
+    for handles, share in ((sections, 1.0), (rings, CUP_AT_KNUCKLES)):
+        for h in handles:
+            x, y, z = hand.pos(h)
+            angle = (x - CUP_MIDDLE) / CUP_RADIUS
+            bent = np.array([CUP_MIDDLE + (CUP_RADIUS + z) * math.sin(angle), y,
+                             (CUP_RADIUS + z) * math.cos(angle) - CUP_RADIUS])
+            place = hand.pos(h) + (bent - hand.pos(h)) * share
+            if any(_number(a) != _number(b) for a, b in zip(place, hand.pos(h))):
+                out[h[1]] = place
+    return out
 
 
 def collar(hand: Hand, hole: list[Handle], ring: list[Handle], outward) -> list[list[Handle]]:
@@ -606,6 +639,9 @@ def body_text(hand: Hand) -> str:
         out += [f"{i} {_number(p[0])} {_number(p[1])} {_number(p[2])}" for i, p in enumerate(part.points, start=1)]
         out.append("POLYGONS")
         out += [" ".join(ref(h) for h in poly) for poly in part.polygons]
+        for name, places in part.shapes.items():
+            out.append(f"SHAPE {name}")
+            out += [f"{i} {_number(p[0])} {_number(p[1])} {_number(p[2])}" for i, p in sorted(places.items())]
         for number, (refs, positions, limits) in enumerate(part.axes, start=1):
             out.append(f"AXIS {number} " + " ".join(ref(h) for h in refs))
             out.append(f"RANGE {limits[0]:g} {limits[1]:g}")

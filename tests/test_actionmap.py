@@ -42,7 +42,7 @@ def test_the_minute_film_has_a_row_per_statement_of_its_plan_in_order(minute):
         "SWAY", "CAMERA -6, 6, 46, 0, 9, 0, 32, 0, 1, 0", 'SPREAD "SPREAD"']
     assert rows[0].setup and spans(rows[0]) == [(None, None)]
     fist = next(r for r in rows if r.label == "FIST")
-    assert (fist.kind, fist.line, fist.frames, spans(fist)) == ("call", 101, (216, 312), [(216, 312)])
+    assert (fist.kind, fist.line, fist.frames, spans(fist)) == ("call", 103, (216, 312), [(216, 312)])
 
 
 def test_calls_open_to_the_routines_statements_with_their_values_bound(minute):
@@ -106,7 +106,7 @@ def test_the_model_is_json(minute):
     data = json.loads(json.dumps(minute.to_json()))
     assert data["frames"] == 1440 and len(data["rows"]) == 28
     fist = next(r for r in data["rows"] if r["label"] == "FIST")
-    assert fist["frames"] == [216, 312] and fist["line"] == 101 and fist["kind"] == "call"
+    assert fist["frames"] == [216, 312] and fist["line"] == 103 and fist["kind"] == "call"
     topos = fist["children"][0]
     assert topos["label"] == 'TOPOS "INDEX1", "INDEX2", "INDEX3", "CLOSED"'
     assert topos["children"][0]["bars"][0] == {"first": 216, "last": 312, "label": 'POSITION "INDEX1", 1, "CLOSED"',

@@ -266,7 +266,7 @@ def test_run_of_the_minute_without_o(tmp_path):
         shutil.copy(EXAMPLES / name, tmp_path / name)
     r = run_mopc("run", "hand-minute.mop", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    assert r.stderr == "hand-minute.mop: 1,440 frames, 12,956 instructions; nothing drawn (give -o FILM.mp4)\n"
+    assert r.stderr == "hand-minute.mop: 1,440 frames, 13,215 instructions; nothing drawn (give -o FILM.mp4)\n"
 
 
 def test_every_command_that_writes_says_where(hand):

@@ -448,6 +448,36 @@ def test_no_holes_at_any_named_position(scene):
     assert not problems, "\n".join(problems)
 
 
+def test_the_palm_cups(scene):
+    rest(scene)
+    flat = scene.pose().points.copy()
+    palm = scene.get("PALM")
+    scene.set_shape("PALM", "CUPPED", 1.0)
+    try:
+        cupped = scene.pose()
+        moved = cupped.points - flat
+        own = moved[palm.first:palm.first + palm.count]
+        # Between the wrist and the knuckles the sides of the palm come down
+        # toward the palm side (−z); its middle stays.
+        at = flat[palm.first:palm.first + palm.count]
+        body = (at[:, 1] > 1.0) & (at[:, 1] < 6.0)
+        down = own[body & (np.abs(at[:, 0] - 0.4) > 2.5), 2]
+        assert len(down) >= 12 and np.all(down < -0.15) and down.mean() < -0.5
+        assert np.all(np.abs(own[body & (np.abs(at[:, 0] - 0.4) < 0.5)]) < 0.1)
+        assert np.all(moved[palm.first + palm.count:] == 0)  # the digits' own points stay
+        # No holes, cupped and in a fist.
+        renderer = Renderer()
+        colors = np.tile([0.93, 0.75, 0.63], (len(cupped.poly_start) - 1, 1))
+        problems = defects(cupped, colors, renderer)
+        for name in PARTS:
+            scene.position(name, 1, "CLOSED")
+        problems += defects(scene.pose(), colors, renderer)
+        assert not problems, problems
+    finally:
+        scene.set_shape("PALM", "CUPPED", 0.0)
+        rest(scene)
+
+
 def test_the_hole_test_finds_a_window_cut_through_the_palm(scene):
     pose = rest(scene).pose()
     colors = np.tile([0.93, 0.75, 0.63], (len(pose.poly_start) - 1, 1))
@@ -603,7 +633,7 @@ def test_the_minute_film_is_a_minute_of_some_13000_instructions(minute_motion):
     assert sum(1 for line in minute_motion if line == "DISPLAY") == 1440
     assert 8000 <= len(minute_motion) <= 30000
     source = [line for line in MINUTE.read_text(encoding="utf-8").splitlines()]
-    assert 60 <= len(source) <= 120  # the paper's page and a half
+    assert 60 <= len(source) <= 125  # the paper's page and a half
 
 
 def test_the_minute_film_moves_the_camera_and_overlaps_motions(minute_motion):
@@ -620,8 +650,21 @@ def test_the_minute_film_moves_the_camera_and_overlaps_motions(minute_motion):
 def test_the_minute_film_uses_the_rates_routines_and_the_papers_call():
     text = MINUTE.read_text(encoding="utf-8")
     for word in ("SINE", "SLOWIN", "SLOWOUT", "TABLE", "ROTFIN(A, B, C, D)", "ROTFIN 45, 45, 50, 60",
-                 "FIRST + 48, LAST WAVE"):
+                 "FIRST + 48, LAST WAVE", 'SHAPE "PALM", "CUPPED"'):
         assert word in text, word
+
+
+def test_the_palm_cups_in_each_fist_of_the_minute_film(minute_motion):
+    weights = {}
+    for frame, lines in enumerate(_by_frame(minute_motion), start=1):
+        for line in lines:
+            if line.startswith("SHAPE PALM CUPPED "):
+                weights[frame] = float(line.split()[-1])
+    # Cupped fully at the end of each fist (frames 216-312 and 1201-1272),
+    # flat again when the fan that follows it has opened the hand.
+    assert weights[312] == 1.0 and weights[1272] == 1.0
+    assert weights[max(f for f in weights if f < 1201)] == 0.0 and weights[max(weights)] == 0.0
+    assert all(0.0 <= w <= 1.0 for w in weights.values())
 
 
 def test_the_minute_film_renders(tmp_path):

@@ -69,10 +69,10 @@ def test_the_minute_films_map_names_every_row_and_says_which_can_be_dragged():
     model, rows, every = placed(compiled)
     assert len(rows) == len(model.rows) and 25 <= len(rows) <= 40
     assert sorted(every) == list(range(len(every)))
-    paper = next(r for r in rows if r["line"] == 109)
+    paper = next(r for r in rows if r["line"] == 111)
     assert (paper["label"], paper["first"], paper["last"], paper["period"], paper["fixed"]) == \
         ("ROTFIN 45, 45, 50, 60", 889, 939, [889, 939], None)
-    assert every[paper["id"]].item.span.line == 109
+    assert every[paper["id"]].item.span.line == 111
     bend = paper["children"][0]
     assert bend["label"] == 'BEND "INDEX1", "INDEX2", "INDEX3", 45'
     assert bend["fixed"] == "a part of ROTFIN: its frames come from the call, so drag the call's bar"

@@ -143,6 +143,45 @@ def test_polygons_that_share_an_edge_leave_no_seam():
     assert (grey(cut)[np.rint(255 * exact_coverage(project(camera(), corners))) == 255] == 255).all()
 
 
+def shared_halves(colors, shading: str, antialias: bool = True, fold: float = 0.0):
+    """A turned square cut along its diagonal into two triangles that share
+    their two corner points (as the faces of a body do), lit by a light
+    across it so that SMOOTH shades it from one corner to the other; `fold`
+    lifts the corner of one of them toward the eye."""
+    corners = square(12.0)
+    corners[1, 2] += fold
+    normals = np.array([[-0.6, -0.3, 0.74], [0.5, -0.5, 0.71], [0.6, 0.3, 0.74], [-0.5, 0.5, 0.71]])
+    return Renderer().render(corners, normals, np.array([0, 1, 2, 0, 2, 3], dtype=np.int32),
+                             np.array([0, 3, 6], dtype=np.int32), np.asarray(colors, dtype=float), camera(),
+                             light=(0.3, 0.2, 1.0), ambient=0.2, intensity=0.8, shading=shading, ids=True,
+                             antialias=antialias)
+
+
+def test_polygons_that_join_keep_the_scans_colour_along_their_seam():
+    """In SMOOTH, two polygons of one colour that share corner points are one
+    smooth surface: the pixels along their seam keep the scan's (continuous)
+    colour and only the outline is remade. Of two colours, or in FLAT, the
+    seam is remade too."""
+    joined, ids = shared_halves([[0.9, 0.8, 0.7]] * 2, "SMOOTH")
+    aliased, _ = shared_halves([[0.9, 0.8, 0.7]] * 2, "SMOOTH", antialias=False)
+    changed = (joined != aliased).any(axis=2)
+    seam = np.zeros_like(changed)
+    seam[:, :-1] |= (ids[:, :-1] != ids[:, 1:]) & (ids[:, :-1] >= 0) & (ids[:, 1:] >= 0)
+    seam[:-1, :] |= (ids[:-1, :] != ids[1:, :]) & (ids[:-1, :] >= 0) & (ids[1:, :] >= 0)
+    inner = seam.copy()
+    for dy in (-2, -1, 0, 1, 2):       # the seam's pixels away from the outline
+        for dx in (-2, -1, 0, 1, 2):
+            inner &= np.roll(np.roll(ids, dy, axis=0), dx, axis=1) >= 0
+    assert inner.sum() > 20 and changed.any()
+    assert not changed[inner].any()
+    # FLAT's facets differ in colour once the square is folded.
+    for colors, shading, fold in (([[0.9, 0.8, 0.7], [0.2, 0.5, 0.9]], "SMOOTH", 0.0),
+                                  ([[0.9, 0.8, 0.7]] * 2, "FLAT", 0.3)):
+        remade, _ = shared_halves(colors, shading, fold=fold)
+        plain, _ = shared_halves(colors, shading, antialias=False, fold=fold)
+        assert (remade != plain).any(axis=2)[inner].any()
+
+
 def test_the_id_buffer_is_the_same_with_and_without_anti_aliasing():
     polygons = [square(0.0, half=20.0, z=-0.5), square(17.0, half=8.0, z=0.5), square(40.0, half=6.0,
                                                                                        center=(0.4, 0.3))]

@@ -66,10 +66,31 @@ class Shape:
     indices: np.ndarray  # (n,) intp: global point indices
     offsets: np.ndarray  # (n, 3): shape − rest, in the rest frame
     span: Span | None = None
+    # The offsets laid out over the points from the shape's first to its last,
+    # zero between (an object's points are consecutive): one slice to add,
+    # where indexing point by point cost more than the pose itself. None when
+    # that run is much longer than the shape, so memory stays the shape's size.
+    run_start: int = 0
+    run_offsets: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if len(self.indices):
+            start, stop = int(self.indices.min()), int(self.indices.max()) + 1
+            if stop - start <= 4 * len(self.indices):
+                self.run_start = start
+                self.run_offsets = np.zeros((stop - start, 3))
+                self.run_offsets[self.indices - start] = self.offsets
 
     @property
     def count(self) -> int:
         return len(self.indices)
+
+    def add_to(self, points: np.ndarray, weight: float) -> None:
+        """points += weight · (shape − rest), for the points the shape gives."""
+        if self.run_offsets is not None:
+            points[self.run_start:self.run_start + len(self.run_offsets)] += weight * self.run_offsets
+        else:
+            points[self.indices] += weight * self.offsets  # a shape's indices are distinct
 
 
 @dataclass(slots=True, eq=False)
@@ -409,7 +430,7 @@ class Scene:
         for sh in self._shapes:
             w = float(self.shape_weights[sh.slot])
             if w != 0.0:
-                blended[sh.indices] += w * sh.offsets  # a shape's indices are distinct
+                sh.add_to(blended, w)
         return blended
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:

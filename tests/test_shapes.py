@@ -357,3 +357,18 @@ def test_shuffled_shape_statements_give_identical_bytecode(rnd):
     lines = list(SHAPE_LINES)
     rnd.shuffle(lines)
     assert shape_bytecode(lines) == shape_bytecode(SHAPE_LINES)
+
+
+def test_a_shape_of_a_few_far_apart_points_blends_as_one_of_neighbours(tmp_path):
+    # Points 1 and 12 of twelve: the shape is kept point by point, not as a run
+    # of twelve offsets; both ways give the same points.
+    points = "".join(f"{n} {n} 0 0\n" for n in range(1, 13))
+    body = f"NAME=R\nPOINTS\n{points}SHAPE FAR\n1 1 0 4\n12 12 0 -4\nSHAPE NEAR\n5 5 0 4\n6 6 0 -4\nEND R\n"
+    scene = Scene()
+    scene.load_body("r.body", text=body)
+    far, near = scene.shape("R", "FAR"), scene.shape("R", "NEAR")
+    assert far.run_offsets is None and near.run_offsets is not None
+    scene.set_shape("R", "FAR", 0.25)
+    scene.set_shape("R", "NEAR", 0.5)
+    z = scene.pose().points[:, 2]
+    assert z.tolist() == [1.0, 0, 0, 0, 2.0, -2.0, 0, 0, 0, 0, 0, -1.0]

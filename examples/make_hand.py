@@ -166,9 +166,9 @@ PALM_RINGS = 8.2
 # The fingertip's dome: where its four points stand before the tip, and how
 # far out from the digit's line, as fractions of the half thickness (forward
 # along the digit, up toward the back) and of the half width (across).
-NAIL = (0.55, 0.95)        # the top point: the nail, flat and high
-PAD = (0.75, -0.8)         # the bottom point: the pad, fuller and further back
-DOME_SIDE = (0.65, 0.72)   # the two side points: before the tip, across
+NAIL = (0.4, 0.95)         # the top point: the nail, flat and high
+PAD = (0.55, -0.9)         # the bottom point: the pad, fuller and further back
+DOME_SIDE = (0.45, 0.85)   # the two side points: before the tip, across
 
 # The palm's cross-sections: y; x of the radial and the ulnar edge; z of the
 # back and of the palm side; how much the back arches down toward the edges;

@@ -10,7 +10,10 @@ second, and at most 5× the baseline's time), and how many pixels a frame's
 edges remake: the work that anti-aliasing adds grows with those pixels, not
 with the picture. Exits 1 when a target is missed.
 
-    .venv/bin/python benchmarks/aa_bench.py [--seconds 2] [--level 2]
+    .venv/bin/python benchmarks/aa_bench.py [--seconds 2] [--level 2] [--cpu]
+
+--cpu times by the CPU time of the thread, which the other work of a
+shared machine disturbs far less than the wall clock (benchmarks/render_ab.py).
 """
 
 from __future__ import annotations
@@ -66,6 +69,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description="the hand with and without anti-aliasing and subdivision")
     parser.add_argument("--seconds", type=float, default=2.0, help="how long each measurement runs")
     parser.add_argument("--level", type=int, default=2, help="the subdivision level of the targets")
+    parser.add_argument("--cpu", action="store_true", help="time by the thread's CPU time, not the wall clock")
     args = parser.parse_args()
     scene = make_scene("hand")
     poses = poses_of(scene, POSES)
@@ -91,14 +95,15 @@ def main() -> int:
     level = f"level {args.level}"
     steps = {"level 0": plain(False), "level 0, AA": plain(True), level: subdivided(False),
              f"{level}, AA": subdivided(True)}
-    fps = timed_together(steps, args.seconds * len(steps))
+    clock = time.thread_time if args.cpu else time.perf_counter
+    fps = timed_together(steps, args.seconds * len(steps), clock=clock)
 
     # Where a level-2 frame's time goes: the sparse product and the normals, timed alone.
     points = [sub.rules.points(p.points) for p in poses]
     stages = timed_together({"product": lambda i: sub.rules.points(poses[i % len(poses)].points),
                              "normals": lambda i: sub.rules.normals(points[i % len(points)]),
                              "both": lambda i: sub.rules.frame(poses[i % len(poses)].points)},
-                            args.seconds, clock=time.perf_counter)
+                            args.seconds, clock=clock)
 
     plain_counts = [remade_pixels(renderer.draw(mesh, p.points, p.normals, colors, camera, ids=True)[1], mesh, colors)
                     for p in poses[:4]]

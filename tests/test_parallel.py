@@ -117,6 +117,39 @@ def test_ctrl_c_stops_every_worker_and_leaves_nothing(tmp_path: Path):
                 "zombie" not in Path(f"/proc/{w}/status").read_text()]
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_a_signal_to_mopc_alone_stops_its_workers_and_its_contact_check(tmp_path: Path):
+    """A signal to mopc alone, not to its process group (a `kill PID`): mopc
+    stops the workers and the contact check it forked, and writes nothing."""
+    shutil.copy(EXAMPLES / "hand.body", tmp_path)
+    shutil.copy(EXAMPLES / "hand-minute.mop", tmp_path)
+    proc = subprocess.Popen([sys.executable, "-m", "mop", "run", "hand-minute.mop", "-o", "out/", "--jobs", "2"],
+                            cwd=tmp_path, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            parts = [p for p in tmp_path.iterdir() if p.name.endswith(".part")]
+            if parts and any(p.name.startswith("frame_") for p in parts[0].iterdir()):
+                break
+            time.sleep(0.05)
+        else:
+            pytest.fail("no frame was written in two minutes")
+        helpers = _children(proc.pid)
+        assert len(helpers) >= 2
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 128 + signal.SIGTERM
+    assert err.splitlines()[-1] == "mopc: stopped by SIGTERM; no output was left half-written"
+    assert "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["hand-minute.mop", "hand.body"]
+    time.sleep(0.5)
+    assert not [h for h in helpers if Path(f"/proc/{h}").exists() and
+                "zombie" not in Path(f"/proc/{h}/status").read_text()]
+
+
 def test_a_worker_waits_when_it_is_a_run_ahead(film: Path):
     """Memory is bounded: a worker whose frames are not taken stops after
     one run's worth, however long the film; taken in order, all come."""

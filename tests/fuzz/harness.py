@@ -77,7 +77,7 @@ def seeds(kind: str) -> tuple[bytes, ...]:
     return tuple(p.read_bytes() for p in sorted((SEEDS / kind).iterdir()) if p.is_file())
 
 
-BODIES = ("flaps.body", "finger.body", "hand.body")
+BODIES = ("flaps.body", "finger.body", "hand.body", "palm.body")
 
 
 def bodies_into(folder: Path) -> None:

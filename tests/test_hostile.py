@@ -20,6 +20,7 @@ from pathlib import Path
 import pytest
 
 from .conftest import EXAMPLES
+from .lsp.waiting import next_published
 
 # Long enough for a slow shared machine; a hang is what it catches.
 HANG_GUARD = 120
@@ -211,10 +212,8 @@ async def _diagnostics(client: LanguageClient, path: Path, text: str) -> list[ty
     uri = from_fs_path(str(path))
     client.text_document_did_open(types.DidOpenTextDocumentParams(
         text_document=types.TextDocumentItem(uri=uri, language_id="mop", version=1, text=text)))
-    while True:
-        params = await client.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
-        if params.uri == uri:
-            return list(params.diagnostics)
+    params = await next_published(client, lambda p: p.uri == uri)
+    return list(params.diagnostics)
 
 
 @pytest.mark.asyncio(loop_scope="module")

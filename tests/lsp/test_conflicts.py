@@ -16,6 +16,7 @@ from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities
 
 from ..test_contacts import CUBE, WALL
 from ..test_limits import ARM
+from .waiting import next_published
 
 pytestmark = pytest.mark.asyncio(loop_scope="module")
 
@@ -34,11 +35,9 @@ async def client(lsp_client: LanguageClient, request):
 
 async def published(client: LanguageClient, uri: str, version: int, ready=lambda d: True) -> list[types.Diagnostic]:
     """The first diagnostics published for a version of a document that `ready` accepts."""
-    while True:
-        params = await client.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
-        if params.uri == uri and params.version == version and ready(params.diagnostics) and \
-                not any("still being read in the editor" in d.message for d in params.diagnostics):
-            return list(params.diagnostics)
+    params = await next_published(client, lambda p: p.uri == uri and p.version == version and ready(p.diagnostics)
+                                  and not any("still being read in the editor" in d.message for d in p.diagnostics))
+    return list(params.diagnostics)
 
 
 def open_doc(client: LanguageClient, name: str, text: str) -> str:

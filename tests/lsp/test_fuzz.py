@@ -23,6 +23,7 @@ from mop.lsp.analysis import analyse
 from mop.lsp.incremental import Parser
 
 from .conftest import FINGER, PROGRAMS
+from .waiting import next_published
 
 ALPHABET = 'abcXYZ019 ,;:()+-*/^="#\n\t\r.@↑𝄞BEGINEND ROTATE FIRST'
 
@@ -149,17 +150,14 @@ async def test_the_server_answers_after_every_random_edit(client):
     uri = from_fs_path(str(client.root / "prog.mop"))
     client.text_document_did_open(types.DidOpenTextDocumentParams(
         text_document=types.TextDocumentItem(uri=uri, language_id="mop", version=1, text=text)))
-    await client.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
+    await next_published(client, lambda p: p.uri == uri)
     doc = types.TextDocumentIdentifier(uri=uri)
     for version in range(2, 42):
         text = mutate(text, rng)
         client.text_document_did_change(types.DidChangeTextDocumentParams(
             text_document=types.VersionedTextDocumentIdentifier(uri=uri, version=version),
             content_changes=[types.TextDocumentContentChangeWholeDocument(text=text)]))
-        while True:
-            params = await client.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
-            if params.uri == uri and params.version == version:
-                break
+        params = await next_published(client, lambda p, version=version: p.uri == uri and p.version == version)
         lines = text.split("\n")
         for d in params.diagnostics:
             check_range(place(d.range.start), place(d.range.end), lines, d.message)

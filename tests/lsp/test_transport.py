@@ -19,6 +19,7 @@ from pygls.uris import from_fs_path
 from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities
 
 from .conftest import FINGER
+from .waiting import next_published
 
 MOPC = str(Path(sys.executable).with_name("mopc"))
 BROKEN = 'LOAD "finger.body"\n1, 2 ROTATE "F9", 1, 10\n'
@@ -38,10 +39,7 @@ async def test_mopc_lsp_stdio_is_what_vscode_starts(client: LanguageClient, tmp_
     uri = from_fs_path(str(tmp_path / "broken.mop"))
     client.text_document_did_open(types.DidOpenTextDocumentParams(
         text_document=types.TextDocumentItem(uri=uri, language_id="mop", version=1, text=BROKEN)))
-    while True:
-        params = await client.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
-        if params.uri == uri:
-            break
+    params = await next_published(client, lambda p: p.uri == uri)
     [d] = params.diagnostics
     assert d.message.startswith("unknown object 'F9'")
     assert (d.range.start.line, d.range.start.character) == (1, 12)

@@ -1,0 +1,32 @@
+"""Waiting for a diagnostics notification without losing one.
+
+pytest-lsp's `wait_for_notification` keeps one future a method, and the
+first notification of that method takes it: a second one handled in the same
+read of the pipe (the server often publishes twice in a row: a program and the
+body it loads, one document's collision round and the next one's diagnostics)
+finds no future, and a test waiting for it would wait for ever. So every
+publication is read from the client's log of them (`test_server.published`),
+and the future only says that the log has grown."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from lsprotocol import types
+from pytest_lsp import LanguageClient
+
+from .test_server import published
+
+
+async def next_published(client: LanguageClient,
+                         match: Callable[[types.PublishDiagnosticsParams], bool]) -> types.PublishDiagnosticsParams:
+    """The first publication from now on that `match` accepts. Call it at once
+    after sending the open or the change it waits on, before any await."""
+    log = published(client)
+    seen = len(log)
+    while True:
+        for params in log[seen:]:
+            if match(params):
+                return params
+        seen = len(log)
+        await client.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)

@@ -94,3 +94,22 @@ class Lines:
 def string_inner(span: Span) -> Span:
     """The span of a string literal's text, without its quotes."""
     return Span(span.file, span.line, span.col + 1, span.end_line or span.line, (span.end_col or span.col + 2) - 1)
+
+
+def moved_line(old: list[str], new: list[str], line0: int) -> int | None:
+    """How many lines the edits from the lines `old` to the lines `new` moved
+    line `line0` (0-based) of `new` down (negative: up), or None when they
+    changed it. Edits that keep the line count are taken to keep every line
+    in its place; otherwise the lines before the first that differs and after
+    the last stayed as they were, and those between are changed."""
+    if not 0 <= line0 < len(new):
+        return None
+    if len(old) == len(new):
+        return 0 if old[line0] == new[line0] else None
+    same = min(len(old), len(new))
+    first = next((i for i in range(same) if old[i] != new[i]), same)
+    if line0 < first:
+        return 0
+    last = next((k for k in range(same - first) if old[-1 - k] != new[-1 - k]), same - first)
+    down = len(new) - len(old)
+    return down if line0 >= len(new) - last else None

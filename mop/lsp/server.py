@@ -16,10 +16,11 @@ each document only: a change hands its text to the worker and returns, so
 the server goes on reading messages while a large program is analysed, and
 a burst of keystrokes costs one analysis. The diagnostics are published
 when the analysis of the current text is ready. A request waits for that
-analysis, except a hover or a completion on a line that the edit left alone
-and a line count it did not change: these are answered at once from the
-analysis before (`ready_for`). A document past the sizes of `sizes.py` is
-analysed for its syntax alone, and the user is told so once, in a message.
+analysis, except a hover or a completion on a line that the edits left as
+it was: these are answered at once from the analysis before (`ready_for`),
+the line found where the edits moved it. A document past the sizes of
+`sizes.py` is analysed for its syntax alone, and the user is told so once,
+in a message.
 
 A program's diagnostics come in two rounds. The first answers the edit; the
 second adds the objects that pass into each other
@@ -52,7 +53,7 @@ from .fixes import Fix, direct_fix
 from .incremental import Parser
 from .navigation import RenameError
 from .outline import Symbol
-from .positions import Lines
+from .positions import Lines, moved_line
 from .sizes import ANALYSIS_SECONDS, too_slow
 from .tokens import TOKEN_MODIFIERS, TOKEN_TYPES
 from .worker import Worker
@@ -211,10 +212,11 @@ class MopLanguageServer(LanguageServer):
             await asyncio.sleep(0)
         return None
 
-    async def ready_for(self, uri: str, line0: int) -> Analysis | BodyAnalysis | None:
-        """An analysis that can answer about a line now: the current one,
-        or — while it is being made — the one before, if the edit since
-        kept the line count and this line as they were."""
+    async def ready_for(self, uri: str, line0: int) -> tuple[Analysis | BodyAnalysis | None, int]:
+        """An analysis that can answer about a line now, and how many lines
+        the edits since it moved that line down: the current one (0), or —
+        while it is being made — the one before, if the edits since left
+        this line as it was (`positions.moved_line`)."""
         found = self.cached(uri)
         doc = self.workspace.text_documents.get(uri)
         if found is None and doc is not None:
@@ -222,12 +224,14 @@ class MopLanguageServer(LanguageServer):
             # The newest first: one whose diagnostics are out (once its table of names is made; while the
             # program is still parsed, about the lines it has), then the last whole one.
             for before in (self.early.get(uri), self.analyses.get(uri, (None, None))[1]):
-                if isinstance(before, Analysis) and not (before.has_table and before.knows(line0 + 1)):
+                if before is None:
                     continue
-                old = before.lines.lines if before is not None else []
-                if len(old) == len(new) and 0 <= line0 < len(new) and old[line0] == new[line0]:
-                    return before
-        return found if found is not None else await self.current(uri)
+                moved = moved_line(before.lines.lines, new, line0)
+                if moved is None or isinstance(before, Analysis) and not (
+                        before.has_table and before.knows(line0 - moved + 1)):
+                    continue
+                return before, moved
+        return (found if found is not None else await self.current(uri)), 0
 
     def tell_partial(self, uri: str, a: Analysis | BodyAnalysis) -> None:
         """Say once, in a message, that a document is only partly analysed."""
@@ -449,11 +453,22 @@ def _place(a: Analysis | BodyAnalysis, position: types.Position) -> tuple[int, i
     return a.lines.from_lsp(position.line, position.character)
 
 
-async def _program(ls: MopLanguageServer, uri: str, line0: int | None = None) -> Analysis | None:
-    """The program's analysis to answer from: the current one, or for a
-    question about one line (`line0`), one that can answer about it now."""
-    a = await (ls.current(uri) if line0 is None else ls.ready_for(uri, line0))
+async def _program(ls: MopLanguageServer, uri: str) -> Analysis | None:
+    """The program's analysis of its current text, to answer from."""
+    a = await ls.current(uri)
     return a if isinstance(a, Analysis) else None
+
+
+async def _program_at(ls: MopLanguageServer, uri: str, position: types.Position
+                      ) -> tuple[Analysis | None, int, int, int]:
+    """For a question about one place: an analysis that can answer about it
+    now, the place in that analysis's text (line, column), and how many lines
+    the edits since moved it down (the answer's places move back by as many)."""
+    a, moved = await ls.ready_for(uri, position.line)
+    if not isinstance(a, Analysis):
+        return None, 0, 0, 0
+    line, col = a.lines.from_lsp(position.line - moved, position.character)
+    return a, line, col, moved
 
 
 # ---------------------------------------------------------------- documents
@@ -494,25 +509,27 @@ def did_close(ls: MopLanguageServer, params: types.DidCloseTextDocumentParams):
 @server.feature(types.TEXT_DOCUMENT_HOVER)
 @guarded()
 async def hover(ls: MopLanguageServer, params: types.HoverParams):
-    a = await _program(ls, params.text_document.uri, params.position.line)
+    a, line, col, moved = await _program_at(ls, params.text_document.uri, params.position)
     if a is None:
         return None
-    line, col = _place(a, params.position)
     text = a.hover(line, col)
     if text is None:
         return None
     r = a.ref_at(line, col)
+    if r is None:
+        return types.Hover(contents=types.MarkupContent(kind=types.MarkupKind.Markdown, value=text))
+    at = lsp_range(r.span, a.lines)
     return types.Hover(contents=types.MarkupContent(kind=types.MarkupKind.Markdown, value=text),
-                       range=lsp_range(r.span, a.lines) if r else None)
+                       range=types.Range(start=types.Position(line=at.start.line + moved, character=at.start.character),
+                                         end=types.Position(line=at.end.line + moved, character=at.end.character)))
 
 
 @server.feature(types.TEXT_DOCUMENT_COMPLETION, types.CompletionOptions(trigger_characters=['"', ","]))
 @guarded()
 async def completion(ls: MopLanguageServer, params: types.CompletionParams):
-    a = await _program(ls, params.text_document.uri, params.position.line)
+    a, line, col, _ = await _program_at(ls, params.text_document.uri, params.position)
     if a is None:
         return None
-    line, col = _place(a, params.position)
     items = [types.CompletionItem(label=c.label, kind=_COMPLETION_KIND.get(c.kind), detail=c.detail or None,
                                   documentation=c.documentation or None, sort_text=f"{c.sort}{c.label}")
              for c in a.completion(line, col)]

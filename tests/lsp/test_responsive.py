@@ -89,6 +89,13 @@ async def latest(client: LanguageClient, uri: str, ready) -> list[types.Diagnost
     return list(client.diagnostics[uri])
 
 
+async def whole_analysis(client: LanguageClient, uri: str) -> None:
+    """Once this returns, the analysis of the document's text is whole (its
+    diagnostics go out before the rest of it is made): the outline waits for it."""
+    await client.text_document_document_symbol_async(types.DocumentSymbolParams(
+        text_document=types.TextDocumentIdentifier(uri=uri)))
+
+
 def says(needle: str):
     return lambda found: any(needle in d.message for d in found)
 
@@ -123,6 +130,7 @@ async def test_a_hover_asked_while_an_edit_is_analysed_is_answered_from_the_anal
     client.text_document_did_open(types.DidOpenTextDocumentParams(
         text_document=types.TextDocumentItem(uri=uri, language_id="mop", version=1, text=text)))
     assert [d.range.start.line for d in await latest(client, uri, of_whole_text)] == [3]
+    await whole_analysis(client, uri)
     # An edit that keeps the line count: the angle on line 3 is left alone, line 50 names an unknown object.
     edited = program(held="edited").replace("# EVERY UNIT", "# a comment")
     client.text_document_did_change(types.DidChangeTextDocumentParams(
@@ -154,3 +162,26 @@ async def test_the_second_round_says_where_the_check_for_objects_passing_into_ea
         "more than 30 (docs/limits.md)")
     passing = [d for d in found if "passes into" in d.message]
     assert len(passing) == 3 and all("frames 1–10" in d.message for d in passing), found
+
+
+async def test_a_hover_below_new_lines_is_answered_from_the_analysis_before_at_the_moved_place(client):
+    text = program().replace("# EVERY UNIT", "# a comment")
+    uri = from_fs_path(str(folder(client) / "moved.mop"))
+    client.text_document_did_open(types.DidOpenTextDocumentParams(
+        text_document=types.TextDocumentItem(uri=uri, language_id="mop", version=1, text=text)))
+    assert [d.range.start.line for d in await latest(client, uri, of_whole_text)] == [3]
+    await whole_analysis(client, uri)
+    # Two lines typed at the top, the first of which holds the analysis of the new text.
+    edited = "# HOLD UNTIL moved\n\n" + text
+    client.text_document_did_change(types.DidChangeTextDocumentParams(
+        text_document=types.VersionedTextDocumentIdentifier(uri=uri, version=2),
+        content_changes=[types.TextDocumentContentChangeWholeDocument(text=edited)]))
+    at = types.Position(line=4, character=edited.split("\n")[4].index("ROTATE") + 2)  # line 3 before
+    found = await client.text_document_hover_async(types.HoverParams(
+        text_document=types.TextDocumentIdentifier(uri=uri), position=at))
+    assert "frames 1–20" in found.contents.value
+    assert (found.range.start.line, found.range.end.line) == (4, 4)
+    assert found.range.start.character == edited.split("\n")[4].index("ROTATE")
+    (GATES / "moved").touch()
+    found = await latest(client, uri, lambda found: [d.range.start.line for d in found] == [5])
+    assert found[0].severity == types.DiagnosticSeverity.Error

@@ -19,17 +19,12 @@ that is asked to stop (the text changed meanwhile) raises
 
 A parse that has much to do (a large program opened) shows what it has so
 far, now and then, through `progress`: the editor gets the diagnostics and
-hovers of the lines already parsed instead of waiting for the last one.
-While it parses, Python's cycle collector is held off (what garbage the
-parse leaves is collected once it ends): each full collection walks every
-syntax tree made so far, which was a fifth of the time of a large
-program's parse (docs/performance.md)."""
+hovers of the lines already parsed instead of waiting for the last one."""
 
 from __future__ import annotations
 
 import dataclasses
 import enum
-import gc
 import time
 import types
 import typing
@@ -227,8 +222,6 @@ class Parser:
         self._old_continues, self._continues = self._continues, {}
         self._old_relative, self._relative = self._relative, {}
         self._old_placed, self._placed = self._placed, {}
-        collecting = gc.isenabled()
-        gc.disable()
         try:
             return self._cut(text, file)
         except BaseException:
@@ -238,9 +231,6 @@ class Parser:
             self._old_continues, self._old_relative, self._old_placed = older
             self._continues, self._relative, self._placed = last
             raise
-        finally:
-            if collecting:
-                gc.enable()
 
     def _cut(self, text: str, file: str) -> list[Unit]:
         lines = text.split("\n")

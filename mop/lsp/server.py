@@ -97,6 +97,7 @@ class MopLanguageServer(LanguageServer):
         self.pending: dict[str, tuple[str, asyncio.Future]] = {}  # URI → the text being analysed, its future
         self.told: set[str] = set()  # documents the user was told are only partly analysed
         self.early: dict[str, Analysis] = {}  # URI → the analysis whose diagnostics went out before it was done
+        self.tabled: dict[str, asyncio.Event] = {}  # URI → set when an analysis of it has its table of names
 
     # -- documents
 
@@ -147,11 +148,14 @@ class MopLanguageServer(LanguageServer):
             # Of the lines parsed so far: published, and with its table of names made, answering about them.
             _ = a.table
             loop.call_soon_threadsafe(self._diagnosed, uri, text, a)
+            loop.call_soon_threadsafe(self._tabled, uri)
 
         def make(stop) -> Analysis:
             a = analyse(text, path, base, parser, encoding, stop, progress=so_far, memos=memos)
             # The diagnostics need nothing more: published now, before the rest is worked out.
             loop.call_soon_threadsafe(self._diagnosed, uri, text, a)
+            _ = a.table
+            loop.call_soon_threadsafe(self._tabled, uri)  # it answers hovers and completions from now on
             return a.warm()
 
         return make, lambda: analyse(text, path, base, parser, encoding, full=False, progress=so_far,
@@ -167,6 +171,13 @@ class MopLanguageServer(LanguageServer):
         if a.reading is None:  # of the whole text: what it leaves out is known
             self.tell_partial(uri, a)
         self.publish(uri, second_round=True, a=a)
+
+    def _tabled(self, uri: str) -> None:
+        """An analysis of the document has its table of names: the requests
+        waiting for one that can answer about their line look again."""
+        event = self.tabled.pop(uri, None)
+        if event is not None:
+            event.set()
 
     def _analysed(self, uri: str, text: str, future: asyncio.Future) -> None:
         if self.pending.get(uri, (None, None))[1] is not future:
@@ -217,9 +228,11 @@ class MopLanguageServer(LanguageServer):
         the edits since it moved that line down: the current one (0), or —
         while it is being made — the one before, if the edits since left
         this line as it was (`positions.moved_line`)."""
-        found = self.cached(uri)
-        doc = self.workspace.text_documents.get(uri)
-        if found is None and doc is not None:
+        while True:
+            found = self.cached(uri)
+            doc = self.workspace.text_documents.get(uri)
+            if found is not None or doc is None:
+                return (found if found is not None else await self.current(uri)), 0
             new = doc.source.split("\n")
             # The newest first: one whose diagnostics are out (once its table of names is made; while the
             # program is still parsed, about the lines it has), then the last whole one.
@@ -231,7 +244,15 @@ class MopLanguageServer(LanguageServer):
                         before.has_table and before.knows(line0 - moved + 1)):
                     continue
                 return before, moved
-        return (found if found is not None else await self.current(uri)), 0
+            # None can answer yet: wait for the analysis of this text, or for one to get its table of names.
+            future = self.analyse_later(uri)
+            if future is not None:
+                tabled = asyncio.ensure_future(self.tabled.setdefault(uri, asyncio.Event()).wait())
+                try:
+                    await asyncio.wait([asyncio.shield(future), tabled], return_when=asyncio.FIRST_COMPLETED)
+                finally:
+                    tabled.cancel()
+            await asyncio.sleep(0)  # the done-callbacks run before the next look (see `current`)
 
     def tell_partial(self, uri: str, a: Analysis | BodyAnalysis) -> None:
         """Say once, in a message, that a document is only partly analysed."""
@@ -356,6 +377,7 @@ class MopLanguageServer(LanguageServer):
             waiting.cancel()
         self.pending.pop(uri, None)
         self.early.pop(uri, None)
+        self._tabled(uri)
         self.told.discard(uri)
         if self.worker is not None:
             self.worker.stop(uri)

@@ -19,12 +19,23 @@ it can; and the worker analyses the newest text it was given:
   that no program can keep the server busy without end.
 
 Each job's result comes back on the event loop, as the result of its future:
-None for a job that was stopped or replaced by a newer text."""
+None for a job that was stopped or replaced by a newer text.
+
+Python's cycle collector is held off while a job runs, and what the job
+made is then frozen (`gc.freeze`): the analyses of a large program hold a
+million objects, and each full collection walked them all — a pause of a
+second, which fell on whatever came next (a keystroke's diagnostics, a
+hover), and a fifth of the time of a large program's parse. The syntax
+trees and tables hold no cycles, so what they leave is freed as usual when
+the next analysis replaces them; the few cycles a job leaves are collected
+once every `THAW_EVERY` jobs, when the frozen objects are given back to the
+collector (docs/performance.md)."""
 
 from __future__ import annotations
 
 import asyncio
 import ctypes
+import gc
 import sys
 import threading
 from collections.abc import Callable
@@ -32,6 +43,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..runtime.contacts import Stopped
+
+
+# Jobs between two thaws of the frozen objects: the cycles that jobs leave are
+# collected then (one pause of a full collection, a second on a large program).
+THAW_EVERY = 200
 
 
 class Interrupted(BaseException):
@@ -78,6 +94,7 @@ class Worker:
         self._waiting: dict[str, Job] = {}  # by key: at most one a document, the newest
         self._current: Job | None = None
         self._closed = False
+        self._jobs_made = 0
         # The event loop and pygls's reader hand a message to each other several
         # times; each time, a busy worker keeps Python's lock up to the switch
         # interval (5 ms unless told), which made a hover wait 0.4 s. A shorter
@@ -143,15 +160,29 @@ class Worker:
             job = self._next()
             if job is None:
                 return
+            collecting = gc.isenabled()
+            gc.disable()
             try:
                 outcome = self._make(job)
             except Interrupted:  # the job's one interruption, come late, in the handling of its end
                 self._current = None
                 outcome = ("stopped", None)
+            finally:
+                if collecting:
+                    self._settle_memory()
+                    gc.enable()
             try:
                 self.loop.call_soon_threadsafe(self._deliver, job, *outcome)
             except RuntimeError:  # the event loop is closed: the server is going
                 return
+
+    def _settle_memory(self) -> None:
+        """After a job: what it made is frozen, and now and then thawed."""
+        self._jobs_made += 1
+        if self._jobs_made % THAW_EVERY == 0:
+            gc.unfreeze()
+        else:
+            gc.freeze()
 
     def _next(self) -> Job | None:
         with self._lock:

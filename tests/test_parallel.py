@@ -86,22 +86,28 @@ def _children(pid: int) -> set[int]:
     return found
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
-def test_ctrl_c_stops_every_worker_and_leaves_nothing(tmp_path: Path):
+def _rendering(tmp_path: Path) -> subprocess.Popen:
+    """`mopc run --jobs 2` of the minute film into a folder, once its first
+    frame is written. In a session of its own, as a terminal's foreground job:
+    Ctrl-C reaches every process in it."""
     shutil.copy(EXAMPLES / "hand.body", tmp_path)
     shutil.copy(EXAMPLES / "hand-minute.mop", tmp_path)
-    # A session of its own, as a terminal's foreground job: Ctrl-C reaches every process in it.
     proc = subprocess.Popen([sys.executable, "-m", "mop", "run", "hand-minute.mop", "-o", "out/", "--jobs", "2"],
                             cwd=tmp_path, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        parts = [p for p in tmp_path.iterdir() if p.name.endswith(".part")]
+        if parts and any(p.name.startswith("frame_") for p in parts[0].iterdir()):
+            return proc
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    pytest.fail("no frame was written in two minutes")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_ctrl_c_stops_every_worker_and_leaves_nothing(tmp_path: Path):
+    proc = _rendering(tmp_path)
     try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline:
-            parts = [p for p in tmp_path.iterdir() if p.name.endswith(".part")]
-            if parts and any(p.name.startswith("frame_") for p in parts[0].iterdir()):
-                break
-            time.sleep(0.1)
-        else:
-            pytest.fail("no frame was written in two minutes")
         workers = _children(proc.pid)
         assert len(workers) >= 2
         os.killpg(proc.pid, signal.SIGINT)
@@ -121,19 +127,8 @@ def test_ctrl_c_stops_every_worker_and_leaves_nothing(tmp_path: Path):
 def test_a_signal_to_mopc_alone_stops_its_workers_and_its_contact_check(tmp_path: Path):
     """A signal to mopc alone, not to its process group (a `kill PID`): mopc
     stops the workers and the contact check it forked, and writes nothing."""
-    shutil.copy(EXAMPLES / "hand.body", tmp_path)
-    shutil.copy(EXAMPLES / "hand-minute.mop", tmp_path)
-    proc = subprocess.Popen([sys.executable, "-m", "mop", "run", "hand-minute.mop", "-o", "out/", "--jobs", "2"],
-                            cwd=tmp_path, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    proc = _rendering(tmp_path)
     try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline:
-            parts = [p for p in tmp_path.iterdir() if p.name.endswith(".part")]
-            if parts and any(p.name.startswith("frame_") for p in parts[0].iterdir()):
-                break
-            time.sleep(0.05)
-        else:
-            pytest.fail("no frame was written in two minutes")
         helpers = _children(proc.pid)
         assert len(helpers) >= 2
         proc.send_signal(signal.SIGTERM)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from mop.runtime import pose as pose_module
@@ -242,6 +242,22 @@ DELTAS = st.lists(
 )
 
 
+def _twice_area(pose, p: int) -> float:
+    """The length of polygon p's Newell vector: twice its area."""
+    corners = pose.points[pose.poly_vertices[pose.poly_start[p]:pose.poly_start[p + 1]]]
+    return float(np.linalg.norm(np.cross(corners, np.roll(corners, -1, axis=0)).sum(axis=0)))
+
+
+def _least_corner_sum(pose) -> float:
+    """The shortest sum of the unit normals of the polygons at a corner."""
+    sums = np.zeros_like(pose.points)
+    for p in range(len(pose.poly_start) - 1):
+        for v in set(pose.poly_vertices[pose.poly_start[p]:pose.poly_start[p + 1]].tolist()):
+            sums[v] += pose.poly_normals[p]
+    used = np.unique(pose.poly_vertices)
+    return float(np.linalg.norm(sums[used], axis=1).min())
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.data())
 def test_rotate_and_move_deltas_commute(data):
@@ -258,6 +274,12 @@ def test_rotate_and_move_deltas_commute(data):
         poses.append(scene.pose())
     a, b = poses
     np.testing.assert_allclose(a.points, b.points, rtol=0, atol=1e-9)
+    # A move can fold a polygon flat (MID's quad borrows two of ROOT's points),
+    # or fold two polygons face to face, so that the unit normals at a corner
+    # cancel: such a normal is the direction of rounding noise, which the two
+    # orders round differently. Away from those, the normals must agree.
+    assume(min(_twice_area(a, p) for p in range(len(a.poly_start) - 1)) > 1e-6)
+    assume(_least_corner_sum(a) > 1e-6)
     np.testing.assert_allclose(a.normals, b.normals, rtol=0, atol=1e-9)
     np.testing.assert_allclose(a.world, b.world, rtol=0, atol=1e-9)
 

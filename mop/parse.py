@@ -173,9 +173,11 @@ def lex(text: str) -> tuple[list[Token], list[Comment]]:
     lark, collector = _lexer()
     collector.found = []
     tokens = list(lark.lex(text))
-    comments = [Comment(str(t).rstrip("\r"), token_place(t)[0], token_place(t)[1],
-                        token_place(t)[1] + len(str(t).rstrip("\r")))
-                for t in collector.found]
+    comments = []
+    for t in collector.found:
+        body = str(t).rstrip("\r")
+        line, col, _, _ = token_place(t)
+        comments.append(Comment(body, line, col, col + len(body)))
     collector.found = []
     return tokens, comments
 

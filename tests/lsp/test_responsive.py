@@ -96,6 +96,18 @@ async def whole_analysis(client: LanguageClient, uri: str) -> None:
         text_document=types.TextDocumentIdentifier(uri=uri)))
 
 
+async def opened_whole(client: LanguageClient, name: str) -> tuple[str, str]:
+    """The test program (no line held) opened as `name`, once its analysis is
+    whole: its one diagnostic, on line 4, is of the whole text."""
+    text = program().replace("# EVERY UNIT", "# a comment")
+    uri = from_fs_path(str(folder(client) / name))
+    client.text_document_did_open(types.DidOpenTextDocumentParams(
+        text_document=types.TextDocumentItem(uri=uri, language_id="mop", version=1, text=text)))
+    assert [d.range.start.line for d in await latest(client, uri, of_whole_text)] == [3]
+    await whole_analysis(client, uri)
+    return uri, text
+
+
 def says(needle: str):
     return lambda found: any(needle in d.message for d in found)
 
@@ -125,12 +137,7 @@ async def test_a_long_parse_publishes_the_lines_read_so_far_and_answers_about_th
 
 
 async def test_a_hover_asked_while_an_edit_is_analysed_is_answered_from_the_analysis_before(client):
-    text = program().replace("# EVERY UNIT", "# a comment")
-    uri = from_fs_path(str(folder(client) / "edit.mop"))
-    client.text_document_did_open(types.DidOpenTextDocumentParams(
-        text_document=types.TextDocumentItem(uri=uri, language_id="mop", version=1, text=text)))
-    assert [d.range.start.line for d in await latest(client, uri, of_whole_text)] == [3]
-    await whole_analysis(client, uri)
+    uri, text = await opened_whole(client, "edit.mop")
     # An edit that keeps the line count: the angle on line 3 is left alone, line 50 names an unknown object.
     edited = program(held="edited").replace("# EVERY UNIT", "# a comment")
     client.text_document_did_change(types.DidChangeTextDocumentParams(
@@ -165,12 +172,7 @@ async def test_the_second_round_says_where_the_check_for_objects_passing_into_ea
 
 
 async def test_a_hover_below_new_lines_is_answered_from_the_analysis_before_at_the_moved_place(client):
-    text = program().replace("# EVERY UNIT", "# a comment")
-    uri = from_fs_path(str(folder(client) / "moved.mop"))
-    client.text_document_did_open(types.DidOpenTextDocumentParams(
-        text_document=types.TextDocumentItem(uri=uri, language_id="mop", version=1, text=text)))
-    assert [d.range.start.line for d in await latest(client, uri, of_whole_text)] == [3]
-    await whole_analysis(client, uri)
+    uri, text = await opened_whole(client, "moved.mop")
     # Two lines typed at the top, the first of which holds the analysis of the new text.
     edited = "# HOLD UNTIL moved\n\n" + text
     client.text_document_did_change(types.DidChangeTextDocumentParams(

@@ -18,6 +18,7 @@ from pytest_lsp import LanguageClient
 from mop.lsp.tokens import TOKEN_TYPES
 
 from .conftest import FINGER, HAND, place
+from .waiting import next_published
 
 pytestmark = pytest.mark.asyncio(loop_scope="module")
 
@@ -40,37 +41,13 @@ def of_whole_text(diagnostics) -> bool:
     return not any("still being read in the editor" in d.message for d in diagnostics)
 
 
-def published(client: LanguageClient) -> list[types.PublishDiagnosticsParams]:
-    """Every publishDiagnostics the client has had since this was first
-    asked. A waiter for a notification hears only the first of those that
-    come in one read, and a long parse publishes several in a row."""
-    log = getattr(client, "published_log", None)
-    if log is None:
-        log = client.published_log = []
-        handle = client.protocol._handle_notification
-
-        def recording(method, params):
-            if method == types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS:
-                log.append(params)
-            handle(method, params)
-
-        client.protocol._handle_notification = recording
-    return log
-
-
 async def diagnostics_for(client: LanguageClient, uri: str, version: int | None = None) -> list[types.Diagnostic]:
     """The next diagnostics of the whole text published for a document the
     test just opened or changed (the server publishes a document's own
     before any other). Called at once after the open or the change."""
-    log = published(client)
-    seen = len(log)
-    while True:
-        for params in log[seen:]:
-            if params.uri == uri and (version is None or params.version == version) and \
-                    of_whole_text(params.diagnostics):
-                return list(params.diagnostics)
-        seen = len(log)
-        await client.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
+    params = await next_published(client, lambda p: p.uri == uri and (version is None or p.version == version)
+                                  and of_whole_text(p.diagnostics))
+    return list(params.diagnostics)
 
 
 async def wait_until(client: LanguageClient, ready) -> None:

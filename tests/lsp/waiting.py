@@ -5,8 +5,8 @@ first notification of that method takes it: a second one handled in the same
 read of the pipe (the server often publishes twice in a row: a program and the
 body it loads, one document's collision round and the next one's diagnostics)
 finds no future, and a test waiting for it would wait for ever. So every
-publication is read from the client's log of them (`test_server.published`),
-and the future only says that the log has grown."""
+publication is read from the client's log of them (`published`), and the
+future only says that the log has grown."""
 
 from __future__ import annotations
 
@@ -15,7 +15,23 @@ from collections.abc import Callable
 from lsprotocol import types
 from pytest_lsp import LanguageClient
 
-from .test_server import published
+
+def published(client: LanguageClient) -> list[types.PublishDiagnosticsParams]:
+    """Every publishDiagnostics the client has had since this was first
+    asked. A waiter for a notification hears only the first of those that
+    come in one read, and a long parse publishes several in a row."""
+    log = getattr(client, "published_log", None)
+    if log is None:
+        log = client.published_log = []
+        handle = client.protocol._handle_notification
+
+        def recording(method, params):
+            if method == types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS:
+                log.append(params)
+            handle(method, params)
+
+        client.protocol._handle_notification = recording
+    return log
 
 
 async def next_published(client: LanguageClient,

@@ -143,15 +143,18 @@ static void posed_points(const mop_pose_model *m, const mop_pose_frame *f)
     }
 }
 
-/* v / max(|v|, MOP_POSE_TINY): a zero vector stays zero, NaN stays NaN.  One
- * division and three products rather than three divisions, which would take
- * most of a frame's time: the result differs from v / |v| by an ulp at most,
- * and 1 / MOP_POSE_TINY is still finite. */
-static void unit(double x, double y, double z, double *out)
+/* v / |v|, or zero where |v| ≤ floor: a vector no longer than the rounding
+ * of the sums that made it has no direction (pose.h), and a zero vector stays
+ * zero; NaN fails the comparison and stays NaN.  One division and three
+ * products rather than three divisions, which would take most of a frame's
+ * time: the result differs from v / |v| by an ulp at most. */
+static void unit_above(double x, double y, double z, double floor, double *out)
 {
     double length = sqrt(x * x + y * y + z * z);
-    if (length < MOP_POSE_TINY)
-        length = MOP_POSE_TINY;
+    if (length <= floor) {
+        out[0] = out[1] = out[2] = 0.0;
+        return;
+    }
     double inverse = 1.0 / length;
     out[0] = x * inverse;
     out[1] = y * inverse;
@@ -159,23 +162,28 @@ static void unit(double x, double y, double z, double *out)
 }
 
 /* Newell: n_c = Σ (v_{c+1} − w_{c+1}) (v_{c+2} + w_{c+2}) over the edges v → w,
- * in the order the polygon lists them, the closing edge last. */
+ * in the order the polygon lists them, the closing edge last.  Each term is
+ * a product of coordinates, so its rounding grows with the squares of the
+ * corners' coordinates, not with the polygon's area: the floor below which
+ * the vector is that rounding is MOP_POSE_FLAT times Σ |corner|². */
 static void polygon_normals(const mop_pose_model *m, const mop_pose_frame *f)
 {
     const double *pts = f->points;
     const int32_t *corner = m->poly_vertices;
     for (int32_t p = 0; p < m->n_polys; p++) {
         int32_t first = m->poly_start[p], end = m->poly_start[p + 1];
-        double nx = 0.0, ny = 0.0, nz = 0.0;
+        double nx = 0.0, ny = 0.0, nz = 0.0, size = 0.0;
         if (end > first) {
             /* Each corner is fetched once, as the end of one edge and kept as
              * the start of the next. */
             double x0 = pts[3 * (ptrdiff_t)corner[first]], y0 = pts[3 * (ptrdiff_t)corner[first] + 1],
                    z0 = pts[3 * (ptrdiff_t)corner[first] + 2];
             double vx = x0, vy = y0, vz = z0;
+            size = x0 * x0 + y0 * y0 + z0 * z0;
             for (int32_t k = first + 1; k < end; k++) {
                 const double *w = pts + 3 * (ptrdiff_t)corner[k];
                 double wx = w[0], wy = w[1], wz = w[2];
+                size += wx * wx + wy * wy + wz * wz;
                 nx += (vy - wy) * (vz + wz);
                 ny += (vz - wz) * (vx + wx);
                 nz += (vx - wx) * (vy + wy);
@@ -185,11 +193,13 @@ static void polygon_normals(const mop_pose_model *m, const mop_pose_frame *f)
             ny += (vz - z0) * (vx + x0);
             nz += (vx - x0) * (vy + y0);
         }
-        unit(nx, ny, nz, f->poly_normals + 3 * (ptrdiff_t)p);
+        unit_above(nx, ny, nz, MOP_POSE_FLAT * size, f->poly_normals + 3 * (ptrdiff_t)p);
     }
 }
 
-/* A gather per vertex, each polygon once, in increasing polygon order. */
+/* A gather per vertex, each polygon once, in increasing polygon order.  The
+ * sum of k unit normals that cancel (two polygons folded face to face) is
+ * rounding, up to about k ulps long: below MOP_POSE_FLAT · k it is zero. */
 static void vertex_normals(const mop_pose_model *m, const mop_pose_frame *f)
 {
     const double *pn = f->poly_normals;
@@ -202,7 +212,8 @@ static void vertex_normals(const mop_pose_model *m, const mop_pose_frame *f)
             y += n[1];
             z += n[2];
         }
-        unit(x, y, z, f->normals + 3 * (ptrdiff_t)i);
+        unit_above(x, y, z, MOP_POSE_FLAT * (double)(m->vertex_start[i + 1] - m->vertex_start[i]),
+                   f->normals + 3 * (ptrdiff_t)i);
     }
 }
 

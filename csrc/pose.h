@@ -10,15 +10,17 @@
  *        transform L = T(d)·A1·A2·…·Ak; the world transform W = W(father)·L;
  *     2. points: W(object of the point) · rest;
  *     3. polygons: Newell's normal, summed edge by edge around the polygon,
- *        scaled to unit length (a zero-length normal stays zero);
- *     4. vertices: the sum of the unit normals of the distinct polygons that
- *        use the vertex, gathered through a vertex → polygon incidence list
- *        (so no vertex is written by two polygons), scaled to unit length;
- *        zero for a point in no polygon.
+ *        scaled to unit length; zero for a polygon with no facing, one whose
+ *        Newell vector is no longer than MOP_POSE_FLAT · Σ |corner|²;
+ *     4. vertices: the sum of the unit normals of the k distinct polygons
+ *        that use the vertex, gathered through a vertex → polygon incidence
+ *        list (so no vertex is written by two polygons), scaled to unit
+ *        length; zero where that sum is no longer than MOP_POSE_FLAT · k,
+ *        so zero for a point in no polygon.
  *
- *   Unit length means v / max(|v|, MOP_POSE_TINY), with |v| the square root of
- *   the sum of the squares: the exact rule of runtime/pose.py, so that a zero
- *   vector stays zero and nothing is divided by zero.
+ *   Unit length means v / |v|, with |v| the square root of the sum of the
+ *   squares: the rule of docs/design.md (Vertex normals), which
+ *   tests/reference/numpy_pose.py computes the same way.
  *
  * HOW IT IS BUILT
  *   By cffi, from `pip install .` (or `pip install -e .`): setup.py names
@@ -56,8 +58,13 @@
  * refuses to run against a module built from another version. */
 #define MOP_POSE_ABI_VERSION 1
 
-/* Dividing a zero vector by this leaves it zero; any real length is far larger. */
-#define MOP_POSE_TINY 1e-300
+/* A polygon squashed flat still sums to a Newell vector of rounding noise,
+ * pointing anywhere, and it would tilt the smooth normals of its corners.
+ * The noise is a few ulps (1e-16) of Σ |corner|² per corner; a vector
+ * shorter than 1e-12 of it, ten thousand times that, is taken as no facing
+ * at all.  A real polygon that small against its distance from the origin
+ * would have a normal rounded by a percent or more anyway. */
+#define MOP_POSE_FLAT 1e-12
 
 enum mop_pose_status {
     MOP_POSE_OK = 0,

@@ -16,7 +16,8 @@ from mop.runtime.pose import Pose, axis_basis, tree_depths
 
 _DEGREE = np.pi / 180.0
 # Dividing a zero vector by this leaves it zero; any real length is far larger.
-_TINY = 1e-300
+# csrc/pose.h MOP_POSE_FLAT: a normal no longer than this times its scale has no direction.
+_FLAT = 1e-12
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -130,6 +131,9 @@ class NumpyPoseModel:
                                 np.repeat(np.arange(n_poly, dtype=np.intp), counts)], axis=0)
         self._incidence_weight = (3 * pairs[:, 1:2] + comp).ravel()
         self._incidence_bin = (3 * pairs[:, 0:1] + comp).ravel()
+        # The scales of the floors: each polygon's corners, each vertex's polygons.
+        self._corner_polygon = np.repeat(np.arange(n_poly, dtype=np.intp), counts)
+        self._vertex_count = np.bincount(pairs[:, 0], minlength=n_pts).astype(np.float64)
 
     def pose(self, translations: np.ndarray, angles: np.ndarray) -> Pose:
         """Pose the scene: `translations` (n_objects, 3) in each father's frame,
@@ -184,19 +188,25 @@ class NumpyPoseModel:
         np.add(g[2], g[3], out=self._newell_sum)
         np.multiply(diff, self._newell_sum, out=diff)
         n = diff.reshape(self.n_polygons, 3 * self._width) @ self._edge_sum
-        return _normalised(n)
+        corners = points[self.poly_vertices]
+        size = np.bincount(self._corner_polygon, weights=np.einsum("ij,ij->i", corners, corners),
+                           minlength=self.n_polygons)
+        return _normalised(n, _FLAT * size)
 
     def _vertex_normals(self, poly_normals: np.ndarray) -> np.ndarray:
         weights = poly_normals.reshape(-1).take(self._incidence_weight)
         sums = np.bincount(self._incidence_bin, weights=weights, minlength=3 * self.n_points)
-        return _normalised(sums.reshape(self.n_points, 3))
+        return _normalised(sums.reshape(self.n_points, 3), _FLAT * self._vertex_count)
 
 
 _BLOCK_POINTS = 64  # points per object above which posing goes object by object
 
 
-def _normalised(v: np.ndarray) -> np.ndarray:
-    """Each row scaled to unit length; zero rows stay zero."""
+def _normalised(v: np.ndarray, floor: np.ndarray) -> np.ndarray:
+    """Each row scaled to unit length, or zero where it is no longer than its
+    floor (NaN stays NaN)."""
     length = np.sqrt(np.einsum("ij,ij->i", v, v))
-    np.maximum(length, _TINY, out=length)
-    return v / length[:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = v / length[:, None]
+    unit[length <= floor] = 0.0
+    return unit

@@ -440,7 +440,8 @@ def numpy_pose(rest, point_object, father, axis_object, origin, direction, poly_
     """The formulas of the module docstring in plain numpy, one object and one
     polygon at a time: L = T(d)·R1·…·Rk, W = W(father)·L, Newell's normal, and
     each vertex the normalised sum over the distinct polygons that use it, with
-    `_normalised`'s rule that a zero vector stays zero (v / max(|v|, 1e-300))."""
+    csrc/pose.h's rule that a vector no longer than 1e-12 of its scale (Σ |corner|²
+    of a polygon, the number of polygons of a vertex) is zero."""
     rest, father = np.asarray(rest, dtype=float).reshape(-1, 3), list(father)
     point_object, axis_object = np.asarray(point_object), np.asarray(axis_object)
     local = []
@@ -462,20 +463,22 @@ def numpy_pose(rest, point_object, father, axis_object, origin, direction, poly_
     world = np.array(world).reshape(-1, 4, 4)
     points = np.einsum("nij,nj->ni", world[point_object][:, :3], np.c_[rest, np.ones(len(rest))])
 
-    def unit(v):
-        return v / max(math.sqrt(v @ v), 1e-300)
+    def unit(v, scale):
+        length = math.sqrt(v @ v)
+        return np.zeros(3) if length <= 1e-12 * scale else v / length
 
     poly_normals = np.zeros((len(poly_start) - 1, 3))
-    sums = np.zeros_like(points)
+    sums, counts = np.zeros_like(points), np.zeros(len(points))
     for p in range(len(poly_start) - 1):
         loop = list(poly_vertices[poly_start[p]:poly_start[p + 1]])
         v, w = points[loop], points[loop[1:] + loop[:1]]
         n = np.sum([(v[:, 1] - w[:, 1]) * (v[:, 2] + w[:, 2]), (v[:, 2] - w[:, 2]) * (v[:, 0] + w[:, 0]),
                     (v[:, 0] - w[:, 0]) * (v[:, 1] + w[:, 1])], axis=1)
-        poly_normals[p] = unit(n)
+        poly_normals[p] = unit(n, float(np.sum(v * v)))
         for i in set(loop):
             sums[i] += poly_normals[p]
-    normals = np.array([unit(v) for v in sums]).reshape(-1, 3)
+            counts[i] += 1
+    normals = np.array([unit(v, k) for v, k in zip(sums, counts)]).reshape(-1, 3)
     return world, points, poly_normals, normals
 
 
@@ -586,14 +589,76 @@ def test_degenerate_polygons_and_points_in_no_polygon_have_zero_normals():
     np.testing.assert_allclose(pose.normals[0], [0, 0, 1], atol=1e-15)
 
 
-def test_a_polygon_too_small_for_its_length_keeps_the_tiny_rule():
-    # Newell's normal of a triangle 1e-160 across is about 1e-320: its squared
-    # length underflows to zero, so it is divided by 1e-300 and stays far from
-    # unit length, exactly as numpy's `_normalised` left it.
+def newell(points: np.ndarray) -> np.ndarray:
+    """Newell's vector of one polygon, in the order of pose.c's sums."""
+    v, w = points, np.roll(points, -1, axis=0)
+    return np.array([np.sum((v[:, 1] - w[:, 1]) * (v[:, 2] + w[:, 2])),
+                     np.sum((v[:, 2] - w[:, 2]) * (v[:, 0] + w[:, 0])),
+                     np.sum((v[:, 0] - w[:, 0]) * (v[:, 1] + w[:, 1]))])
+
+
+def test_a_polygon_squashed_flat_has_no_normal_and_leaves_its_corners_alone():
+    # Polygon 1 is three points on one line whose coordinates are not exact in
+    # binary: its Newell vector is rounding noise, which unit length would turn
+    # into an arbitrary direction, tilting point 0's smooth normal.
+    a, d = np.array([1.1, 2.3, 0.7]), np.array([0.7, 1.3, 0.2]) / 3
+    line = [a + k * d for k in (1, 2)]
+    arrays = small_arrays([a, a + [1, 0, 0], a + [1, 1, 0], a + [0, 1, 0], *line],
+                          [[0, 1, 2, 3], [0, 4, 5]])
+    noise = newell(arrays["rest_points"][[0, 4, 5]])
+    assert 0 < np.linalg.norm(noise) < 1e-15  # the case is real: the sums round
+    pose, expected = model_and_reference(arrays, np.zeros((1, 3)), np.zeros(0))
+    assert_same_pose(pose, expected)
+    assert pose.poly_normals[1].tolist() == [0.0, 0.0, 0.0]
+    assert pose.normals[[4, 5]].tolist() == [[0.0, 0.0, 0.0]] * 2
+    np.testing.assert_allclose(pose.normals[0], [0, 0, 1], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(NumpyPoseModel(**arrays).pose(np.zeros((1, 3)), np.zeros(0)).normals,
+                               pose.normals, rtol=0, atol=1e-15)
+
+
+def test_a_joint_folded_shut_leaves_no_normal_where_the_faces_meet():
+    # LID hangs from BASE by their shared edge (x = 1) and turns 180° about it, so
+    # its square lies on BASE's, face to face: at the two shared points the unit
+    # normals cancel but for sin(180°)'s rounding, a sum ~1e-16 long pointing
+    # anywhere. It is no normal at all; the unshared corners keep their square's.
+    scene = load("""\
+NAME=BASE
+POINTS
+1 0 0 0
+2 1 0 0
+3 1 1 0
+4 0 1 0
+POLYGONS
+1 2 3 4
+END BASE
+NAME=LID
+FATHER=BASE
+POINTS
+1 2 0 0
+2 2 1 0
+3 1 0 1
+POLYGONS
+^2 1 2 ^3
+AXIS 1 1 ^2 3
+END LID
+""")
+    scene.rotate("LID", 1, 180)
+    pose = scene.pose()
+    np.testing.assert_allclose(pose.points[4:6], [[0, 0, 0], [0, 1, 0]], atol=1e-15)
+    np.testing.assert_allclose(pose.poly_normals, [[0, 0, 1], [0, 0, -1]], atol=1e-15)
+    assert 0 < abs(pose.poly_normals[1, 0]) < 1e-15  # the fold is not exact: the sum is noise
+    assert pose.normals[[1, 2]].tolist() == [[0.0, 0.0, 0.0]] * 2
+    np.testing.assert_allclose(pose.normals[[0, 3]], [[0, 0, 1]] * 2, atol=1e-15)
+    np.testing.assert_allclose(pose.normals[[4, 5]], [[0, 0, -1]] * 2, atol=1e-15)
+
+
+def test_a_polygon_too_small_for_the_squares_of_its_corners_has_no_normal():
+    # A triangle 1e-160 across: Newell's vector (~1e-320) and the squares of its
+    # corners both underflow, so it has no normal rather than a direction of
+    # denormals.
     arrays = small_arrays([[0, 0, 0], [1e-160, 0, 0], [0, 1e-160, 0]], [[0, 1, 2]])
     pose, expected = model_and_reference(arrays, np.zeros((1, 3)), np.zeros(0))
-    np.testing.assert_allclose(pose.poly_normals, expected[2], rtol=1e-6)
-    assert 0 < pose.poly_normals[0, 2] < 1e-15
+    assert pose.poly_normals.tolist() == expected[2].tolist() == [[0.0, 0.0, 0.0]]
 
 
 def test_an_object_with_several_axes_composes_them_in_order():

@@ -44,6 +44,7 @@ MAGNITUDE = f"1e{round(math.log10(MAX_MAGNITUDE))}"  # as messages write it
 SHADING_MODES = ("SMOOTH", "FLAT", "WIRE")
 _MODES_IN_WORDS = ", ".join(SHADING_MODES[:-1]) + " or " + SHADING_MODES[-1]
 SWITCHES = ("OFF", "ON")  # a switch's byte is its index here
+_SWITCHES_IN_WORDS = " or ".join(reversed(SWITCHES))  # ON first, as people say it
 
 KIND_WORDS = {"O": "object", "S": "position", "H": "shape", "P": "path", "I": "pixels",
               "A": "axis", "M": "mode", "B": "switch", "L": "levels", "F": "number"}
@@ -55,7 +56,7 @@ KIND_NAMES = {
     "I": "a whole number of pixels",
     "A": "an axis number",
     "M": f"a shading mode ({_MODES_IN_WORDS})",
-    "B": "ON or OFF",
+    "B": _SWITCHES_IN_WORDS,
     "L": "a number of subdivision levels",
     "F": "a number",
 }
@@ -222,7 +223,7 @@ OPERAND_RULES = {
     "A": "axis numbers run from 1 to 255",
     "I": f"a picture is from 1 to {MAX_PIXELS} pixels wide and tall",
     "M": f"the shading mode must be {_MODES_IN_WORDS}",
-    "B": "a switch is ON or OFF",
+    "B": f"a switch is {_SWITCHES_IN_WORDS}",
     "L": f"subdivision levels are a whole number from 0 to {MAX_LEVELS}",
     **dict.fromkeys(NAME_KINDS, "names must be non-empty and hold no quote, newline or NUL"),
 }

@@ -62,6 +62,31 @@ def test_a_movie_has_the_same_frames(film: Path):
     assert all(np.array_equal(a, b) for a, b in zip(one, two))
 
 
+# mopc as a program that already runs a thread of its own calls it: forking
+# then could copy a lock that thread holds, so the workers are spawned, the way
+# every system but Linux starts them.
+THREADED_MOPC = """\
+import sys, threading
+from mop.runtime.parallel import start_method
+threading.Thread(target=threading.Event().wait, daemon=True).start()
+print(start_method(), file=sys.stderr)
+from mop.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_spawned_workers_draw_the_same_bytes(film: Path):
+    one = run_mopc("run", "film.mop", "-o", "one/", "--dump-state", "one.jsonl", "--jobs", "1", cwd=film)
+    two = subprocess.run([sys.executable, "-c", THREADED_MOPC, "run", "film.mop", "-o", "two/",
+                          "--dump-state", "two.jsonl", "--jobs", "2", "--timings"],
+                         cwd=film, capture_output=True, text=True, timeout=120)
+    assert one.returncode == two.returncode == 0, one.stderr + two.stderr
+    assert two.stderr.startswith("spawn\nwrote two/ (40 frames)\n")
+    assert two.stderr.splitlines()[-1] == "workers                     2"
+    assert files(film / "two") == files(film / "one")
+    assert (film / "two.jsonl").read_bytes() == (film / "one.jsonl").read_bytes()
+
+
 def test_timings_add_up_the_workers(film: Path):
     r = run_mopc("run", "film.mop", "-o", "out/", "--jobs", "2", "--timings", cwd=film)
     assert r.returncode == 0, r.stderr

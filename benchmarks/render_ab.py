@@ -18,7 +18,12 @@ paint the same bytes on the benchmark's frames.
 
 With --wrapper, each build is driven through its own revision's
 runtime/raster.py instead (what a film pays for a frame: the Python checks,
-the structs and the C call), the same frames drawn by both.
+the structs and the C call), the same frames drawn by both. --aa draws with
+anti-aliased edges and --level N the scene subdivided N times (its points
+and normals made before the timing, so only the draw is timed); both go
+through the wrapper, which owns the id buffer that anti-aliasing reads:
+
+    .venv/bin/python benchmarks/render_ab.py main --scenes hand --level 2 --aa
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ import tarfile
 import tempfile
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -83,22 +89,35 @@ def wrapper(source: str, name: str, c_module):
     return module
 
 
-def wrapper_step(module, scene, poses, colors, camera):
+def wrapper_step(module, scene, poses, colors, camera, **options):
     """step(i): one frame of pose i through the wrapper `module`, as a film
     draws it: a prepared Mesh where the wrapper has one, else the table of
-    the scene given every frame."""
+    the scene given every frame. `options` go to the draw (antialias)."""
     renderer, first = module.Renderer(), poses[0]
     if hasattr(module, "Mesh"):
         mesh = module.Mesh(first.poly_vertices, first.poly_start, len(first.points))
 
         def step(i):
             p = poses[i % len(poses)]
-            return renderer.draw(mesh, p.points, p.normals, colors, camera)[0]
+            return renderer.draw(mesh, p.points, p.normals, colors, camera, **options)[0]
     else:
         def step(i):
             p = poses[i % len(poses)]
-            return renderer.render(p.points, p.normals, p.poly_vertices, p.poly_start, colors, camera)[0]
+            return renderer.render(p.points, p.normals, p.poly_vertices, p.poly_start, colors, camera,
+                                   **options)[0]
     return step
+
+
+def subdivided_poses(scene, poses, colors, level: int):
+    """The poses' subdivided surfaces at `level` (points, normals and the
+    subdivided table, as a pose has them) and the faces' colours."""
+    sub = scene.subdivided(level)
+    out = []
+    for p in poses:
+        points, normals = sub.rules.frame(p.points)
+        out.append(SimpleNamespace(points=points, normals=normals, poly_vertices=sub.mesh.poly_vertices,
+                                   poly_start=sub.mesh.poly_start))
+    return out, colors[sub.rules.origin]
 
 
 def revision_csrc(rev: str, into: Path) -> Path:
@@ -118,7 +137,12 @@ def main() -> int:
                         help="drive each build through its own revision's runtime/raster.py")
     parser.add_argument("--wall", action="store_true",
                         help="time by the wall clock, not by the CPU time of the benchmark's thread")
+    parser.add_argument("--aa", action="store_true", help="anti-aliased edges (through the wrapper)")
+    parser.add_argument("--level", type=int, default=0,
+                        help="draw the scene subdivided this many times (through the wrapper)")
     args = parser.parse_args()
+    args.wrapper = args.wrapper or args.aa or args.level > 0
+    options = {"antialias": True} if args.aa else {}
     clock = time.perf_counter if args.wall else time.thread_time
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
@@ -136,8 +160,9 @@ def main() -> int:
             before, after = ("before",), ("after",)
 
             def make_step(scene, poses, colors, camera, which):
-                return wrapper_step(modules[which], scene, poses, colors, camera)
+                return wrapper_step(modules[which], scene, poses, colors, camera, **options)
         what = "a frame through runtime/raster.py" if args.wrapper else "the C scan-line pass alone"
+        what += f"{', anti-aliased' if args.aa else ''}{f', subdivided {args.level} times' if args.level else ''}"
         print(f"{rb.WIDTH}x{rb.HEIGHT}, smooth shaded, {what} (frames/s), "
               f"{args.rev} against the working tree, {args.rounds} rounds")
         verdicts = []
@@ -146,6 +171,8 @@ def main() -> int:
             poses = rb.poses_of(scene, rb.POSES)
             camera = rb.camera_for(scene)
             colors = rb.colors_of(scene, poses[0])
+            if args.level:
+                poses, colors = subdivided_poses(scene, poses, colors, args.level)
             builds = {"before": before, "after": after}
             steps = {k: make_step(scene, poses, colors, camera, *build) for k, build in builds.items()}
             same = all(np.array_equal(steps["before"](i), steps["after"](i)) for i in range(len(poses)))

@@ -307,8 +307,11 @@ static void antialias_pixel(const target_t *t, const mop_mesh *mesh, const mop_v
  * thirds of its pixels have centres on two or more faces, and only those
  * along outlines need their areas (docs/renderer.md, "Anti-aliased edges").
  *
- * A frame asks about the same few pairs over and over (every pixel along a
- * seam), so answers are kept in a small table by the pair. */
+ * A frame asks about the same pairs over and over (every pixel along a
+ * seam), so answers are kept in a small table by the pair; one not there
+ * is a few vector compares for the triangles and quadrilaterals of nearly
+ * every mesh (~5,200 distinct pairs a frame at level 2 of the hand, each
+ * met four times). */
 #define AA_MEMO 512
 typedef struct {
     const mop_mesh *mesh;
@@ -317,10 +320,32 @@ typedef struct {
     uint8_t apart[AA_MEMO];
 } aa_joins_t;
 
-static int share_a_point(const mop_mesh *mesh, int32_t a, int32_t b)
+#if MOP_SSE2
+/* Polygon p's 3 or 4 corner points in the four lanes (a triangle's first
+ * repeated in the last, which changes no answer of share_a_point). */
+static MOP_ALWAYS_INLINE __m128i corner_lanes(const mop_mesh *mesh, int32_t s, int32_t n)
 {
-    const int32_t *va = mesh->poly_vertices + mesh->poly_start[a], *vb = mesh->poly_vertices + mesh->poly_start[b];
-    int32_t na = mesh->poly_start[a + 1] - mesh->poly_start[a], nb = mesh->poly_start[b + 1] - mesh->poly_start[b];
+    const int32_t *v = mesh->poly_vertices + s;
+    if (n == 4) return _mm_loadu_si128((const __m128i *)v);
+    return _mm_setr_epi32(v[0], v[1], v[2], v[0]);
+}
+#endif
+
+static MOP_ALWAYS_INLINE int share_a_point(const mop_mesh *mesh, int32_t a, int32_t b)
+{
+    int32_t sa = mesh->poly_start[a], sb = mesh->poly_start[b];
+    int32_t na = mesh->poly_start[a + 1] - sa, nb = mesh->poly_start[b + 1] - sb;
+#if MOP_SSE2
+    if (na >= 3 && na <= 4 && nb >= 3 && nb <= 4) {
+        __m128i u = corner_lanes(mesh, sa, na), v = corner_lanes(mesh, sb, nb);
+        __m128i eq = _mm_or_si128(_mm_or_si128(_mm_cmpeq_epi32(u, _mm_shuffle_epi32(v, 0x00)),
+                                               _mm_cmpeq_epi32(u, _mm_shuffle_epi32(v, 0x55))),
+                                  _mm_or_si128(_mm_cmpeq_epi32(u, _mm_shuffle_epi32(v, 0xAA)),
+                                               _mm_cmpeq_epi32(u, _mm_shuffle_epi32(v, 0xFF))));
+        return _mm_movemask_epi8(eq) != 0;
+    }
+#endif
+    const int32_t *va = mesh->poly_vertices + sa, *vb = mesh->poly_vertices + sb;
     for (int32_t i = 0; i < na; ++i)
         for (int32_t j = 0; j < nb; ++j)
             if (va[i] == vb[j]) return 1;

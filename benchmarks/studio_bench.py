@@ -12,13 +12,18 @@ Chromium driven by Playwright against the real `mopc studio`:
 
 The machines are shared and their speed swings, so the baselines run side
 by side with what they are compared to; docs/performance.md records results.
+`--baseline REV` measures the studio of another commit too, each measure
+run for it and for this tree in turn, `--rounds` times (the other commit's
+Python, with this tree's C modules: their sources must be the same).
 
     .venv/bin/python benchmarks/studio_bench.py [--saves 9] [--play 10] [--only save,scrub,play]
+                                                [--baseline REV [--rounds 2]]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import random
 import re
 import shutil
@@ -36,8 +41,29 @@ CHROMIUM = "/usr/bin/chromium"
 EDITED = "169, 312, B ROTATE \"PALM\", 1, 180"
 
 
+def exported(rev: str, into: Path) -> Path:
+    """The package `mop` as commit `rev` has it, laid out as installed (its
+    runtime/ and grammar/ inside it), with this tree's built C modules."""
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "mop", "runtime", "grammar"],
+                             check=True, capture_output=True).stdout
+    tree = into / "tree"
+    tree.mkdir()
+    subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+    for sub in ("runtime", "grammar"):
+        shutil.move(str(tree / sub), str(tree / "mop" / sub))
+    for built in (ROOT / "runtime").glob("*.so"):
+        shutil.copy(built, tree / "mop" / "runtime" / built.name)
+    return tree
+
+
+TREE: Path | None = None  # the tree whose studio is measured: None, this one
+
+
 def start(folder: Path, program: str) -> tuple[subprocess.Popen, str]:
-    p = subprocess.Popen([sys.executable, "-m", "mop", "studio", program, "--no-browser"], cwd=folder,
+    env = dict(os.environ)
+    if TREE is not None:
+        env["PYTHONPATH"] = str(TREE)  # ahead of this tree's editable install
+    p = subprocess.Popen([sys.executable, "-m", "mop", "studio", program, "--no-browser"], cwd=folder, env=env,
                          stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     url = re.match(r"studio: (\S+)", p.stdout.readline())[1]
     return p, url
@@ -98,6 +124,7 @@ def save_to_picture(browser, folder: Path, saves: int) -> None:
         print(f"  compile alone   {ms(compiles)}   ratio {statistics.median(shown) / statistics.median(compiles):.2f}")
     finally:
         stop(p)
+        program.write_text(text)  # as it was, for the next measure
 
 
 def scrubbing(browser, folder: Path) -> None:
@@ -152,22 +179,35 @@ def main() -> None:
     ap.add_argument("--saves", type=int, default=9)
     ap.add_argument("--play", type=float, default=10.0)
     ap.add_argument("--only", default="save,scrub,play", help="which to measure, of save, scrub and play")
+    ap.add_argument("--baseline", metavar="REV", help="also measure the studio of this commit, in turn with this tree's")
+    ap.add_argument("--rounds", type=int, default=2, help="with --baseline: how many times each is measured")
     args = ap.parse_args()
     only = set(args.only.split(","))
     from playwright.sync_api import sync_playwright
 
+    global TREE
     folder = Path(tempfile.mkdtemp(prefix="studio-bench-"))
     try:
+        trees: list[tuple[str, Path | None]] = [("this tree", None)]
+        if args.baseline:
+            base = folder / "baseline"
+            base.mkdir()
+            trees = [(f"baseline {args.baseline}", exported(args.baseline, base)), *trees] * args.rounds
         for name in ("hand.body", "hand-minute.mop"):
             shutil.copy(EXAMPLES / name, folder / name)
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
-            if "save" in only:
-                save_to_picture(browser, folder, args.saves)
-            if "scrub" in only:
-                scrubbing(browser, folder)
-            if "play" in only:
-                playback(browser, folder, args.play)
+            for measure in ("save", "scrub", "play"):
+                if measure not in only:
+                    continue
+                for name, TREE in trees:
+                    print(f"[{name}, load {os.getloadavg()[0]:.1f}]")
+                    if measure == "save":
+                        save_to_picture(browser, folder, args.saves)
+                    elif measure == "scrub":
+                        scrubbing(browser, folder)
+                    else:
+                        playback(browser, folder, args.play)
             browser.close()
     finally:
         shutil.rmtree(folder, ignore_errors=True)

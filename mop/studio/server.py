@@ -399,8 +399,13 @@ def make_app(studio: Studio, port: int) -> Starlette:
 
 def listen(port: int) -> socket.socket:
     """A socket on 127.0.0.1 (never another interface); port 0: a free one."""
-    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    # Named as TCP, so that asyncio sets TCP_NODELAY on every connection it
+    # accepts (it checks the protocol number, which is 0 unless given): with
+    # Nagle's algorithm on, the last small piece of a response waited for the
+    # browser's delayed acknowledgement, 40 ms (docs/performance.md, the studio).
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM, socket.IPPROTO_TCP)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
     try:
         sock.bind(("127.0.0.1", port))
     except OSError as err:

@@ -18,12 +18,31 @@ from __future__ import annotations
 import numpy as np
 
 
+# The tables last asked about, and their answers: the studio makes a new
+# scene, and so a new mesh, for every save of the program, whose bodies are
+# mostly the same (the answer took 8 ms of the first picture of each save).
+_KNOWN: dict[tuple[bytes, bytes, int], tuple[np.ndarray, int]] = {}
+_KNOWN_MOST = 4
+
+
 def closed_surfaces(poly_vertices: np.ndarray, poly_start: np.ndarray, n_points: int) -> tuple[np.ndarray, int]:
     """(poly_solid, n_solids): for each polygon the index of the closed surface
     it belongs to, or −1; surfaces are numbered in order of their first polygon.
 
     poly_vertices and poly_start are a valid polygon table over n_points points
     (the renderer checks that before it asks)."""
+    key = (np.asarray(poly_vertices, dtype=np.int64).tobytes(), np.asarray(poly_start, dtype=np.int64).tobytes(),
+           int(n_points))
+    known = _KNOWN.get(key)
+    if known is None:
+        known = _KNOWN[key] = _closed_surfaces(poly_vertices, poly_start, n_points)
+        while len(_KNOWN) > _KNOWN_MOST:
+            del _KNOWN[next(iter(_KNOWN))]
+    solid, n_solids = known
+    return solid.copy(), n_solids
+
+
+def _closed_surfaces(poly_vertices: np.ndarray, poly_start: np.ndarray, n_points: int) -> tuple[np.ndarray, int]:
     verts = np.asarray(poly_vertices, dtype=np.int64)
     starts = np.asarray(poly_start, dtype=np.int64)
     n_polys = len(starts) - 1

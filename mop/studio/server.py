@@ -5,7 +5,8 @@ Everything the page shows comes from a few routes:
 
     GET  /                the page (mop/studio/static/)
     GET  /api/film        the film: frames, size, rate, the action map's rows, the diagnostics
-    GET  /api/frame?n=N   frame N as raw RGB bytes (exact pixels: no image codec in between)
+    GET  /api/frame?n=N   frame N as raw RGB bytes (exact pixels: no image codec in between), of the box
+                          that is not background (X-Box: left top width height; X-Fill: its colour)
     GET  /api/events      server-sent events: "VERSION FILM": a new version of the state, and of the last
                           good film, whose picture the page asks for before it reads the rest
     POST /api/retime      a dragged bar: {row, start, end, digest} → the period rewritten
@@ -20,9 +21,10 @@ program, when a bar is dragged (mop/studio/retime.py)."""
 
 from __future__ import annotations
 
+import gc
 import json
 import os
-from contextlib import asynccontextmanager
+from contextlib import asynccontextmanager, contextmanager
 import socket
 import sys
 import threading
@@ -46,11 +48,18 @@ from ..parse import StatementCache
 from ..runtime.errors import MopError, MopErrors, tally
 from .actionmap import Placed, placed
 from .contacts import ContactWorker
+from .crop import cropped
 from .film import SHADINGS, Film, compile_film
 from .retime import Changed, Retimer, digest
 from .watch import watch
 
 STATIC = Path(str(files("mop.studio").joinpath("static")))  # installed as files, never zipped
+# How long the map and the contact test of a new film wait for a page to ask
+# for its first picture (seconds): enough for a page that is open.
+FIRST_PICTURE_WAIT = 0.25
+# Every so many compiles, what they froze is given back to the cycle
+# collector, once the new film's picture and map are out (see `_uncollected`).
+THAW_EVERY = 20
 
 
 class Studio:
@@ -72,11 +81,13 @@ class Studio:
         self.placed_digest = ""  # of the program's bytes the map's rows were made from: what a drag rewrites
         self.compiles = 0  # the compiles so far: a contact test's answer is for the newest only
         self._unplaced: tuple[Film, str] | None = None  # a new film whose map is not made yet, and its digest
+        self._untested: tuple | None = None  # a new film whose contacts are not being looked for yet
         self._compile_lock = threading.Lock()
         self._parsed = StatementCache()  # used under the compile's lock only
         self.contacts = ContactWorker()
         self.reload()
         self.place()
+        self.test_contacts()
 
     def close(self) -> None:
         """End the contact worker's process."""
@@ -106,7 +117,8 @@ class Studio:
                 text = data.decode("utf-8").removeprefix("\ufeff")
             except UnicodeDecodeError:
                 text = None  # compile_film reports it at its line and column
-            film, compiled, diagnostics = compile_film(self.path, text, self._parsed)
+            with _uncollected():
+                film, compiled, diagnostics = compile_film(self.path, text, self._parsed)
             self.digest = digest(data)
             self.diagnostics = diagnostics
             if compiled is not None and compiled.definitions is not None:
@@ -118,9 +130,17 @@ class Studio:
                 self.film_version = self.version
                 self._unplaced = (film, self.digest)
                 self.checking = True
-                threading.Thread(target=self._find_contacts, args=(self.compiles, compiled, film.text),
-                                 daemon=True).start()
+                self._untested = (self.compiles, compiled, film.text)
             return True
+
+    def test_contacts(self) -> None:
+        """Start the test of the newest film's objects against each other,
+        if it has not been started: after its first picture is served (the
+        test's process would take a core from the page and the server)."""
+        with self._compile_lock:
+            untested, self._untested = self._untested, None
+        if untested is not None:
+            threading.Thread(target=self._find_contacts, args=untested, daemon=True).start()
 
     def place(self) -> bool:
         """Make the action map of the newest film, if it has none yet; False
@@ -131,13 +151,21 @@ class Studio:
         if unplaced is None:
             return False
         film, made_from = unplaced
-        _, rows, every = placed(film.compiled)
+        with _uncollected():
+            _, rows, every = placed(film.compiled)
         with self._compile_lock:
             if film is not self.film:
                 return False
             self.rows, self.every, self.placed_digest = rows, every, made_from
             self.version += 1
             return True
+
+    def settle(self) -> None:
+        """Now and then, between saves, the cycles that the frozen films made
+        are collected: one full collection, while nothing waits for it."""
+        if self.compiles % THAW_EVERY == 0:
+            gc.unfreeze()
+            gc.collect()
 
     def _find_contacts(self, compiles: int, compiled, text: str) -> None:
         """The film's objects tested against each other, after its first
@@ -191,6 +219,32 @@ class Studio:
             "can_undo": bool(self.retimer.undo),
             "checking": self.checking,
         }
+
+
+@contextmanager
+def _uncollected():
+    """The cycle collector held off while a film or its map is made, and what
+    was made frozen after (`gc.freeze`): full collections during a save
+    walked every object of the film before, 30–90 ms, and fell on the
+    compile or on the next frame asked for. A film's trees and tables leave
+    few cycles; the rest is freed as usual when a newer film replaces it."""
+    with _holding:
+        if _held[0] == 0:
+            _held.append(gc.isenabled())
+            gc.disable()
+        _held[0] += 1
+    try:
+        yield
+    finally:
+        with _holding:
+            _held[0] -= 1
+            if _held[0] == 0 and _held.pop():  # the last of a compile and a map made at once
+                gc.freeze()
+                gc.enable()
+
+
+_holding = threading.Lock()
+_held: list = [0]  # how many hold the collector off, then whether it was on before the first
 
 
 def _stamp(path: Path):
@@ -262,11 +316,25 @@ def make_app(studio: Studio, port: int) -> Starlette:
 
     studio.notify = notify
 
+    served = {"film": 0, "event": anyio.Event()}  # the newest film that a frame has been served of
+
+    async def first_picture(film_version: int) -> None:
+        """Until a page has been served a frame of this film, or a moment has
+        passed (no page asks): the map and the contact test wait for it, since
+        on a thread beside the frame's request they held it up 5–15 ms."""
+        if listeners and served["film"] < film_version:
+            with anyio.move_on_after(FIRST_PICTURE_WAIT):
+                while served["film"] < film_version:
+                    await served["event"].wait()
+
     async def reload_now() -> None:
         if await anyio.to_thread.run_sync(studio.reload):
-            notify()  # the new picture first, then its map
+            notify()  # the new picture first, alone; then its map and its contact test
+            await first_picture(studio.film_version)
+            studio.test_contacts()
             if await anyio.to_thread.run_sync(studio.place):
                 notify()
+            await anyio.to_thread.run_sync(studio.settle)
 
     async def changed(paths: set[str]) -> None:
         await reload_now()
@@ -308,9 +376,14 @@ def make_app(studio: Studio, port: int) -> Starlette:
         except MopError as err:
             return PlainTextResponse(err.format(), status_code=422)
         h, w = rgb.shape[:2]
-        headers = {"X-Width": str(w), "X-Height": str(h), "X-Frame": str(n), "Cache-Control": "no-store"}
-        data = rgb.tobytes()  # raw: zlib at its fastest level cost more, on a busy machine, than it saved
-        return Response(data, media_type="application/octet-stream", headers=headers)
+        box = cropped(rgb)  # raw pixels, of the box that is not background (mop/studio/crop.py)
+        headers = {"X-Width": str(w), "X-Height": str(h), "X-Frame": str(n), "Cache-Control": "no-store",
+                   "X-Box": f"{box.left} {box.top} {box.width} {box.height}", "X-Fill": " ".join(map(str, box.fill))}
+        if studio.film is current and served["film"] < studio.film_version:
+            served["film"] = studio.film_version
+            served["event"].set()
+            served["event"] = anyio.Event()
+        return Response(box.rgb, media_type="application/octet-stream", headers=headers)
 
     async def events(request: Request):
         send, receive = anyio.create_memory_object_stream[str](16)

@@ -35,7 +35,7 @@ async def watch(inputs: Callable[[], list[Path]], changed: Callable[[set[str]], 
         if not folders:
             await anyio.sleep(0.2)
             continue
-        async for changes in awatch(*folders, recursive=False, step=10, debounce=400, stop_event=stop,
+        async for changes in awatch(*folders, recursive=False, step=5, debounce=400, stop_event=stop,
                                     watch_filter=_among(files)):
             await changed({_real(p) for _, p in changes})
             if {_real(p) for p in inputs()} != files:

@@ -9,11 +9,12 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from mop import cli
 
-from .conftest import Studio, hand_folder
+from .conftest import Studio, hand_folder, mopc_still
 
 
 def ask(s: Studio, method: str, path: str, body=None, **headers):
@@ -33,10 +34,17 @@ def test_it_listens_on_127_0_0_1_only(studio):
     assert [line.split()[3] for line in out.stdout.splitlines()] == [f"127.0.0.1:{studio.port}"]
 
 
-def test_a_frame_is_the_films_raw_pixels(studio):
+def test_a_frame_is_the_films_raw_pixels(studio, tmp_path):
     status, data, headers = ask(studio, "GET", "/api/frame?n=5")
     assert status == 200
-    assert (headers["x-width"], headers["x-height"], len(data)) == ("160", "120", 160 * 120 * 3)
+    assert (headers["x-width"], headers["x-height"]) == ("160", "120")
+    # The box of the picture that is not background, over the background's colour.
+    left, top, w, h = map(int, headers["x-box"].split())
+    assert 0 < w * h < 160 * 120 and len(data) == w * h * 3
+    picture = np.empty((120, 160, 3), dtype=np.uint8)
+    picture[:] = [int(v) for v in headers["x-fill"].split()]
+    picture[top:top + h, left:left + w] = np.frombuffer(data, dtype=np.uint8).reshape(h, w, 3)
+    assert np.array_equal(picture, mopc_still(studio.folder, studio.program.name, 5, tmp_path / "still.png"))
     assert ask(studio, "GET", "/api/frame?n=241")[0] == 404
     assert ask(studio, "GET", "/api/frame?n=1&shading=gouraud")[0] == 400
 

@@ -62,7 +62,9 @@ function pump() {
     fetch(url, { signal: job.abort.signal }).then(async (r) => {
       if (!r.ok) return null;
       const w = Number(r.headers.get("X-Width")), h = Number(r.headers.get("X-Height"));
-      const image = toImage(new Uint8Array(await r.arrayBuffer()), w, h);
+      const box = r.headers.get("X-Box").split(" ").map(Number);
+      const fill = r.headers.get("X-Fill").split(" ").map(Number);
+      const image = toImage(new Uint8Array(await r.arrayBuffer()), w, h, box, fill);
       image.version = job.version;
       return image;
     }).catch(() => null).then((image) => {
@@ -83,17 +85,27 @@ function pump() {
 // little-endian (a word's lowest byte first: red), a byte at a time elsewhere.
 const LITTLE_ENDIAN = new Uint8Array(new Uint32Array([1]).buffer)[0] === 1;
 
-function toImage(rgb, w, h) {
+// The server sends the box of the picture that is not background, and the
+// background's colour: every pixel outside the box is that colour.
+function toImage(rgb, w, h, [left, top, bw, bh], [r, g, b]) {
   const image = new ImageData(w, h);
   if (LITTLE_ENDIAN) {
     const out = new Uint32Array(image.data.buffer);
-    for (let i = 0, j = 0; j < out.length; i += 3, j++) {
-      out[j] = 0xff000000 | (rgb[i + 2] << 16) | (rgb[i + 1] << 8) | rgb[i];
+    out.fill((0xff000000 | (b << 16) | (g << 8) | r) >>> 0);
+    for (let y = 0, i = 0; y < bh; y++) {
+      for (let j = (top + y) * w + left, end = j + bw; j < end; i += 3, j++) {
+        out[j] = 0xff000000 | (rgb[i + 2] << 16) | (rgb[i + 1] << 8) | rgb[i];
+      }
     }
   } else {
     const d = image.data;
-    for (let i = 0, j = 0; i < rgb.length; i += 3, j += 4) {
-      d[j] = rgb[i]; d[j + 1] = rgb[i + 1]; d[j + 2] = rgb[i + 2]; d[j + 3] = 255;
+    for (let j = 0; j < d.length; j += 4) {
+      d[j] = r; d[j + 1] = g; d[j + 2] = b; d[j + 3] = 255;
+    }
+    for (let y = 0, i = 0; y < bh; y++) {
+      for (let j = ((top + y) * w + left) * 4, end = j + bw * 4; j < end; i += 3, j += 4) {
+        d[j] = rgb[i]; d[j + 1] = rgb[i + 1]; d[j + 2] = rgb[i + 2]; d[j + 3] = 255;
+      }
     }
   }
   return image;
@@ -505,8 +517,13 @@ function listen() {
   const events = new EventSource("/api/events");
   events.addEventListener("film", (e) => {
     const [version, film] = e.data.split(" ").map(Number);
-    newFilm(film);
-    if (!studio.film || version !== studio.film.version) loadFilm();
+    // A new film's picture is asked for at once, and its description read
+    // once the picture is in: both at once, the description's 100 KB and
+    // more held up the picture.
+    const picture = newFilm(film) ? pending.get(key(studio.frame)) : null;
+    if (!studio.film || version !== studio.film.version) {
+      if (picture) picture.then(() => loadFilm()); else loadFilm();
+    }
   });
 }
 

@@ -123,7 +123,7 @@ asan:
 	  ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  bin/pytest -q -p no:cacheprovider --import-mode=importlib --rootdir=$(CURDIR) \
 	  $(CURDIR)/tests/runtime/test_raster.py $(CURDIR)/tests/runtime/test_solids.py $(CURDIR)/tests/runtime/test_pose.py \
-	  $(CURDIR)/tests/runtime/test_subdivide.py $(CURDIR)/tests/runtime/test_aa.py
+	  $(CURDIR)/tests/runtime/test_subdivide.py $(CURDIR)/tests/runtime/test_aa.py $(CURDIR)/tests/runtime/test_yuv.py
 
 # The renderer's tests and the picture tests against its scalar build, the C
 # that CPUs without SSE2 get (MOP_NO_SIMD=1, read by csrc/build_c.py), in a venv
@@ -132,7 +132,7 @@ asan:
 # the same bytes.
 SCALAR_VENV := build/venv-scalar
 SCALAR_TESTS := runtime/test_raster.py runtime/test_solids.py runtime/test_raster_builds.py \
-  runtime/test_aa.py test_pictures.py test_hand.py
+  runtime/test_aa.py runtime/test_yuv.py test_pictures.py test_hand.py
 
 scalar: $(BUILT)
 	$(PYTHON) -m venv $(SCALAR_VENV)

@@ -36,6 +36,8 @@
  *      exact areas of the pixel those polygons cover, nearest first.
  *
  * WIRE draws every edge as a line instead of stages 2–5 (raster_wire.c).
+ * mop_yuv420p() converts a finished picture for a movie's encoder
+ * (raster_yuv.c).
  * C checks everything it is given before it writes (raster_checks.c), and
  * allocates nothing: the caller's workspace is cut into the arrays above
  * (raster_workspace.c).
@@ -64,6 +66,7 @@
 #include "raster_paint.c"
 #include "raster_coverage.c"
 #include "raster_wire.c"
+#include "raster_yuv.c"
 
 int32_t mop_abi_version(void) { return MOP_RASTER_ABI_VERSION; }
 

@@ -72,7 +72,7 @@
 
 /* Bumped whenever a struct or a signature below changes; runtime/raster.py
  * refuses to run against a module built from another version. */
-#define MOP_RASTER_ABI_VERSION 4
+#define MOP_RASTER_ABI_VERSION 5
 
 /* The largest width or height accepted. */
 #define MOP_MAX_SIZE 16384
@@ -173,6 +173,17 @@ int mop_prepare_mesh(mop_mesh *mesh);
  * nothing has been written to the canvas. */
 int mop_render(mop_canvas canvas, const mop_mesh *mesh, const mop_view *view,
                mop_workspace workspace);
+
+/* A picture of `height` rows of `stride` pixels, 3 bytes (r, g, b) each
+ * (rgb_size bytes in all), as a movie's H.264 encoder takes it: yuv420p,
+ * BT.601 limited range, the Y plane then Cb then Cr, each colour plane the
+ * mean of 2×2 blocks, written one after the other at `planes`.  An odd width
+ * or height is padded to even by repeating the last column or row, so the
+ * planes hold w2·h2 + 2·(w2/2)·(h2/2) bytes, w2 and h2 the padded sizes.
+ * Returns MOP_OK, MOP_ERR_ARGUMENT (a NULL pointer), MOP_ERR_SIZE or
+ * MOP_ERR_BUFFER (a buffer too small); on an error nothing is written. */
+int mop_yuv420p(const uint8_t *rgb, int32_t width, int32_t height, int32_t stride, size_t rgb_size,
+                uint8_t *planes, size_t planes_size);
 
 /* A one-line English description of a status code. */
 const char *mop_status_text(int status);

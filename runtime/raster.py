@@ -27,7 +27,7 @@ from .errors import MopError
 from .solids import closed_surfaces
 
 # The ABI this wrapper was written for; the module says which one it was built with.
-ABI_VERSION = 4
+ABI_VERSION = 5
 ffi, lib = load("_raster", "renderer", "csrc/raster.c", ABI_VERSION, "mop_abi_version", "MOP_RASTER_ABI_VERSION")
 
 MAX_SIZE = int(lib.MOP_MAX_SIZE)
@@ -198,6 +198,28 @@ class Renderer:
             self._workspace_cdata = ffi.from_buffer(self._workspace, require_writable=True)
             self._workspace_struct.base = self._workspace_cdata
             self._workspace_struct.size = self._workspace.nbytes
+
+
+def yuv420p(rgb: np.ndarray) -> np.ndarray:
+    """A picture (H, W, 3 uint8) as a movie's H.264 encoder takes it: yuv420p
+    planes, Y then Cb then Cr (BT.601, limited range), in one (3h/2, w)
+    uint8 array, the picture padded by its last row or column to even sizes
+    h and w (csrc/raster_yuv.c). Done in C, from the frame buffer, because
+    FFmpeg's own conversion took longer than drawing the frame
+    (docs/performance.md, "Several cores and a cluster")."""
+    if not (isinstance(rgb, np.ndarray) and rgb.dtype == np.uint8 and rgb.ndim == 3 and rgb.shape[2] == 3):
+        raise MopError("a picture to convert is an (H, W, 3) array of uint8")
+    height, width = rgb.shape[:2]
+    if not (1 <= width <= MAX_SIZE and 1 <= height <= MAX_SIZE):
+        raise MopError(f"a picture to convert is 1 to {MAX_SIZE} pixels each way, not {width}x{height}")
+    source = np.ascontiguousarray(rgb)
+    w2, h2 = width + width % 2, height + height % 2
+    planes = np.empty((h2 * 3 // 2, w2), dtype=np.uint8)
+    status = lib.mop_yuv420p(ffi.from_buffer("uint8_t[]", source), width, height, width, source.nbytes,
+                             ffi.from_buffer("uint8_t[]", planes, require_writable=True), planes.nbytes)
+    if status != lib.MOP_OK:  # unreachable past the checks above: C checks again, cheaply
+        raise MopError("renderer: " + ffi.string(lib.mop_status_text(status)).decode())
+    return planes
 
 
 class Mesh:

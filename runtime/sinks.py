@@ -255,16 +255,12 @@ def mp4_problem(width: int, height: int) -> str | None:
 def yuv420p(rgb: np.ndarray) -> np.ndarray:
     """A frame's pixels as the movie's encoder takes them: yuv420p planes,
     Y then U then V, in one (3h/2, w) array, the picture padded by a pixel to
-    even sizes. It is FFmpeg's own conversion (the one its encoder would
-    make) on one thread: on small frames its threads cost twice the time they
-    save, and render workers convert frames side by side (runtime/parallel.py)."""
-    import av
+    even sizes. Converted by our C module, from the frame buffer, in a fifth
+    of the time FFmpeg's swscale took (runtime/raster.py); render workers
+    convert frames side by side (runtime/parallel.py)."""
+    from .raster import yuv420p as convert
 
-    h, w = rgb.shape[:2]
-    if h % 2 or w % 2:
-        rgb = np.pad(rgb, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
-    frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb24")
-    return frame.reformat(format="yuv420p", threads=1).to_ndarray()
+    return convert(rgb)
 
 
 class Mp4:

@@ -8,10 +8,11 @@ step of rounding, so this one holds the two builds to every byte.
 path: long Gouraud runs and one-colour runs (in sixteen-pixel blocks), short
 runs, runs that end at the right edge of the picture (painted pixel by pixel),
 pictures narrower than a block, overlapping and interpenetrating polygons,
-the near and far planes, colours that saturate, non-grey backgrounds, and
-the id buffer. The test, run where MOP_REFERENCE_PYTHON names the Python of
-the other build (`make scalar` sets it to the project's .venv), renders the
-set in both builds and compares them byte for byte. Run as a script, this
+the near and far planes, colours that saturate, non-grey backgrounds, the
+id buffer — and each picture converted for a movie (yuv420p). The test, run
+where MOP_REFERENCE_PYTHON names the Python of the other build (`make
+scalar` sets it to the project's .venv), renders the set in both builds and
+compares them byte for byte. Run as a script, this
 file writes the set to an .npz file:
 
     python tests/runtime/test_raster_builds.py pictures.npz
@@ -29,7 +30,7 @@ import numpy as np
 import pytest
 
 from mop.runtime.camera import Camera, resolve_camera
-from mop.runtime.raster import Renderer
+from mop.runtime.raster import Renderer, yuv420p
 from mop.runtime.scene import Scene
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -132,6 +133,10 @@ def picture_set() -> dict[str, np.ndarray]:
     _hand_frames(renderer, out)
     _torus_frames(renderer, out)
     _random_frames(renderer, out)
+    # Each picture as a movie's encoder takes it (csrc/raster_yuv.c): every
+    # width from 1 to 300, even and odd, through SSE2's 16 columns and the rest.
+    for name in [name for name in out if name.endswith("-rgb")]:
+        out[name[:-3] + "yuv"] = yuv420p(out[name])
     return out
 
 

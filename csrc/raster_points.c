@@ -1,5 +1,8 @@
 /* raster_points.c — part of raster.c (included by it, one translation
- * unit): stage 1, every point once, and the lighting of SMOOTH and FLAT. */
+ * unit): stage 1, every point once, and the lighting of SMOOTH and FLAT.
+ * With SSE2 the points go two at a time, each lane doing exactly what the
+ * scalar code does for its point (the divisions and the square root two at
+ * once), so both builds give the same bits. */
 
 #include "raster_internal.h"
 
@@ -64,6 +67,131 @@ static MOP_ALWAYS_INLINE uint32_t project(vertex_t *v, double x, double y, doubl
     return code;
 }
 
+/* The first row of a point that needs no clipping: ceil(sy − ½), clamped. */
+static MOP_ALWAYS_INLINE int32_t point_row(uint32_t code, double sy, double height)
+{
+    if (code & (OUT_NEAR | NEEDS_GUARD | BAD)) return 0;
+    double r = ceil_bounded(sy - 0.5);
+    return r < 0.0 ? 0 : r > height ? (int32_t)height : (int32_t)r;
+}
+
+#if MOP_SSE2
+
+/* Lanes (a[k], b[k]). */
+static MOP_ALWAYS_INLINE __m128d pair(const double *a, const double *b, int k)
+{
+    return _mm_unpacklo_pd(_mm_load_sd(a + k), _mm_load_sd(b + k));
+}
+
+/* One outcode bit of each lane: bit 0 of the mask is lane 0. */
+static MOP_ALWAYS_INLINE void code_bits(uint32_t *c0, uint32_t *c1, __m128d test, uint32_t bit)
+{
+    int m = _mm_movemask_pd(test);
+    *c0 |= (m & 1) ? bit : 0;
+    *c1 |= (m & 2) ? bit : 0;
+}
+
+/* lit() for two points, lane by lane: the same operations in the same
+ * order, so the same bits, with the divisions and the square root done two
+ * at a time. */
+static MOP_ALWAYS_INLINE __m128d lit_pair(const mop_view *view, __m128d nx, __m128d ny, __m128d nz, __m128d px,
+                                         __m128d py, __m128d pz)
+{
+    const __m128d sign = _mm_set1_pd(-0.0), zero = _mm_setzero_pd();
+    __m128d ax = _mm_andnot_pd(sign, nx), ay = _mm_andnot_pd(sign, ny), az = _mm_andnot_pd(sign, nz);
+    __m128d m = _mm_max_pd(ax, _mm_max_pd(ay, az));
+    /* m > 0 and finite: m − m is 0 only for a finite m. */
+    __m128d usable = _mm_and_pd(_mm_cmpgt_pd(m, zero), _mm_cmpeq_pd(_mm_sub_pd(m, m), zero));
+    nx = _mm_div_pd(nx, m);
+    ny = _mm_div_pd(ny, m);
+    nz = _mm_div_pd(nz, m);
+    __m128d len = _mm_sqrt_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(nx, nx), _mm_mul_pd(ny, ny)), _mm_mul_pd(nz, nz)));
+    __m128d d = _mm_add_pd(_mm_add_pd(_mm_mul_pd(nx, _mm_set1_pd(view->light[0])),
+                                      _mm_mul_pd(ny, _mm_set1_pd(view->light[1]))),
+                           _mm_mul_pd(nz, _mm_set1_pd(view->light[2])));
+    d = _mm_div_pd(d, len);
+    __m128d facing = _mm_add_pd(_mm_add_pd(_mm_mul_pd(nx, _mm_sub_pd(_mm_set1_pd(view->eye[0]), px)),
+                                           _mm_mul_pd(ny, _mm_sub_pd(_mm_set1_pd(view->eye[1]), py))),
+                                _mm_mul_pd(nz, _mm_sub_pd(_mm_set1_pd(view->eye[2]), pz)));
+    d = _mm_xor_pd(d, _mm_and_pd(_mm_cmplt_pd(facing, zero), sign));
+    d = _mm_and_pd(d, usable);
+    return _mm_add_pd(_mm_set1_pd(view->ambient), _mm_mul_pd(_mm_set1_pd(view->intensity), _mm_max_pd(d, zero)));
+}
+
+/* Stage 1 for points i and i + 1: transform_points() two at a time, each
+ * lane computing exactly what project() and lit() compute for its point. */
+static MOP_ALWAYS_INLINE void transform_pair(const mop_mesh *mesh, const mop_view *view, vertex_t *vertex,
+                                             int32_t i, int smooth, double width, double height)
+{
+    const double *M = view->clip_from_world;
+    const double *pa = mesh->points + 3 * (size_t)i, *pb = pa + 3;
+    const __m128d px = pair(pa, pb, 0), py = pair(pa, pb, 1), pz = pair(pa, pb, 2);
+    __m128d c[4];
+    for (int r = 0; r < 4; ++r)
+        c[r] = _mm_add_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(_mm_set1_pd(M[4 * r]), px),
+                                                _mm_mul_pd(_mm_set1_pd(M[4 * r + 1]), py)),
+                                     _mm_mul_pd(_mm_set1_pd(M[4 * r + 2]), pz)),
+                          _mm_set1_pd(M[4 * r + 3]));
+    const __m128d x = c[0], y = c[1], z = c[2], w = c[3];
+    const __m128d zero = _mm_setzero_pd(), one = _mm_set1_pd(1.0), half = _mm_set1_pd(0.5);
+    const __m128d nw = _mm_xor_pd(w, _mm_set1_pd(-0.0));
+    uint32_t c0 = 0, c1 = 0;
+    code_bits(&c0, &c1, _mm_cmplt_pd(x, nw), OUT_LEFT);
+    code_bits(&c0, &c1, _mm_cmpgt_pd(x, w), OUT_RIGHT);
+    code_bits(&c0, &c1, _mm_cmplt_pd(y, nw), OUT_BOTTOM);
+    code_bits(&c0, &c1, _mm_cmpgt_pd(y, w), OUT_TOP);
+    code_bits(&c0, &c1, _mm_cmplt_pd(z, nw), OUT_NEAR);
+    code_bits(&c0, &c1, _mm_cmpgt_pd(z, w), OUT_FAR);
+    /* A lane that project() returns from before it divides: not finite, or
+     * OUT_NEAR; then w ≤ 0. */
+    const __m128d clip_finite = _mm_and_pd(_mm_and_pd(_mm_cmpeq_pd(_mm_sub_pd(x, x), zero),
+                                                      _mm_cmpeq_pd(_mm_sub_pd(y, y), zero)),
+                                           _mm_and_pd(_mm_cmpeq_pd(_mm_sub_pd(z, z), zero),
+                                                      _mm_cmpeq_pd(_mm_sub_pd(w, w), zero)));
+    const int finite = _mm_movemask_pd(clip_finite), positive = _mm_movemask_pd(_mm_cmpgt_pd(w, zero));
+    const __m128d inv = _mm_div_pd(one, w);
+    const __m128d sx = _mm_mul_pd(_mm_mul_pd(_mm_add_pd(_mm_mul_pd(x, inv), one), half), _mm_set1_pd(width));
+    const __m128d sy = _mm_mul_pd(_mm_mul_pd(_mm_sub_pd(one, _mm_mul_pd(y, inv)), half), _mm_set1_pd(height));
+    const __m128d sz = _mm_mul_pd(z, inv);
+    const __m128d s_finite = _mm_and_pd(_mm_cmpeq_pd(_mm_sub_pd(sx, sx), zero),
+                                        _mm_and_pd(_mm_cmpeq_pd(_mm_sub_pd(sy, sy), zero),
+                                                   _mm_cmpeq_pd(_mm_sub_pd(sz, sz), zero)));
+    const __m128d lo = _mm_set1_pd(-GUARD);
+    const __m128d outside = _mm_or_pd(_mm_or_pd(_mm_cmplt_pd(sx, lo), _mm_cmpgt_pd(sx, _mm_set1_pd(width + GUARD))),
+                                      _mm_or_pd(_mm_cmplt_pd(sy, lo), _mm_cmpgt_pd(sy, _mm_set1_pd(height + GUARD))));
+    const int screen_finite = _mm_movemask_pd(s_finite), guard = _mm_movemask_pd(outside);
+    __m128d light = zero;
+    if (smooth) {
+        const double *na = mesh->normals + 3 * (size_t)i, *nb = na + 3;
+        light = lit_pair(view, pair(na, nb, 0), pair(na, nb, 1), pair(na, nb, 2), px, py, pz);
+    }
+    uint32_t code[2] = {c0, c1};
+    for (int lane = 0; lane < 2; ++lane) {
+        vertex_t *v = &vertex[i + lane];
+        const int bit = 1 << lane;
+        uint32_t k = code[lane];
+        if (!(finite & bit)) k = BAD;
+        else if (k & OUT_NEAR) {}
+        else if (!(positive & bit)) k |= BAD;
+        else if (!(screen_finite & bit)) k |= BAD;
+        else if (guard & bit) k |= NEEDS_GUARD;
+        _mm_storel_pd(&v->cx, lane ? _mm_unpackhi_pd(x, x) : x);
+        _mm_storel_pd(&v->cy, lane ? _mm_unpackhi_pd(y, y) : y);
+        _mm_storel_pd(&v->cz, lane ? _mm_unpackhi_pd(z, z) : z);
+        _mm_storel_pd(&v->cw, lane ? _mm_unpackhi_pd(w, w) : w);
+        /* Written for every point; read only for those that are not
+         * OUT_NEAR or BAD, where project() writes the same. */
+        _mm_storel_pd(&v->sx, lane ? _mm_unpackhi_pd(sx, sx) : sx);
+        _mm_storel_pd(&v->sy, lane ? _mm_unpackhi_pd(sy, sy) : sy);
+        _mm_storel_pd(&v->sz, lane ? _mm_unpackhi_pd(sz, sz) : sz);
+        _mm_storel_pd(&v->light, lane ? _mm_unpackhi_pd(light, light) : light);
+        v->code = k;
+        v->row = point_row(k, v->sy, height);
+    }
+}
+
+#endif
+
 /* Stage 1: every point's clip coordinates, outcode, screen position and
  * first row, and in SMOOTH its lit intensity. */
 static void transform_points(const mop_mesh *mesh, const mop_view *view, vertex_t *vertex,
@@ -71,7 +199,11 @@ static void transform_points(const mop_mesh *mesh, const mop_view *view, vertex_
 {
     const double *M = view->clip_from_world;
     int smooth = view->shading == MOP_SMOOTH;
-    for (int32_t i = 0; i < mesh->n_points; ++i) {
+    int32_t i = 0;
+#if MOP_SSE2
+    for (; i + 2 <= mesh->n_points; i += 2) transform_pair(mesh, view, vertex, i, smooth, width, height);
+#endif
+    for (; i < mesh->n_points; ++i) {
         const double *p = mesh->points + 3 * (size_t)i;
         vertex_t *v = &vertex[i];
         double x = M[0] * p[0] + M[1] * p[1] + M[2] * p[2] + M[3];
@@ -81,11 +213,7 @@ static void transform_points(const mop_mesh *mesh, const mop_view *view, vertex_
         v->cx = x; v->cy = y; v->cz = z; v->cw = w;
         uint32_t code = project(v, x, y, z, w, width, height);
         v->code = code;
-        v->row = 0;
-        if (!(code & (OUT_NEAR | NEEDS_GUARD | BAD))) {
-            double r = ceil_bounded(v->sy - 0.5);
-            v->row = r < 0.0 ? 0 : r > height ? (int32_t)height : (int32_t)r;
-        }
+        v->row = point_row(code, v->sy, height);
         v->light = smooth ? lit(view, mesh->normals[3 * (size_t)i], mesh->normals[3 * (size_t)i + 1],
                                 mesh->normals[3 * (size_t)i + 2], p)
                           : 0.0;

@@ -1,7 +1,8 @@
 /* raster_edge_table.c — part of raster.c (included by it, one translation
  * unit): stage 2, every polygon into the edge table.  Clipping, the tests
  * of a ring's shape (is it y-monotone, has it an area rounding cannot
- * tip), the edge records, then the two passes over the polygons. */
+ * tip), the edge records, then the pass over the polygons (and the second
+ * one over the few that are not y-monotone). */
 
 #include "raster_internal.h"
 
@@ -228,8 +229,8 @@ static int add_ring(edge_table_t *T, const corner_t *ring, int n, int32_t poly)
 
 /* One chain of a monotone ring: its edges from the top corner kmin, going
  * forward (or backward) round the ring until y turns up, those that cross
- * row centres counted or made into the table after the other edges.
- * unclipped: as for add_mono(). */
+ * row centres made into the table after the monotone polygons' edges made
+ * so far.  unclipped: as for add_mono(). */
 static MOP_ALWAYS_INLINE int add_chain(edge_table_t *T, const corner_t *ring, int n, int kmin, int forward,
                                        int32_t poly, int unclipped)
 {
@@ -247,21 +248,18 @@ static MOP_ALWAYS_INLINE int add_chain(edge_table_t *T, const corner_t *ring, in
             has = edge_rows(ring[k].y, ring[o].y, T->height, &row, &last);
         }
         if (has) {
-            if (T->counting) {
-                T->mono_edges++;
-            } else {
-                if (T->mono_base + T->mono_edges >= T->cap) return 0; /* cannot happen */
-                make_edge(&T->edge[T->mono_base + T->mono_edges++], &ring[k], &ring[o], poly, last);
-            }
+            /* The other polygons' edges counted so far keep their room. */
+            if (T->mono_edges + T->count >= T->cap) return 0;
+            make_edge(&T->edge[T->mono_edges++], &ring[k], &ring[o], poly, last);
         }
         k = o;
     }
     return 1;
 }
 
-/* A monotone ring (after clipping) as one record and its two chains.
- * unclipped: the corners' rows are their points' rows, which give each
- * edge's rows without a ceil (as in the counting pass). */
+/* A monotone ring (after clipping) as one record, in polygon order, and its
+ * two chains.  unclipped: the corners' rows are their points' rows, which
+ * give each edge's rows without a ceil. */
 static int add_mono(edge_table_t *T, const corner_t *ring, int n, int32_t poly, int unclipped)
 {
     int kmin = 0;
@@ -275,27 +273,20 @@ static int add_mono(edge_table_t *T, const corner_t *ring, int n, int32_t poly, 
     if (l > (double)T->height) l = (double)T->height;
     if (!(f < l)) return 1;
     int32_t first = (int32_t)f;
-    mono_t *m = NULL;
-    if (T->counting) {
-        T->mono_start[first + 1]++;
-        T->n_mono++;
-    } else {
-        if (T->mono_fill[first] >= T->mono_start[first + 1]) return 0; /* cannot happen */
-        m = &T->mono[T->mono_fill[first]++];
-        m->edge = (int32_t)(T->mono_base + T->mono_edges);
-        m->row_first = first;
-        m->row_last = (int32_t)l;
-    }
+    mono_t *m = &T->mono_made[T->n_mono++];   /* at most one a polygon: n_polys of room */
+    T->mono_start[first + 1]++;
+    m->edge = (int32_t)T->mono_edges;
+    m->row_first = first;
+    m->row_last = (int32_t)l;
     if (!add_chain(T, ring, n, kmin, 1, poly, unclipped)) return 0;
-    if (m) m->na = (int32_t)(T->mono_base + T->mono_edges) - m->edge;
-    if (!add_chain(T, ring, n, kmin, 0, poly, unclipped)) return 0;
-    if (T->counting && T->count + T->mono_edges > T->cap) return 0;
-    return 1;
+    m->na = (int32_t)T->mono_edges - m->edge;
+    return add_chain(T, ring, n, kmin, 0, poly, unclipped);
 }
 
 /* ---------------------------------------------------------------- polygons */
 
-/* The counting pass for a polygon that needs no clipping.  Its edges join
+/* The first pass for a polygon that needs no clipping and is not
+ * y-monotone: its edges counted by the row they start on.  Its edges join
  * the corners' screen positions, and ceil is monotonic, so an edge's rows
  * run from the smaller of its ends' rows to the larger, exactly as
  * edge_rows() finds them (equal rows, horizontal edges included: none).
@@ -304,23 +295,6 @@ static int count_unclipped(edge_table_t *T, const vertex_t *vertex, const int32_
 {
     if (T->cap - T->count - T->mono_edges < (size_t)n) return 0;
     int32_t prev = vertex[index[n - 1]].row;
-    if (monotone_points(vertex, index, n)) {
-        /* One record at its first row, and its edges that have rows. */
-        int32_t top = prev, bottom = prev;
-        for (int k = 0; k < n; ++k) {
-            int32_t cur = vertex[index[k]].row;
-            int32_t lo = cur < prev ? cur : prev, hi = cur < prev ? prev : cur;
-            T->mono_edges += (size_t)(lo < hi);
-            top = cur < top ? cur : top;
-            bottom = cur > bottom ? cur : bottom;
-            prev = cur;
-        }
-        if (top < bottom) {
-            T->mono_start[top + 1]++;
-            T->n_mono++;
-        }
-        return 1;
-    }
     for (int k = 0; k < n; ++k) {
         int32_t cur = vertex[index[k]].row;
         int32_t lo = cur < prev ? cur : prev, hi = cur < prev ? prev : cur;
@@ -396,7 +370,21 @@ static int clip_polygon(const layout_t *L, corner_t **ring, int n, uint32_t any,
     return n;
 }
 
-/* One pass of stage 2 over the polygons: counting (T->counting) or filling. */
+/* The ring of polygon p, which is drawn: its corners (into L->ring_a),
+ * clipped when it needs it.  Returns the corner count (0: nothing left
+ * that can cover a pixel; −1: no room, which CLIP_GROWTH rules out) and
+ * sets *ring to the corners. */
+static int drawn_ring(const mop_mesh *mesh, const mop_view *view, const layout_t *L, int32_t p, uint32_t any,
+                      int n, corner_t **ring, double width, double height)
+{
+    *ring = L->ring_a;
+    polygon_corners(L->ring_a, mesh, view, L->vertex, p, (any & OUT_NEAR) != 0);
+    if (any & (OUT_NEAR | NEEDS_GUARD)) return clip_polygon(L, ring, n, any, width, height);
+    return n;
+}
+
+/* The first pass of stage 2 over the polygons: the monotone ones made, the
+ * others' edges counted and the polygons noted for the second pass. */
 static int build_edges(const mop_mesh *mesh, const mop_view *view, const layout_t *L,
                        edge_table_t *T, double width, double height)
 {
@@ -414,65 +402,85 @@ static int build_edges(const mop_mesh *mesh, const mop_view *view, const layout_
         }
         if ((all & OUTSIDE) || (any & BAD) || L->back[p]) continue;
         int clipped = (any & (OUT_NEAR | NEEDS_GUARD)) != 0;
-        /* Unclipped, the test sees the same points in both passes; clipped, the ring (clip_polygon). */
+        /* Unclipped, the test sees the points; clipped, the ring (clip_polygon). */
         if (!clipped && !resolvable_points(vertex, index, n)) continue;
-        if (T->counting && !clipped) {
+        if (!clipped && !monotone_points(vertex, index, n)) {
             if (!count_unclipped(T, vertex, index, n)) return MOP_ERR_WORKSPACE;
+            T->deferred[T->n_deferred++] = p;
             continue;
         }
-        corner_t *ring = L->ring_a;
-        polygon_corners(ring, mesh, view, vertex, p, (any & OUT_NEAR) != 0);
-        if (clipped) {
-            n = clip_polygon(L, &ring, n, any, width, height);
-            if (n < 0) return MOP_ERR_WORKSPACE;
-            if (n == 0) continue;
-        }
-        if (monotone_ring(ring, n)) {
+        corner_t *ring;
+        n = drawn_ring(mesh, view, L, p, any, n, &ring, width, height);
+        if (n < 0) return MOP_ERR_WORKSPACE;
+        if (n == 0) continue;
+        if (!clipped || monotone_ring(ring, n)) {
             if (!add_mono(T, ring, n, p, !clipped)) return MOP_ERR_WORKSPACE;
-        } else if (!add_ring(T, ring, n, p)) {
-            return MOP_ERR_WORKSPACE;
+        } else {
+            if (!add_ring(T, ring, n, p)) return MOP_ERR_WORKSPACE;
+            T->deferred[T->n_deferred++] = p;
         }
     }
     return MOP_OK;
 }
 
-/* After the counting pass: each row's slice of the edge table, and of the
- * monotone polygons, from the counts. */
+/* The second pass: the edges of the polygons that are not monotone, into
+ * their rows' slices, in polygon order as they were counted. */
+static int fill_deferred(const mop_mesh *mesh, const mop_view *view, const layout_t *L, edge_table_t *T,
+                         double width, double height)
+{
+    for (int32_t d = 0; d < T->n_deferred; ++d) {
+        int32_t p = T->deferred[d];
+        int32_t s = mesh->poly_start[p];
+        int n = (int)(mesh->poly_start[p + 1] - s);
+        const int32_t *index = mesh->poly_vertices + s;
+        uint32_t any = 0;
+        for (int k = 0; k < n; ++k) any |= L->vertex[index[k]].code;
+        corner_t *ring;
+        n = drawn_ring(mesh, view, L, p, any, n, &ring, width, height);
+        if (n <= 0 || !add_ring(T, ring, n, p)) return MOP_ERR_WORKSPACE;   /* as in the first pass: cannot happen */
+    }
+    return MOP_OK;
+}
+
+/* After the first pass: each row's slice of the edge table, after the
+ * monotone polygons' edges, from the counts; and the monotone polygons
+ * moved into their rows' slices, in the order they were made. */
 static int start_slices(const layout_t *L, edge_table_t *T)
 {
-    size_t total = 0;
+    size_t total = T->mono_edges;
+    L->bucket[0] = (int32_t)total;
     for (int32_t row = 0; row < T->height; ++row) {
         total += (size_t)L->bucket[row + 1];
         if (total > L->edge_cap) return MOP_ERR_WORKSPACE;
         L->bucket[row + 1] = (int32_t)total;
         L->fill[row] = (int32_t)total;
     }
-    T->count = total;
     T->counting = 0;
-    if (total + T->mono_edges > L->edge_cap) return MOP_ERR_WORKSPACE;
-    T->mono_base = total;
-    T->mono_edges = 0;
     int32_t monos = 0;
     for (int32_t row = 0; row < T->height; ++row) {
         monos += L->mono_bucket[row + 1];   /* at most n_polys: no overflow */
         L->mono_bucket[row + 1] = monos;
         L->mono_fill[row] = L->mono_bucket[row];
     }
+    for (int32_t i = 0; i < T->n_mono; ++i) {
+        const mono_t *m = &T->mono_made[i];
+        T->mono[L->mono_fill[m->row_first]++] = *m;
+    }
     return MOP_OK;
 }
 
-/* Stage 2: the edge table, counted in one pass over the polygons and filled
- * in a second (see edge_table_t). */
+/* Stage 2: the edge table (see edge_table_t). */
 static int build_edge_table(const mop_mesh *mesh, const mop_view *view, const layout_t *L, edge_table_t *T,
                             int32_t width, int32_t height)
 {
     *T = (edge_table_t){.edge = L->edge, .start = L->bucket, .fill = L->fill, .cap = L->edge_cap,
                         .height = height, .counting = 1,
-                        .mono = L->mono, .mono_start = L->mono_bucket, .mono_fill = L->mono_fill};
+                        .mono = L->mono, .mono_made = L->mono_made, .mono_start = L->mono_bucket,
+                        .deferred = L->deferred};
     memset(L->bucket, 0, ((size_t)height + 2) * sizeof *L->bucket);
     memset(L->mono_bucket, 0, ((size_t)height + 2) * sizeof *L->mono_bucket);
     int status = build_edges(mesh, view, L, T, (double)width, (double)height);
     if (status == MOP_OK) status = start_slices(L, T);
-    if (status == MOP_OK) status = build_edges(mesh, view, L, T, (double)width, (double)height);
+    if (status == MOP_OK) status = fill_deferred(mesh, view, L, T, (double)width, (double)height);
     return status;
 }

@@ -99,26 +99,34 @@ typedef struct {
     int32_t row_first, row_last;
 } mono_t;
 
-/* The edge table is filled in two passes over the polygons: the first only
- * counts the edges that start on each row, the second writes every edge
- * record into its row's slice.  So the edges that join the active list on a
- * row are read in order from one stretch of memory, and the edges active
- * together lie near each other, instead of being chased one by one through
- * a linked list across the whole table (on the 20,000-polygon benchmark
- * torus the table is ~6 MB, more than the L2 cache). */
+/* The edge table is made in one pass over the polygons, with a second only
+ * for the few that are not y-monotone.  A monotone polygon's record and its
+ * chains' edges are written as soon as it is met (the edges one after the
+ * other from the start of `edge`, the records in polygon order into
+ * `mono_made`), while the records are counted by first row; once every
+ * polygon is seen, the records move into their rows' slices of `mono`,
+ * which keeps polygon order within a row.  The other polygons' edges are
+ * only counted by the row they start on in the first pass, and written
+ * into their row's slice, after the monotone polygons' edges, in a second
+ * pass over just those polygons (`deferred`).  So the entries that join the
+ * scan on a row are read in order from one stretch of memory, and those
+ * active together lie near each other, instead of being chased one by one
+ * through a linked list across the whole table (on the 20,000-polygon
+ * benchmark torus the table is ~6 MB, more than the L2 cache). */
 typedef struct {
     edge_t *edge;
     int32_t *start;         /* height + 2: the first edge of each row's slice */
     int32_t *fill;          /* height: the next free slot of each slice, from its end */
-    size_t count, cap;
+    size_t count, cap;      /* count: the other polygons' edges, counted */
     int32_t height;
-    int counting;           /* first pass: count into start[row + 1] only */
+    int counting;           /* first pass: count the other polygons' edges into start[row + 1] only */
     mono_t *mono;           /* the monotone polygons: bucketed by first row like the edges */
+    mono_t *mono_made;      /* the same, in the order they were made (polygon order) */
     int32_t *mono_start;    /* height + 2 */
-    int32_t *mono_fill;     /* height: the next free slot of each slice, from its start */
-    size_t mono_edges;      /* edges of monotone polygons: counted, then the next free one */
-    size_t mono_base;       /* where they start in `edge`: after the other edges */
+    size_t mono_edges;      /* edges of monotone polygons, from the start of `edge` */
     int32_t n_mono;
+    int32_t *deferred;      /* n_polys: the polygons of the second pass */
+    int32_t n_deferred;
 } edge_table_t;
 
 /* ---------------------------------------------------------------- stage 3: active lists and spans */
@@ -190,6 +198,8 @@ typedef struct {
     int32_t *fill;          /* height: filling those slices */
     int32_t *open;          /* n_polys: the span a polygon has open on this line, or −1 */
     mono_t *mono;           /* n_polys: the monotone polygons, by first row */
+    mono_t *mono_made;      /* n_polys: the same in polygon order, as they are made */
+    int32_t *deferred;      /* n_polys: the polygons whose edges the edge table's second pass makes */
     int32_t *mono_bucket;   /* height + 2: where each row's monotone polygons start */
     int32_t *mono_fill;     /* height */
     mono_active_t *mact;    /* n_polys each: the active monotone polygons, the merge */

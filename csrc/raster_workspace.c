@@ -8,7 +8,8 @@
 /* The arrays, in the order they lie in the workspace. */
 enum {
     W_VERTEX, W_EDGE, W_AEL, W_AEL_NEXT, W_FRESH, W_SPAN, W_ACTIVE, W_DEPTH, W_BUCKET, W_FILL, W_OPEN,
-    W_RING_A, W_RING_B, W_BG_ROW, W_MONO, W_MONO_BUCKET, W_MONO_FILL, W_MACT, W_MACT_NEXT, W_MFRESH,
+    W_RING_A, W_RING_B, W_BG_ROW, W_MONO, W_MONO_MADE, W_DEFERRED, W_MONO_BUCKET, W_MONO_FILL, W_MACT,
+    W_MACT_NEXT, W_MFRESH,
     W_MSPAN, W_ASPAN, W_SOLID, W_BACK, W_AA_PLANE, W_AA_READY, W_AA_ROWS, W_AA_BITS, W_EXTENT,
     W_PARTS
 };
@@ -50,6 +51,8 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
         [W_RING_B] = {ring_cap, sizeof(corner_t)},
         [W_BG_ROW] = {(size_t)width, 3},
         [W_MONO] = {polys, sizeof(mono_t)},
+        [W_MONO_MADE] = {polys, sizeof(mono_t)},
+        [W_DEFERRED] = {polys, sizeof(int32_t)},
         [W_MONO_BUCKET] = {rows + 2, sizeof(int32_t)},
         [W_MONO_FILL] = {rows, sizeof(int32_t)},
         [W_MACT] = {polys, sizeof(mono_active_t)},
@@ -88,6 +91,8 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
         L->ring_b = (corner_t *)(b + at[W_RING_B]);
         L->bg_row = (uint8_t *)(b + at[W_BG_ROW]);
         L->mono = (mono_t *)(b + at[W_MONO]);
+        L->mono_made = (mono_t *)(b + at[W_MONO_MADE]);
+        L->deferred = (int32_t *)(b + at[W_DEFERRED]);
         L->mono_bucket = (int32_t *)(b + at[W_MONO_BUCKET]);
         L->mono_fill = (int32_t *)(b + at[W_MONO_FILL]);
         L->mact = (mono_active_t *)(b + at[W_MACT]);

@@ -21,6 +21,37 @@
 
 #include "raster_internal.h"
 
+/* Which way a projection turns at every corner (1: left, 2: right), or 0
+ * when it is not convex and winding once, from whether some corner turns
+ * left and some right. */
+static MOP_ALWAYS_INLINE int turn_of(int left, int right) { return left == right ? 0 : left ? 1 : 2; }
+
+/* add_face() for a quadrilateral (every face of a subdivided surface), the
+ * loops unrolled: each difference is taken once and shared by the turns and
+ * the fan triangles that use it, so every product is the same number. */
+static MOP_ALWAYS_INLINE int add_quad(solid_t *d, const vertex_t *vertex, const int32_t *index)
+{
+    const vertex_t *a = &vertex[index[0]], *b = &vertex[index[1]], *c = &vertex[index[2]], *e = &vertex[index[3]];
+    if (!d->seen) {
+        d->zref = a->sz;
+        d->seen = 1;
+    }
+    /* The sides a→b, b→c, c→e, e→a, and the diagonals from a. */
+    const double abx = b->sx - a->sx, aby = b->sy - a->sy, bcx = c->sx - b->sx, bcy = c->sy - b->sy;
+    const double cex = e->sx - c->sx, cey = e->sy - c->sy, eax = a->sx - e->sx, eay = a->sy - e->sy;
+    const double acx = c->sx - a->sx, acy = c->sy - a->sy, aex = e->sx - a->sx, aey = e->sy - a->sy;
+    const double za = a->sz - d->zref, zb = b->sz - d->zref, zc = c->sz - d->zref, ze = e->sz - d->zref;
+    double volume = (abx * acy - acx * aby) * ((za + zb) + zc);
+    volume += (acx * aey - aex * acy) * ((za + zc) + ze);
+    d->volume += volume;
+    d->scale += fabs(volume);
+    const double ta = eax * aby - eay * abx, tb = abx * bcy - aby * bcx;
+    const double tc = bcx * cey - bcy * cex, te = cex * eay - cey * eax;
+    int left = (ta > 0.0) | (tb > 0.0) | (tc > 0.0) | (te > 0.0);
+    int right = (ta < 0.0) | (tb < 0.0) | (tc < 0.0) | (te < 0.0);
+    return turn_of(left, right);
+}
+
 /* Adds a face's fan triangles to its surface's volume; returns which way its
  * projection turns at every corner (1: left, 2: right), or 0 when it is not
  * convex and winding once. */
@@ -48,7 +79,7 @@ static int add_face(solid_t *d, const vertex_t *vertex, const int32_t *index, in
         left |= turn > 0.0;
         right |= turn < 0.0;
     }
-    int turns = left == right ? 0 : left ? 1 : 2;
+    int turns = turn_of(left, right);
     if (turns && n > 4 && !monotone_points(vertex, index, n)) turns = 0;
     return turns;
 }
@@ -76,7 +107,7 @@ static void find_back_faces(const mop_mesh *mesh, const layout_t *L)
         for (int k = 0; k < n; ++k) codes |= vertex[index[k]].code;
         d->codes |= codes | (n < 3 ? BAD : 0);
         if (d->codes & (OUT_NEAR | NEEDS_GUARD | BAD)) continue;   /* it will draw every face */
-        back[p] = (uint8_t)add_face(d, vertex, index, n);
+        back[p] = (uint8_t)(n == 4 ? add_quad(d, vertex, index) : add_face(d, vertex, index, n));
     }
     for (int32_t p = 0; p < mesh->n_polys; ++p) {
         int32_t q = mesh->poly_solid[p];

@@ -14,9 +14,10 @@
  *      no area that rounding cannot tip.  A y-monotone polygon (every
  *      triangle, nearly every quad) becomes one record at its first scan
  *      line, with its left and right chains of edges; any other polygon's
- *      edges are bucketed by the line they start on.  The table is counted
- *      in one pass and filled in a second, so each line's entries are read
- *      from one stretch of memory.
+ *      edges are bucketed by the line they start on.  The table is made in
+ *      one pass (the others' edges are counted in it and written in a
+ *      second pass over just those polygons), and each line's entries are
+ *      read from one stretch of memory.
  *   3. Active lists and spans (raster_spans.c), line by line: the monotone
  *      polygons that start on the line join the list of active ones, whose
  *      chains step on by their slopes, and each gives one span between its

@@ -70,12 +70,22 @@ def start(folder: Path, program: str) -> tuple[subprocess.Popen, str]:
 
 
 def stop(p: subprocess.Popen) -> None:
+    # The measure's page goes first: a page left open, playing or asking for
+    # frames of a studio that has stopped, kept Chromium's network process
+    # busy with refused connections and slowed every measure after it.
+    for page in PAGES:
+        page.close()
+    PAGES.clear()
     p.send_signal(signal.SIGINT)
     p.wait(timeout=20)
 
 
+PAGES: list = []  # the pages of the studio being measured
+
+
 def opened(browser, url: str):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    PAGES.append(page)
     page.goto(url)
     page.wait_for_function("window.studio && window.studio.film && window.studio.shown === window.studio.frame",
                            timeout=60_000)

@@ -35,15 +35,17 @@ def cropped(picture: np.ndarray) -> Cropped:
     pixel is the colour of its top-left pixel (an empty box if all are)."""
     h, w = picture.shape[:2]
     fill = picture[0, 0].copy()
-    # Rows first, each compared whole with a row of the fill; then the
-    # columns, only within those rows.
-    differs = (picture.reshape(h, w * 3) != np.tile(fill, w)).any(axis=1)
-    rows = np.flatnonzero(differs)
+    # Each row compared whole, as bytes, with a row of the fill (a comparison
+    # broadcast over the colours took ten times as long); then the columns,
+    # only within the rows that differ.
+    line = np.tile(fill, w)
+    differs = picture.reshape(h, w * 3) != line
+    rows = np.flatnonzero(differs.any(axis=1))
     colour = (int(fill[0]), int(fill[1]), int(fill[2]))
     if not rows.size:
         return Cropped(0, 0, 0, 0, colour, b"")
     top, bottom = int(rows[0]), int(rows[-1]) + 1
     band = picture[top:bottom]
-    cols = np.flatnonzero((band != fill).any(axis=(0, 2)))
+    cols = np.flatnonzero(differs[top:bottom].any(axis=0).reshape(w, 3).any(axis=1))
     left, right = int(cols[0]), int(cols[-1]) + 1
     return Cropped(left, top, right - left, bottom - top, colour, band[:, left:right].tobytes())

@@ -137,7 +137,10 @@ static MOP_ALWAYS_INLINE int resolvable(ring_t r, int n)
         if (k + 1 < n) twice += fabs((x - x0) * (ring_y(r, k + 1) - y0) - (ring_x(r, k + 1) - x0) * (y - y0));
     }
     double extent = xhi - xlo > yhi - ylo ? xhi - xlo : yhi - ylo;
-    double size = fmax(fmax(fabs(xlo), fabs(xhi)), fmax(fabs(ylo), fabs(yhi)));
+    /* Selects, not fmax(), which is a library call: the coordinates are
+     * finite (unclipped points are not BAD; a clipped ring is checked). */
+    double ax = fabs(xlo) > fabs(xhi) ? fabs(xlo) : fabs(xhi), ay = fabs(ylo) > fabs(yhi) ? fabs(ylo) : fabs(yhi);
+    double size = ax > ay ? ax : ay;
     size = size > 1.0 ? size : 1.0;
     return twice > extent * (0x1p-24 * extent + 0x1p-40 * size);
 }
@@ -192,11 +195,22 @@ static MOP_ALWAYS_INLINE void make_edge(edge_t *e, const corner_t *a, const corn
     e->c0[0] = top->r;
     e->c0[1] = top->g;
     e->c0[2] = top->b;
+#if MOP_SSE2
+    /* The five quotients two at a time (the same quotients). */
+    const __m128d d = _mm_set1_pd(dy);
+    const __m128d xz = _mm_div_pd(_mm_setr_pd(bot->x - top->x, bot->z - top->z), d);
+    const __m128d rg = _mm_div_pd(_mm_setr_pd(bot->r - top->r, bot->g - top->g), d);
+    _mm_storel_pd(&e->dxdy, xz);
+    _mm_storeh_pd(&e->dzdy, xz);
+    _mm_storeu_pd(e->dcdy, rg);
+    e->dcdy[2] = (bot->b - top->b) / dy;
+#else
     e->dxdy = (bot->x - top->x) / dy;
     e->dzdy = (bot->z - top->z) / dy;
     e->dcdy[0] = (bot->r - top->r) / dy;
     e->dcdy[1] = (bot->g - top->g) / dy;
     e->dcdy[2] = (bot->b - top->b) / dy;
+#endif
     e->poly = poly;
     e->row_end = last;
 }
@@ -313,10 +327,12 @@ static void polygon_corners(corner_t *ring, const mop_mesh *mesh, const mop_view
 {
     int32_t s = mesh->poly_start[p], e = mesh->poly_start[p + 1];
     const double *color = mesh->poly_colors + 3 * (size_t)p;
-    double flat = view->shading == MOP_FLAT ? lit_polygon(view, mesh, s, e) : 0.0;
+    /* Read once: the stores into the ring might alias the view's numbers. */
+    const int flat_shaded = view->shading == MOP_FLAT;
+    double flat = flat_shaded ? lit_polygon(view, mesh, s, e) : 0.0;
     for (int k = 0; k < e - s; ++k) {
         const vertex_t *v = &vertex[mesh->poly_vertices[s + k]];
-        double light = view->shading == MOP_FLAT ? flat : v->light;
+        double light = flat_shaded ? flat : v->light;
         corner_t *c = &ring[k];
         if (near) {
             c->x = v->cx; c->y = v->cy; c->z = v->cz; c->w = v->cw;
@@ -402,9 +418,12 @@ static int build_edges(const mop_mesh *mesh, const mop_view *view, const layout_
         }
         if ((all & OUTSIDE) || (any & BAD) || L->back[p]) continue;
         int clipped = (any & (OUT_NEAR | NEEDS_GUARD)) != 0;
-        /* Unclipped, the test sees the points; clipped, the ring (clip_polygon). */
-        if (!clipped && !resolvable_points(vertex, index, n)) continue;
-        if (!clipped && !monotone_points(vertex, index, n)) {
+        /* Unclipped, the tests see the points; clipped, the ring
+         * (clip_polygon).  A quadrilateral's are unrolled: every face of a
+         * subdivided surface is one. */
+        const ring_t points = {NULL, vertex, index, 0};
+        if (!clipped && !(n == 4 ? resolvable(points, 4) : resolvable_points(vertex, index, n))) continue;
+        if (!clipped && !(n == 4 ? monotone(points, 4) : monotone_points(vertex, index, n))) {
             if (!count_unclipped(T, vertex, index, n)) return MOP_ERR_WORKSPACE;
             T->deferred[T->n_deferred++] = p;
             continue;

@@ -88,6 +88,13 @@ static MOP_ALWAYS_INLINE void span_colour_sse2(const target_t *t, int32_t row, i
     *step = _mm_and_si128(st, _mm_set1_epi32(-(int32_t)(n >= 2)));
 }
 
+/* Sixteen bytes from four registers of 16.16 lanes, one byte a lane. */
+static MOP_ALWAYS_INLINE __m128i pack4(__m128i a, __m128i b, __m128i c, __m128i d)
+{
+    return _mm_packus_epi16(_mm_packs_epi32(_mm_srli_epi32(a, 16), _mm_srli_epi32(b, 16)),
+                            _mm_packs_epi32(_mm_srli_epi32(c, 16), _mm_srli_epi32(d, 16)));
+}
+
 /* Sixteen pixels from the lanes of pixels 0–3 (see paint_run_sse2). */
 static MOP_ALWAYS_INLINE void store_block(uint8_t *dst, __m128i c0, __m128i c1, __m128i c2, __m128i four0,
                                           __m128i four1, __m128i four2)
@@ -95,13 +102,9 @@ static MOP_ALWAYS_INLINE void store_block(uint8_t *dst, __m128i c0, __m128i c1, 
     __m128i c3 = _mm_add_epi32(c0, four0), c4 = _mm_add_epi32(c1, four1), c5 = _mm_add_epi32(c2, four2);
     __m128i c6 = _mm_add_epi32(c3, four0), c7 = _mm_add_epi32(c4, four1), c8 = _mm_add_epi32(c5, four2);
     __m128i c9 = _mm_add_epi32(c6, four0), c10 = _mm_add_epi32(c7, four1), c11 = _mm_add_epi32(c8, four2);
-#define MOP_PACK4(a, b, c, d)                                                                  \
-    _mm_packus_epi16(_mm_packs_epi32(_mm_srli_epi32(a, 16), _mm_srli_epi32(b, 16)),          \
-                     _mm_packs_epi32(_mm_srli_epi32(c, 16), _mm_srli_epi32(d, 16)))
-    _mm_storeu_si128((__m128i *)dst, MOP_PACK4(c0, c1, c2, c3));
-    _mm_storeu_si128((__m128i *)(dst + 16), MOP_PACK4(c4, c5, c6, c7));
-    _mm_storeu_si128((__m128i *)(dst + 32), MOP_PACK4(c8, c9, c10, c11));
-#undef MOP_PACK4
+    _mm_storeu_si128((__m128i *)dst, pack4(c0, c1, c2, c3));
+    _mm_storeu_si128((__m128i *)(dst + 16), pack4(c4, c5, c6, c7));
+    _mm_storeu_si128((__m128i *)(dst + 32), pack4(c8, c9, c10, c11));
 }
 
 /* The last n ≥ 1 pixels of a run that ends too near the right edge for a
@@ -159,6 +162,13 @@ static MOP_ALWAYS_INLINE void paint_run_sse2(uint8_t *dst, int n, int room, __m1
                                _mm_and_si128(p1, _mm_setr_epi32(0, 0, -1, -1)));
     __m128i c2 = _mm_add_epi32(_mm_add_epi32(_mm_shuffle_epi32(rgb, _MM_SHUFFLE(2, 1, 0, 2)), _mm_slli_epi32(p2, 1)),
                                _mm_and_si128(p2, _mm_setr_epi32(0, -1, -1, -1)));
+    /* A run of five pixels or fewer (most of them on a subdivided surface,
+     * whose faces are a few pixels across): the first sixteen bytes of a
+     * block, pixels 0–4 and a byte of pixel 5, which is painted over next. */
+    if (n <= 5 && room >= 6) {
+        _mm_storeu_si128((__m128i *)dst, pack4(c0, c1, c2, _mm_add_epi32(c0, four0)));
+        return;
+    }
     int i = 0;
     for (; i + PAINT_BLOCK < n; i += PAINT_BLOCK, dst += 3 * PAINT_BLOCK) {
         store_block(dst, c0, c1, c2, four0, four1, four2);
@@ -255,7 +265,16 @@ static void paint_span(const target_t *t, int32_t row, int a, int b, const span_
     span_colour(t, row, a, n, s, colour, step);
     paint_run(dst, n, colour, step);
 #endif
-    if (t->ids) fill_ids(t->ids + (size_t)row * (size_t)t->stride + (size_t)a, n, s->poly);
+    if (t->ids) {
+        int32_t *ids = t->ids + (size_t)row * (size_t)t->stride + (size_t)a;
+#if MOP_SSE2
+        /* As the colours: the ids past a short run are painted over next. */
+        if (n <= 4 && t->width - a >= 4)
+            _mm_storeu_si128((__m128i *)ids, _mm_set1_epi32(s->poly));
+        else
+#endif
+            fill_ids(ids, n, s->poly);
+    }
 }
 
 static void paint_background(const target_t *t, const uint8_t *bg_row, int32_t row, int a, int b)

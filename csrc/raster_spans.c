@@ -40,24 +40,24 @@ static MOP_ALWAYS_INLINE void pixel_bounds(double xl, double xr, double *a, doub
 #endif
 }
 
-/* Closes span s, both of whose crossings are in: pixel columns whose
- * centres lie in [xl, xr), clamped once to the image and to the far plane.
- * An empty span gets i0 = i1 = 0.  Returns SPAN_KEPT unless it is empty,
- * plus SPAN_MOVED when the far plane moved the left end, which may break the
- * order of the spans by i0 (from local values: testing the stored i0 < i1
- * would wait on the stores). */
 enum { SPAN_KEPT = 1, SPAN_MOVED = 2 };
-static MOP_ALWAYS_INLINE int close_span(span_t *s, double width)
+
+/* The pixel columns [*a, *b) whose centres lie in [xl, xr), clamped to the
+ * image: whether there are any. */
+static MOP_ALWAYS_INLINE int span_pixels(double xl, double xr, double width, double *a, double *b)
+{
+    pixel_bounds(xl, xr, a, b);
+    if (*a < 0.0) *a = 0.0;
+    if (*b > width) *b = width;
+    return *a < *b;
+}
+
+/* close_span() once its pixels [a, b) are known not to be empty. */
+static MOP_ALWAYS_INLINE int finish_span(span_t *s, double a, double b)
 {
     int moved = 0;
     const double xl = s->end[0][END_X], zl = s->end[0][END_Z];
     const double xr = s->end[1][END_X], zr = s->end[1][END_Z];
-    double a, b;
-    pixel_bounds(xl, xr, &a, &b);
-    if (a < 0.0) a = 0.0;
-    if (b > width) b = width;
-    s->i0 = s->i1 = 0;
-    if (!(a < b)) return 0;
     int kept = SPAN_KEPT;
     double inv_dx = 1.0 / (xr - xl);
     double dz = (zr - zl) * inv_dx;
@@ -83,6 +83,20 @@ static MOP_ALWAYS_INLINE int close_span(span_t *s, double width)
     s->dz = dz;
     s->inv_dx = inv_dx;
     return moved | kept;
+}
+
+/* Closes span s, both of whose crossings are in: pixel columns whose
+ * centres lie in [xl, xr), clamped once to the image and to the far plane.
+ * An empty span gets i0 = i1 = 0.  Returns SPAN_KEPT unless it is empty,
+ * plus SPAN_MOVED when the far plane moved the left end, which may break the
+ * order of the spans by i0 (from local values: testing the stored i0 < i1
+ * would wait on the stores). */
+static MOP_ALWAYS_INLINE int close_span(span_t *s, double width)
+{
+    double a, b;
+    s->i0 = s->i1 = 0;
+    if (!span_pixels(s->end[0][END_X], s->end[1][END_X], width, &a, &b)) return 0;
+    return finish_span(s, a, b);
 }
 
 /* Restores the order of spans by i0 after the far plane moved left ends. */
@@ -287,12 +301,17 @@ static MOP_ALWAYS_INLINE int add_mono_span(span_t *mspan, int n_ms, const mono_a
 {
     if (v->xa == v->xb) return n_ms;
     int a_left = v->xa < v->xb;
+    const double xl = a_left ? v->xa : v->xb, xr = a_left ? v->xb : v->xa;
+    /* Whether it covers a pixel centre first: on a subdivided surface a
+     * quarter of the spans cover none, and need no depths. */
+    double a, b;
+    if (!span_pixels(xl, xr, width, &a, &b)) return n_ms;
     const edge_t *el = &edge[a_left ? v->ea : v->eb], *er = &edge[a_left ? v->eb : v->ea];
     span_t *sp = &mspan[n_ms];
-    span_end(sp, 0, el, a_left ? v->xa : v->xb, yc);
-    span_end(sp, 1, er, a_left ? v->xb : v->xa, yc);
+    span_end(sp, 0, el, xl, yc);
+    span_end(sp, 1, er, xr, yc);
     sp->poly = v->poly;
-    if (!(close_span(sp, width) & SPAN_KEPT)) return n_ms;
+    if (!(finish_span(sp, a, b) & SPAN_KEPT)) return n_ms;
     int at = n_ms++;
     if (at > 0 && mspan[at - 1].i0 > sp->i0) {
         span_t moved = *sp;

@@ -17,8 +17,9 @@ length of the film.
 What a worker sends is what the writers write: a PNG folder's frames are
 encoded by the workers (the same bytes the parent would make), a movie's come
 converted to the encoder's yuv420p planes (the same conversion the parent
-would make, and half the bytes of RGB through the pipe), the state dump as its
-JSON lines. So the parent does what only it can: run the program once and
+would make), in memory shared with the parent where the workers are forked
+(runtime/handover.py) and else through the pipe, the state dump as its JSON
+lines. So the parent does what only it can: run the program once and
 feed the writers and the encoder in order.
 """
 
@@ -35,6 +36,7 @@ from typing import Literal
 
 import numpy as np
 
+from . import handover
 from .errors import MopError
 
 RUN = 8  # frames a worker draws in a row: long enough to amortise a queue's hand-overs
@@ -88,8 +90,9 @@ class Drawn:
     seconds: dict = field(default_factory=dict)
 
 
-def draw(frame, renderer, job: Job) -> Drawn:
-    """Everything `job` wants of one frame."""
+def draw(frame, renderer, job: Job, slot=None) -> Drawn:
+    """Everything `job` wants of one frame. `slot(shape)` lends the shared
+    memory to convert a movie's frame into (runtime/handover.py), or None."""
     from time import perf_counter
 
     from .picture import render
@@ -107,9 +110,14 @@ def draw(frame, renderer, job: Job) -> Drawn:
         if job.picture == "png":
             drawn.picture = png_bytes(rgb)
         elif job.picture == "yuv":
-            from .sinks import yuv420p
+            from .raster import yuv420p, yuv420p_shape
 
-            drawn.picture = yuv420p(rgb)
+            lent = slot(yuv420p_shape(s.height, s.width)) if slot is not None else None
+            if lent is None:
+                drawn.picture = yuv420p(rgb)
+            else:
+                drawn.picture, planes = lent
+                yuv420p(rgb, out=planes)
         elif job.picture == "rgb":
             drawn.picture = rgb
         if job.ids:
@@ -141,23 +149,24 @@ def npy_bytes(ids: np.ndarray) -> bytes:
 class _Share:
     """A worker's sink: draws the frames it owns and passes them on."""
 
-    def __init__(self, job: Job, index: int, put):
+    def __init__(self, job: Job, index: int, put, slot=None):
         from .raster import Renderer
 
-        self.job, self.index, self.put = job, index, put
+        self.job, self.index, self.put, self.slot = job, index, put, slot
         self.renderer = Renderer()
 
     def frame(self, frame) -> None:
         if self.job.wanted(frame.number) and self.job.owner(frame.number) == self.index:
-            self.put(("frame", draw(frame, self.renderer, self.job)))
+            self.put(("frame", draw(frame, self.renderer, self.job, self.slot)))
 
 
-def run_share(job: Job, index: int, put) -> None:
+def run_share(job: Job, index: int, put, slot=None) -> None:
     """Run the program in a VM of this process, drawing worker `index`'s share."""
     from .bytecode import decode
     from .vm import VM
 
-    vm = VM(sink=_Share(job, index, put), teletype=lambda line: None, overrides=job.overrides, limits=job.limits)
+    vm = VM(sink=_Share(job, index, put, slot), teletype=lambda line: None, overrides=job.overrides,
+            limits=job.limits)
     vm.run_program(decode(job.bytecode, job.path), job.path)
 
 
@@ -178,10 +187,14 @@ def helper_signals() -> None:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, HELD)
 
 
-def _work(job: Job, index: int, frames) -> None:
+def _work(job: Job, index: int, frames, shared=None) -> None:
     """A worker process."""
     helper_signals()
     parent = os.getppid()
+
+    def waiting() -> None:
+        if os.getppid() != parent:  # the parent is gone: nobody will take it
+            os._exit(1)
 
     def put(item) -> None:
         while True:
@@ -189,11 +202,11 @@ def _work(job: Job, index: int, frames) -> None:
                 frames.put(item, timeout=1.0)
                 return
             except queue.Full:
-                if os.getppid() != parent:  # the parent is gone: nobody will take it
-                    os._exit(1)
+                waiting()
 
+    slot = None if shared is None else (lambda shape: shared.lend(shape, waiting))
     try:
-        run_share(job, index, put)
+        run_share(job, index, put, slot)
         put(("done", None))
     except BaseException as err:  # the parent raises it, when (and if) it reaches the frame
         put(("error", _portable(err)))
@@ -241,6 +254,7 @@ class Workers:
         self.job = job
         self.queues: list = []
         self.procs: list = []
+        self.shared: list = []  # each forked worker's SharedPlanes, for a movie
 
     def __enter__(self) -> Workers:
         # The stopping signals wait while the workers start, so that none is
@@ -255,8 +269,12 @@ class Workers:
             fork = start_method() == "fork"
             ctx = multiprocessing.get_context("fork") if fork else multiprocessing.get_context("spawn")
             self.queues = [ctx.Queue(maxsize=self.job.run) for _ in range(self.job.workers)]
+            if fork and self.job.picture == "yuv" and handover.available():
+                # A slot more than the queue holds: the one the encoder is reading.
+                self.shared = [handover.SharedPlanes(ctx, self.job.run + 1) for _ in self.queues]
             for k, q in enumerate(self.queues):
-                p = ctx.Process(target=_work, args=(self.job, k, q), daemon=True, name=f"mopc-worker-{k}")
+                p = ctx.Process(target=_work, args=(self.job, k, q, self.shared[k] if self.shared else None),
+                                daemon=True, name=f"mopc-worker-{k}")
                 p.start()
                 self.procs.append(p)
         except BaseException:
@@ -279,6 +297,8 @@ class Workers:
         for q in self.queues:
             q.cancel_join_thread()
             q.close()
+        for shared in self.shared:
+            shared.close()
         return False
 
     def take(self, number: int) -> Drawn:
@@ -297,6 +317,8 @@ class Workers:
         if kind != "frame" or item.number != number:
             raise MopError(f"render worker {k + 1} sent frame "
                            f"{getattr(item, 'number', None)} where frame {number} was due")
+        if isinstance(item.picture, handover.InSlot):
+            item.picture = self.shared[k].take(item.picture)
         return item
 
 

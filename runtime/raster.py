@@ -200,21 +200,34 @@ class Renderer:
             self._workspace_struct.size = self._workspace.nbytes
 
 
-def yuv420p(rgb: np.ndarray) -> np.ndarray:
+def yuv420p_shape(height: int, width: int) -> tuple[int, int]:
+    """The shape of `yuv420p`'s planes for a picture of this size."""
+    return (height + height % 2) * 3 // 2, width + width % 2
+
+
+def yuv420p(rgb: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """A picture (H, W, 3 uint8) as a movie's H.264 encoder takes it: yuv420p
     planes, Y then Cb then Cr (BT.601, limited range), in one (3h/2, w)
     uint8 array, the picture padded by its last row or column to even sizes
-    h and w (csrc/raster_yuv.c). Done in C, from the frame buffer, because
-    FFmpeg's own conversion took longer than drawing the frame
-    (docs/performance.md, "Several cores and a cluster")."""
+    h and w (csrc/raster_yuv.c), written into `out` if given (a C-contiguous
+    uint8 array of that shape: a render worker's slot of shared memory,
+    runtime/handover.py). Done in C, from the frame buffer, because FFmpeg's
+    own conversion took longer than drawing the frame (docs/performance.md,
+    "Several cores and a cluster")."""
     if not (isinstance(rgb, np.ndarray) and rgb.dtype == np.uint8 and rgb.ndim == 3 and rgb.shape[2] == 3):
         raise MopError("a picture to convert is an (H, W, 3) array of uint8")
     height, width = rgb.shape[:2]
     if not (1 <= width <= MAX_SIZE and 1 <= height <= MAX_SIZE):
         raise MopError(f"a picture to convert is 1 to {MAX_SIZE} pixels each way, not {width}x{height}")
     source = np.ascontiguousarray(rgb)
-    w2, h2 = width + width % 2, height + height % 2
-    planes = np.empty((h2 * 3 // 2, w2), dtype=np.uint8)
+    shape = yuv420p_shape(height, width)
+    if out is None:
+        planes = np.empty(shape, dtype=np.uint8)
+    elif out.shape == shape and out.dtype == np.uint8 and out.flags.c_contiguous and out.flags.writeable:
+        planes = out
+    else:
+        raise MopError(f"the planes of a {width}x{height} picture are a writable C-contiguous uint8 array "
+                       f"of shape {shape}, not {out.shape} {out.dtype}")
     status = lib.mop_yuv420p(ffi.from_buffer("uint8_t[]", source), width, height, width, source.nbytes,
                              ffi.from_buffer("uint8_t[]", planes, require_writable=True), planes.nbytes)
     if status != lib.MOP_OK:  # unreachable past the checks above: C checks again, cheaply

@@ -191,6 +191,48 @@ def test_a_worker_waits_when_it_is_a_run_ahead(film: Path):
     assert numbers == list(range(1, 401))
 
 
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="workers are forked, and memory files made, on Linux")
+def test_a_movie_s_frames_come_in_shared_memory_and_a_worker_waits_for_a_free_slot(film: Path):
+    """A movie's planes come from forked workers through shared memory
+    (runtime/handover.py), the same planes one process converts; a worker
+    whose frames are not taken stops once every slot is lent, so memory
+    stays bounded there too."""
+    from mop.compile import compile_file
+    from mop.runtime.handover import InSlot
+    from mop.runtime.parallel import RUN, Workers, job_for, run_share
+
+    (film / "long.mop").write_text(FILM.replace("RESOLUTION 160, 120", "RESOLUTION 33, 25\nFRAMES 200"))
+    instructions = compile_file(film / "long.mop").instructions()
+    options = dict(overrides={}, shading=None, first=None, last=None, picture="yuv", ids=False, dump=False)
+    alone: list = []
+    run_share(job_for(instructions, film / "long.mop", **options), 0, alone.append)
+    assert [item.number for _, item in alone] == list(range(1, 201))
+    with Workers(job_for(instructions, film / "long.mop", **options, workers=2)) as pool:
+        assert len(pool.shared) == 2
+        deadline = time.monotonic() + 60
+        while pool.queues[0].qsize() < RUN and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(1.0)  # long enough to draw many more frames, were it not waiting
+        assert [q.qsize() for q in pool.queues] == [RUN, RUN]
+        assert all(p.is_alive() for p in pool.procs)
+        for number, (_, one) in enumerate(alone, start=1):
+            drawn = pool.take(number)  # its planes are good until the next take
+            assert drawn.number == number and not isinstance(drawn.picture, InSlot)
+            assert drawn.picture.shape == (39, 34) and np.array_equal(drawn.picture, one.picture)
+
+
+@pytest.mark.parametrize("size", ["200, 150", "100, 76"])
+def test_a_movie_whose_picture_changes_size_is_refused_at_that_frame_with_workers(film: Path, size: str):
+    # Larger than the first frame, the planes come through the pipe; smaller, in a slot.
+    (film / "film.mop").write_text(FILM + f"20, 20 RESOLUTION {size}\n")
+    one = run_mopc("run", "film.mop", "-o", "one.mp4", "--jobs", "1", cwd=film)
+    two = run_mopc("run", "film.mop", "-o", "two.mp4", "--jobs", "2", cwd=film)
+    assert one.returncode == two.returncode == 1
+    assert two.stderr == one.stderr
+    assert f"frame 20 is {size.replace(', ', 'x')}, but the movie began at 160x120" in one.stderr
+    assert not (film / "one.mp4").exists() and not (film / "two.mp4").exists()
+
 # Two boxes, a wall and a cube that a MOVE takes through it on frames 33–44
 # (tests/test_contacts.py works the frames out), between two routines that
 # never run: a contact warning between two of the compile's others.

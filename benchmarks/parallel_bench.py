@@ -4,13 +4,17 @@
    MP4 and to a folder of PNG frames, with `--jobs 1` and `--jobs 2` taken in
    turn, round by round (so that the load of the machine falls on both
    alike): the wall time of each, their ratio, and the encoder's share (the
-   `encoding` row of `--timings`, against the wall time).
+   `encoding` row of `--timings`, against the wall time). Then the same film
+   as `make demo` renders it (640×480, `--subdivide 2 --aa`) to an MP4, the
+   film users make: its frames cost several times as much to draw, so it is
+   bound by the drawing, not by the encoder.
 2. A large film: one body of 20,000 polygons (render_bench.py's torus) at
    1920×1080, turning over its frames (2,000 by default), into a folder of
    PNG frames: frames a second with 1 and 2 worker processes and on a
    LocalCluster of 2 workers on 127.0.0.1 (needs `mop-lang[cluster]`).
 
     .venv/bin/python benchmarks/parallel_bench.py [--rounds 2] [--large-frames 2000] [--skip-large|--skip-minute]
+        [--skip-demo]
 
 Every render is a real `mopc run` in a process of its own, and every output
 is checked against `--jobs 1`'s, so a fast wrong answer cannot pass. Beside
@@ -70,6 +74,11 @@ def same_folders(a: Path, b: Path) -> bool:
     return names == sorted(p.name for p in b.iterdir()) and not mismatch and not errors
 
 
+# The minute film's renders: the plain one, and the one `make demo` makes.
+PLAIN: tuple[str, ...] = ()
+DEMO = ("--size", "640x480", "--subdivide", "2", "--aa")
+
+
 def encoder_alone(work: Path, film: Path) -> str:
     """The floor of an MP4 at any number of workers: the film's frames,
     already drawn and converted, through mopc's own encoder (runtime/sinks.py
@@ -88,10 +97,12 @@ def encoder_alone(work: Path, film: Path) -> str:
             f"{time.perf_counter() - start:.2f} s, {time.process_time() - cpu:.2f} CPU seconds")
 
 
-def minute_film(work: Path, rounds: int) -> None:
+def minute_film(work: Path, rounds: int, options: tuple[str, ...] = PLAIN, kinds=("MP4", "PNG folder")) -> None:
     for name in ("hand.body", "hand-minute.mop"):
         shutil.copy(EXAMPLES / name, work)
-    for kind, out in (("MP4", "film{}.mp4"), ("PNG folder", "frames{}/")):
+    film = "minute film" + (f" ({' '.join(options)}, as make demo)" if options else "")
+    outputs = {"MP4": "film{}.mp4", "PNG folder": "frames{}/"}
+    for kind, out in ((kind, outputs[kind]) for kind in kinds):
         walls: dict[int, list[float]] = {1: [], 2: []}
         encoding: dict[int, list[float]] = {1: [], 2: []}
         cpu: dict[int, list[float]] = {1: [], 2: []}
@@ -99,7 +110,7 @@ def minute_film(work: Path, rounds: int) -> None:
         for _ in range(rounds):
             for jobs in (1, 2):
                 target = out.format(jobs)  # mopc replaces the last round's output whole
-                wall, rows = mopc("hand-minute.mop", "-o", target, "--jobs", str(jobs), cwd=work)
+                wall, rows = mopc("hand-minute.mop", "-o", target, "--jobs", str(jobs), *options, cwd=work)
                 walls[jobs].append(wall)
                 encoding[jobs].append(rows.get("encoding", 0.0))
                 cpu[jobs].append(rows["cpu"])
@@ -111,7 +122,7 @@ def minute_film(work: Path, rounds: int) -> None:
             same = same_folders(work / "frames1", work / "frames2")
         one, two = min(walls[1]), min(walls[2])
         rounds_said = "; ".join(f"{a:.2f} / {b:.2f}" for a, b in zip(walls[1], walls[2]))
-        print(f"minute film, {kind}: --jobs 1 {one:6.2f} s, --jobs 2 {two:6.2f} s, ratio {two / one:.2f} "
+        print(f"{film}, {kind}: --jobs 1 {one:6.2f} s, --jobs 2 {two:6.2f} s, ratio {two / one:.2f} "
               f"(best of {rounds}; rounds {rounds_said}); CPU seconds --jobs 1 {min(cpu[1]):.2f}, "
               f"--jobs 2 {min(cpu[2]):.2f}; encoder's share of the wall time: --jobs 1 "
               f"{min(encoding[1]) / one:.0%}, --jobs 2 {min(encoding[2]) / two:.0%} (workers' conversions "
@@ -156,10 +167,13 @@ def main() -> int:
     p.add_argument("--large-frames", type=int, default=2000)
     p.add_argument("--skip-large", action="store_true")
     p.add_argument("--skip-minute", action="store_true")
+    p.add_argument("--skip-demo", action="store_true", help="leave out the minute film as make demo renders it")
     args = p.parse_args()
     with tempfile.TemporaryDirectory(prefix="mop-parallel-bench-") as tmp:
         if not args.skip_minute:
             minute_film(Path(tmp), args.rounds)
+        if not args.skip_demo:
+            minute_film(Path(tmp), args.rounds, DEMO, kinds=("MP4",))
         if not args.skip_large:
             large_film(Path(tmp), args.large_frames)
     return 0

@@ -19,13 +19,16 @@ y axis.
 The surface is closed. Every edge of every polygon is shared by exactly two
 polygons, and each polygon's points run counter-clockwise seen from outside,
 so every normal points out (`orient` turns polygons round until they agree,
-`check_closed` checks the result). Every quadrilateral is planar (`planar`):
+`check_closed` checks the result). Every quadrilateral is planar (`check_planar`):
 a twisted quad draws as two creased halves whose fold the renderer cannot
 know, and showed through as a bright sliver.
 
-* Each digit is a tube of rings of eight points, rounded (the diagonal points
-  stand out from the ellipse, toward a rounded square). All the rings of a
-  digit have one profile at different scales, and that is what keeps the
+* Each digit is a tube of rings of six points, rounded: a hexagon with a
+  point on the back and one on the palm side, whose four other points stand
+  out from the ellipse toward a rounded rectangle: six points are few
+  enough to keep the hand at the paper's size, and subdivided twice a
+  hexagonal tube draws round. All the rings
+  of a digit have one profile at different scales, and that is what keeps the
   quadrilaterals flat: two rings of one part lie in parallel planes, one a
   scaled copy of the other about a point on the digit's line, so the lines
   joining their points meet in that point and each quad between them is
@@ -34,9 +37,15 @@ know, and showed through as a bright sliver.
   the joint are planar too, even where the thumb's parts turn back at rest.
   These bands across the joints borrow the father's ring (`↑n`): when the part
   turns, they stretch, and the skin of the knuckle flexes as the paper's did.
-* The last part of each digit is closed by a dome: its ring of eight narrows
-  to four points (the top one forward and high, the nail; the bottom one back
-  and low, the pad) and four triangles meet in the fingertip.
+  The palm's rings, which the digits grow from, have eight points, to meet
+  the palm's wider loop (below); the first band of each digit narrows from
+  eight to six (`narrowing`), in triangles and in quads flat or halved.
+* The last part of each digit closes beyond its last ring in a fingertip
+  with a nail (`fingertip`). The nail is a flat quad of its own on the back,
+  from the ring's two upper side points to its free edge a little before the
+  tip; the ring's back point stands behind it as a ridge of skin, the
+  cuticle, so the nail shows as a plate set into the finger. Below, a pad
+  point fuller and further back; three triangles meet in the tip.
 * The palm is a tube of two cross-sections of 26 points (at the wrist and in
   the middle of the palm), joined to the loop that the four finger rings and
   the webs between them make behind the knuckles, and closed at the wrist by
@@ -96,7 +105,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 SKIN = (0.93, 0.75, 0.63)
-RING = 8   # points round each digit
+RING = 8   # points round each ring of the palm that a digit grows from
+TUBE = 6   # points round each ring of a digit
 LOOP = 26  # points round each cross-section of the palm
 X, Y, Z = np.eye(3)
 # How far the diagonal points of a ring stand out from the ellipse through the
@@ -163,12 +173,16 @@ JOINT_GAP = 0.55
 # The palm's rings for the fingers stand across the hand at this y, behind
 # the knuckles, so that the webs between them face forward.
 PALM_RINGS = 8.2
-# The fingertip's dome: where its four points stand before the tip, and how
-# far out from the digit's line, as fractions of the half thickness (forward
-# along the digit, up toward the back) and of the half width (across).
-NAIL = (0.4, 0.95)         # the top point: the nail, flat and high
-PAD = (0.55, -0.9)         # the bottom point: the pad, fuller and further back
-DOME_SIDE = (0.45, 0.85)   # the two side points: before the tip, across
+# A digit's hexagonal ring (TUBE_PROFILE): where its four side points stand,
+# across and up, as fractions of the half width and the half thickness.
+HEX_ACROSS, HEX_UP = 1.0, 0.62
+# The fingertip: where the free edge of the nail and the pad stand before the
+# tip, and how far out from the digit's line, as fractions of the half
+# thickness (back from the tip, up toward the back) and of the half width
+# (across). The nail's corners at the last ring sit below the ring's back
+# point, so a ridge of skin, the cuticle, stands behind the flat nail.
+NAIL_EDGE = (0.22, 0.8, 0.85)  # back from the tip, up, half across
+PAD = (0.5, -0.9)            # the pad: fuller and further back
 
 # The palm's cross-sections: y; x of the radial and the ulnar edge; z of the
 # back and of the palm side; how much the back arches down toward the edges;
@@ -245,6 +259,11 @@ Handle = tuple[str, int]  # (object, point number)
 # point 2 on the side toward s = u × n, point 4 on the palm side.
 _D = ROUNDING * math.sqrt(0.5)
 PROFILE = ((0.0, 1.0), (_D, _D), (1.0, 0.0), (_D, -_D), (0.0, -1.0), (-_D, -_D), (-1.0, 0.0), (-_D, _D))
+# A digit's ring: a hexagon with a point on the back (0) and one on the palm
+# side (3), its four others standing out from the ellipse as the octagon's
+# diagonal points do, so that the digit stays as wide and as thick.
+_H = (HEX_ACROSS, HEX_UP)
+TUBE_PROFILE = ((0.0, 1.0), _H, (_H[0], -_H[1]), (0.0, -1.0), (-_H[0], -_H[1]), (-_H[0], _H[1]))
 
 
 @dataclass
@@ -262,11 +281,11 @@ class Part:
         self.points.append(np.asarray(p, dtype=float))
         return (self.name, len(self.points))
 
-    def ring(self, centre, u, n, width, depth) -> list[Handle]:
-        """RING points round `centre`, across the direction u, half `width`
-        across and half `depth` up (toward the back n)."""
+    def ring(self, centre, u, n, width, depth, profile=PROFILE) -> list[Handle]:
+        """A ring of points round `centre` in the given profile, across the
+        direction u, half `width` across and half `depth` up (toward the back n)."""
         s = cross(u, n)
-        return [self.add(centre + width * a * s + depth * b * n) for a, b in PROFILE]
+        return [self.add(centre + width * a * s + depth * b * n) for a, b in profile]
 
 
 def band(part: Part, a: list[Handle], b: list[Handle]) -> None:
@@ -274,6 +293,20 @@ def band(part: Part, a: list[Handle], b: list[Handle]) -> None:
     k = len(a)
     for j in range(k):
         part.polygons.append([a[j], a[(j + 1) % k], b[(j + 1) % k], b[j]])
+
+
+def narrowing(hand: Hand, part: Part, a: list[Handle], b: list[Handle]) -> None:
+    """Join a palm's ring of RING points to a digit's ring of TUBE: back to
+    back and palm side to palm side, each side point of the octagon fanned to
+    the hexagon's side. The quads are flat or halved (`flat_or_halved`): the
+    two rings are not copies of one another."""
+    assert (len(a), len(b)) == (RING, TUBE)
+    quads = [[a[0], a[1], b[1], b[0]], [a[3], a[4], b[3], b[2]], [a[4], a[5], b[4], b[3]], [a[7], a[0], b[0], b[5]]]
+    triangles = [[a[1], a[2], b[1]], [a[2], b[2], b[1]], [a[2], a[3], b[2]],
+                 [a[5], a[6], b[4]], [a[6], b[5], b[4]], [a[6], a[7], b[5]]]
+    for quad in quads:
+        part.polygons += flat_or_halved(hand, quad)
+    part.polygons += triangles
 
 
 class Hand:
@@ -512,42 +545,48 @@ def digit(hand: Hand, name: str, knuckle: Handle, base_ring: list[Handle], frame
         far_end = part.add(end)  # point 1: the next joint's centre, or the fingertip
         if k == 0 and one_ring_first:
             near = father_ring
-        elif k == 0:  # the palm's ring moved along the finger to just past the knuckle
-            near = part.ring(centre + u * (JOINT_GAP * depth * widths[0]), u, n, widths[0], depth * widths[0])
+        elif k == 0:  # just past the knuckle, narrowing from the palm's ring
+            near = part.ring(centre + u * (JOINT_GAP * depth * widths[0]), u, n, widths[0], depth * widths[0],
+                             TUBE_PROFILE)
+            narrowing(hand, part, father_ring, near)  # across the joint
         else:         # the father's last ring mirrored in the plane that halves the joint
             m = unit(u_before + u)
             near = [part.add(mirror(hand.pos(h), centre, m)) for h in father_ring]
-        if near is not father_ring:
             band(part, father_ring, near)  # across the joint
         if k < 2:
             w = widths[k + 1]
-            far = part.ring(end - u * (JOINT_GAP * depth * w), u, n, w, depth * w)
-            band(part, near, far)
+            far = part.ring(end - u * (JOINT_GAP * depth * w), u, n, w, depth * w, TUBE_PROFILE)
+            if near is father_ring:
+                narrowing(hand, part, near, far)
+            else:
+                band(part, near, far)
         else:
-            dome(part, near, far_end, end, u, n, widths[3], depth * widths[3])
+            fingertip(hand, part, near, far_end, end, u, n, widths[3], depth * widths[3])
             far = near
         # Flexion: through the joint's centre, turning this part's palm-side
         # point toward its father's, about −s: positive curls toward the palm.
         flexing = near if near is not father_ring else far
-        hand.axis(part, flexing[4], joint, father_ring[4], -cross(u, n), [("OPEN", 0), ("CLOSED", closed[k])],
-                  ranges[k])
+        hand.axis(part, flexing[len(flexing) // 2], joint, father_ring[len(father_ring) // 2], -cross(u, n),
+                  [("OPEN", 0), ("CLOSED", closed[k])], ranges[k])
         father, father_ring, joint, centre, u_before = part.name, far, far_end, end, u
 
 
-def dome(part: Part, ring: list[Handle], tip: Handle, end, u, n, width, depth) -> None:
-    """Close a digit: its last ring narrows to four points (nail, side, pad,
-    side), and four triangles meet in the fingertip."""
+def fingertip(hand: Hand, part: Part, ring: list[Handle], tip: Handle, end, u, n, width, depth) -> None:
+    """Close a digit beyond its last ring with a nail on its back and a pad
+    below: the nail is a flat quad of its own from the ring's two upper side
+    points to the nail's free edge, with the ring's back point, the cuticle,
+    standing behind it in a triangle; the tip (the part's point 1) and the
+    pad close the rest."""
     s = cross(u, n)
-    four = [part.add(end - u * (NAIL[0] * depth) + n * (NAIL[1] * depth)),
-            part.add(end - u * (DOME_SIDE[0] * depth) + s * (DOME_SIDE[1] * width)),
-            part.add(end - u * (PAD[0] * depth) + n * (PAD[1] * depth)),
-            part.add(end - u * (DOME_SIDE[0] * depth) - s * (DOME_SIDE[1] * width))]
-    for k in range(4):
-        a0, a1, a2 = ring[2 * k], ring[2 * k + 1], ring[(2 * k + 2) % RING]
-        b0, b1 = four[k], four[(k + 1) % 4]
-        part.polygons += [[a0, a1, b0], [a1, b1, b0], [a1, a2, b1]]
-    for k in range(4):
-        part.polygons.append([four[k], four[(k + 1) % 4], tip])
+    edge = end - u * (NAIL_EDGE[0] * depth) + n * (NAIL_EDGE[1] * depth)
+    left = part.add(edge - s * (NAIL_EDGE[2] * width))
+    right = part.add(edge + s * (NAIL_EDGE[2] * width))
+    pad = part.add(end - u * (PAD[0] * depth) + n * (PAD[1] * depth))
+    back, up_right, down_right, palm, down_left, up_left = ring
+    part.polygons += [[up_left, back, up_right], [up_left, up_right, right, left], [left, right, tip],
+                      [right, pad, tip], [left, tip, pad], [down_right, palm, pad], [palm, down_left, pad]]
+    for quad in ([up_right, down_right, pad, right], [down_left, up_left, left, pad]):
+        part.polygons += flat_or_halved(hand, quad)
 
 
 # ---------------------------------------------------------------- orienting, checking, writing

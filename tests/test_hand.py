@@ -94,9 +94,11 @@ def test_sixteen_parts_in_one_tree(scene):
 
 def test_the_size_of_the_papers_hand(scene):
     pose = rest(scene).pose()
-    # The paper's "some 270 corner points"; rings of eight round the digits for about thirty more.
-    assert 250 <= len(pose.points) <= 330
-    assert 320 <= len(pose.poly_start) - 1 <= 400  # "about 350 polygons"
+    points, polygons = len(pose.points), len(pose.poly_start) - 1
+    # The paper's "some 270 corner points … about 350 polygons".
+    assert 260 <= points <= 280 and 335 <= polygons <= 365
+    # The body file's header says how many.
+    assert f"{points} points, {polygons} polygons, one closed surface" in HAND.read_text(encoding="utf-8")
     lo, hi = pose.points.min(axis=0), pose.points.max(axis=0)
     assert 18.0 <= hi[1] - lo[1] <= 19.5  # wrist to the middle fingertip
 
@@ -139,7 +141,7 @@ def test_every_quad_is_planar(scene):
     # neighbours as a bright sliver at the thumb's web.
     pose = rest(scene).pose()
     quads = [p for p in range(len(pose.poly_start) - 1) if pose.poly_start[p + 1] - pose.poly_start[p] == 4]
-    assert len(quads) > 200
+    assert len(quads) >= 150
     worst = {p: planarity(pose.points[pose.poly_vertices[pose.poly_start[p]:pose.poly_start[p + 1]]]) for p in quads}
     assert max(worst.values()) <= 0.002, sorted(worst.items(), key=lambda kv: -kv[1])[:3]
     # The measure sees a twist: one corner of a unit square lifted by 1% of its diagonal.
@@ -147,18 +149,57 @@ def test_every_quad_is_planar(scene):
     assert planarity(square) > 0.002
 
 
-def test_fingertips_are_domes(scene):
+def _corners(pose, p) -> list[int]:
+    return pose.poly_vertices[pose.poly_start[p]:pose.poly_start[p + 1]].tolist()
+
+
+def _nail(scene, pose, digit) -> int:
+    """The polygon of a digit's nail: the quad, of the last part's own points,
+    beside the triangle that closes the tip."""
+    tip = scene.get(f"{digit}3")
+    own = range(tip.first, tip.first + tip.count)
+    centre = tip.first + tip.point_numbers.index(1)
+    polys = range(tip.polygons.start, tip.polygons.stop)
+    around = [p for p in polys if centre in _corners(pose, p)]
+    nails = [q for q in polys if len(_corners(pose, q)) == 4 and all(v in own for v in _corners(pose, q))
+             and any(len(set(_corners(pose, q)) & set(_corners(pose, t))) == 2 for t in around)]
+    assert len(nails) == 1, (digit, nails)
+    return nails[0]
+
+
+def test_fingertips_are_round_with_a_nail(scene):
     pose = rest(scene).pose()
     for d in DIGITS:
         tip = scene.get(f"{d}3")
         centre = tip.first + tip.point_numbers.index(1)
-        around = [p for p in range(tip.polygons.start, tip.polygons.stop)
-                  if centre in pose.poly_vertices[pose.poly_start[p]:pose.poly_start[p + 1]]]
-        # Four triangles meet in the fingertip, from four points of a
-        # narrower ring before it, not from the digit's full ring.
-        assert len(around) == 4 and all(pose.poly_start[p + 1] - pose.poly_start[p] == 3 for p in around), d
-        dome = {int(v) for p in around for v in pose.poly_vertices[pose.poly_start[p]:pose.poly_start[p + 1]]}
-        assert len(dome - {centre}) == 4, d
+        around = [p for p in range(tip.polygons.start, tip.polygons.stop) if centre in _corners(pose, p)]
+        # Three triangles meet in the fingertip: below the nail's free edge and on either side of the pad.
+        assert len(around) == 3 and all(len(_corners(pose, p)) == 3 for p in around), d
+        nail = _nail(scene, pose, d)
+        corners = pose.points[_corners(pose, nail)]
+        assert planarity(corners) <= 0.002, d
+        # The nail is on the back of the fingertip: its normal (its corners run counter-clockwise seen
+        # from outside) points away from the rest of the last part, all of which lies below its plane
+        # but for one point, the cuticle's ridge standing behind it.
+        normal = np.cross(corners[2] - corners[0], corners[3] - corners[1])
+        area = 0.5 * np.linalg.norm(normal)
+        normal /= 2.0 * area
+        own = pose.points[tip.first:tip.first + tip.count]
+        height = (own - corners.mean(axis=0)) @ normal
+        assert np.sum(np.abs(height) < 1e-3) == 4 and np.sum(height > 1e-3) == 1, (d, np.round(height, 3))
+        assert 0.5 < area < 3.0, (d, area)  # a centimetre or more long, most of the digit wide
+
+
+def test_the_nails_show_on_the_back_of_the_hand(scene):
+    # Seen from above the back of the hand, each finger's nail covers some pixels of its own.
+    pose = rest(scene).pose()
+    colors = np.tile([0.93, 0.75, 0.63], (len(pose.poly_start) - 1, 1))
+    camera = Camera(eye=(0.0, 12.0, 30.0), center=(0.0, 12.0, 0.0), up=(0.0, 1.0, 0.0), fov=45.0, near=0.5,
+                    far=200.0, width=400, height=400)
+    _, ids = Renderer().render(pose.points, pose.normals, pose.poly_vertices, pose.poly_start, colors, camera,
+                               ids=True)
+    for d in FINGERS:
+        assert np.sum(ids == _nail(scene, pose, d)) > 100, d
 
 
 def test_subdivided_the_hand_is_one_closed_surface(scene):
@@ -167,7 +208,7 @@ def test_subdivided_the_hand_is_one_closed_surface(scene):
     pose = rest(scene).pose()
     sub = Subdivision(pose.poly_vertices, pose.poly_start, len(pose.points), 2)
     assert sub.n_polys == 4 * len(pose.poly_vertices)
-    assert 5000 <= sub.n_polys <= 6000  # the size the renderer's benchmarks measure
+    assert 4700 <= sub.n_polys <= 5000  # the size the renderer's benchmarks measure
     quads = sub.poly_vertices.reshape(-1, 4)
     edges = np.stack([quads, np.roll(quads, -1, axis=1)], axis=2).reshape(-1, 2)
     # Manifold and closed: each directed edge once, and its reverse once, so
@@ -229,10 +270,12 @@ def test_every_part_is_a_tube_that_borrows_its_fathers_ring(scene):
         part = scene.get(name)
         _, boundary = _loops(pose, range(part.polygons.start, part.polygons.stop))
         owners = {_owner(scene, v) for e in boundary for v in e}
-        if name.endswith("3"):  # a fingertip: closed by its dome, open only at the joint
-            assert len(boundary) == 8 and owners == {part.father.name}
+        # A digit's rings are of six points; the palm's, which its first part borrows, of eight.
+        near = 8 if name.endswith("1") else 6
+        if name.endswith("3"):  # a fingertip: closed beyond its last ring, open only at the joint
+            assert len(boundary) == near and owners == {part.father.name}
         else:  # open at both ends: the father's ring and its own far ring
-            assert len(boundary) == 16 and owners == {part.father.name, name}
+            assert len(boundary) == near + 6 and owners == {part.father.name, name}
 
 
 def test_axes_and_named_positions(scene):

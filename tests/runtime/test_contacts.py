@@ -55,8 +55,9 @@ def test_the_hands_parts_are_rigid_tubes_with_soft_joints_closed_once_capped(han
     assert len(parts) == 16
     palm, index1, index3 = parts["PALM"], parts["INDEX1"], parts["INDEX3"]
     assert len(palm.soft) == 0 and palm.borrows == frozenset()
-    # The first band of a finger part borrows its father's ring: eight quads, sixteen triangles.
-    assert len(index1.soft) == 16 and index1.borrows == {hand.find("PALM").index}
+    # The first band of a finger part borrows its father's ring and narrows it from eight points
+    # to six: four quads halved and six triangles, fourteen triangles.
+    assert len(index1.soft) == 14 and index1.borrows == {hand.find("PALM").index}
     assert index3.borrows == {hand.find("INDEX2").index}
     # Open where the digits join (the palm's five rings), closed once those are capped.
     assert len(palm.loops) == 5 and all(s.closed for s in parts.values())

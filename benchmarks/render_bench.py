@@ -16,7 +16,7 @@ every frame, the picture read back into a numpy array):
   cannot run, the script says so plainly and goes on.
 
 Scenes, each posed anew every frame: the paper's hand (examples/hand.body,
-297 points, 367 polygons, one closed surface), on which the hand targets are
+274 points, 353 polygons, one closed surface), on which the hand targets are
 judged; handlike.py's body of the same size, which is open where its fingers
 meet the palm, so MOP's renderer can leave out the back faces of only a few of
 its polygons (runtime/solids.py); and a 20,000-polygon torus. llvmpipe draws

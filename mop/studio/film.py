@@ -15,8 +15,8 @@ for bit, as `mopc run --frames N:N` draws (tests/studio/test_film.py holds
 every frame's state to the VM's).
 
 A frame's look (settings, camera, colours) changes only on the frames that
-have settings of their own (the schedule's events): the VM takes a DISPLAY
-on those frames alone, and every other frame has the look of the last one
+have settings of their own (the schedule's events, but for the weights of
+shapes): the VM takes a DISPLAY on those frames alone, and every other frame has the look of the last one
 before it (a DISPLAY on all 1,440 frames of the minute film was half the
 time from a save to its picture)."""
 
@@ -90,8 +90,12 @@ class Film:
                                   [scene.get(name).index for name in sched.object_names])
         self._weights = np.zeros((len(scene.shape_weights), sched.weights.shape[1]))
         self._weights[[scene.shape(o, name).slot for o, name in sched.shape_names]] = sched.weights
-        # Frame 1 always: its pose is the one the default camera frames.
-        self._look_frames = sorted({1, *(f for f in sched.events if 1 <= f <= self.frames)})
+        # Frame 1 always: its pose is the one the default camera frames. A
+        # frame whose events only weigh shapes keeps the look of the one
+        # before (the weights are posed from the schedule's, below): of the
+        # minute film's 643 frames with events, 258 are such.
+        self._look_frames = sorted({1, *(f for f, ins in sched.events.items()
+                                         if 1 <= f <= self.frames and any(i.op is not oc.SHAPE for i in ins))})
         self._vm.execute(self._frames(sched.events), path)
         self._looks = looks.looks
         self._renderer = Renderer()

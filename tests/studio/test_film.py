@@ -19,7 +19,7 @@ class _States:
 
     def frame(self, frame):
         self.states.append((frame.scene.axis_angles.copy(), frame.scene.translations.copy(), frame.camera,
-                            frame.settings, frame.colors))
+                            frame.settings, frame.colors, frame.scene.shape_weights.copy()))
 
 
 def test_every_frame_of_the_minute_film_has_the_vms_state_exactly():
@@ -29,10 +29,11 @@ def test_every_frame_of_the_minute_film_has_the_vms_state_exactly():
     sink = _States()
     VM(sink=sink, teletype=lambda line: None, limits="off").run_program(compiled.instructions(), path)
     assert len(sink.states) == 1440
-    for number, (angles, moves, camera, settings, colors) in enumerate(sink.states, 1):
+    for number, (angles, moves, camera, settings, colors, weights) in enumerate(sink.states, 1):
         film._pose(number)
         assert np.array_equal(film._vm.scene.axis_angles, angles), number
         assert np.array_equal(film._vm.scene.translations, moves), number
+        assert np.array_equal(film._vm.scene.shape_weights, weights), number
         look = film.look(number)
         assert (look.camera, look.settings, look.colors) == (camera, settings, colors), number
 
@@ -49,7 +50,7 @@ def test_a_look_set_part_way_through_holds_until_the_next_as_the_vm_runs_it(tmp_
     VM(sink=sink, teletype=lambda line: None, limits="off").run_program(compiled.instructions(), path)
     assert len(sink.states) == film.frames == 40
     seen = []
-    for number, (_, _, camera, settings, colors) in enumerate(sink.states, 1):
+    for number, (_, _, camera, settings, colors, _) in enumerate(sink.states, 1):
         look = film.look(number)
         assert (look.camera, look.settings, look.colors) == (camera, settings, colors), number
         seen.append((settings.background, colors.get("PALM")))

@@ -7,14 +7,16 @@ Chromium driven by Playwright against the real `mopc studio`:
   the edit before as the studio's is) as the baseline;
 * scrubbing: each frame the page asks for while scrubbing at 640×480, from
   the request to the picture's bytes in the page, beside drawing the frame
-  in this process;
+  in this process; and, as a hand scrubs, from moving the scrubber to the
+  frame painted;
 * playback: frames skipped in ten seconds of play at 24 frames a second.
 
 The machines are shared and their speed swings, so the baselines run side
 by side with what they are compared to; docs/performance.md records results.
 `--baseline REV` measures the studio of another commit too, each measure
-run for it and for this tree in turn, `--rounds` times (the other commit's
-Python, with this tree's C modules: their sources must be the same).
+run for it and for this tree in turn, `--rounds` times: this tree with the
+studio's files (STUDIO_PATHS) as they were at REV, so that the rest of the
+tree, the renderer's C modules above all, is the same on both sides.
 
     .venv/bin/python benchmarks/studio_bench.py [--saves 9] [--play 10] [--only save,scrub,play]
                                                 [--baseline REV [--rounds 2]]
@@ -41,14 +43,29 @@ CHROMIUM = "/usr/bin/chromium"
 EDITED = "169, 312, B ROTATE \"PALM\", 1, 180"
 
 
+# What --baseline takes from the other commit: the studio and the compiler's
+# parts it leans on; the rest of the tree (and its C modules) is this one's,
+# so that only the studio's work is compared.
+STUDIO_PATHS = ["mop/studio", "mop/schedule.py", "mop/parse.py", "mop/actionmap.py", "runtime/solids.py"]
+
+
 def exported(rev: str, into: Path) -> Path:
-    """The package `mop` as commit `rev` has it, laid out as installed (its
-    runtime/ and grammar/ inside it), with this tree's built C modules."""
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "mop", "runtime", "grammar"],
-                             check=True, capture_output=True).stdout
+    """The package `mop` laid out as installed (its runtime/ and grammar/
+    inside it), as this tree's HEAD has it but for STUDIO_PATHS, which are
+    commit `rev`'s, with this tree's built C modules."""
     tree = into / "tree"
     tree.mkdir()
-    subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+
+    def extract(commit: str, paths: list[str]) -> None:
+        archive = subprocess.run(["git", "-C", str(ROOT), "archive", commit, *paths],
+                                 check=True, capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+
+    extract("HEAD", ["mop", "runtime", "grammar"])
+    for path in STUDIO_PATHS:
+        target = tree / path
+        shutil.rmtree(target) if target.is_dir() else target.unlink(missing_ok=True)
+    extract(rev, STUDIO_PATHS)
     for sub in ("runtime", "grammar"):
         shutil.move(str(tree / sub), str(tree / "mop" / sub))
     for built in (ROOT / "runtime").glob("*.so"):
@@ -156,6 +173,28 @@ def scrubbing(browser, folder: Path) -> None:
             }
             return out;
         }""", frames)
+        # As a hand scrubs: the scrubber moved every 30 ms to a frame far
+        # from the last, from the input event to the frame painted on the
+        # page, while the page fetches frames ahead of each one it shows.
+        felt = page.evaluate("""async (frames) => {
+            const canvas = document.getElementById('picture'), scrub = document.getElementById('scrub');
+            const out = [];
+            for (const n of frames) {
+                const painted = new Promise((done) => {
+                    const seen = new MutationObserver(() => {
+                        if (canvas.dataset.frame === String(n)) { seen.disconnect(); done(); }
+                    });
+                    seen.observe(canvas, {attributes: true, attributeFilter: ['data-frame', 'data-version']});
+                });
+                const t0 = performance.now();
+                scrub.value = String(n);
+                scrub.dispatchEvent(new Event('input', {bubbles: true}));
+                await painted;
+                out.push(performance.now() - t0);
+                await new Promise((r) => setTimeout(r, 30));
+            }
+            return out;
+        }""", random.Random(1440).sample(range(1, 1441), 100))
         film, _, _ = compile_film(program)
         drawn = []
         for n in frames:
@@ -165,6 +204,8 @@ def scrubbing(browser, folder: Path) -> None:
         print(f"scrub 640x480     {ms(served)}   (target: every one under 20 ms; "
               f"{sum(1 for s in served if s >= 20)} of {len(served)} were not)")
         print(f"  drawing alone   {ms(drawn)}   ratio {statistics.median(served) / statistics.median(drawn):.2f}")
+        print(f"  in the page     {ms(felt)}   (the scrubber moved, to the frame painted; "
+              f"{sum(1 for s in felt if s >= 20)} of {len(felt)} took 20 ms or more)")
     finally:
         stop(p)
 

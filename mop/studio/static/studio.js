@@ -10,6 +10,7 @@ const LABEL_WIDTH = 340;   // px: the map's column of statements
 const PREFETCH = 48;       // frames fetched ahead of the playhead: two seconds at 24 a second
 const IN_FLIGHT = 4;       // frame requests at once
 const CACHE_SIZE = 240;    // pictures kept
+const REST = 150;          // ms the playhead rests before the frames ahead of it are fetched
 
 const $ = (id) => document.getElementById(id);
 const canvas = $("picture");
@@ -35,20 +36,47 @@ function key(n) {
   return `${filmVersion}:${$("shading").value}:${n}`;
 }
 
-function fetchFrame(n) {
+// An urgent frame (the one to show now: scrubbing, a step, a reload) goes
+// ahead of the frames fetched ahead of the playhead, which are dropped while
+// they wait (the next prefetch asks again for those still wanted), and it
+// does not wait for a free request: behind four prefetches it waited 20–60 ms
+// (docs/performance.md, the studio).
+function fetchFrame(n, urgent = false) {
   const k = key(n);
   if (cache.has(k)) return Promise.resolve(cache.get(k));
-  if (pending.has(k)) return pending.get(k);
+  if (urgent) dropWaiting(k);
+  if (pending.has(k)) {
+    const waiting = queue.findIndex((job) => job.k === k);
+    if (urgent && waiting >= 0) queue.unshift(...queue.splice(waiting, 1).map((job) => ({ ...job, urgent })));
+    pump();
+    return pending.get(k);
+  }
   const version = filmVersion;
   const shading = $("shading").value;
-  const p = new Promise((resolve) => queue.push({ n, k, version, shading, resolve }));
+  const p = new Promise((resolve) => {
+    const job = { n, k, version, shading, resolve, urgent };
+    if (urgent) queue.unshift(job); else queue.push(job);
+  });
   pending.set(k, p);
   pump();
   return p;
 }
 
+function dropWaiting(except) {
+  // An urgent frame that is on its way but no longer wanted (the scrubber
+  // has moved on) gives up its request: one urgent request at a time.
+  for (const job of running) if (job.urgent && job.k !== except) job.abort.abort();
+  for (let i = queue.length - 1; i >= 0; i--) {
+    const job = queue[i];
+    if (job.k === except) continue;
+    queue.splice(i, 1);
+    pending.delete(job.k);
+    job.resolve(null);
+  }
+}
+
 function pump() {
-  while (inFlight < IN_FLIGHT && queue.length) {
+  while (queue.length && (inFlight < IN_FLIGHT || queue[0].urgent)) {
     const job = queue.shift();
     if (job.version !== filmVersion) {
       pending.delete(job.k);
@@ -126,9 +154,21 @@ function paint(n, image) {
 // Show frame n as soon as it is there (scrubbing, stepping, a reload); a
 // picture of a film older than the newest is never put over a newer one.
 async function show(n) {
-  const image = await fetchFrame(n);
+  const image = await fetchFrame(n, true);
   if (image && n === studio.frame && image.version === filmVersion) paint(n, image);
-  if (!studio.playing && studio.film) prefetch(n);
+  prefetchSoon(n);
+}
+
+// The frames ahead are asked for once the playhead has rested a moment:
+// while the scrubber moves, each stop's frames ahead would be unwanted at
+// the next, and the server would draw them before the frame wanted next.
+let resting = null;
+
+function prefetchSoon(n) {
+  clearTimeout(resting);
+  resting = setTimeout(() => {
+    if (!studio.playing && studio.film && studio.frame === n) prefetch(n);
+  }, REST);
 }
 
 // A new film: the older film's frames are not wanted now, and the picture

@@ -230,6 +230,7 @@ class _Expander:
         self.steps = 0  # statements, groups and calls taken up, against MAX_STEPS
         self.instance_frames = 0  # the frames the instances made so far move on, against MAX_INSTANCE_FRAMES
         self.fixed: dict[int, object] = {}  # id of a routine's item → fixed_frames of it
+        self.arg_facts: dict[int, tuple[bool, tuple[str, ...]]] = {}  # id of an argument → (asks the pose, its variables)
 
     def fail(self, message: str, node) -> MopError:
         return MopError(message, node.span, text=self.d.text)
@@ -442,7 +443,11 @@ class _Expander:
     def _argument(self, arg: ast.Expr, env: dict):
         """A call's argument: its value now, or — when it asks where an object
         is — a thunk evaluated where the routine uses it."""
-        if uses_query(arg) or any(callable(env.get(v.name)) for v in variables(arg)):
+        facts = self.arg_facts.get(id(arg))
+        if facts is None:  # once an argument, not once a call: the walk of its tree cost a tenth of the expansion
+            facts = self.arg_facts[id(arg)] = (uses_query(arg), tuple(v.name for v in variables(arg)))
+        queried, names = facts
+        if queried or any(callable(env.get(name)) for name in names):
             return lambda: evaluate(arg, env, self.query, text=self.d.text)
         return evaluate(arg, env, text=self.d.text)
 

@@ -138,6 +138,7 @@ class _Scheduler:
         self.goals: dict[int, Goal] = {}  # id of a goal's instance → its goal, once its arguments are known
         self.place_goals: dict[int, PlaceGoal] = {}  # likewise for a MOVE … TO an object (goals.PlaceGoal)
         self.contradictions: set[tuple[int, int]] = set()  # pairs of goal statements reported
+        self._arg_facts: dict[int, tuple[bool, tuple[str, ...]]] = {}  # id of an argument → _facts of it
 
     # -- diagnostics, each reported once however many instances hit it
 
@@ -519,7 +520,8 @@ class _Scheduler:
         first, along = inst.progress(film.frames)
         stop = first + len(along) - 1
         if c.kind == "ROTATE":
-            film.rot[c.index, first:stop] += np.diff(c.turned * along)
+            turned = c.turned * along
+            film.rot[c.index, first:stop] += turned[1:] - turned[:-1]  # np.diff's subtraction, without its checks
         elif c.kind == "SHAPE":
             reached = c.shaped * (along - along[0])  # where this statement has taken the weight, frame by frame
             film.shp[c.index, first:stop] += reached[1:]
@@ -612,10 +614,24 @@ class _Scheduler:
             events.setdefault(f, []).append(Instruction(_SHAPE, (obj, shape, float(weights[slot, f])), origin))
 
     def _asks(self, inst: Instance) -> bool:
-        st = inst.statement
-        return any(not isinstance(a, _LITERALS) and (uses_query(a) or any(callable(inst.env.get(v.name))
-                                                                          for v in variables(a)))
-                   for a in st.args)
+        env = inst.env
+        for a in inst.statement.args:
+            if isinstance(a, _LITERALS):
+                continue
+            queried, names = self._facts(a)
+            if queried or any(callable(env.get(name)) for name in names):
+                return True
+        return False
+
+    def _facts(self, arg: ast.Expr) -> tuple[bool, tuple[str, ...]]:
+        """Whether an argument asks the pose itself, and the variables it
+        uses: found once an argument, not once an instance (a routine's
+        statements are asked about at every call; the walk of each tree
+        was a tenth of the schedule of the minute film)."""
+        facts = self._arg_facts.get(id(arg))
+        if facts is None:
+            facts = self._arg_facts[id(arg)] = (uses_query(arg), tuple(v.name for v in variables(arg)))
+        return facts
 
     def _activate(self, inst: Instance) -> Total | None:
         """Evaluate an instance's arguments at the start of its period: what it
@@ -629,8 +645,7 @@ class _Scheduler:
             env.setdefault("LAST", float(period[1]))
         try:
             text = self.d.text
-            args = [_literal(a, text) if isinstance(a, _LITERALS) else evaluate(a, env, self.query, text=text)
-                    for a in st.args]
+            args = [_literal(a, text) if isinstance(a, _LITERALS) else self._value(a, env, text) for a in st.args]
             if word == "POSITION" and len(args) in (2, 3) and isinstance(args[1], str):
                 args = self._goal_operands(args, st)
             sig = INSTRUCTIONS[word]
@@ -653,6 +668,16 @@ class _Scheduler:
             return None
         inst.total = result
         return result
+
+    def _value(self, arg: ast.Expr, env: dict, text: str):
+        """An argument's value. A variable bound to a string or a finite
+        number is that value, as the evaluator would give it, without the
+        evaluator (most arguments in routines are a parameter)."""
+        if isinstance(arg, ast.Var):
+            v = env.get(arg.name)
+            if isinstance(v, str) or (isinstance(v, float) and math.isfinite(v)):
+                return v
+        return evaluate(arg, env, self.query, text=text)
 
     def _goal_operands(self, args: list, st: ast.Statement) -> list:
         """`POSITION obj, NAME` whose names came as values (a routine's
@@ -1008,7 +1033,8 @@ def _key(inst: Instance, total: Total) -> tuple:
     if total.kind == "SETTING":
         op, operands = total.setting
         return (1, inst.start or 0, op.mnemonic, str(operands))
-    value = tuple(np.atleast_1d(total.amount).tolist())
+    amount = total.amount
+    value = (amount,) if isinstance(amount, float) else tuple(np.atleast_1d(amount).tolist())
     return (0, inst.start or 0, inst.end or 0, total.kind, total.index, inst.rate.name, value)
 
 

@@ -16,17 +16,18 @@ every frame's state to the VM's).
 
 A frame's look (settings, camera, colours) changes only on the frames that
 have settings of their own (the schedule's events, but for the weights of
-shapes): the VM takes a DISPLAY on those frames alone, and every other frame has the look of the last one
-before it (a DISPLAY on all 1,440 frames of the minute film was half the
-time from a save to its picture)."""
+shapes): the VM takes a DISPLAY on those frames alone, and every other
+frame has the look of the last one before it (a DISPLAY on all 1,440 frames
+of the minute film was half the time from a save to its picture). The looks
+are taken as frames ask for them: the first picture after a save needs
+those up to its frame, and the studio takes the rest after it (`take_looks`)."""
 
 from __future__ import annotations
 
+import threading
 from bisect import bisect_right
 from dataclasses import dataclass
 from pathlib import Path
-from collections.abc import Iterator
-
 import numpy as np
 
 from ..compile import Compiled, analyse, read_program
@@ -96,26 +97,46 @@ class Film:
         # minute film's 643 frames with events, 258 are such.
         self._look_frames = sorted({1, *(f for f, ins in sched.events.items()
                                          if 1 <= f <= self.frames and any(i.op is not oc.SHAPE for i in ins))})
-        self._vm.execute(self._frames(sched.events), path)
+        self._events = sched.events
         self._looks = looks.looks
+        self._taking = threading.Lock()
+        # Only the first DISPLAY reads the pose (the box that the default
+        # camera frames), so only frame 1's state is put in place.
+        self._pose(1)
+        self._take_looks(0)
         self._renderer = Renderer()
         first = self._looks[0].settings
         self.width, self.height = first.width, first.height
 
-    def _frames(self, events: dict) -> Iterator[Instruction]:
-        """The settings and a DISPLAY of each frame whose look changes: the
-        VM takes its instructions one at a time, so one run of it takes every
-        look. Only the first DISPLAY reads the pose (the box that the default
-        camera frames), so only frame 1's state is put in place."""
+    def _take_looks(self, last: int) -> None:
+        """Run the VM on to the look of the `last` frame that changes it (by
+        its place in _look_frames), if it has not got there. The looks are
+        taken as frames ask for them, not all at once when the film is made:
+        the first picture after a save is of a frame near where the user
+        was, and the looks after it took 10–25 ms of the save."""
+        if last < len(self._looks):
+            return
         display = Instruction(oc.DISPLAY, ())
-        self._pose(1)
-        for f in self._look_frames:
-            yield from events.get(f, ())
-            yield display
+        # The server takes the rest in a thread of its own while frames are
+        # drawn: one run of the VM at a time, and it is given no SHAPEs, so
+        # that it never touches the scene a picture is being drawn of (a
+        # picture has the weights from _pose).
+        with self._taking:
+            taken = len(self._looks)
+            self._vm.execute([ins for f in self._look_frames[taken:last + 1]
+                              for ins in (*(i for i in self._events.get(f, ()) if i.op is not oc.SHAPE), display)],
+                             self.path)
+
+    def take_looks(self) -> None:
+        """Every frame's look, taken now: raises the MopError of a DISPLAY
+        that cannot be taken (a camera that cannot project)."""
+        self._take_looks(len(self._look_frames) - 1)
 
     def look(self, number: int) -> Look:
         """The settings, camera and colours of frame `number` (from 1)."""
-        return self._looks[bisect_right(self._look_frames, number) - 1]
+        at = bisect_right(self._look_frames, number) - 1
+        self._take_looks(at)
+        return self._looks[at]
 
     @property
     def bodies(self) -> list[Path]:

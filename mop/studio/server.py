@@ -82,6 +82,7 @@ class Studio:
         self.compiles = 0  # the compiles so far: a contact test's answer is for the newest only
         self._unplaced: tuple[Film, str] | None = None  # a new film whose map is not made yet, and its digest
         self._untested: tuple | None = None  # a new film whose contacts are not being looked for yet
+        self._before: Film | None = None  # the last good film before the newest, until the newest has all its looks
         self._compile_lock = threading.Lock()
         self._parsed = StatementCache()  # used under the compile's lock only
         self.contacts = ContactWorker()
@@ -126,7 +127,7 @@ class Studio:
             self.compiles += 1
             self.version += 1
             if film is not None:
-                self.film = film
+                self._before, self.film = self.film, film
                 self.film_version = self.version
                 self._unplaced = (film, self.digest)
                 self.checking = True
@@ -151,13 +152,34 @@ class Studio:
         if unplaced is None:
             return False
         film, made_from = unplaced
+        try:
+            film.take_looks()  # those after its first picture's frame
+        except MopError as err:
+            return self._unshown(film, err)
         with _uncollected():
             _, rows, every = placed(film.compiled)
         with self._compile_lock:
             if film is not self.film:
                 return False
+            self._before = None
             self.rows, self.every, self.placed_digest = rows, every, made_from
             self.version += 1
+            return True
+
+    def _unshown(self, film: Film, err: MopError) -> bool:
+        """A new film with a frame that cannot be taken (found after its first
+        picture was shown): its error joins the diagnostics, and the film
+        before it is the last good film again, as if this one had not compiled."""
+        with self._compile_lock:
+            if film is not self.film:
+                return False
+            self.diagnostics = each_once([*self.diagnostics, err])
+            self.film, self._before = self._before, None
+            self.compiles += 1  # its contact test, if it has begun, is not wanted
+            self.checking = False
+            self._untested = None
+            self.version += 1
+            self.film_version = self.version
             return True
 
     def settle(self) -> None:

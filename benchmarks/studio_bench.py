@@ -46,7 +46,8 @@ EDITED = "169, 312, B ROTATE \"PALM\", 1, 180"
 # What --baseline takes from the other commit: the studio and the compiler's
 # parts it leans on; the rest of the tree (and its C modules) is this one's,
 # so that only the studio's work is compared.
-STUDIO_PATHS = ["mop/studio", "mop/schedule.py", "mop/parse.py", "mop/actionmap.py", "runtime/solids.py"]
+STUDIO_PATHS = ["mop/studio", "mop/schedule.py", "mop/expand.py", "mop/parse.py", "mop/actionmap.py",
+                "runtime/solids.py"]
 
 
 def exported(rev: str, into: Path) -> Path:

@@ -81,7 +81,7 @@ const char *mop_status_text(int status)
 {
     switch (status) {
     case MOP_OK: return "ok";
-    case MOP_ERR_ARGUMENT: return "a missing buffer, a negative count, an unknown shading mode or anti-aliasing without an id buffer";
+    case MOP_ERR_ARGUMENT: return "a missing buffer, a negative count, an unknown shading mode or anti-aliasing without an id buffer in a picture whose stride is not its width";
     case MOP_ERR_SIZE: return "the picture size is outside 1..16384 or its stride is narrower than its width";
     case MOP_ERR_BUFFER: return "the picture or id buffer is smaller than the picture";
     case MOP_ERR_POLYGON: return "the polygon offsets do not start at 0, rise, and end at the corner count";
@@ -116,8 +116,14 @@ int mop_render(mop_canvas canvas, const mop_mesh *mesh, const mop_view *view, mo
 
     target_t t = {canvas.rgb, canvas.ids, canvas.width, canvas.height, canvas.stride,
                   {to_byte(view->background[0]), to_byte(view->background[1]), to_byte(view->background[2])},
-                  0, view->shading == MOP_SMOOTH};
+                  0, view->shading == MOP_SMOOTH, 1};
     t.bg_grey = t.bg[0] == t.bg[1] && t.bg[1] == t.bg[2];
+    if (view->antialias && view->shading != MOP_WIRE && canvas.ids == NULL) {
+        /* Anti-aliasing reads an id buffer: its own, where it marks only the
+         * background it reads, not the whole picture's. */
+        t.ids = L.aa_ids;
+        t.ids_margins = 0;
+    }
     fill_rgb(L.bg_row, canvas.width, t.bg[0], t.bg[1], t.bg[2]);
 
     /* 1. */

@@ -80,7 +80,8 @@
 enum mop_status {
     MOP_OK = 0,
     MOP_ERR_ARGUMENT = 1,   /* a NULL pointer, a negative count, an unknown shading,
-                             * anti-aliasing without an id buffer */
+                             * anti-aliasing without an id buffer in a picture whose
+                             * stride is not its width */
     MOP_ERR_SIZE = 2,       /* width or height outside 1..MOP_MAX_SIZE, or stride < width */
     MOP_ERR_BUFFER = 3,     /* the rgb or id buffer is smaller than height × stride */
     MOP_ERR_POLYGON = 4,    /* poly_start is not 0, non-decreasing, ending at n_corners */
@@ -147,7 +148,8 @@ typedef struct mop_view {
     double background[3];         /* r g b in 0..1 (clamped) */
     int32_t shading;              /* enum mop_shading */
     int32_t antialias;            /* nonzero: edges by exact pixel coverage (not in WIRE);
-                                   * needs the canvas's id buffer */
+                                   * it reads the scan's ids, in the canvas's id buffer
+                                   * or, without one (stride = width), in the workspace */
 } mop_view;
 
 /* Scratch memory owned by the caller. */

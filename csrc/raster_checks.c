@@ -12,8 +12,10 @@ static int check_frame(const mop_canvas *canvas, const mop_mesh *mesh, const mop
     if (mesh == NULL || view == NULL || canvas->rgb == NULL || workspace->base == NULL) return MOP_ERR_ARGUMENT;
     if (view->shading != MOP_SMOOTH && view->shading != MOP_FLAT && view->shading != MOP_WIRE)
         return MOP_ERR_ARGUMENT;
-    /* Anti-aliasing reads the id buffer the scan makes. */
-    if (view->antialias && view->shading != MOP_WIRE && canvas->ids == NULL) return MOP_ERR_ARGUMENT;
+    /* Without an id buffer, anti-aliasing reads the workspace's, whose rows
+     * are the picture's width. */
+    if (view->antialias && view->shading != MOP_WIRE && canvas->ids == NULL && canvas->stride != canvas->width)
+        return MOP_ERR_ARGUMENT;
     if (canvas->width < 1 || canvas->width > MOP_MAX_SIZE || canvas->height < 1 || canvas->height > MOP_MAX_SIZE ||
         canvas->stride < canvas->width || canvas->stride > MOP_MAX_SIZE)
         return MOP_ERR_SIZE;

@@ -420,6 +420,40 @@ static void write_back(const target_t *t, int32_t row, const uint64_t *need, con
         }
 }
 
+/* The background ids the search below reads where the scan wrote none
+ * (t->ids_margins 0: the anti-aliasing's own id buffer, whose rows carry
+ * ids only within their painted columns, extent[2r] to extent[2r + 1]).
+ * The pairs it tests reach one column past a row's painted ones and its
+ * rows above and below; a remade pixel is at most one column past those
+ * and reads its neighbours, one more row and column out.  So row r needs
+ * ids from two columns before the first painted column of rows r − 2 to
+ * r + 2 to two after their last: marking those few costs a fraction of
+ * writing the whole picture's. */
+static void mark_margins(const target_t *t, const int32_t *extent)
+{
+    const int32_t w = t->width, h = t->height;
+    for (int32_t row = 0; row < h; ++row) {
+        int32_t lo = w, hi = 0;
+        for (int32_t r = row - 2; r <= row + 2; ++r) {
+            if (r < 0 || r >= h || extent[2 * r] == extent[2 * r + 1]) continue;
+            lo = extent[2 * r] < lo ? extent[2 * r] : lo;
+            hi = extent[2 * r + 1] > hi ? extent[2 * r + 1] : hi;
+        }
+        if (lo >= hi) continue;
+        lo = lo > 2 ? lo - 2 : 0;
+        hi = hi + 2 < w ? hi + 2 : w;
+        int32_t *ids = t->ids + (size_t)row * (size_t)t->stride;
+        int32_t first = extent[2 * row], last = extent[2 * row + 1];
+        if (first == last) {        /* a row of background */
+            fill_ids(ids + lo, hi - lo, -1);
+            continue;
+        }
+        /* The row's own painted columns lie within [lo, hi). */
+        fill_ids(ids + lo, first - lo, -1);
+        fill_ids(ids + last, hi - last, -1);
+    }
+}
+
 /* Stage 5: every pixel whose 3×3 centres show things that do not join —
  * a polygon and the background, polygons of different colours, an outline
  * over what lies behind it — remade from their exact areas.  The pairs of
@@ -443,6 +477,7 @@ static void antialias(const target_t *t, const mop_mesh *mesh, const mop_view *v
     uint64_t *down[2] = {L->aa_bits + 3 * words, L->aa_bits + 4 * words};
     uint64_t *need[2] = {L->aa_bits + 5 * words, L->aa_bits + 6 * words};
     uint8_t *made[2] = {L->aa_rows, L->aa_rows + row_bytes};
+    if (!t->ids_margins) mark_margins(t, L->extent);
     const int32_t *ids = t->ids;
     const size_t stride = (size_t)t->stride;
     /* Before row 0: no row above it (across[0], down[0] empty), row 0's pairs across. */

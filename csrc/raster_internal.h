@@ -217,6 +217,8 @@ typedef struct {
                              * are not background, as the scan paints them */
     uint64_t *aa_bits;      /* AA_BIT_ROWS × aa_words: where neighbouring centres show
                              * things that do not join (raster_coverage.c) */
+    int32_t *aa_ids;        /* width × height: the id buffer anti-aliasing reads when
+                             * the caller asked for none (rows of `width` ids) */
     size_t aa_words;
     size_t edge_cap, ring_cap;
 } layout_t;
@@ -229,6 +231,10 @@ typedef struct {
     uint8_t bg[3];
     int bg_grey;            /* the three bytes of bg are equal */
     int smooth;
+    int ids_margins;        /* 0: the background left and right of each row's painted
+                             * columns (and wholly background rows) gets no ids — the
+                             * anti-aliasing's own buffer, which marks only the few
+                             * it reads (raster_coverage.c) */
 } target_t;
 
 /* ---------------------------------------------------------------- helpers */
@@ -285,6 +291,7 @@ static void sweep(const target_t *t, const uint8_t *bg_row, int32_t row, const s
 static void fill_rgb(uint8_t *dst, int n, uint8_t r, uint8_t g, uint8_t b);
 static void paint_span(const target_t *t, int32_t row, int a, int b, const span_t *s);
 static void paint_background(const target_t *t, const uint8_t *bg_row, int32_t row, int a, int b);
+static void paint_margin(const target_t *t, const uint8_t *bg_row, int32_t row, int a, int b);
 static void paint_background_rows(const target_t *t, const uint8_t *bg_row, int32_t first, int32_t last);
 
 /* raster_coverage.c: stage 5, anti-aliasing the scan's picture with its id buffer. */

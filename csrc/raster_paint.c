@@ -277,7 +277,7 @@ static void paint_span(const target_t *t, int32_t row, int a, int b, const span_
     }
 }
 
-static void paint_background(const target_t *t, const uint8_t *bg_row, int32_t row, int a, int b)
+static void background_rgb(const target_t *t, const uint8_t *bg_row, int32_t row, int a, int b)
 {
     uint8_t *dst = t->rgb + ((size_t)row * (size_t)t->stride + (size_t)a) * 3;
     if (b - a <= 16 && a + 16 <= t->width)
@@ -289,7 +289,19 @@ static void paint_background(const target_t *t, const uint8_t *bg_row, int32_t r
         memset(dst, t->bg[0], (size_t)(b - a) * 3);
     else
         memcpy(dst, bg_row + (size_t)a * 3, (size_t)(b - a) * 3);
+}
+
+static void paint_background(const target_t *t, const uint8_t *bg_row, int32_t row, int a, int b)
+{
+    background_rgb(t, bg_row, row, a, b);
     if (t->ids) fill_ids(t->ids + (size_t)row * (size_t)t->stride + (size_t)a, b - a, -1);
+}
+
+/* The background before a row's first span or after its last. */
+static void paint_margin(const target_t *t, const uint8_t *bg_row, int32_t row, int a, int b)
+{
+    background_rgb(t, bg_row, row, a, b);
+    if (t->ids && t->ids_margins) fill_ids(t->ids + (size_t)row * (size_t)t->stride + (size_t)a, b - a, -1);
 }
 
 /* Rows [first, last) wholly background: one stretch of memory when the rows
@@ -300,8 +312,8 @@ static void paint_background_rows(const target_t *t, const uint8_t *bg_row, int3
     if (t->stride == t->width && t->bg_grey) {
         size_t pixels = (size_t)(last - first) * (size_t)t->width;
         memset(t->rgb + (size_t)first * (size_t)t->width * 3, t->bg[0], pixels * 3);
-        if (t->ids) memset(t->ids + (size_t)first * (size_t)t->width, 0xff, pixels * sizeof *t->ids);
+        if (t->ids && t->ids_margins) memset(t->ids + (size_t)first * (size_t)t->width, 0xff, pixels * sizeof *t->ids);
         return;
     }
-    for (int32_t row = first; row < last; ++row) paint_background(t, bg_row, row, 0, t->width);
+    for (int32_t row = first; row < last; ++row) paint_margin(t, bg_row, row, 0, t->width);
 }

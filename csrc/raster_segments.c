@@ -143,7 +143,10 @@ static void sweep(const target_t *t, const uint8_t *bg_row, int32_t row, const s
         int end = s->i1, j = k + 1;
         for (; j < n_spans && span[j].i0 < end; ++j)
             end = span[j].i1 > end ? span[j].i1 : end;
-        if (x < s->i0) paint_background(t, bg_row, row, x, s->i0);
+        if (x < s->i0 && extent[1] == 0)
+            paint_margin(t, bg_row, row, x, s->i0);
+        else if (x < s->i0)
+            paint_background(t, bg_row, row, x, s->i0);
         if (extent[1] == 0) extent[0] = s->i0;
         extent[1] = end;
         if (j == k + 1)
@@ -153,5 +156,5 @@ static void sweep(const target_t *t, const uint8_t *bg_row, int32_t row, const s
         x = end;
         k = j;
     }
-    if (x < t->width) paint_background(t, bg_row, row, x, t->width);
+    if (x < t->width) paint_margin(t, bg_row, row, x, t->width);
 }

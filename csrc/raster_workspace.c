@@ -10,7 +10,7 @@ enum {
     W_VERTEX, W_EDGE, W_AEL, W_AEL_NEXT, W_FRESH, W_SPAN, W_ACTIVE, W_DEPTH, W_BUCKET, W_FILL, W_OPEN,
     W_RING_A, W_RING_B, W_BG_ROW, W_MONO, W_MONO_MADE, W_DEFERRED, W_MONO_BUCKET, W_MONO_FILL, W_MACT,
     W_MACT_NEXT, W_MFRESH,
-    W_MSPAN, W_ASPAN, W_SOLID, W_BACK, W_AA_PLANE, W_AA_READY, W_AA_ROWS, W_AA_BITS, W_EXTENT,
+    W_MSPAN, W_ASPAN, W_SOLID, W_BACK, W_AA_PLANE, W_AA_READY, W_AA_ROWS, W_AA_BITS, W_EXTENT, W_AA_IDS,
     W_PARTS
 };
 
@@ -66,6 +66,7 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
         [W_AA_READY] = {polys, 1},
         [W_AA_ROWS] = {2 * (size_t)width, 3},
         [W_AA_BITS] = {AA_BIT_ROWS * aa_words(width), sizeof(uint64_t)},
+        [W_AA_IDS] = {(size_t)width * rows, sizeof(int32_t)},
         [W_EXTENT] = {2 * rows, sizeof(int32_t)},
     };
     size_t off = 0, at[W_PARTS];
@@ -107,6 +108,7 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
         L->aa_rows = (uint8_t *)(b + at[W_AA_ROWS]);
         L->aa_bits = (uint64_t *)(b + at[W_AA_BITS]);
         L->aa_words = aa_words(width);
+        L->aa_ids = (int32_t *)(b + at[W_AA_IDS]);
         L->extent = (int32_t *)(b + at[W_EXTENT]);
         L->edge_cap = edge_cap;
         L->ring_cap = ring_cap;

@@ -51,7 +51,6 @@ class Renderer:
         self._headlight: list[float] = []
         self._lighting: tuple | None = None     # the arguments that set the view's lighting
         self._counts: tuple | None = None       # the counts the workspace was last sized for
-        self._aa_ids = np.empty((0, 0), dtype=np.int32)
 
     def render(self, points, normals, poly_vertices, poly_start, poly_colors, camera: Camera,
                **options) -> tuple[np.ndarray, np.ndarray | None]:
@@ -132,9 +131,8 @@ class Renderer:
             self._counts = counts
 
         rgb = np.empty((height, width, 3), dtype=np.uint8)
+        # Anti-aliasing without one asked for reads C's own id buffer, in the workspace.
         id_buffer = np.empty((height, width), dtype=np.int32) if ids else None
-        # Anti-aliasing reads the scan's id buffer: a scratch one when the caller wants none.
-        id_target = id_buffer if id_buffer is not None or not antialias else self._scratch_ids(height, width)
 
         # cffi keeps a buffer exported only while its cdata lives: hold the
         # frame's own arrays until the call returns (the table's cdata lives
@@ -142,7 +140,7 @@ class Renderer:
         buffers = (ffi.from_buffer("double[]", pts), ffi.from_buffer("double[]", nrm) if nrm is not None else ffi.NULL,
                    ffi.from_buffer("double[]", colors))
         image = ffi.from_buffer("uint8_t[]", rgb, require_writable=True)
-        id_cdata = ffi.from_buffer("int32_t[]", id_target, require_writable=True) if id_target is not None else ffi.NULL
+        id_cdata = ffi.from_buffer("int32_t[]", id_buffer, require_writable=True) if id_buffer is not None else ffi.NULL
 
         # The sealed table, copied into the Renderer's own struct (a Mesh may
         # serve several Renderers), and the frame's numbers beside it.
@@ -151,7 +149,7 @@ class Renderer:
         frame_mesh.points, frame_mesh.normals, frame_mesh.poly_colors = buffers
         canvas = self._canvas
         canvas.rgb, canvas.rgb_size = image, rgb.nbytes
-        canvas.ids, canvas.ids_size = id_cdata, id_target.size if id_target is not None else 0
+        canvas.ids, canvas.ids_size = id_cdata, id_buffer.size if id_buffer is not None else 0
         canvas.width, canvas.height, canvas.stride = width, height, width
 
         status = lib.mop_render(canvas[0], frame_mesh, view, self._workspace_struct[0])
@@ -167,11 +165,6 @@ class Renderer:
                         _check_finite(name, a)
             raise MopError("renderer: " + ffi.string(lib.mop_status_text(status)).decode())
         return rgb, id_buffer
-
-    def _scratch_ids(self, height: int, width: int) -> np.ndarray:
-        if self._aa_ids.shape != (height, width):
-            self._aa_ids = np.empty((height, width), dtype=np.int32)
-        return self._aa_ids
 
     def _set_camera(self, camera: Camera, view) -> None:
         """The camera into the view struct, which keeps it while it stays the same."""

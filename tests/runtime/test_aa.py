@@ -7,14 +7,18 @@ the MOP statement and `mopc --aa` that switch it on."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mop.runtime.camera import Camera
+from mop.runtime.camera import Camera, resolve_camera
 from mop.runtime.raster import Renderer
+from mop.runtime.scene import Scene
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 SIZE = 48
 HALF = 11.3        # half the square's side, in pixels
@@ -208,6 +212,32 @@ def test_the_id_buffer_is_the_same_with_and_without_anti_aliasing():
         assert not (changed & ~grown).any()
 
 
+def test_the_picture_is_the_same_without_an_id_buffer_frame_after_frame():
+    """Anti-aliasing without an id buffer asked for reads an id buffer of the
+    renderer's own, which carries only the ids it reads and keeps the last
+    frame's elsewhere: the subdivided hand, posed anew in pictures of two
+    sizes and two backgrounds by one renderer, is byte for byte the picture
+    drawn with the caller's id buffer."""
+    scene = Scene()
+    scene.load_body(EXAMPLES / "hand.body")
+    sub = scene.subdivided(2)
+    lo, hi = scene.bounds()
+    views = [resolve_camera(None, None, w, h, lo, hi) for w, h in ((160, 120), (97, 61))]
+    rng = np.random.default_rng(15)
+    alone, asked = Renderer(), Renderer()
+    for k in range(6):
+        scene.axis_angles[:] = rng.uniform(0, 60, len(scene.axis_angles))
+        pose = scene.pose()
+        colors = np.array([o.color for o in scene.objects])[pose.poly_object][sub.rules.origin]
+        points, normals = sub.rules.frame(pose.points)
+        options = {"antialias": True, "background": (0.1, 0.3, 0.5) if k % 3 else (0.2, 0.2, 0.2)}
+        cam = views[k % 2]
+        mine, _ = alone.draw(sub.mesh, points, normals, colors, cam, **options)
+        theirs, ids = asked.draw(sub.mesh, points, normals, colors, cam, ids=True, **options)
+        assert (ids >= 0).any() and (ids < 0).any()
+        assert (mine == theirs).all()
+
+
 def test_wire_is_not_anti_aliased():
     corners = square(12.0)
     a, _ = draw([corners], [[1.0, 1.0, 1.0]], shading="WIRE")
@@ -280,6 +310,9 @@ def test_random_polygons_through_the_near_plane_never_crash(coords, width, heigh
     off, ids_off = renderer.render(points, normals, verts, starts, colors, cam, shading=shading, ids=True)
     assert (ids_on == ids_off).all()
     assert on.shape == off.shape == (height, width, 3)
+    # Without an id buffer asked for, anti-aliasing reads one of its own.
+    alone, _ = renderer.render(points, normals, verts, starts, colors, cam, shading=shading, antialias=True)
+    assert (alone == on).all()
     # Where the 3×3 centres show one polygon, nothing changed.
     uniform = np.ones((height, width), dtype=bool)
     padded = np.pad(ids_off, 1, mode="edge")

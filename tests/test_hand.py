@@ -125,6 +125,11 @@ def test_the_surface_is_closed_and_faces_out(scene):
         v = pose.points[pose.poly_vertices[pose.poly_start[p]:pose.poly_start[p + 1]]]
         volume += sum(np.dot(v[0], np.cross(a, b)) for a, b in zip(v[1:-1], v[2:])) / 6.0
     assert volume > 100.0
+    # So the renderer takes every polygon for one solid and leaves out its back faces.
+    from mop.runtime.solids import closed_surfaces
+
+    solid, n_solids = closed_surfaces(pose.poly_vertices, pose.poly_start, len(pose.points))
+    assert n_solids == 1 and np.all(solid == 0)
 
 
 def planarity(corners: np.ndarray) -> float:

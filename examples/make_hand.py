@@ -25,14 +25,13 @@ know, and showed through as a bright sliver.
 
 * Each digit is a tube of rings of six points, rounded: a hexagon with a
   point on the back and one on the palm side, whose four other points stand
-  out from the ellipse toward a rounded rectangle: six points are few
-  enough to keep the hand at the paper's size, and subdivided twice a
-  hexagonal tube draws round. All the rings
-  of a digit have one profile at different scales, and that is what keeps the
-  quadrilaterals flat: two rings of one part lie in parallel planes, one a
-  scaled copy of the other about a point on the digit's line, so the lines
-  joining their points meet in that point and each quad between them is
-  planar. Across a joint, the child's first ring is the mirror image of the
+  out from the ellipse toward a rounded rectangle. Six points are few enough
+  to keep the hand at the paper's size, and subdivided twice a hexagonal
+  tube draws round. All the rings of a digit have one profile at different
+  scales, and that is what keeps the quadrilaterals flat: two rings of one
+  part lie in parallel planes, one a scaled copy of the other about a point
+  on the digit's line, so the lines joining their points meet in that point
+  and each quad between them is planar. Across a joint, the child's first ring is the mirror image of the
   father's last one in the plane that halves the joint, so the quads across
   the joint are planar too, even where the thumb's parts turn back at rest.
   These bands across the joints borrow the father's ring (`↑n`): when the part
@@ -182,7 +181,7 @@ HEX_ACROSS, HEX_UP = 1.0, 0.62
 # (across). The nail's corners at the last ring sit below the ring's back
 # point, so a ridge of skin, the cuticle, stands behind the flat nail.
 NAIL_EDGE = (0.22, 0.8, 0.85)  # back from the tip, up, half across
-PAD = (0.5, -0.9)            # the pad: fuller and further back
+PAD = (0.5, -0.9)              # the pad: fuller and further back
 
 # The palm's cross-sections: y; x of the radial and the ulnar edge; z of the
 # back and of the palm side; how much the back arches down toward the edges;
@@ -260,8 +259,9 @@ Handle = tuple[str, int]  # (object, point number)
 _D = ROUNDING * math.sqrt(0.5)
 PROFILE = ((0.0, 1.0), (_D, _D), (1.0, 0.0), (_D, -_D), (0.0, -1.0), (-_D, -_D), (-1.0, 0.0), (-_D, _D))
 # A digit's ring: a hexagon with a point on the back (0) and one on the palm
-# side (3), its four others standing out from the ellipse as the octagon's
-# diagonal points do, so that the digit stays as wide and as thick.
+# side (3), its four others outside the ellipse through those two and as far
+# across as the side points of the palm's octagonal rings, so that a digit is
+# as wide as the ring it grows from.
 _H = (HEX_ACROSS, HEX_UP)
 TUBE_PROFILE = ((0.0, 1.0), _H, (_H[0], -_H[1]), (0.0, -1.0), (-_H[0], -_H[1]), (-_H[0], _H[1]))
 

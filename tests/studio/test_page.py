@@ -198,6 +198,35 @@ def test_play_runs_at_the_films_rate(studio, page):
     assert abs(advanced - 120) <= 3 + 24 * abs(ms - 5000) / 1000
 
 
+def test_the_frame_scrubbed_to_is_asked_for_before_any_frame_ahead(studio, page):
+    open_studio(page, studio)
+    # The page fetches the frames ahead of the one it shows; a scrubber that
+    # moves on must not wait for them.
+    page.wait_for_function("() => performance.getEntriesByType('resource')"
+                           ".some((e) => e.name.includes('/api/frame?n=2&'))", timeout=10_000)
+    log = page.evaluate("""() => {
+        window.asked = [];
+        const fetched = window.fetch;
+        window.fetch = (url, options) => {
+            const n = /[?]n=(\\d+)/.exec(String(url));
+            if (n) window.asked.push(Number(n[1]));
+            return fetched(url, options);
+        };
+        const scrub = document.getElementById('scrub');
+        for (const n of [120, 180, 230]) {
+            window.asked.push(`to ${n}`);
+            scrub.value = String(n);
+            scrub.dispatchEvent(new Event('input', {bubbles: true}));
+        }
+        return window.asked;
+    }""")
+    assert log == ["to 120", 120, "to 180", 180, "to 230", 230]
+    page.wait_for_function("() => window.studio.shown === 230", timeout=10_000)
+    # Once the playhead rests, the frames ahead of it are fetched.
+    page.wait_for_function("() => window.asked.includes(240)", timeout=10_000)
+    assert page.evaluate("window.asked") == [*log, *range(231, 241)]
+
+
 def test_keys_step_and_jump(studio, page):
     open_studio(page, studio)
     page.keyboard.press("End")

@@ -192,22 +192,28 @@ static double cached_coverage(const aa_ring_t *r, double px, double py)
     return sum < 1.0 ? sum : 1.0;
 }
 
-/* Polygon p's ring in the table of kept rings, made (with its depth plane,
- * the first time in the frame) when it is not there. */
-static aa_ring_t *kept_ring(const target_t *t, const mop_mesh *mesh, const mop_view *view, const layout_t *L,
-                            aa_ring_t *cache, int32_t p)
+/* Polygon p's ring made into the kept ring r (with its depth plane, the
+ * first time in the frame). */
+static void make_ring(const target_t *t, const mop_mesh *mesh, const mop_view *view, const layout_t *L,
+                      aa_ring_t *r, int32_t p)
+{
+    corner_t *ring = NULL;
+    int m = screen_ring(mesh, view, L, p, (double)t->width, (double)t->height, &ring);
+    if (m > 0) aa_ring_make(r, ring, m); else r->n = 0;
+    r->poly = p;
+    if (!L->aa_ready[p]) {
+        L->aa_plane[p] = m > 0 ? depth_plane(ring, m) : (aa_plane_t){0.0, 0.0, 0.0};
+        L->aa_ready[p] = 1;
+    }
+}
+
+/* Polygon p's ring in the table of kept rings, made when it is not there
+ * (once a frame for nearly every polygon: a pixel's are its neighbours'). */
+static MOP_ALWAYS_INLINE aa_ring_t *kept_ring(const target_t *t, const mop_mesh *mesh, const mop_view *view,
+                                              const layout_t *L, aa_ring_t *cache, int32_t p)
 {
     aa_ring_t *r = &cache[p & (AA_CACHE - 1)];
-    if (r->poly != p) {
-        corner_t *ring = NULL;
-        int m = screen_ring(mesh, view, L, p, (double)t->width, (double)t->height, &ring);
-        if (m > 0) aa_ring_make(r, ring, m); else r->n = 0;
-        r->poly = p;
-        if (!L->aa_ready[p]) {
-            L->aa_plane[p] = m > 0 ? depth_plane(ring, m) : (aa_plane_t){0.0, 0.0, 0.0};
-            L->aa_ready[p] = 1;
-        }
-    }
+    if (r->poly != p) make_ring(t, mesh, view, L, r, p);
     return r;
 }
 
@@ -242,12 +248,15 @@ static void antialias_pixel(const target_t *t, const mop_mesh *mesh, const mop_v
 {
     fragment_t frag[9];
     int n = 0, background = 0;
+    int32_t last = -2;        /* the id just looked at: most of the nine are one polygon's */
     /* Away from the picture's border (nearly every pixel) all nine are there. */
     const int inside = x > 0 && x + 1 < t->width && row > 0 && row + 1 < t->height;
     for (int k = 0; k < 9; ++k) {
         int32_t nx = x + NEIGHBOUR[k][0], ny = row + NEIGHBOUR[k][1];
         if (!inside && (nx < 0 || nx >= t->width || ny < 0 || ny >= t->height)) continue;
         int32_t id = t->ids[(size_t)ny * (size_t)t->stride + (size_t)nx];
+        if (id == last) continue;
+        last = id;
         if (id < 0) { background = 1; continue; }
         int seen = 0;
         for (int j = 0; j < n; ++j) seen |= frag[j].poly == id;

@@ -264,6 +264,30 @@ static int pair_crossings(span_t *span, int32_t *open, const active_edge_t *ael,
 
 /* ---------------------------------------------------------------- the active monotone polygons */
 
+/* How many rows ahead the edges of the monotone polygons that join are
+ * fetched into the cache. */
+#define JOIN_AHEAD 2
+
+/* Asks for the edges of chain A and the first of chain B of the monotone
+ * polygons that start on `row`: they were made in polygon order, so those that join on a
+ * row lie all over the table (a few MB on a subdivided surface), and each
+ * would otherwise wait for memory when it joins. */
+static MOP_ALWAYS_INLINE void fetch_joining(const edge_table_t *T, int32_t row)
+{
+#if defined(__GNUC__)
+    if (row >= T->height) return;
+    for (int32_t i = T->mono_start[row], i_end = T->mono_start[row + 1]; i < i_end; ++i) {
+        /* Chain A's edges, then chain B's first: one after the other. */
+        const mono_t *mp = &T->mono[i];
+        const char *from = (const char *)&T->edge[mp->edge], *to = (const char *)&T->edge[mp->edge + mp->na + 1];
+        for (; from < to; from += 64) __builtin_prefetch(from);
+        __builtin_prefetch(to - 1);
+    }
+#else
+    (void)T; (void)row;
+#endif
+}
+
 /* The monotone polygons that start on `row`, at its centre yc, sorted by xl
  * (`tmp`: as many entries of scratch). */
 static size_t monos_joining(mono_active_t *fresh, mono_active_t *tmp, const edge_table_t *T, int32_t row,
@@ -429,6 +453,7 @@ static void scan(const target_t *t, const layout_t *L, const edge_table_t *T, in
         ael_next = swap_edges;
 
         int n_ms = 0;
+        fetch_joining(T, row + JOIN_AHEAD);
         size_t n_mfresh = monos_joining(L->mfresh, mact_next, T, row, yc);
         n_mact = step_monos(mact_next, mact, n_mact, L->mfresh, n_mfresh, T->edge, row, yc, width, L->mspan, &n_ms);
         mono_active_t *swap_monos = mact;

@@ -409,6 +409,9 @@ static int build_edges(const mop_mesh *mesh, const mop_view *view, const layout_
         int32_t s = mesh->poly_start[p], e = mesh->poly_start[p + 1];
         int n = (int)(e - s);
         if (n < 3) continue;
+        /* A back face first: half of a closed surface's faces, skipped
+         * without reading their points. */
+        if (L->back[p]) continue;
         const int32_t *index = mesh->poly_vertices + s;
         uint32_t all = ~0u, any = 0;
         for (int k = 0; k < n; ++k) {
@@ -416,7 +419,7 @@ static int build_edges(const mop_mesh *mesh, const mop_view *view, const layout_
             all &= code;
             any |= code;
         }
-        if ((all & OUTSIDE) || (any & BAD) || L->back[p]) continue;
+        if ((all & OUTSIDE) || (any & BAD)) continue;
         int clipped = (any & (OUT_NEAR | NEEDS_GUARD)) != 0;
         /* Unclipped, the tests see the points; clipped, the ring
          * (clip_polygon).  A quadrilateral's are unrolled: every face of a

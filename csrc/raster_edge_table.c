@@ -326,12 +326,21 @@ static void polygon_corners(corner_t *ring, const mop_mesh *mesh, const mop_view
                             int32_t p, int near)
 {
     int32_t s = mesh->poly_start[p], e = mesh->poly_start[p + 1];
+    /* Read once: the stores into the ring might alias the view's, the
+     * mesh's and the colour's numbers. */
+    const int32_t *index = mesh->poly_vertices + s;
     const double *color = mesh->poly_colors + 3 * (size_t)p;
-    /* Read once: the stores into the ring might alias the view's numbers. */
+    const double red = color[0], green = color[1], blue = color[2];
     const int flat_shaded = view->shading == MOP_FLAT;
     double flat = flat_shaded ? lit_polygon(view, mesh, s, e) : 0.0;
+#if MOP_SSE2
+    /* clamp01() as MAXPD with 0 first (it gives its second operand, 0, for
+     * a NaN), then MINPD with 1: the same numbers, red and green at once. */
+    const __m128d rg = _mm_setr_pd(red, green), zero = _mm_setzero_pd(), one = _mm_set1_pd(1.0);
+    const __m128d full = _mm_set1_pd(255.0);
+#endif
     for (int k = 0; k < e - s; ++k) {
-        const vertex_t *v = &vertex[mesh->poly_vertices[s + k]];
+        const vertex_t *v = &vertex[index[k]];
         double light = flat_shaded ? flat : v->light;
         corner_t *c = &ring[k];
         if (near) {
@@ -340,9 +349,16 @@ static void polygon_corners(corner_t *ring, const mop_mesh *mesh, const mop_view
             c->x = v->sx; c->y = v->sy; c->z = v->sz; c->w = 1.0;
             c->row = v->row;
         }
-        c->r = 255.0 * clamp01(light * color[0]);
-        c->g = 255.0 * clamp01(light * color[1]);
-        c->b = 255.0 * clamp01(light * color[2]);
+#if MOP_SSE2
+        __m128d lit_rg = _mm_mul_pd(_mm_set1_pd(light), rg);
+        lit_rg = _mm_mul_pd(full, _mm_min_pd(_mm_max_pd(lit_rg, zero), one));
+        _mm_storel_pd(&c->r, lit_rg);
+        _mm_storeh_pd(&c->g, lit_rg);
+#else
+        c->r = 255.0 * clamp01(light * red);
+        c->g = 255.0 * clamp01(light * green);
+#endif
+        c->b = 255.0 * clamp01(light * blue);
     }
 }
 

@@ -105,12 +105,14 @@ int mop_render(mop_canvas canvas, const mop_mesh *mesh, const mop_view *view, mo
     int status = check_frame(&canvas, mesh, view, &workspace);
     if (status != MOP_OK) return status;
     int32_t max_corners = 0;
-    status = check_mesh(mesh, view->shading, &max_corners);
+    status = check_mesh(mesh, view->shading, MOP_POINTS_CHECKED, &max_corners);
     if (status != MOP_OK) return status;
     layout_t L;
     size_t need = lay_out(NULL, NULL, mesh->n_points, mesh->n_corners, mesh->n_polys, max_corners,
                           mesh->n_solids, canvas.width, canvas.height);
-    if (need == 0 || workspace.size < need) return MOP_ERR_WORKSPACE;
+    if (need == 0 || workspace.size < need)
+        /* A number that is not finite is reported first, as ever. */
+        return MOP_POINTS_CHECKED && !points_finite(mesh) ? MOP_ERR_NONFINITE : MOP_ERR_WORKSPACE;
     lay_out(&L, (unsigned char *)workspace.base, mesh->n_points, mesh->n_corners, mesh->n_polys, max_corners,
             mesh->n_solids, canvas.width, canvas.height);
 
@@ -127,7 +129,8 @@ int mop_render(mop_canvas canvas, const mop_mesh *mesh, const mop_view *view, mo
     fill_rgb(L.bg_row, canvas.width, t.bg[0], t.bg[1], t.bg[2]);
 
     /* 1. */
-    transform_points(mesh, view, L.vertex, (double)canvas.width, (double)canvas.height);
+    if (!transform_points(mesh, view, L.vertex, (double)canvas.width, (double)canvas.height))
+        return MOP_ERR_NONFINITE;   /* nothing is painted yet */
     if (view->shading == MOP_WIRE) {
         paint_all_background(&t, L.bg_row);
         draw_wire(&t, mesh, L.vertex);

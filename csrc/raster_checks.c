@@ -1,7 +1,8 @@
 /* raster_checks.c — part of raster.c (included by it, one translation
  * unit): C never trusts its input.  Every buffer length, the polygon table,
  * the closed-surface numbers and the finiteness of every number given are
- * checked before anything is written; a table sealed by mop_prepare_mesh()
+ * checked before anything is written (the points' and normals' as stage 1
+ * reads them, before a pixel is painted); a table sealed by mop_prepare_mesh()
  * is checked when it is sealed instead of on every frame. */
 
 #include "raster_internal.h"
@@ -86,17 +87,29 @@ static int check_table(const mop_mesh *mesh, int32_t *max_corners)
     return MOP_OK;
 }
 
-/* The frame's own numbers: present where needed, and finite. */
-static int check_numbers(const mop_mesh *mesh, int shading)
+/* Whether the points, and their normals when given, are finite numbers. */
+static int points_finite(const mop_mesh *mesh)
+{
+    return all_finite_doubles(mesh->points, 3 * (size_t)mesh->n_points) &&
+           (mesh->normals == NULL || all_finite_doubles(mesh->normals, 3 * (size_t)mesh->n_points));
+}
+
+/* The frame's own numbers: present where needed, and finite.  points_later:
+ * the points, and in SMOOTH their normals, are tested as stage 1 reads them
+ * (transform_points), which spares a pass over them; the rest here. */
+static int check_numbers(const mop_mesh *mesh, int shading, int points_later)
 {
     if ((mesh->n_points > 0 && mesh->points == NULL) ||
         (mesh->n_points > 0 && shading == MOP_SMOOTH && mesh->normals == NULL) ||
         (mesh->n_polys > 0 && mesh->poly_colors == NULL))
         return MOP_ERR_ARGUMENT;
-    if (!all_finite_doubles(mesh->points, 3 * (size_t)mesh->n_points) ||
-        (mesh->normals != NULL && !all_finite_doubles(mesh->normals, 3 * (size_t)mesh->n_points)) ||
-        !all_finite_doubles(mesh->poly_colors, 3 * (size_t)mesh->n_polys))
-        return MOP_ERR_NONFINITE;
+    int finite;
+    if (!points_later)
+        finite = points_finite(mesh);
+    else
+        finite = shading == MOP_SMOOTH || mesh->normals == NULL ||
+                 all_finite_doubles(mesh->normals, 3 * (size_t)mesh->n_points);
+    if (!finite || !all_finite_doubles(mesh->poly_colors, 3 * (size_t)mesh->n_polys)) return MOP_ERR_NONFINITE;
     return MOP_OK;
 }
 
@@ -127,8 +140,8 @@ static uint64_t mesh_seal(const mop_mesh *mesh)
 }
 
 /* The whole mesh: its table once if it is sealed, else every time; its
- * numbers every time. */
-static int check_mesh(const mop_mesh *mesh, int shading, int32_t *max_corners)
+ * numbers every time (points_later: as for check_numbers). */
+static int check_mesh(const mop_mesh *mesh, int shading, int points_later, int32_t *max_corners)
 {
     if (mesh->seal != 0 && mesh->seal == mesh_seal(mesh)) {
         *max_corners = mesh->max_corners;
@@ -136,7 +149,7 @@ static int check_mesh(const mop_mesh *mesh, int shading, int32_t *max_corners)
         int status = check_table(mesh, max_corners);
         if (status != MOP_OK) return status;
     }
-    return check_numbers(mesh, shading);
+    return check_numbers(mesh, shading, points_later);
 }
 
 int mop_prepare_mesh(mop_mesh *mesh)

@@ -265,10 +265,15 @@ static size_t lay_out(layout_t *L, unsigned char *base, int32_t n_points, int32_
 /* raster_checks.c: MOP_OK, or the status of the first fault found. */
 static int check_frame(const mop_canvas *canvas, const mop_mesh *mesh, const mop_view *view,
                        const mop_workspace *workspace);
-static int check_mesh(const mop_mesh *mesh, int shading, int32_t *max_corners);
+static int check_mesh(const mop_mesh *mesh, int shading, int points_later, int32_t *max_corners);
+static int points_finite(const mop_mesh *mesh);
 
-/* raster_points.c: stage 1, and the FLAT colour of a polygon. */
-static void transform_points(const mop_mesh *mesh, const mop_view *view, vertex_t *vertex,
+/* raster_points.c: stage 1, and the FLAT colour of a polygon.
+ * transform_points() returns whether the points, and in SMOOTH their
+ * normals, are finite numbers; with MOP_POINTS_CHECKED 0 it does not look
+ * (they were checked before) and returns 1. */
+#define MOP_POINTS_CHECKED MOP_SSE2
+static int transform_points(const mop_mesh *mesh, const mop_view *view, vertex_t *vertex,
                              double width, double height);
 static double lit_polygon(const mop_view *view, const mop_mesh *mesh, int32_t s, int32_t e);
 

@@ -120,8 +120,8 @@ static MOP_ALWAYS_INLINE __m128d lit_pair(const mop_view *view, __m128d nx, __m1
 
 /* Stage 1 for points i and i + 1: transform_points() two at a time, each
  * lane computing exactly what project() and lit() compute for its point. */
-static MOP_ALWAYS_INLINE void transform_pair(const mop_mesh *mesh, const mop_view *view, vertex_t *vertex,
-                                             int32_t i, int smooth, double width, double height)
+static MOP_ALWAYS_INLINE int transform_pair(const mop_mesh *mesh, const mop_view *view, vertex_t *vertex,
+                                            int32_t i, int smooth, double width, double height)
 {
     const double *M = view->clip_from_world;
     const double *pa = mesh->points + 3 * (size_t)i, *pb = pa + 3;
@@ -160,10 +160,17 @@ static MOP_ALWAYS_INLINE void transform_pair(const mop_mesh *mesh, const mop_vie
     const __m128d outside = _mm_or_pd(_mm_or_pd(_mm_cmplt_pd(sx, lo), _mm_cmpgt_pd(sx, _mm_set1_pd(width + GUARD))),
                                       _mm_or_pd(_mm_cmplt_pd(sy, lo), _mm_cmpgt_pd(sy, _mm_set1_pd(height + GUARD))));
     const int screen_finite = _mm_movemask_pd(s_finite), guard = _mm_movemask_pd(outside);
+    /* The numbers given, finite (v − v is 0 only for a finite v). */
+    __m128d given = _mm_and_pd(_mm_cmpeq_pd(_mm_sub_pd(px, px), zero),
+                               _mm_and_pd(_mm_cmpeq_pd(_mm_sub_pd(py, py), zero), _mm_cmpeq_pd(_mm_sub_pd(pz, pz), zero)));
     __m128d light = zero;
     if (smooth) {
         const double *na = mesh->normals + 3 * (size_t)i, *nb = na + 3;
-        light = lit_pair(view, pair(na, nb, 0), pair(na, nb, 1), pair(na, nb, 2), px, py, pz);
+        const __m128d nx = pair(na, nb, 0), ny = pair(na, nb, 1), nz = pair(na, nb, 2);
+        given = _mm_and_pd(given, _mm_and_pd(_mm_cmpeq_pd(_mm_sub_pd(nx, nx), zero),
+                                             _mm_and_pd(_mm_cmpeq_pd(_mm_sub_pd(ny, ny), zero),
+                                                        _mm_cmpeq_pd(_mm_sub_pd(nz, nz), zero))));
+        light = lit_pair(view, nx, ny, nz, px, py, pz);
     }
     uint32_t code[2] = {c0, c1};
     for (int lane = 0; lane < 2; ++lane) {
@@ -188,23 +195,33 @@ static MOP_ALWAYS_INLINE void transform_pair(const mop_mesh *mesh, const mop_vie
         v->code = k;
         v->row = point_row(k, v->sy, height);
     }
+    return _mm_movemask_pd(given) == 3;
 }
 
 #endif
 
 /* Stage 1: every point's clip coordinates, outcode, screen position and
- * first row, and in SMOOTH its lit intensity. */
-static void transform_points(const mop_mesh *mesh, const mop_view *view, vertex_t *vertex,
-                             double width, double height)
+ * first row, and in SMOOTH its lit intensity; whether the numbers read are
+ * finite (see raster_internal.h). */
+static int transform_points(const mop_mesh *mesh, const mop_view *view, vertex_t *vertex,
+                            double width, double height)
 {
     const double *M = view->clip_from_world;
     int smooth = view->shading == MOP_SMOOTH;
+    int finite = 1;
     int32_t i = 0;
 #if MOP_SSE2
-    for (; i + 2 <= mesh->n_points; i += 2) transform_pair(mesh, view, vertex, i, smooth, width, height);
+    for (; i + 2 <= mesh->n_points; i += 2) finite &= transform_pair(mesh, view, vertex, i, smooth, width, height);
 #endif
     for (; i < mesh->n_points; ++i) {
         const double *p = mesh->points + 3 * (size_t)i;
+#if MOP_POINTS_CHECKED
+        finite &= isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
+        if (smooth) {
+            const double *q = mesh->normals + 3 * (size_t)i;
+            finite &= isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]);
+        }
+#endif
         vertex_t *v = &vertex[i];
         double x = M[0] * p[0] + M[1] * p[1] + M[2] * p[2] + M[3];
         double y = M[4] * p[0] + M[5] * p[1] + M[6] * p[2] + M[7];
@@ -218,4 +235,5 @@ static void transform_points(const mop_mesh *mesh, const mop_view *view, vertex_
                                 mesh->normals[3 * (size_t)i + 2], p)
                           : 0.0;
     }
+    return finite;
 }

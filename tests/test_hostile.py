@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 from .conftest import EXAMPLES
-from .lsp.waiting import next_published
+from .lsp.waiting import next_published, of_whole_text
 
 # Long enough for a slow shared machine; a hang is what it catches.
 HANG_GUARD = 120
@@ -212,7 +212,7 @@ async def _diagnostics(client: LanguageClient, path: Path, text: str) -> list[ty
     uri = from_fs_path(str(path))
     client.text_document_did_open(types.DidOpenTextDocumentParams(
         text_document=types.TextDocumentItem(uri=uri, language_id="mop", version=1, text=text)))
-    params = await next_published(client, lambda p: p.uri == uri)
+    params = await next_published(client, lambda p: p.uri == uri and of_whole_text(p.diagnostics))
     return list(params.diagnostics)
 
 

@@ -16,7 +16,7 @@ from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities
 
 from ..test_contacts import CUBE, WALL
 from ..test_limits import ARM
-from .waiting import next_published
+from .waiting import next_published, of_whole_text
 
 pytestmark = pytest.mark.asyncio(loop_scope="module")
 
@@ -36,7 +36,7 @@ async def client(lsp_client: LanguageClient, request):
 async def published(client: LanguageClient, uri: str, version: int, ready=lambda d: True) -> list[types.Diagnostic]:
     """The first diagnostics published for a version of a document that `ready` accepts."""
     params = await next_published(client, lambda p: p.uri == uri and p.version == version and ready(p.diagnostics)
-                                  and not any("still being read in the editor" in d.message for d in p.diagnostics))
+                                  and of_whole_text(p.diagnostics))
     return list(params.diagnostics)
 
 

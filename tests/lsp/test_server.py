@@ -18,7 +18,7 @@ from pytest_lsp import LanguageClient
 from mop.lsp.tokens import TOKEN_TYPES
 
 from .conftest import FINGER, HAND, place
-from .waiting import next_published
+from .waiting import next_published, of_whole_text
 
 pytestmark = pytest.mark.asyncio(loop_scope="module")
 
@@ -33,12 +33,6 @@ def folder(client: LanguageClient) -> Path:
     path.mkdir()
     shutil.copy(FINGER, path / "finger.body")
     return path
-
-
-def of_whole_text(diagnostics) -> bool:
-    """Whether diagnostics are those of the whole text, not of the lines a
-    long parse has read so far (which the server publishes meanwhile)."""
-    return not any("still being read in the editor" in d.message for d in diagnostics)
 
 
 async def diagnostics_for(client: LanguageClient, uri: str, version: int | None = None) -> list[types.Diagnostic]:

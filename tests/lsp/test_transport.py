@@ -19,7 +19,7 @@ from pygls.uris import from_fs_path
 from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities
 
 from .conftest import FINGER
-from .waiting import next_published
+from .waiting import next_published, of_whole_text
 
 MOPC = str(Path(sys.executable).with_name("mopc"))
 BROKEN = 'LOAD "finger.body"\n1, 2 ROTATE "F9", 1, 10\n'
@@ -39,7 +39,7 @@ async def test_mopc_lsp_stdio_is_what_vscode_starts(client: LanguageClient, tmp_
     uri = from_fs_path(str(tmp_path / "broken.mop"))
     client.text_document_did_open(types.DidOpenTextDocumentParams(
         text_document=types.TextDocumentItem(uri=uri, language_id="mop", version=1, text=BROKEN)))
-    params = await next_published(client, lambda p: p.uri == uri)
+    params = await next_published(client, lambda p: p.uri == uri and of_whole_text(p.diagnostics))
     [d] = params.diagnostics
     assert d.message.startswith("unknown object 'F9'")
     assert (d.range.start.line, d.range.start.character) == (1, 12)
@@ -84,8 +84,12 @@ def session(conn: socket.socket, folder: Path) -> list[dict]:
     uri = from_fs_path(str(folder / "broken.mop"))
     send(conn, {"method": "textDocument/didOpen", "params": {"textDocument": {
         "uri": uri, "languageId": "mop", "version": 1, "text": BROKEN}}})
+    # The server publishes the lines read so far if the parse takes long (on a
+    # busy machine even this one's can); the test wants the whole text's.
     published = receive_until(stream, lambda m: m.get("method") == "textDocument/publishDiagnostics"
-                              and m["params"]["uri"] == uri)
+                              and m["params"]["uri"] == uri
+                              and not any("still being read in the editor" in d["message"]
+                                          for d in m["params"]["diagnostics"]))
     send(conn, {"id": 2, "method": "shutdown"})
     assert receive_until(stream, lambda m: m.get("id") == 2)["result"] is None
     send(conn, {"method": "exit"})

@@ -46,3 +46,10 @@ async def next_published(client: LanguageClient,
                 return params
         seen = len(log)
         await client.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
+
+
+def of_whole_text(diagnostics) -> bool:
+    """Whether diagnostics are those of the whole text, not of the lines a
+    long parse has read so far: on a busy machine even a three-line program
+    can take the quarter of a second after which the server publishes those."""
+    return not any("still being read in the editor" in d.message for d in diagnostics)

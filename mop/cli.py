@@ -106,9 +106,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--ids", type=Path, metavar="DIR/", help="write each frame's polygon-id buffer (frame_NNNN.npy)")
     run.add_argument("--timings", action="store_true",
                      help="say where the time went: compile, posing, rendering, encoding")
-    run.add_argument("--jobs", type=_jobs, default=1, metavar="N",
-                     help="draw frames in N worker processes (default 1: in mopc itself); 'auto': one a core "
-                          "this process may use, for a film long enough to gain from it (docs/cli.md)")
+    run.add_argument("--jobs", type=_jobs, default="auto", metavar="N",
+                     help="draw frames in N worker processes (1: in mopc itself); 'auto', the default: one a "
+                          "core this process may use, for a film long enough to gain from it (docs/cli.md)")
     run.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                      help="draw the frames on the Dask cluster of this scheduler (default: $MOPC_SCHEDULER; "
                           "needs pip install 'mop-lang[cluster]'; docs/cluster.md)")
@@ -408,7 +408,9 @@ def cmd_run(args) -> int:
                     sinks.append(pictures)
                 # --resume is refused without -o DIR/, so there is a writer that knows what is done.
                 done = frozenset(writer.done) if args.resume and writer is not None else frozenset()
-                workers = _workers(args.jobs, _frames_shown(instructions, first, last) - len(done)) if sinks else 1
+                to_draw = _frames_shown(instructions, first, last) - len(done)
+                workers = _workers(args.jobs, to_draw, to_draw * _pixels(instructions, overrides)
+                                   if _shares_out(pictures) else 0) if sinks else 1
                 drawing: Pictures | Gather | None = pictures  # what draws the pictures: here, or the workers
                 if sinks and (workers > 1 or scheduler):
                     from .runtime.parallel import Gather, Workers, job_for, picture_kind
@@ -542,25 +544,52 @@ def _found_aside(contacts) -> list:
 
 
 def _has_workers(args) -> bool:
-    """Whether the frames may be drawn by worker processes of this machine
-    (`--jobs auto` decides how many once it knows the film's length)."""
+    """Whether the frames will be drawn by worker processes of this machine,
+    as known before the compile: with `--jobs N`, N > 1. `--jobs auto`
+    decides once it knows the film, and checks contacts in the compile, as
+    one process does: the check aside would start a process for every run,
+    the many short ones too."""
     from .runtime.cluster import ENVIRONMENT
-    from .runtime.parallel import cores
 
     draws = args.output is not None or args.ids is not None or args.dump_state is not None
     local = not (args.scheduler or os.environ.get(ENVIRONMENT))
-    return draws and local and (args.jobs > 1 if args.jobs != "auto" else cores() > 1)
+    return draws and local and args.jobs != "auto" and args.jobs > 1
 
 
-def _workers(jobs: int | str, frames: int) -> int:
+def _workers(jobs: int | str, frames: int, work: int) -> int:
     """How many worker processes draw the film: `--jobs auto` takes every
-    core, but no more than gives each worker two runs of frames; a short
-    film is drawn in this process, sooner than workers could start."""
-    from .runtime.parallel import RUN, cores
+    core, but no more than gives each worker two runs of frames, and none
+    for a film whose drawing (`work`: frames × pixels) is too little to
+    repay starting them (runtime/parallel.py, AUTO_WORK)."""
+    from .runtime.parallel import AUTO_WORK, RUN, cores
 
     if isinstance(jobs, int):  # else "auto", the one word _jobs takes
         return jobs
+    if work < AUTO_WORK:
+        return 1
     return max(1, min(cores(), frames // (2 * RUN)))
+
+
+def _shares_out(pictures) -> bool:
+    """Whether workers would take the most of a frame's cost off `mopc`:
+    drawing it and compressing or converting it for a folder of frames, a
+    movie, the id buffers. A GIF's frames are quantised and compressed in
+    `mopc`, in order, so workers would only draw them; a run that only dumps
+    the state draws nothing."""
+    from .runtime.parallel import picture_kind
+
+    return pictures is not None and picture_kind(pictures.writer) != "rgb"
+
+
+def _pixels(instructions, overrides: dict) -> int:
+    """The pixels of the film's largest picture: --size, else the largest
+    RESOLUTION the program gives, else the default size."""
+    from .runtime.camera import DEFAULT_HEIGHT, DEFAULT_WIDTH
+
+    if "width" in overrides:
+        return overrides["width"] * overrides["height"]
+    sizes = [int(i.args[0]) * int(i.args[1]) for i in instructions.where("RESOLUTION")]
+    return max(sizes, default=DEFAULT_WIDTH * DEFAULT_HEIGHT)
 
 
 def _say_what_ran(args, frames: int, instructions: int, pictures, dump, to_folder: bool) -> None:

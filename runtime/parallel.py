@@ -41,6 +41,13 @@ from .errors import MopError
 
 RUN = 8  # frames a worker draws in a row: long enough to amortise a queue's hand-overs
 
+# `--jobs auto` (the default) draws a film in `mopc` itself below this many
+# pixels drawn (frames × pixels a frame): about 100 frames at 480×360, 8 at
+# 1920×1080. Below it, starting workers costs about what they save
+# (docs/performance.md, "Several cores and a cluster"), and the many short
+# runs of a test suite or a quick look start no process.
+AUTO_WORK = 1 << 24
+
 
 def cores() -> int:
     """The cores this process may run on (`--jobs auto`)."""

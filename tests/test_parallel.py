@@ -48,19 +48,45 @@ def test_a_range_of_frames_on_three_workers(film: Path):
 def test_a_movie_has_the_same_frames(film: Path):
     import av
 
-    for jobs in ("1", "auto"):  # auto: two workers for 40 frames, on two cores or more
+    for jobs in ("1", "2"):
         r = run_mopc("run", "film.mop", "-o", f"film{jobs}.mp4", "--jobs", jobs, "--timings", cwd=film)
         assert r.returncode == 0, r.stderr
-        assert ("workers" in r.stderr) == (jobs == "auto" and cores() > 1)
+        assert ("workers" in r.stderr) == (jobs == "2")
 
     def decoded(path: Path) -> list[np.ndarray]:
         with av.open(str(path)) as container:
             return [f.to_ndarray(format="rgb24") for f in container.decode(video=0)]
 
-    one, two = decoded(film / "film1.mp4"), decoded(film / "filmauto.mp4")
+    one, two = decoded(film / "film1.mp4"), decoded(film / "film2.mp4")
     assert len(one) == len(two) == 40
     assert all(np.array_equal(a, b) for a, b in zip(one, two))
 
+
+
+def _workers_said(r: subprocess.CompletedProcess) -> int:
+    """The workers --timings says drew the film (1: mopc itself)."""
+    assert r.returncode == 0, r.stderr
+    rows = [line.split() for line in r.stderr.splitlines() if line.startswith("workers ")]
+    return int(rows[0][1]) if rows else 1
+
+
+def test_by_default_a_short_film_is_drawn_in_mopc_and_a_long_one_by_a_worker_a_core(film: Path):
+    """--jobs auto is the default: a film with too little to draw to repay
+    starting workers (frames × pixels under AUTO_WORK) is drawn in mopc
+    itself, whatever its length in frames; a larger one on every core."""
+    from mop.runtime.parallel import AUTO_WORK
+
+    assert 40 * 160 * 120 < AUTO_WORK <= 56 * 640 * 480
+    assert _workers_said(run_mopc("run", "film.mop", "-o", "short/", "--timings", cwd=film)) == 1
+    (film / "long.mop").write_text(FILM.replace("RESOLUTION 160, 120", "RESOLUTION 640, 480\nFRAMES 56"))
+    assert _workers_said(run_mopc("run", "long.mop", "-o", "long/", "--timings", cwd=film)) == min(cores(), 3)
+    assert _workers_said(run_mopc("run", "long.mop", "-o", "alone/", "--jobs", "1", "--timings", cwd=film)) == 1
+    assert files(film / "long") == files(film / "alone")
+    # --size counts, not the program's RESOLUTION
+    r = run_mopc("run", "long.mop", "-o", "small/", "--size", "160x120", "--timings", cwd=film)
+    assert _workers_said(r) == 1
+    # A GIF is quantised and compressed in mopc, in order: workers would only draw it.
+    assert _workers_said(run_mopc("run", "long.mop", "-o", "long.gif", "--timings", cwd=film)) == 1
 
 # mopc as a program that already runs a thread of its own calls it: forking
 # then could copy a lock that thread holds, so the workers are spawned, the way

@@ -114,7 +114,9 @@ def subdivided_poses(scene, poses, colors, level: int):
     sub = scene.subdivided(level)
     out = []
     for p in poses:
-        points, normals = sub.rules.frame(p.points)
+        # frame() writes into arrays it keeps and overwrites at its next call:
+        # copies, or every pose would be the last.
+        points, normals = (a.copy() for a in sub.rules.frame(p.points))
         out.append(SimpleNamespace(points=points, normals=normals, poly_vertices=sub.mesh.poly_vertices,
                                    poly_start=sub.mesh.poly_start))
     return out, colors[sub.rules.origin]

@@ -908,6 +908,31 @@ def test_c_checks_the_canvas(field, value, status):
     assert d.run() == status
 
 
+def test_c_anti_aliases_without_an_id_buffer_in_its_own_whose_rows_are_the_width():
+    """Anti-aliasing without the caller's id buffer reads the workspace's, which
+    has rows of the picture's width: the same picture as with the caller's, and
+    a picture of a wider stride is refused before anything is written."""
+    with_ids = Direct()
+    with_ids.view.antialias = 1
+    assert with_ids.run() == lib.MOP_OK
+    d = Direct()
+    d.rgb = np.full((12, 17, 3), 7, dtype=np.uint8)
+
+    def without_ids(stride):
+        def patch():
+            d.view.antialias = 1
+            d.canvas.ids, d.canvas.ids_size, d.canvas.stride = ffi.NULL, 0, stride
+            return lib.mop_render(d.canvas[0], d.mesh, d.view, d.ws[0])
+        return patch
+
+    d.patch = without_ids(17)
+    assert d.run() == lib.MOP_ERR_ARGUMENT
+    assert (d.rgb == 7).all()
+    d.patch = without_ids(16)
+    assert d.run() == lib.MOP_OK
+    np.testing.assert_array_equal(d.rgb.reshape(-1)[:12 * 16 * 3].reshape(12, 16, 3), with_ids.rgb)
+
+
 def test_c_checks_the_mesh_pointers_and_counts():
     d = Direct()
 

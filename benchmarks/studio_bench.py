@@ -252,7 +252,8 @@ def main() -> None:
             for measure in ("save", "scrub", "play"):
                 if measure not in only:
                     continue
-                for name, TREE in trees:
+                for name, tree in trees:
+                    TREE = tree  # the studio that start() runs
                     print(f"[{name}, load {os.getloadavg()[0]:.1f}]")
                     if measure == "save":
                         save_to_picture(browser, folder, args.saves)

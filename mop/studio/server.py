@@ -25,6 +25,7 @@ import gc
 import json
 import os
 from contextlib import asynccontextmanager, contextmanager
+from dataclasses import dataclass, field
 import socket
 import sys
 import threading
@@ -52,6 +53,16 @@ from .crop import cropped
 from .film import SHADINGS, Film, compile_film
 from .retime import Changed, Retimer, digest
 from .watch import watch
+
+
+@dataclass
+class Served:
+    """The newest film that a page has been served a frame of, and the event
+    that the next such film sets."""
+
+    film: int = 0
+    event: anyio.Event = field(default_factory=anyio.Event)
+
 
 STATIC = Path(str(files("mop.studio").joinpath("static")))  # installed as files, never zipped
 # How long the map and the contact test of a new film wait for a page to ask
@@ -338,16 +349,16 @@ def make_app(studio: Studio, port: int) -> Starlette:
 
     studio.notify = notify
 
-    served = {"film": 0, "event": anyio.Event()}  # the newest film that a frame has been served of
+    served = Served()
 
     async def first_picture(film_version: int) -> None:
         """Until a page has been served a frame of this film, or a moment has
         passed (no page asks): the map and the contact test wait for it, since
         on a thread beside the frame's request they held it up 5–15 ms."""
-        if listeners and served["film"] < film_version:
+        if listeners and served.film < film_version:
             with anyio.move_on_after(FIRST_PICTURE_WAIT):
-                while served["film"] < film_version:
-                    await served["event"].wait()
+                while served.film < film_version:
+                    await served.event.wait()
 
     async def reload_now() -> None:
         if await anyio.to_thread.run_sync(studio.reload):
@@ -401,10 +412,10 @@ def make_app(studio: Studio, port: int) -> Starlette:
         box = cropped(rgb)  # raw pixels, of the box that is not background (mop/studio/crop.py)
         headers = {"X-Width": str(w), "X-Height": str(h), "X-Frame": str(n), "Cache-Control": "no-store",
                    "X-Box": f"{box.left} {box.top} {box.width} {box.height}", "X-Fill": " ".join(map(str, box.fill))}
-        if studio.film is current and served["film"] < studio.film_version:
-            served["film"] = studio.film_version
-            served["event"].set()
-            served["event"] = anyio.Event()
+        if studio.film is current and served.film < studio.film_version:
+            served.film = studio.film_version
+            served.event.set()
+            served.event = anyio.Event()
         return Response(box.rgb, media_type="application/octet-stream", headers=headers)
 
     async def events(request: Request):

@@ -94,6 +94,15 @@ def open_studio(page, studio: Studio) -> None:
                            timeout=30_000)
 
 
+def open_settled(page, studio: Studio) -> None:
+    """The studio opened, and its film's map placed and contact test done: each
+    of those gives the film a new version, which the page reads again — its
+    digest of the file too, so a test that sets the digest must come after."""
+    open_studio(page, studio)
+    page.wait_for_function("() => !window.studio.film.checking && window.studio.film.rows.length > 0",
+                           timeout=60_000)
+
+
 def canvas_pixels(page) -> np.ndarray:
     """The page's canvas as an (H, W, 3) array, read back from the page."""
     data = page.evaluate("""() => {

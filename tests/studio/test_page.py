@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .conftest import EXAMPLES, PROGRAM, Studio, canvas_pixels, go_to, hand_folder, mopc_still, open_studio
+from .conftest import EXAMPLES, PROGRAM, Studio, canvas_pixels, go_to, hand_folder, mopc_still, open_settled, open_studio
 
 # Generous, for a loaded machine: the 2 s from save to picture is
 # measured by benchmarks/studio_bench.py, not here.
@@ -124,7 +124,7 @@ def bar_of(page, line: int):
 
 
 def test_dragging_a_bars_right_end_rewrites_only_its_period_and_undo_restores_the_file(studio, page):
-    open_studio(page, studio)
+    open_settled(page, studio)
     original = studio.program.read_bytes()
     bar, row = bar_of(page, 4)
     assert (row["first"], row["last"], row["period"]) == (121, 200, [121, 200])
@@ -148,7 +148,7 @@ def test_dragging_a_bars_right_end_rewrites_only_its_period_and_undo_restores_th
 
 
 def test_dragging_a_whole_bar_moves_both_ends(studio, page):
-    open_studio(page, studio)
+    open_settled(page, studio)
     original = studio.program.read_bytes()
     bar, row = bar_of(page, 3)
     px = page.evaluate("window.studio.pxPerFrame")
@@ -164,7 +164,7 @@ def test_dragging_a_whole_bar_moves_both_ends(studio, page):
 
 
 def test_a_drag_over_a_file_changed_since_the_page_read_it_writes_nothing(studio, page):
-    open_studio(page, studio)
+    open_settled(page, studio)
     # Another editor's save, which the page has not read yet.
     page.evaluate("() => { window.studio.film.digest = 'stale'; }")
     bar, row = bar_of(page, 4)
@@ -319,7 +319,7 @@ def test_undo_goes_back_a_drag_at_a_time_and_a_fixed_bar_says_why(tmp_path, page
     program = hand_folder(tmp_path, text=PROGRAM + "N = 30\nN, N + 20 ROTATE \"PALM\", 2, 10\n")
     s = Studio(tmp_path, program)
     try:
-        open_studio(page, s)
+        open_settled(page, s)
         original = program.read_bytes()
         bar, _ = bar_of(page, 4)
         drag(page, bar, "left", -21)

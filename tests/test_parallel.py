@@ -196,23 +196,30 @@ def test_a_signal_to_mopc_alone_stops_its_workers_and_its_contact_check(tmp_path
                 "zombie" not in Path(f"/proc/{h}/status").read_text()]
 
 
+def assert_waiting(pool) -> None:
+    """Both workers have drawn a run ahead and wait, alive, for it to be taken."""
+    from mop.runtime.parallel import RUN
+
+    deadline = time.monotonic() + 60
+    while pool.queues[0].qsize() < RUN and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.0)  # long enough to draw many more frames, were it not waiting
+    assert [q.qsize() for q in pool.queues] == [RUN, RUN]
+    assert all(p.is_alive() for p in pool.procs)
+
+
 def test_a_worker_waits_when_it_is_a_run_ahead(film: Path):
     """Memory is bounded: a worker whose frames are not taken stops after
     one run's worth, however long the film; taken in order, all come."""
     from mop.compile import compile_file
-    from mop.runtime.parallel import RUN, Workers, job_for
+    from mop.runtime.parallel import Workers, job_for
 
     (film / "long.mop").write_text(FILM.replace("RESOLUTION 160, 120", "RESOLUTION 32, 24\nFRAMES 400"))
     compiled = compile_file(film / "long.mop")
     job = job_for(compiled.instructions(), film / "long.mop", overrides={}, shading=None, first=None, last=None,
                   picture="png", ids=False, dump=False, workers=2)
     with Workers(job) as pool:
-        deadline = time.monotonic() + 60
-        while pool.queues[0].qsize() < RUN and time.monotonic() < deadline:
-            time.sleep(0.05)
-        time.sleep(1.0)  # long enough to draw many more frames, were it not waiting
-        assert [q.qsize() for q in pool.queues] == [RUN, RUN]
-        assert all(p.is_alive() for p in pool.procs)
+        assert_waiting(pool)
         numbers = [pool.take(n).number for n in range(1, 401)]
     assert numbers == list(range(1, 401))
 
@@ -226,7 +233,7 @@ def test_a_movie_s_frames_come_in_shared_memory_and_a_worker_waits_for_a_free_sl
     stays bounded there too."""
     from mop.compile import compile_file
     from mop.runtime.handover import InSlot
-    from mop.runtime.parallel import RUN, Workers, job_for, run_share
+    from mop.runtime.parallel import Workers, job_for, run_share
 
     (film / "long.mop").write_text(FILM.replace("RESOLUTION 160, 120", "RESOLUTION 33, 25\nFRAMES 200"))
     instructions = compile_file(film / "long.mop").instructions()
@@ -236,12 +243,7 @@ def test_a_movie_s_frames_come_in_shared_memory_and_a_worker_waits_for_a_free_sl
     assert [item.number for _, item in alone] == list(range(1, 201))
     with Workers(job_for(instructions, film / "long.mop", **options, workers=2)) as pool:
         assert len(pool.shared) == 2
-        deadline = time.monotonic() + 60
-        while pool.queues[0].qsize() < RUN and time.monotonic() < deadline:
-            time.sleep(0.05)
-        time.sleep(1.0)  # long enough to draw many more frames, were it not waiting
-        assert [q.qsize() for q in pool.queues] == [RUN, RUN]
-        assert all(p.is_alive() for p in pool.procs)
+        assert_waiting(pool)
         for number, (_, one) in enumerate(alone, start=1):
             drawn = pool.take(number)  # its planes are good until the next take
             assert drawn.number == number and not isinstance(drawn.picture, InSlot)

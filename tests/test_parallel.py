@@ -225,29 +225,44 @@ def test_a_worker_waits_when_it_is_a_run_ahead(film: Path):
 
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="workers are forked, and memory files made, on Linux")
-def test_a_movie_s_frames_come_in_shared_memory_and_a_worker_waits_for_a_free_slot(film: Path):
+def frames_in_shared_memory(folder: Path) -> None:
     """A movie's planes come from forked workers through shared memory
     (runtime/handover.py), the same planes one process converts; a worker
     whose frames are not taken stops once every slot is lent, so memory
     stays bounded there too."""
     from mop.compile import compile_file
     from mop.runtime.handover import InSlot
-    from mop.runtime.parallel import Workers, job_for, run_share
+    from mop.runtime.parallel import Workers, job_for, run_share, start_method
 
-    (film / "long.mop").write_text(FILM.replace("RESOLUTION 160, 120", "RESOLUTION 33, 25\nFRAMES 200"))
-    instructions = compile_file(film / "long.mop").instructions()
+    assert start_method() == "fork"
+    (folder / "long.mop").write_text(FILM.replace("RESOLUTION 160, 120", "RESOLUTION 33, 25\nFRAMES 200"))
+    instructions = compile_file(folder / "long.mop").instructions()
     options = dict(overrides={}, shading=None, first=None, last=None, picture="yuv", ids=False, dump=False)
     alone: list = []
-    run_share(job_for(instructions, film / "long.mop", **options), 0, alone.append)
+    run_share(job_for(instructions, folder / "long.mop", **options), 0, alone.append)
     assert [item.number for _, item in alone] == list(range(1, 201))
-    with Workers(job_for(instructions, film / "long.mop", **options, workers=2)) as pool:
+    with Workers(job_for(instructions, folder / "long.mop", **options, workers=2)) as pool:
         assert len(pool.shared) == 2
         assert_waiting(pool)
         for number, (_, one) in enumerate(alone, start=1):
             drawn = pool.take(number)  # its planes are good until the next take
             assert drawn.number == number and not isinstance(drawn.picture, InSlot)
             assert drawn.picture.shape == (39, 34) and np.array_equal(drawn.picture, one.picture)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="workers are forked, and memory files made, on Linux")
+def test_a_movie_s_frames_come_in_shared_memory_and_a_worker_waits_for_a_free_slot(film: Path):
+    # Workers are forked only from a process with no other thread (start_method),
+    # and the test runner's may have some by now (an earlier test's server or
+    # event loop): the case runs in a fresh process, as mopc itself is one.
+    import multiprocessing
+
+    case = multiprocessing.get_context("spawn").Process(target=frames_in_shared_memory, args=(film,))
+    case.start()
+    case.join(timeout=120)
+    if case.is_alive():
+        case.kill()
+    assert case.exitcode == 0, "the case failed in its process: its traceback is above, on stderr"
 
 
 @pytest.mark.parametrize("size", ["200, 150", "100, 76"])

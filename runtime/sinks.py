@@ -252,17 +252,6 @@ def mp4_problem(width: int, height: int) -> str | None:
             "or give a smaller --size")
 
 
-def yuv420p(rgb: np.ndarray) -> np.ndarray:
-    """A frame's pixels as the movie's encoder takes them: yuv420p planes,
-    Y then U then V, in one (3h/2, w) array, the picture padded by a pixel to
-    even sizes. Converted by our C module, from the frame buffer, in a fifth
-    of the time FFmpeg's swscale took (runtime/raster.py); render workers
-    convert frames side by side (runtime/parallel.py)."""
-    from .raster import yuv420p as convert
-
-    return convert(rgb)
-
-
 class Mp4:
     """`-o film.mp4`: H.264 in yuv420p, which every player plays. Odd picture
     sizes are padded by one pixel (yuv420p needs even ones)."""
@@ -290,10 +279,12 @@ class Mp4:
         return self
 
     def add(self, number: int, rgb: np.ndarray) -> None:
+        from .raster import yuv420p  # our C module's conversion, as the render workers make it
+
         self.add_planes(number, yuv420p(rgb))
 
     def add_planes(self, number: int, planes: np.ndarray) -> None:
-        """A frame already converted by `yuv420p`, here or by a render worker
+        """A frame already converted by `raster.yuv420p`, here or by a render worker
         (runtime/parallel.py): the encoder takes it as it is."""
         import av
         from fractions import Fraction

@@ -13,7 +13,7 @@ from __future__ import annotations
 from importlib.util import find_spec
 
 # The import names of the extra's libraries, and the distributions that hold them.
-NEEDS = {"starlette": "starlette", "uvicorn": "uvicorn", "watchfiles": "watchfiles"}
+NEEDS = {"starlette": "starlette", "uvicorn": "uvicorn", "websockets": "websockets", "watchfiles": "watchfiles"}
 
 
 def missing() -> list[str]:

@@ -7,14 +7,15 @@ Everything the page shows comes from a few routes:
     GET  /api/film        the film: frames, size, rate, the action map's rows, the diagnostics
     GET  /api/frame?n=N   frame N as raw RGB bytes (exact pixels: no image codec in between), of the box
                           that is not background (X-Box: left top width height; X-Fill: its colour)
+    WS   /api/frames      the same frames over one socket, the page's own way (mop/studio/framesocket.py)
     GET  /api/events      server-sent events: "VERSION FILM": a new version of the state, and of the last
                           good film, whose picture the page asks for before it reads the rest
     POST /api/retime      a dragged bar: {row, start, end, digest} → the period rewritten
     POST /api/undo        the last retime undone, byte for byte
     GET  /files/NAME      a file of the program's folder, or a body it loads
 
-Safety: a request whose Host is not this server's own address, or whose
-Origin is another site's, is refused (a page elsewhere cannot drive the
+Safety: a request or a socket whose Host is not this server's own address,
+or whose Origin is another site's, is refused (a page elsewhere cannot drive the
 studio, nor reach it through a rebound DNS name). Only the program's folder
 and the bodies it loads are served, and the only file ever written is the
 program, when a bar is dragged (mop/studio/retime.py)."""
@@ -41,8 +42,9 @@ from starlette.applications import Starlette
 from starlette.middleware import Middleware
 from starlette.requests import Request
 from starlette.responses import FileResponse, JSONResponse, PlainTextResponse, Response, StreamingResponse
-from starlette.routing import Mount, Route
+from starlette.routing import Mount, Route, WebSocketRoute
 from starlette.staticfiles import StaticFiles
+from starlette.websockets import WebSocket, WebSocketClose
 
 from ..compile import each_once
 from ..parse import StatementCache
@@ -50,7 +52,9 @@ from ..runtime.errors import MopError, MopErrors, tally
 from .actionmap import Placed, placed
 from .contacts import ContactWorker
 from .crop import cropped
+from . import framesocket
 from .film import SHADINGS, Film, compile_film
+from .framesocket import Refused
 from .retime import Changed, Retimer, digest
 from .watch import watch
 
@@ -304,7 +308,7 @@ class SameOrigin:
         self.app, self.port = app, port
 
     async def __call__(self, scope, receive, send):
-        if scope["type"] == "http":
+        if scope["type"] in ("http", "websocket"):
             headers = {k.decode("latin-1"): v.decode("latin-1") for k, v in scope["headers"]}
             hosts = _allowed_hosts(self.port)
             origin = headers.get("origin")
@@ -313,8 +317,13 @@ class SameOrigin:
                 refused = "this server answers only at its own address"
             elif origin is not None and origin.removeprefix("http://") not in hosts:
                 refused = f"requests from {origin} are refused"
-            elif scope["method"] not in ("GET", "HEAD") and origin is None:
+            elif scope["type"] == "websocket" and origin is None:
+                refused = "the frames' socket is the studio page's"  # every browser says a socket's Origin
+            elif scope["type"] == "http" and scope["method"] not in ("GET", "HEAD") and origin is None:
                 refused = "a change must come from the studio's page"
+            if refused and scope["type"] == "websocket":
+                await WebSocketClose(code=1008, reason=refused)(scope, receive, send)  # a 403 to the handshake
+                return
             if refused:
                 await PlainTextResponse(refused, status_code=403)(scope, receive, send)
                 return
@@ -391,32 +400,45 @@ def make_app(studio: Studio, port: int) -> Starlette:
     async def film(request: Request):
         return JSONResponse(studio.state(), headers={"Cache-Control": "no-store"})
 
-    async def frame(request: Request):
+    def drawn(n: int, shading: str | None) -> tuple[dict, bytes]:
+        """Frame n of the last good film: what the page is told of it, and the
+        box of its pixels that is not background (mop/studio/crop.py)."""
         current = studio.film
-        try:
-            n = int(request.query_params.get("n", "1"))
-        except ValueError:
-            return PlainTextResponse("n is a frame number", status_code=400)
-        shading = request.query_params.get("shading", "").upper() or None
         if shading is not None and shading not in SHADINGS:
-            return PlainTextResponse(f"shading is one of {', '.join(SHADINGS)}", status_code=400)
+            raise Refused(400, f"shading is one of {', '.join(SHADINGS)}")
         if current is None:
-            return PlainTextResponse("the program has no film yet: see its errors", status_code=404)
+            raise Refused(404, "the program has no film yet: see its errors")
         if not 1 <= n <= current.frames:
-            return PlainTextResponse(f"frame {n} is not in the film (1 to {current.frames})", status_code=404)
+            raise Refused(404, f"frame {n} is not in the film (1 to {current.frames})")
         try:
             rgb = current.picture(n, shading)
         except MopError as err:
-            return PlainTextResponse(err.format(), status_code=422)
+            raise Refused(422, err.format()) from None
         h, w = rgb.shape[:2]
-        box = cropped(rgb)  # raw pixels, of the box that is not background (mop/studio/crop.py)
-        headers = {"X-Width": str(w), "X-Height": str(h), "X-Frame": str(n), "Cache-Control": "no-store",
-                   "X-Box": f"{box.left} {box.top} {box.width} {box.height}", "X-Fill": " ".join(map(str, box.fill))}
+        box = cropped(rgb)
         if studio.film is current and served.film < studio.film_version:
             served.film = studio.film_version
             served.event.set()
             served.event = anyio.Event()
-        return Response(box.rgb, media_type="application/octet-stream", headers=headers)
+        return {"width": w, "height": h, "box": [box.left, box.top, box.width, box.height],
+                "fill": list(box.fill)}, box.rgb
+
+    async def frame(request: Request):
+        try:
+            n = int(request.query_params.get("n", "1"))
+        except ValueError:
+            return PlainTextResponse("n is a frame number", status_code=400)
+        try:
+            header, rgb = drawn(n, request.query_params.get("shading", "").upper() or None)
+        except Refused as refused:
+            return PlainTextResponse(refused.message, status_code=refused.status)
+        headers = {"X-Width": str(header["width"]), "X-Height": str(header["height"]), "X-Frame": str(n),
+                   "Cache-Control": "no-store", "X-Box": " ".join(map(str, header["box"])),
+                   "X-Fill": " ".join(map(str, header["fill"]))}
+        return Response(rgb, media_type="application/octet-stream", headers=headers)
+
+    async def frames(websocket: WebSocket):
+        await framesocket.serve(websocket, drawn)
 
     async def events(request: Request):
         send, receive = anyio.create_memory_object_stream[str](16)
@@ -495,6 +517,7 @@ def make_app(studio: Studio, port: int) -> Starlette:
         Route("/api/film", film),
         Route("/api/frame", frame),
         Route("/api/events", events),
+        WebSocketRoute("/api/frames", frames),
         Route("/api/retime", retime, methods=["POST"]),
         Route("/api/undo", undo, methods=["POST"]),
         Route("/files/{name:path}", source_file),
@@ -538,8 +561,10 @@ def serve(path: Path, port: int = 0, fps: float = 24.0, browser: bool = True) ->
             print(studio.report(), file=sys.stderr, flush=True)
         if browser:
             threading.Thread(target=webbrowser.open, args=(address,), daemon=True).start()
+        # Frames are raw pixels: compressing each message (permessage-deflate,
+        # zlib's default level) would cost more than sending it.
         config = uvicorn.Config(make_app(studio, port), log_level="warning", lifespan="on",
-                                timeout_graceful_shutdown=3)
+                                timeout_graceful_shutdown=3, ws_per_message_deflate=False)
         uvicorn.Server(config).run(sockets=[sock])
     finally:
         studio.close()

@@ -199,32 +199,67 @@ def test_play_runs_at_the_films_rate(studio, page):
 
 
 def test_the_frame_scrubbed_to_is_asked_for_before_any_frame_ahead(studio, page):
-    open_studio(page, studio)
-    # The page fetches the frames ahead of the one it shows; a scrubber that
-    # moves on must not wait for them.
-    page.wait_for_function("() => performance.getEntriesByType('resource')"
-                           ".some((e) => e.name.includes('/api/frame?n=2&'))", timeout=10_000)
-    log = page.evaluate("""() => {
-        window.asked = [];
-        const fetched = window.fetch;
-        window.fetch = (url, options) => {
-            const n = /[?]n=(\\d+)/.exec(String(url));
-            if (n) window.asked.push(Number(n[1]));
-            return fetched(url, options);
+    # What the page asks for, as it goes out: frames over the frames' socket
+    # (or over HTTP before it opens), and the requests it cancels.
+    page.add_init_script("""(() => {
+        window.sent = [];
+        const send = WebSocket.prototype.send;
+        WebSocket.prototype.send = function (data) {
+            const m = JSON.parse(data);
+            window.sent.push(m.cancel ? {cancel: m.cancel} : {n: m.n, urgent: m.urgent, id: m.id});
+            return send.call(this, data);
         };
+    })();""")
+    open_studio(page, studio)
+    # The page fetches the frames ahead of the one it shows, over the socket;
+    # a scrubber that moves on must not wait for them.
+    page.wait_for_function("() => window.sent.some((m) => m.n === 2 && !m.urgent)", timeout=10_000)
+    page.wait_for_function("() => window.studio.shown === window.studio.frame && "
+                           "window.sent.some((m) => m.n === 49)", timeout=10_000)
+    log = page.evaluate("""() => {
+        window.sent.length = 0;
         const scrub = document.getElementById('scrub');
+        const asked = [];
         for (const n of [120, 180, 230]) {
-            window.asked.push(`to ${n}`);
+            asked.push(`to ${n}`);
             scrub.value = String(n);
             scrub.dispatchEvent(new Event('input', {bubbles: true}));
+            asked.push(...window.sent.splice(0).filter((m) => m.n).map((m) => m.n));
         }
-        return window.asked;
+        return asked;
     }""")
     assert log == ["to 120", 120, "to 180", 180, "to 230", 230]
     page.wait_for_function("() => window.studio.shown === 230", timeout=10_000)
-    # Once the playhead rests, the frames ahead of it are fetched.
-    page.wait_for_function("() => window.asked.includes(240)", timeout=10_000)
-    assert page.evaluate("window.asked") == [*log, *range(231, 241)]
+    # Once the playhead rests, the frames ahead of it are asked for, in order.
+    page.wait_for_function("() => window.sent.some((m) => m.n === 240)", timeout=10_000)
+    ahead = page.evaluate("window.sent.filter((m) => m.n && !m.urgent).map((m) => m.n)")
+    assert ahead == list(range(231, 241))
+
+
+def test_a_frame_given_up_is_cancelled_on_the_socket(studio, page):
+    # Scrubbing on before a frame came: the page tells the server it no longer
+    # wants it, and the frames the server has not drawn yet are never drawn.
+    page.add_init_script("""(() => {
+        window.sent = [];
+        const send = WebSocket.prototype.send;
+        WebSocket.prototype.send = function (data) { window.sent.push(JSON.parse(data)); return send.call(this, data); };
+    })();""")
+    open_studio(page, studio)
+    page.wait_for_function("() => window.sent.some((m) => m.n === 49)", timeout=10_000)
+    sent = page.evaluate("""() => {
+        window.sent.length = 0;
+        const scrub = document.getElementById('scrub');
+        for (const n of [100, 101, 102]) {
+            scrub.value = String(n);
+            scrub.dispatchEvent(new Event('input', {bubbles: true}));
+        }
+        return window.sent;
+    }""")
+    asked = {m["n"]: m["id"] for m in sent if "n" in m}
+    assert list(asked) == [100, 101, 102]
+    cancelled = {i for m in sent if "cancel" in m for i in m["cancel"]}
+    assert cancelled == {asked[100], asked[101]}
+    page.wait_for_function("() => window.studio.shown === 102", timeout=10_000)
 
 
 def test_keys_step_and_jump(studio, page):

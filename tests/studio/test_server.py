@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import http.client
 import json
+import struct
 import subprocess
 import sys
 
@@ -65,6 +66,69 @@ def test_other_origins_and_hosts_are_refused(studio, tmp_path):
     status, body, _ = ask(studio, "POST", "/api/retime", retime, Origin=f"http://127.0.0.1:{studio.port}")
     assert status == 200, body
     assert studio.program.read_bytes() == before.replace(b"121, 200, SINE", b"1, 2, SINE")
+
+
+def frames_socket(s: Studio, **headers):
+    from websockets.sync.client import connect
+
+    origin = headers.pop("origin", f"http://127.0.0.1:{s.port}")
+    return connect(f"ws://127.0.0.1:{s.port}/api/frames", origin=origin, additional_headers=headers,
+                   compression=None, max_size=None, open_timeout=30)
+
+
+def from_socket(message: bytes) -> tuple[dict, bytes]:
+    length = struct.unpack("<I", message[:4])[0]
+    return json.loads(message[4:4 + length]), message[4 + length:]
+
+
+def test_frames_over_the_socket_are_the_frames_of_the_http_route(studio):
+    with frames_socket(studio) as ws:
+        # Asked for together, the urgent one first of those not yet drawn:
+        # the server may already be drawing the first it read.
+        for i, n in enumerate([5, 6, 7]):
+            ws.send(json.dumps({"id": i, "n": n, "urgent": False}))
+        ws.send(json.dumps({"id": 9, "n": 100, "urgent": True}))
+        got = {}
+        for _ in range(4):
+            header, rgb = from_socket(ws.recv(timeout=30))
+            got[header["id"]] = header, rgb
+        for i, n in [(0, 5), (1, 6), (2, 7), (9, 100)]:
+            header, rgb = got[i]
+            status, data, headers = ask(studio, "GET", f"/api/frame?n={n}")
+            assert header["n"] == n and (header["width"], header["height"]) == (160, 120)
+            assert " ".join(map(str, header["box"])) == headers["x-box"]
+            assert " ".join(map(str, header["fill"])) == headers["x-fill"]
+            assert rgb == data
+        # A frame that is not in the film, and a shading that does not exist: why, as text.
+        ws.send(json.dumps({"id": 10, "n": 241}))
+        assert json.loads(ws.recv(timeout=30)) == {"id": 10, "status": 404,
+                                                   "error": "frame 241 is not in the film (1 to 240)"}
+        ws.send(json.dumps({"id": 11, "n": 1, "shading": "gouraud"}))
+        answer = json.loads(ws.recv(timeout=30))
+        assert (answer["id"], answer["status"]) == (11, 400) and answer["error"].startswith("shading is one of ")
+        # A request cancelled before it is drawn is never answered.
+        ws.send(json.dumps({"id": 12, "n": 1, "urgent": False}) + "x")  # not a message: ignored
+        for i in range(20, 40):
+            ws.send(json.dumps({"id": i, "n": i, "urgent": False}))
+        ws.send(json.dumps({"cancel": list(range(25, 40))}))
+        ws.send(json.dumps({"id": 50, "n": 50, "urgent": False}))
+        answered = []
+        while 50 not in answered:
+            answered.append(from_socket(ws.recv(timeout=30))[0]["id"])
+        assert set(answered) <= {*range(20, 40), 50} and answered[-1] == 50
+        assert len(answered) < 21  # some of the cancelled were not drawn
+
+
+def test_the_frames_socket_refuses_other_origins_and_hosts(studio):
+    # The handshake as a browser sends it, but from another site, from no
+    # page at all, or to a rebound name: refused before the socket opens.
+    handshake = {"Upgrade": "websocket", "Connection": "Upgrade", "Sec-WebSocket-Version": "13",
+                 "Sec-WebSocket-Key": "dGhlIHNhbXBsZSBub25jZQ=="}
+    page = f"http://127.0.0.1:{studio.port}"
+    assert ask(studio, "GET", "/api/frames", **handshake, Origin=page)[0] == 101
+    assert ask(studio, "GET", "/api/frames", **handshake, Origin="http://example.com")[0] == 403
+    assert ask(studio, "GET", "/api/frames", **handshake)[0] == 403
+    assert ask(studio, "GET", "/api/frames", **handshake, Origin=page, Host=f"rebound.example:{studio.port}")[0] == 403
 
 
 def test_only_the_programs_folder_and_its_bodies_are_served(studio, tmp_path):

@@ -65,7 +65,7 @@ function fetchFrame(n, urgent = false) {
 function dropWaiting(except) {
   // An urgent frame that is on its way but no longer wanted (the scrubber
   // has moved on) gives up its request: one urgent request at a time.
-  for (const job of running) if (job.urgent && job.k !== except) job.abort.abort();
+  for (const job of running) if (job.urgent && job.k !== except) job.abort();
   for (let i = queue.length - 1; i >= 0; i--) {
     const job = queue[i];
     if (job.k === except) continue;
@@ -84,22 +84,13 @@ function pump() {
       continue;
     }
     inFlight++;
-    job.abort = new AbortController();
     running.add(job);
-    const url = `/api/frame?n=${job.n}&v=${job.version}` + (job.shading ? `&shading=${job.shading}` : "");
-    fetch(url, { signal: job.abort.signal }).then(async (r) => {
-      if (!r.ok) return null;
-      const w = Number(r.headers.get("X-Width")), h = Number(r.headers.get("X-Height"));
-      const box = r.headers.get("X-Box").split(" ").map(Number);
-      const fill = r.headers.get("X-Fill").split(" ").map(Number);
-      const image = toImage(new Uint8Array(await r.arrayBuffer()), w, h, box, fill);
-      image.version = job.version;
-      return image;
-    }).catch(() => null).then((image) => {
+    (socket.ready ? overSocket(job) : overHttp(job)).then((image) => {
       inFlight--;
       running.delete(job);
       pending.delete(job.k);
       if (image) {
+        image.version = job.version;
         cache.set(job.k, image);
         if (cache.size > CACHE_SIZE) cache.delete(cache.keys().next().value);
       }
@@ -107,6 +98,69 @@ function pump() {
       pump();
     });
   }
+}
+
+// Frames come over one WebSocket (mop/studio/framesocket.py): in Chromium a
+// fetch of a frame waited 5–9 ms before its first byte, a message on an open
+// socket half a millisecond. Over HTTP while the socket is not open.
+const socket = { ws: null, ready: false, next: 1, waiting: new Map() };
+
+function connect() {
+  const ws = new WebSocket(`ws://${location.host}/api/frames`);
+  ws.binaryType = "arraybuffer";
+  ws.onopen = () => { socket.ws = ws; socket.ready = true; };
+  ws.onmessage = (e) => arrived(e.data);
+  ws.onclose = () => {
+    const opened = socket.ws === ws;
+    if (opened) { socket.ws = null; socket.ready = false; }
+    for (const done of socket.waiting.values()) done(null);
+    socket.waiting.clear();
+    if (opened) setTimeout(connect, 1000); // the server is still there, or the page has nothing to show anyway
+  };
+}
+
+function overSocket(job) {
+  const id = socket.next++;
+  return new Promise((done) => {
+    socket.waiting.set(id, done);
+    job.abort = () => {
+      if (!socket.waiting.delete(id)) return;
+      if (socket.ready) socket.ws.send(JSON.stringify({ cancel: [id] }));
+      done(null);
+    };
+    socket.ws.send(JSON.stringify({ id, n: job.n, shading: job.shading || null, urgent: job.urgent }));
+  });
+}
+
+// A frame: the header's length (4 bytes, little-endian), the header, then the
+// box's pixels; or, as text, why there is no picture.
+function arrived(data) {
+  if (typeof data === "string") {
+    const refused = JSON.parse(data);
+    const done = socket.waiting.get(refused.id);
+    socket.waiting.delete(refused.id);
+    if (done) done(null);
+    return;
+  }
+  const length = new DataView(data).getUint32(0, true);
+  const header = JSON.parse(new TextDecoder().decode(new Uint8Array(data, 4, length)));
+  const done = socket.waiting.get(header.id);
+  if (!done) return; // given up while it was on its way
+  socket.waiting.delete(header.id);
+  done(toImage(new Uint8Array(data, 4 + length), header.width, header.height, header.box, header.fill));
+}
+
+function overHttp(job) {
+  const controller = new AbortController();
+  job.abort = () => controller.abort();
+  const url = `/api/frame?n=${job.n}&v=${job.version}` + (job.shading ? `&shading=${job.shading}` : "");
+  return fetch(url, { signal: controller.signal }).then(async (r) => {
+    if (!r.ok) return null;
+    const w = Number(r.headers.get("X-Width")), h = Number(r.headers.get("X-Height"));
+    const box = r.headers.get("X-Box").split(" ").map(Number);
+    const fill = r.headers.get("X-Fill").split(" ").map(Number);
+    return toImage(new Uint8Array(await r.arrayBuffer()), w, h, box, fill);
+  }).catch(() => null);
 }
 
 // RGB bytes as the canvas's RGBA, a pixel a word where the machine is
@@ -177,7 +231,7 @@ function newFilm(version) {
   if (version <= filmVersion) return false;
   filmVersion = version;
   queue.length = 0;
-  for (const job of running) if (job.version !== version) job.abort.abort();
+  for (const job of running) if (job.version !== version) job.abort();
   if (studio.film) show(studio.frame);
   return true;
 }
@@ -628,4 +682,5 @@ function rowAtLine(line, rows) {
 
 window.addEventListener("resize", () => { if (studio.film) drawMap(); });
 
+connect();
 loadFilm().then(listen);

@@ -198,6 +198,29 @@ def test_play_runs_at_the_films_rate(studio, page):
     assert abs(advanced - 120) <= 3 + 24 * abs(ms - 5000) / 1000
 
 
+def test_play_waits_for_the_next_frame_before_its_clock_starts(studio, page):
+    # The frame after the playhead slow to come (its request held back 80 ms,
+    # two frames' time at 24 a second): play does not skip it, its clock
+    # starts when it is in hand.
+    page.add_init_script("""(() => {
+        const send = WebSocket.prototype.send;
+        WebSocket.prototype.send = function (data) {
+            const m = JSON.parse(data);
+            if (m.n === 151) setTimeout(() => send.call(this, data), 80); else send.call(this, data);
+        };
+    })();""")
+    open_studio(page, studio)
+    dropped, shown = page.evaluate("""() => new Promise((done) => {
+        const scrub = document.getElementById('scrub');
+        scrub.value = '150';
+        scrub.dispatchEvent(new Event('input', {bubbles: true}));
+        document.getElementById('play').click();
+        setTimeout(() => done([window.studio.dropped, window.studio.shown]), 1000);
+    })""")
+    assert dropped == 0
+    assert 160 <= shown <= 175
+
+
 def test_the_frame_scrubbed_to_is_asked_for_before_any_frame_ahead(studio, page):
     # What the page asks for, as it goes out: frames over the frames' socket
     # (or over HTTP before it opens), and the requests it cancels.

@@ -193,6 +193,9 @@ function toImage(rgb, w, h, [left, top, bw, bh], [r, g, b]) {
   return image;
 }
 
+// For benchmarks: frame n as the page gets a frame to show now (not painted).
+studio.ask = (n) => fetchFrame(n, true).then((image) => image !== null);
+
 function paint(n, image) {
   if (canvas.width !== image.width || canvas.height !== image.height) {
     canvas.width = image.width;
@@ -283,14 +286,24 @@ function due(now) {
   return n;
 }
 
-function play() {
+// The clock starts once the frame after the playhead is in hand, or after
+// START_WAIT: play pressed as the studio opens (the server still making the
+// map) found the first frames ahead not yet come, and skipped one.
+const START_WAIT = 100; // ms
+
+async function play() {
   if (!studio.film || studio.film.frames < 1) return;
   const [a, b] = loopRange();
   if (studio.frame >= b || studio.frame < a) setFrame(a, false);
-  clock = { t0: performance.now(), f0: studio.frame };
   studio.playing = true;
   studio.dropped = 0;
   $("play").textContent = "❚❚";
+  const pressed = clock = { t0: null, f0: studio.frame };
+  prefetch(studio.frame);
+  const next = fetchFrame(studio.frame < studio.film.frames ? studio.frame + 1 : studio.frame);
+  await Promise.race([next, new Promise((r) => setTimeout(r, START_WAIT))]);
+  if (clock !== pressed) return; // paused, or pressed again, meanwhile
+  clock.t0 = performance.now();
   requestAnimationFrame(tick);
 }
 
@@ -302,7 +315,7 @@ function pause() {
 }
 
 function tick(now) {
-  if (!studio.playing) return;
+  if (!studio.playing || clock === null || clock.t0 === null) return;
   let n = due(now);
   const film = studio.film;
   if (!$("loop").checked && n > film.frames) {
@@ -635,7 +648,7 @@ function markIn() { studio.loopIn = studio.frame; if (studio.loopOut !== null &&
 function markOut() { studio.loopOut = studio.frame; if (studio.loopIn !== null && studio.loopIn > studio.loopOut) studio.loopIn = null; showLoop(); }
 function showLoop() {
   $("loop-range").textContent = `${studio.loopIn ?? "…"}–${studio.loopOut ?? "…"}`;
-  if (studio.playing) { clock = { t0: performance.now(), f0: studio.frame }; }
+  if (studio.playing && clock) { clock.f0 = studio.frame; if (clock.t0 !== null) clock.t0 = performance.now(); }
 }
 function undo() { return send("/api/undo", { digest: studio.film.digest }); }
 

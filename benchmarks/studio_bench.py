@@ -6,10 +6,15 @@ Chromium driven by Playwright against the real `mopc studio`:
   alone (the film made in memory, in this process, its parse cached from
   the edit before as the studio's is) as the baseline;
 * scrubbing: each frame the page asks for while scrubbing at 640×480, from
-  the request to the picture's bytes in the page, beside drawing the frame
+  the request to the picture in the page, beside drawing the frame
   in this process; and, as a hand scrubs, from moving the scrubber to the
   frame painted;
 * playback: frames skipped in ten seconds of play at 24 frames a second.
+
+The page is driven through benchmarks/cdp_page.py, which asks Chromium for
+nothing while the page works (`--driver playwright` drives it as the tests
+do: Playwright has Chromium copy every message of the frames' socket into
+an event for it, which slows what is measured).
 
 The machines are shared and their speed swings, so the baselines run side
 by side with what they are compared to; docs/performance.md records results.
@@ -19,7 +24,7 @@ studio's files (STUDIO_PATHS) as they were at REV, so that the rest of the
 tree, the renderer's C modules above all, is the same on both sides.
 
     .venv/bin/python benchmarks/studio_bench.py [--saves 9] [--play 10] [--only save,scrub,play]
-                                                [--baseline REV [--rounds 2]]
+                                                [--baseline REV [--rounds 2]] [--driver cdp|playwright]
 """
 
 from __future__ import annotations
@@ -38,6 +43,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "benchmarks"))
+import cdp_page  # noqa: E402
 EXAMPLES = ROOT / "examples"
 CHROMIUM = "/usr/bin/chromium"
 EDITED = "169, 312, B ROTATE \"PALM\", 1, 180"
@@ -102,7 +109,8 @@ PAGES: list = []  # the pages of the studio being measured
 
 
 def opened(browser, url: str):
-    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    page = browser.new_page(1400, 1000) if isinstance(browser, cdp_page.Browser) else \
+        browser.new_page(viewport={"width": 1400, "height": 1000})
     PAGES.append(page)
     page.goto(url)
     page.wait_for_function("window.studio && window.studio.film && window.studio.shown === window.studio.frame",
@@ -163,13 +171,20 @@ def scrubbing(browser, folder: Path) -> None:
     p, url = start(folder, program.name)
     try:
         page = opened(browser, url)
-        frames = random.Random(1972).sample(range(1, 1441), 200)
+        # Frames the page has not fetched ahead of frame 1, each asked for as
+        # the page asks for a frame to show, from the request to its picture.
+        frames = random.Random(1972).sample(range(60, 1441), 200)
         served = page.evaluate("""async (frames) => {
+            // A studio of before the frames' socket (--baseline) fetched each frame.
+            const ask = window.studio.ask || (async (n) => {
+                const r = await fetch(`/api/frame?n=${n}`);
+                await r.arrayBuffer();
+                return r.ok;
+            });
             const out = [];
             for (const n of frames) {
                 const t0 = performance.now();
-                const r = await fetch(`/api/frame?n=${n}`);
-                await r.arrayBuffer();
+                if (!await ask(n)) throw new Error(`no frame ${n}`);
                 out.push(performance.now() - t0);
             }
             return out;
@@ -233,6 +248,8 @@ def main() -> None:
     ap.add_argument("--only", default="save,scrub,play", help="which to measure, of save, scrub and play")
     ap.add_argument("--baseline", metavar="REV", help="also measure the studio of this commit, in turn with this tree's")
     ap.add_argument("--rounds", type=int, default=2, help="with --baseline: how many times each is measured")
+    ap.add_argument("--driver", choices=("cdp", "playwright"), default="cdp",
+                    help="how the page is driven: cdp asks the browser for nothing meanwhile (benchmarks/cdp_page.py)")
     args = ap.parse_args()
     only = set(args.only.split(","))
     from playwright.sync_api import sync_playwright
@@ -248,7 +265,8 @@ def main() -> None:
         for name in ("hand.body", "hand-minute.mop"):
             shutil.copy(EXAMPLES / name, folder / name)
         with sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+            browser = cdp_page.Browser(CHROMIUM) if args.driver == "cdp" else \
+                pw.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
             for measure in ("save", "scrub", "play"):
                 if measure not in only:
                     continue

@@ -22,8 +22,12 @@ const studio = window.studio = {
   loopIn: null, loopOut: null, selected: null, message: "",
 };
 
-const cache = new Map();        // key → ImageData
-const pending = new Map();      // key → Promise<ImageData|null>
+// A picture is kept as it came, the box of it that is not background (a
+// fifth of the frame or less), and made into the canvas's pixels when it is
+// painted: kept as whole ImageData, 240 frames at 640×480 held 295 MB, at
+// 1920×1080 2 GB.
+const cache = new Map();        // key → picture: {width, height, box, fill, rgb, version}
+const pending = new Map();      // key → Promise<picture|null>
 let inFlight = 0;
 const queue = [];
 const running = new Set();      // the jobs whose requests are out
@@ -85,16 +89,16 @@ function pump() {
     }
     inFlight++;
     running.add(job);
-    (socket.ready ? overSocket(job) : overHttp(job)).then((image) => {
+    (socket.ready ? overSocket(job) : overHttp(job)).then((picture) => {
       inFlight--;
       running.delete(job);
       pending.delete(job.k);
-      if (image) {
-        image.version = job.version;
-        cache.set(job.k, image);
+      if (picture) {
+        picture.version = job.version;
+        cache.set(job.k, picture);
         if (cache.size > CACHE_SIZE) cache.delete(cache.keys().next().value);
       }
-      job.resolve(image);
+      job.resolve(picture);
       pump();
     });
   }
@@ -147,7 +151,8 @@ function arrived(data) {
   const done = socket.waiting.get(header.id);
   if (!done) return; // given up while it was on its way
   socket.waiting.delete(header.id);
-  done(toImage(new Uint8Array(data, 4 + length), header.width, header.height, header.box, header.fill));
+  done({ width: header.width, height: header.height, box: header.box, fill: header.fill,
+    rgb: new Uint8Array(data, 4 + length) });
 }
 
 function overHttp(job) {
@@ -159,7 +164,7 @@ function overHttp(job) {
     const w = Number(r.headers.get("X-Width")), h = Number(r.headers.get("X-Height"));
     const box = r.headers.get("X-Box").split(" ").map(Number);
     const fill = r.headers.get("X-Fill").split(" ").map(Number);
-    return toImage(new Uint8Array(await r.arrayBuffer()), w, h, box, fill);
+    return { width: w, height: h, box, fill, rgb: new Uint8Array(await r.arrayBuffer()) };
   }).catch(() => null);
 }
 
@@ -168,9 +173,13 @@ function overHttp(job) {
 const LITTLE_ENDIAN = new Uint8Array(new Uint32Array([1]).buffer)[0] === 1;
 
 // The server sends the box of the picture that is not background, and the
-// background's colour: every pixel outside the box is that colour.
-function toImage(rgb, w, h, [left, top, bw, bh], [r, g, b]) {
-  const image = new ImageData(w, h);
+// background's colour: every pixel outside the box is that colour. The
+// canvas is painted from one ImageData, made again only for another size.
+let canvasImage = null;
+
+function toImage({ width: w, height: h, box: [left, top, bw, bh], fill: [r, g, b], rgb }) {
+  if (!canvasImage || canvasImage.width !== w || canvasImage.height !== h) canvasImage = new ImageData(w, h);
+  const image = canvasImage;
   if (LITTLE_ENDIAN) {
     const out = new Uint32Array(image.data.buffer);
     out.fill((0xff000000 | (b << 16) | (g << 8) | r) >>> 0);
@@ -194,25 +203,25 @@ function toImage(rgb, w, h, [left, top, bw, bh], [r, g, b]) {
 }
 
 // For benchmarks: frame n as the page gets a frame to show now (not painted).
-studio.ask = (n) => fetchFrame(n, true).then((image) => image !== null);
+studio.ask = (n) => fetchFrame(n, true).then((picture) => picture !== null);
 
-function paint(n, image) {
-  if (canvas.width !== image.width || canvas.height !== image.height) {
-    canvas.width = image.width;
-    canvas.height = image.height;
+function paint(n, picture) {
+  if (canvas.width !== picture.width || canvas.height !== picture.height) {
+    canvas.width = picture.width;
+    canvas.height = picture.height;
   }
-  ctx.putImageData(image, 0, 0);
+  ctx.putImageData(toImage(picture), 0, 0);
   studio.shown = n;
-  studio.drawnVersion = image.version;
+  studio.drawnVersion = picture.version;
   canvas.dataset.frame = String(n);
-  canvas.dataset.version = String(image.version);
+  canvas.dataset.version = String(picture.version);
 }
 
 // Show frame n as soon as it is there (scrubbing, stepping, a reload); a
 // picture of a film older than the newest is never put over a newer one.
 async function show(n) {
-  const image = await fetchFrame(n, true);
-  if (image && n === studio.frame && image.version === filmVersion) paint(n, image);
+  const picture = await fetchFrame(n, true);
+  if (picture && n === studio.frame && picture.version === filmVersion) paint(n, picture);
   prefetchSoon(n);
 }
 

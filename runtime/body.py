@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from functools import cache, lru_cache
 from typing import TYPE_CHECKING
 
-from lark import Lark, Token, Transformer
+from lark import Lark, Token, Transformer, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 
 from .errors import MopError, MopErrors, Span, did_you_mean, in_order
@@ -238,7 +238,11 @@ class _BodyTransformer(Transformer):
         number = _whole(tok) if kind == "own" else _whole(tok[1:])
         return Ref(kind, number, str(tok), self._span(tok))
 
-    def polygon_line(self, c):
+    @v_args(meta=True)
+    def polygon_line(self, meta, c):
+        if not c:
+            # Colons alone (`:`): a polygon of no points, told so by the checker, at the first colon.
+            return PolygonLine((), Span(self.file, meta.line, meta.column, meta.line, meta.column + 1))
         return PolygonLine(tuple(c), self._line(c))
 
     def polygons(self, c):

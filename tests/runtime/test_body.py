@@ -450,3 +450,9 @@ def test_a_failed_load_leaves_the_scene_unchanged():
     # The names of the failed body are free for the next one.
     load(bad.replace("FATHER=NOBODY", "FATHER=FLAP1"), scene)
     assert [o.name for o in scene.objects] == ["FLAP1", "GOOD", "BAD"]
+
+
+def test_a_polygon_of_colons_alone_is_an_error_at_its_first_colon():
+    # It was a traceback from the tree's transformer: a polygon line with no point in it.
+    text = "NAME=A\nPOINTS\n1 0 0 0\n2 1 0 0\n3 0 1 0\nPOLYGONS\n1 2 3\n  : :\nEND A\n"
+    assert problems(text) == ["t.body:8:3: a polygon needs at least 3 distinct points; this one has 0"]

@@ -474,7 +474,17 @@ def _parsed_body(text: str, file: str) -> tuple[Statement, ...]:
 
 
 def _parse_body(text: str, file: str) -> list[Statement]:
-    """The parse itself. After an error the offending line is blanked and the
+    """The parse itself: a body's bulk without lark when the text is plainly
+    valid (`bodybulk.py`), else the whole text by lark, as below."""
+    # Imported here: the fast path builds this module's statements.
+    from .bodybulk import parse_bulk
+
+    statements = parse_bulk(text, file)
+    return statements if statements is not None else parse_body_whole(text, file)
+
+
+def parse_body_whole(text: str, file: str) -> list[Statement]:
+    """Every line by lark. After an error the offending line is blanked and the
     text parsed again, so each bad line is reported once and the lines after
     it still are checked."""
     source_lines = [line.rstrip("\r") for line in text.split("\n")]

@@ -636,7 +636,8 @@ class _BodyChecker:
         elif isinstance(st, Points):
             for p in st.lines:
                 first = draft.points.get(p.number)
-                if not all(abs(v) <= MAX_MAGNITUDE for v in p.xyz):
+                x, y, z = p.xyz  # spelt out, not all(): a large body has tens of thousands of points
+                if not (abs(x) <= MAX_MAGNITUDE and abs(y) <= MAX_MAGNITUDE and abs(z) <= MAX_MAGNITUDE):
                     self.error(f"coordinates must be finite and at most {MAGNITUDE} in size (docs/limits.md)",
                                p.span)
                 if p.number > MAX_NUMBER:
@@ -874,7 +875,16 @@ class _BodyChecker:
             self.error(f"REFERENCE={d.reference.number}: '{d.name}' has no point {d.reference.number} of its own"
                        + (f" (its points are {min(d.points)} to {max(d.points)})" if d.points else
                           " (it has no points)"), d.reference.number_span)
+        own = d.points
         for poly in d.polygons:
+            # Most polygons name only points of their own object, all of them there:
+            # their points are told apart by number alone.
+            numbers = [r.number for r in poly.refs if r.kind == "own" and r.number in own]
+            if len(numbers) == len(poly.refs):
+                if len(set(numbers)) < 3:
+                    self.error(f"a polygon needs at least 3 distinct points; this one has {len(set(numbers))}",
+                               poly.span)
+                continue
             keys = [self._point(d, father, brother, ref) for ref in poly.refs]
             if all(k is not None for k in keys):
                 distinct = len(set(keys))

@@ -198,8 +198,12 @@ class PoseModel:
         # -- vertex normals gather, for each point, the polygons that use it: each
         # (vertex, polygon) pair once even if a polygon lists a point twice, in
         # increasing polygon order.
-        pairs = np.unique(np.c_[self.poly_vertices.astype(np.intp),
-                                np.repeat(np.arange(n_poly, dtype=np.intp), counts)], axis=0)
+        # Each pair as one int64, vertex · n_poly + polygon (both below 2³¹, as
+        # _validate checks), which sorts as the rows do: np.unique of the rows
+        # sorted a structured view, several times slower for a large body.
+        keys = np.unique(self.poly_vertices.astype(np.int64) * max(n_poly, 1)
+                         + np.repeat(np.arange(n_poly, dtype=np.int64), counts))
+        pairs = np.stack(np.divmod(keys, max(n_poly, 1)), axis=1).astype(np.intp)
         vertex_start = np.concatenate([[0], np.cumsum(np.bincount(pairs[:, 0], minlength=n_pts))])
 
         tables = {

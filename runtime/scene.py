@@ -212,10 +212,13 @@ class Scene:
             if obj.count:
                 obj.reference = obj.point_index[d.reference.number if d.reference else obj.point_numbers[0]]
             start = n_poly + len(poly_counts)
+            # Each kind of reference's table of points, looked up once an object, not once a point.
+            index = {"own": obj.point_index, "father": obj.father.point_index if obj.father else {},
+                     "brother": obj.brother.point_index if obj.brother else {}}
             for poly in d.polygons:
-                poly_vertices.extend(self._global_index(obj, r) for r in poly.refs)
+                poly_vertices.extend([index[r.kind][r.number] for r in poly.refs])
                 poly_counts.append(len(poly.refs))
-                poly_object.append(obj.index)
+            poly_object.extend([obj.index] * len(d.polygons))
             obj.polygons = slice(start, n_poly + len(poly_counts))
             for sh in d.shapes.values():
                 indices = np.array([obj.point_index[p.number] for p in sh.lines], dtype=np.intp)

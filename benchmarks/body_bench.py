@@ -13,7 +13,8 @@ in this code, the whole text through lark (`parse_body_whole`, what a body
 that is not plainly valid still takes). Times are CPU seconds of this process
 (the machine is shared), best and median of the rounds; the statements, the
 scene's points and polygons and the posed points are checked to be the same.
-A torus with one bad line at its end times the way to a syntax error.
+A torus with one bad line at its end times the way to a syntax error, and
+the paper's hand (examples/hand.body), the parse alone.
 
     .venv/bin/python benchmarks/body_bench.py [--rounds 5] [--baseline main] [--rings 100 --sides 100]
 """
@@ -151,6 +152,15 @@ def main() -> None:
               f"the rest alone {min(rests[against]) / min(rests[name]):.1f}×; to a syntax error "
               f"{summary(errors[name])}")
     print(f"  the same statements, scene, posed points and errors ({said[first][0]})")
+    hand = (ROOT / "examples" / "hand.body").read_text(encoding="utf-8")
+    for name, (parse, _, _) in ways.items():
+        times = []
+        for _ in range(args.rounds * 10):
+            t = time.process_time()
+            parse(hand, "hand.body")
+            times.append(time.process_time() - t)
+        print(f"  the paper's hand (examples/hand.body), parsed by {name}: {min(times) * 1e3:.1f} ms "
+              f"(median {statistics.median(times) * 1e3:.1f})")
 
 
 if __name__ == "__main__":

@@ -453,23 +453,31 @@ def _blank_line(text: str, line: int) -> str:
     return "\n".join(lines)
 
 
-# Body texts up to this size are remembered parsed: the language server
-# re-checks a program on every keystroke, and parsing the hand's body took
-# most of that time (docs/performance.md).
+# Body texts up to this size are remembered parsed, the last few: the
+# language server re-checks a program on every keystroke, and parsing the
+# hand's body took most of that time (docs/performance.md). Of larger texts
+# only the last is remembered (its statements take some 35 times its size):
+# `mopc run` loads a body in its compile and again in its VM, and forked
+# workers inherit the parse, which for a body of 80,000 polygons is 1.5 s.
 PARSED_TEXT_BYTES = 1 << 20
 
 
 def parse_body(text: str, file: str) -> list[Statement]:
     """The statements of a body file, or `MopErrors` with every syntax error.
-    Its statements are immutable, so a text parsed before (the last few, if
-    small) is not parsed again."""
+    Its statements are immutable, so a text parsed before (the last few
+    small ones, the last large one) is not parsed again."""
     if len(text) > PARSED_TEXT_BYTES:
-        return _parse_body(text, file)
+        return list(_parsed_large_body(text, file))
     return list(_parsed_body(text, file))
 
 
 @lru_cache(maxsize=8)
 def _parsed_body(text: str, file: str) -> tuple[Statement, ...]:
+    return tuple(_parse_body(text, file))
+
+
+@lru_cache(maxsize=1)
+def _parsed_large_body(text: str, file: str) -> tuple[Statement, ...]:
     return tuple(_parse_body(text, file))
 
 

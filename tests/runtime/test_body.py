@@ -456,3 +456,12 @@ def test_a_polygon_of_colons_alone_is_an_error_at_its_first_colon():
     # It was a traceback from the tree's transformer: a polygon line with no point in it.
     text = "NAME=A\nPOINTS\n1 0 0 0\n2 1 0 0\n3 0 1 0\nPOLYGONS\n1 2 3\n  : :\nEND A\n"
     assert problems(text) == ["t.body:8:3: a polygon needs at least 3 distinct points; this one has 0"]
+
+
+def test_a_body_parsed_before_is_not_parsed_again_small_or_large():
+    # mopc run loads a body in its compile, again in its VM, and forked workers inherit the parse.
+    from mop.runtime.body import PARSED_TEXT_BYTES, parse_body
+
+    for text in (FLAP1, FLAP1 + "# " + "x" * PARSED_TEXT_BYTES + "\n"):
+        first, again = parse_body(text, "t.body"), parse_body(text, "t.body")
+        assert first == again and all(a is b for a, b in zip(first, again))

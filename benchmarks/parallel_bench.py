@@ -14,7 +14,12 @@
    LocalCluster of 2 workers on 127.0.0.1 (needs `mop-lang[cluster]`).
 
     .venv/bin/python benchmarks/parallel_bench.py [--rounds 2] [--large-frames 2000] [--skip-large|--skip-minute]
-        [--skip-demo]
+        [--skip-demo] [--skip-mp4] [--baseline PYTHON]
+
+`--baseline PYTHON` runs every render of the minute film with that
+interpreter too (another checkout's, with mop installed in it), in turn
+with this one's, round by round: the code before a change beside the code
+after it, at the same load.
 
 Every render is a real `mopc run` in a process of its own, and every output
 is checked against `--jobs 1`'s, so a fast wrong answer cannot pass. Beside
@@ -46,11 +51,11 @@ def cpu_of_children() -> float:
     return used.ru_utime + used.ru_stime
 
 
-def mopc(*args: str, cwd: Path) -> tuple[float, dict[str, float]]:
+def mopc(*args: str, cwd: Path, python: str = sys.executable) -> tuple[float, dict[str, float]]:
     """Wall seconds of one `mopc run`, and its --timings rows, with the CPU
     seconds of all its processes as the row "cpu"."""
     start, cpu = time.perf_counter(), cpu_of_children()
-    r = subprocess.run([sys.executable, "-m", "mop", "run", *args, "--timings"], cwd=cwd,
+    r = subprocess.run([python, "-m", "mop", "run", *args, "--timings"], cwd=cwd,
                        capture_output=True, text=True)
     wall = time.perf_counter() - start
     if r.returncode != 0:
@@ -97,36 +102,49 @@ def encoder_alone(work: Path, film: Path) -> str:
             f"{time.perf_counter() - start:.2f} s, {time.process_time() - cpu:.2f} CPU seconds")
 
 
-def minute_film(work: Path, rounds: int, options: tuple[str, ...] = PLAIN, kinds=("MP4", "PNG folder")) -> None:
+def minute_film(work: Path, rounds: int, options: tuple[str, ...] = PLAIN, kinds=("MP4", "PNG folder"),
+                baseline: str | None = None) -> None:
     for name in ("hand.body", "hand-minute.mop"):
         shutil.copy(EXAMPLES / name, work)
     film = "minute film" + (f" ({' '.join(options)}, as make demo)" if options else "")
-    outputs = {"MP4": "film{}.mp4", "PNG folder": "frames{}/"}
+    outputs = {"MP4": "film{}{}.mp4", "PNG folder": "frames{}{}/"}
+    codes = {"": sys.executable, **({"baseline ": baseline} if baseline else {})}
     for kind, out in ((kind, outputs[kind]) for kind in kinds):
-        walls: dict[int, list[float]] = {1: [], 2: []}
-        encoding: dict[int, list[float]] = {1: [], 2: []}
-        cpu: dict[int, list[float]] = {1: [], 2: []}
+        walls: dict[tuple[str, int], list[float]] = {(c, j): [] for c in codes for j in (1, 2)}
+        encoding: dict[tuple[str, int], list[float]] = {(c, j): [] for c in codes for j in (1, 2)}
+        cpu: dict[tuple[str, int], list[float]] = {(c, j): [] for c in codes for j in (1, 2)}
         loads = [load()]
         for _ in range(rounds):
-            for jobs in (1, 2):
-                target = out.format(jobs)  # mopc replaces the last round's output whole
-                wall, rows = mopc("hand-minute.mop", "-o", target, "--jobs", str(jobs), *options, cwd=work)
-                walls[jobs].append(wall)
-                encoding[jobs].append(rows.get("encoding", 0.0))
-                cpu[jobs].append(rows["cpu"])
+            for code, python in codes.items():
+                for jobs in (1, 2):
+                    target = out.format(code.strip(), jobs)  # mopc replaces the last round's output whole
+                    wall, rows = mopc("hand-minute.mop", "-o", target, "--jobs", str(jobs), *options, cwd=work,
+                                      python=python)
+                    walls[code, jobs].append(wall)
+                    encoding[code, jobs].append(rows.get("encoding", 0.0))
+                    cpu[code, jobs].append(rows["cpu"])
             loads.append(load())
-        if kind == "MP4":
-            same = (work / "film1.mp4").read_bytes() == (work / "film2.mp4").read_bytes()
-            print(encoder_alone(work, work / "film1.mp4"))
-        else:
-            same = same_folders(work / "frames1", work / "frames2")
-        one, two = min(walls[1]), min(walls[2])
-        rounds_said = "; ".join(f"{a:.2f} / {b:.2f}" for a, b in zip(walls[1], walls[2]))
-        print(f"{film}, {kind}: --jobs 1 {one:6.2f} s, --jobs 2 {two:6.2f} s, ratio {two / one:.2f} "
-              f"(best of {rounds}; rounds {rounds_said}); CPU seconds --jobs 1 {min(cpu[1]):.2f}, "
-              f"--jobs 2 {min(cpu[2]):.2f}; encoder's share of the wall time: --jobs 1 "
-              f"{min(encoding[1]) / one:.0%}, --jobs 2 {min(encoding[2]) / two:.0%} (workers' conversions "
-              f"and compressions added up); load average {' → '.join(loads)}; same bytes: {same}")
+        for code in codes:
+            name = code.strip()
+            if kind == "MP4":
+                same = (work / f"film{name}1.mp4").read_bytes() == (work / f"film{name}2.mp4").read_bytes()
+                if not code:
+                    same = same and (not baseline or (work / "film1.mp4").read_bytes()
+                                     == (work / "filmbaseline1.mp4").read_bytes())
+                    print(encoder_alone(work, work / "film1.mp4"))
+            else:
+                same = same_folders(work / f"frames{name}1", work / f"frames{name}2")
+                if not code and baseline:
+                    same = same and same_folders(work / "frames1", work / "framesbaseline1")
+            one, two = min(walls[code, 1]), min(walls[code, 2])
+            rounds_said = "; ".join(f"{a:.2f} / {b:.2f} ({a / b:.2f}×)"
+                                    for a, b in zip(walls[code, 1], walls[code, 2]))
+            print(f"{code}{film}, {kind}: --jobs 1 {one:6.2f} s, --jobs 2 {two:6.2f} s, ratio {two / one:.2f} "
+                  f"({one / two:.2f}×, best of {rounds}; rounds {rounds_said}); CPU seconds --jobs 1 "
+                  f"{min(cpu[code, 1]):.2f}, --jobs 2 {min(cpu[code, 2]):.2f}; encoder's share of the wall time: "
+                  f"--jobs 1 {min(encoding[code, 1]) / one:.0%}, --jobs 2 {min(encoding[code, 2]) / two:.0%} "
+                  f"(workers' conversions and compressions added up); load average {' → '.join(loads)}; "
+                  f"same bytes: {same}")
 
 
 def large_film(work: Path, frames: int) -> None:
@@ -168,12 +186,16 @@ def main() -> int:
     p.add_argument("--skip-large", action="store_true")
     p.add_argument("--skip-minute", action="store_true")
     p.add_argument("--skip-demo", action="store_true", help="leave out the minute film as make demo renders it")
+    p.add_argument("--skip-mp4", action="store_true", help="leave out the plain minute film's MP4")
+    p.add_argument("--baseline", metavar="PYTHON",
+                   help="an interpreter with another checkout's mop: its renders of the minute film in turn with these")
     args = p.parse_args()
     with tempfile.TemporaryDirectory(prefix="mop-parallel-bench-") as tmp:
         if not args.skip_minute:
-            minute_film(Path(tmp), args.rounds)
+            minute_film(Path(tmp), args.rounds, kinds=("PNG folder",) if args.skip_mp4 else ("MP4", "PNG folder"),
+                        baseline=args.baseline)
         if not args.skip_demo:
-            minute_film(Path(tmp), args.rounds, DEMO, kinds=("MP4",))
+            minute_film(Path(tmp), args.rounds, DEMO, kinds=("MP4",), baseline=args.baseline)
         if not args.skip_large:
             large_film(Path(tmp), args.large_frames)
     return 0

@@ -413,12 +413,14 @@ def cmd_run(args) -> int:
                                    if _shares_out(pictures) else 0) if sinks else 1
                 drawing: Pictures | Gather | None = pictures  # what draws the pictures: here, or the workers
                 if sinks and (workers > 1 or scheduler):
-                    from .runtime.parallel import Gather, Workers, job_for, picture_kind
+                    from .runtime.parallel import Gather, Workers, job_for, picture_kind, queued
 
-                    job = job_for(instructions, args.input, overrides=overrides, shading=pictures and pictures.shading,
-                                  first=first, last=last, picture=picture_kind(pictures and pictures.writer),
+                    kind = picture_kind(pictures and pictures.writer)
+                    job = job_for(instructions, args.input, inherit=not scheduler, overrides=overrides,
+                                  shading=pictures and pictures.shading, first=first, last=last, picture=kind,
                                   ids=bool(pictures and pictures.ids), dump=dump is not None, workers=workers,
-                                  skip=done, limits=_vm_limits(args))
+                                  skip=done, limits=_vm_limits(args),
+                                  queue=queued(kind, _pixels(instructions, overrides), bool(pictures and pictures.ids)))
                     if scheduler:
                         take = _on_cluster(args, scheduler, stack, job, instructions, pictures and pictures.writer)
                         workers = 1

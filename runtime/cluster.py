@@ -59,6 +59,7 @@ class Shipped:
 
     @property
     def key(self) -> str:
+        assert self.job.bytecode is not None, "a shipped job is sendable (ship)"
         return hashlib.sha256(self.job.bytecode + repr(sorted(self.files)).encode()).hexdigest()[:16]
 
 
@@ -106,6 +107,7 @@ def render_run(shipped: Shipped, first: int, last: int) -> list[Drawn]:
 
     vm = VM(sink=Run(), teletype=lambda line: None, overrides=job.overrides, limits=job.limits)
     try:
+        assert job.bytecode is not None, "a shipped job is sendable (ship)"
         vm.run_program(decode(job.bytecode, path), path)
     except _Enough:
         pass
@@ -184,4 +186,4 @@ def ship(job: Job, inputs, folder: str | None = None) -> Shipped:
         except OSError:
             pass  # the run says why, at the LOAD or READ that names it
     # Absolute, so that the worker lays the program out where mopc sees it, whatever its own folder.
-    return Shipped(replace(job, workers=1, path=os.path.abspath(job.path)), files, folder)
+    return Shipped(replace(job.sendable(), workers=1, path=os.path.abspath(job.path)), files, folder)

@@ -10,9 +10,9 @@ The parent runs the program too, without drawing: its VM says what the
 program says on the teletype and raises its errors exactly where one process
 would. At each DISPLAY the parent takes that frame from the queue of the
 worker that drew it and hands it to the writers, so frames reach the encoder
-in order while the workers draw ahead. Each queue holds at most `RUN` frames:
-a worker that is that far ahead waits, and memory stays bounded whatever the
-length of the film.
+in order while the workers draw ahead. Each queue holds at most `Job.queue`
+frames (`queued`): a worker that is that far ahead waits, and memory stays
+bounded whatever the length of the film.
 
 What a worker sends is what the writers write: a PNG folder's frames are
 encoded by the workers (the same bytes the parent would make), a movie's come
@@ -30,16 +30,30 @@ import json
 import os
 import queue
 import signal
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
 from . import handover
 from .errors import MopError
 
+if TYPE_CHECKING:
+    from collections.abc import Iterable
+
+    from .opcodes import Instruction
+
 RUN = 8  # frames a worker draws in a row: long enough to amortise a queue's hand-overs
+
+# A PNG folder's frames are small (35 KB for the hand at 480×360), so a worker
+# may queue more of them than a run: with one run, a worker a run ahead of the
+# writer waited for it, and a worker kept off its core for longer than a run's
+# work (60 ms) stopped the other (docs/performance.md). At most PNG_AHEAD
+# frames a worker, and no more than PNG_AHEAD_BYTES of their pixels, which a
+# PNG of them does not exceed by more than its few bytes a row.
+PNG_AHEAD = 8 * RUN
+PNG_AHEAD_BYTES = 32 << 20
 
 # `--jobs auto` (the default) draws a film in `mopc` itself below this many
 # pixels drawn (frames × pixels a frame): about 100 frames at 480×360, 8 at
@@ -47,6 +61,17 @@ RUN = 8  # frames a worker draws in a row: long enough to amortise a queue's han
 # (docs/performance.md, "Several cores and a cluster"), and the many short
 # runs of a test suite or a quick look start no process.
 AUTO_WORK = 1 << 24
+
+
+def queued(picture: str | None, pixels: int, ids: bool = False) -> int:
+    """How many frames of `pixels` a worker may have drawn that the parent
+    has not taken yet: a run, or for a PNG folder up to PNG_AHEAD frames
+    whose pixels (and id buffers, 4 bytes a pixel) fit in PNG_AHEAD_BYTES.
+    A movie's planes come through slots of shared memory, one for each
+    frame the queue holds (runtime/handover.py): those stay at a run."""
+    if picture != "png" or pixels <= 0:
+        return RUN
+    return max(RUN, min(PNG_AHEAD, PNG_AHEAD_BYTES // ((7 if ids else 3) * pixels)))
 
 
 def cores() -> int:
@@ -59,9 +84,12 @@ def cores() -> int:
 
 @dataclass(frozen=True)
 class Job:
-    """What every worker is given once: the program and what to make of each frame."""
+    """What every worker is given once: the program and what to make of each
+    frame. A forked worker inherits the compiled `program` itself; encoding
+    it as bytecode first was 0.08–0.15 s of the minute film, before any
+    worker could start. A spawned worker, or a cluster's, is sent `bytecode`."""
 
-    bytecode: bytes
+    bytecode: bytes | None
     path: str  # the program's path: LOAD and READ names are relative to its folder
     overrides: dict
     shading: str | None
@@ -74,6 +102,27 @@ class Job:
     run: int = RUN
     skip: frozenset = frozenset()  # frames a resumed render has already (runtime/resume.py)
     limits: str = "error"  # what the VM does at an axis's range (runtime/limits.py), as in mopc
+    queue: int = RUN  # frames a worker may have drawn that the parent has not taken (`queued`)
+    program: Iterable[Instruction] | None = field(default=None, compare=False, repr=False)  # inherited instructions
+
+    def instructions(self):
+        """The program to run: the one inherited, else the bytecode's."""
+        from .bytecode import decode
+
+        if self.program is not None:
+            return self.program
+        assert self.bytecode is not None, "a job has its program or its bytecode"
+        return decode(self.bytecode, self.path)
+
+    def sendable(self) -> Job:
+        """The job as it is sent to a process that does not inherit it: with
+        bytecode, without the program object."""
+        if self.bytecode is not None:
+            return replace(self, program=None)
+        from .bytecode import encode
+
+        assert self.program is not None, "a job has its program or its bytecode"
+        return replace(self, bytecode=encode(self.program), program=None)
 
     def wanted(self, number: int) -> bool:
         return ((self.first is None or number >= self.first) and (self.last is None or number <= self.last)
@@ -169,12 +218,11 @@ class _Share:
 
 def run_share(job: Job, index: int, put, slot=None) -> None:
     """Run the program in a VM of this process, drawing worker `index`'s share."""
-    from .bytecode import decode
     from .vm import VM
 
     vm = VM(sink=_Share(job, index, put, slot), teletype=lambda line: None, overrides=job.overrides,
             limits=job.limits)
-    vm.run_program(decode(job.bytecode, job.path), job.path)
+    vm.run_program(job.instructions(), job.path)
 
 
 def helper_signals() -> None:
@@ -275,12 +323,13 @@ class Workers:
 
             fork = start_method() == "fork"
             ctx = multiprocessing.get_context("fork") if fork else multiprocessing.get_context("spawn")
-            self.queues = [ctx.Queue(maxsize=self.job.run) for _ in range(self.job.workers)]
+            self.queues = [ctx.Queue(maxsize=self.job.queue) for _ in range(self.job.workers)]
             if fork and self.job.picture == "yuv" and handover.available():
                 # A slot more than the queue holds: the one the encoder is reading.
-                self.shared = [handover.SharedPlanes(ctx, self.job.run + 1) for _ in self.queues]
+                self.shared = [handover.SharedPlanes(ctx, self.job.queue + 1) for _ in self.queues]
+            given = self.job if fork else self.job.sendable()
             for k, q in enumerate(self.queues):
-                p = ctx.Process(target=_work, args=(self.job, k, q, self.shared[k] if self.shared else None),
+                p = ctx.Process(target=_work, args=(given, k, q, self.shared[k] if self.shared else None),
                                 daemon=True, name=f"mopc-worker-{k}")
                 p.start()
                 self.procs.append(p)
@@ -378,7 +427,12 @@ def picture_kind(writer) -> str | None:
     return "yuv" if hasattr(writer, "add_planes") else "rgb"
 
 
-def job_for(instructions, path: str | os.PathLike, **options) -> Job:
+def job_for(instructions, path: str | os.PathLike, inherit: bool = False, **options) -> Job:
+    """The job of a film. With `inherit`, its workers are to be started by
+    this process (`Workers`), which encodes the program only for workers it
+    cannot fork; else it is encoded now, to be sent (a cluster)."""
     from .bytecode import encode
 
+    if inherit:
+        return Job(None, os.fspath(Path(path)), program=instructions, **options)
     return Job(encode(instructions), os.fspath(Path(path)), **options)

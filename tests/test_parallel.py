@@ -196,15 +196,17 @@ def test_a_signal_to_mopc_alone_stops_its_workers_and_its_contact_check(tmp_path
                 "zombie" not in Path(f"/proc/{h}/status").read_text()]
 
 
-def assert_waiting(pool) -> None:
-    """Both workers have drawn a run ahead and wait, alive, for it to be taken."""
+def assert_waiting(pool, ahead: int | None = None) -> None:
+    """Both workers have drawn `ahead` frames (a run) ahead and wait, alive,
+    for them to be taken."""
     from mop.runtime.parallel import RUN
 
+    ahead = ahead or RUN
     deadline = time.monotonic() + 60
-    while pool.queues[0].qsize() < RUN and time.monotonic() < deadline:
+    while pool.queues[0].qsize() < ahead and time.monotonic() < deadline:
         time.sleep(0.05)
     time.sleep(1.0)  # long enough to draw many more frames, were it not waiting
-    assert [q.qsize() for q in pool.queues] == [RUN, RUN]
+    assert [q.qsize() for q in pool.queues] == [ahead, ahead]
     assert all(p.is_alive() for p in pool.procs)
 
 
@@ -222,6 +224,32 @@ def test_a_worker_waits_when_it_is_a_run_ahead(film: Path):
         assert_waiting(pool)
         numbers = [pool.take(n).number for n in range(1, 401)]
     assert numbers == list(range(1, 401))
+
+
+def test_a_png_folder_s_worker_may_queue_more_frames_up_to_a_bound(film: Path):
+    """A PNG folder's frames are small: a worker may draw up to 64 of them
+    ahead of the writer, as long as their pixels come to at most 32 MB; a
+    movie's stay at a run (they are lent slots of shared memory)."""
+    from mop.compile import compile_file
+    from mop.runtime.parallel import PNG_AHEAD, RUN, Workers, job_for, queued
+
+    assert queued("png", 480 * 360) == PNG_AHEAD == 64
+    assert queued("png", 640 * 480) == 36  # 32 MB / 921,600 bytes of pixels
+    assert queued("png", 640 * 480, ids=True) == 15  # the id buffers, 4 bytes a pixel, too
+    assert queued("png", 1920 * 1080) == queued("png", 8000 * 8000) == RUN
+    assert queued("yuv", 32 * 24) == queued("rgb", 32 * 24) == queued(None, 32 * 24) == RUN
+
+    (film / "long.mop").write_text(FILM.replace("RESOLUTION 160, 120", "RESOLUTION 32, 24\nFRAMES 400"))
+    instructions = compile_file(film / "long.mop").film()
+    job = job_for(instructions, film / "long.mop", inherit=True, overrides={}, shading=None, first=None, last=None,
+                  picture="png", ids=False, dump=False, workers=2, queue=queued("png", 32 * 24))
+    assert job.bytecode is None  # a forked worker inherits the program: nothing is encoded before it starts
+    with Workers(job) as pool:
+        assert_waiting(pool, PNG_AHEAD)
+        numbers = [pool.take(n).number for n in range(1, 401)]
+    assert numbers == list(range(1, 401))
+    sent = job.sendable()  # what a spawned worker is sent
+    assert sent.program is None and len(sent.instructions()) == len(instructions)
 
 
 

@@ -350,8 +350,8 @@ def cmd_run(args) -> int:
     from .aside import ContactsAside, goes_aside
 
     from .runtime.atomic import refuse_overwrites
-    from .runtime.sinks import (Fanout, FrameRange, IdFrames, Pictures, SinglePng, StateDump, names_a_folder,
-                                picture_writer)
+    from .runtime.sinks import (Fanout, FrameRange, IdFrames, PngFrames, Pictures, SinglePng, StateDump,
+                                names_a_folder, picture_writer)
     from .runtime.vm import VM, FrameSink
 
     started = perf_counter()
@@ -416,11 +416,15 @@ def cmd_run(args) -> int:
                     from .runtime.parallel import Gather, Workers, job_for, picture_kind, queued
 
                     kind = picture_kind(pictures and pictures.writer)
+                    # A plain PNG folder's frames are written by the workers of this machine themselves.
+                    folder = pictures.writer if pictures is not None else None
+                    written = folder.written_by_workers() if type(folder) is PngFrames and not scheduler else None
+                    has_ids = bool(pictures and pictures.ids)
                     job = job_for(instructions, args.input, inherit=not scheduler, overrides=overrides,
                                   shading=pictures and pictures.shading, first=first, last=last, picture=kind,
-                                  ids=bool(pictures and pictures.ids), dump=dump is not None, workers=workers,
-                                  skip=done, limits=_vm_limits(args),
-                                  queue=queued(kind, _pixels(instructions, overrides), bool(pictures and pictures.ids)))
+                                  ids=has_ids, dump=dump is not None, workers=workers, skip=done,
+                                  limits=_vm_limits(args), written=written,
+                                  queue=queued(kind, _pixels(instructions, overrides), has_ids, written is not None))
                     if scheduler:
                         take = _on_cluster(args, scheduler, stack, job, instructions, pictures and pictures.writer)
                         workers = 1

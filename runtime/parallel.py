@@ -63,15 +63,17 @@ PNG_AHEAD_BYTES = 32 << 20
 AUTO_WORK = 1 << 24
 
 
-def queued(picture: str | None, pixels: int, ids: bool = False) -> int:
+def queued(picture: str | None, pixels: int, ids: bool = False, written: bool = False) -> int:
     """How many frames of `pixels` a worker may have drawn that the parent
     has not taken yet: a run, or for a PNG folder up to PNG_AHEAD frames
-    whose pixels (and id buffers, 4 bytes a pixel) fit in PNG_AHEAD_BYTES.
-    A movie's planes come through slots of shared memory, one for each
-    frame the queue holds (runtime/handover.py): those stay at a run."""
+    whose pixels (unless the workers write them, `Job.written`) and id
+    buffers (4 bytes a pixel) fit in PNG_AHEAD_BYTES. A movie's planes come
+    through slots of shared memory, one for each frame the queue holds
+    (runtime/handover.py): those stay at a run."""
     if picture != "png" or pixels <= 0:
         return RUN
-    return max(RUN, min(PNG_AHEAD, PNG_AHEAD_BYTES // ((7 if ids else 3) * pixels)))
+    held = (0 if written else 3) + (4 if ids else 0)  # bytes a pixel, at most, in the queue
+    return PNG_AHEAD if not held else max(RUN, min(PNG_AHEAD, PNG_AHEAD_BYTES // (held * pixels)))
 
 
 def cores() -> int:
@@ -103,6 +105,11 @@ class Job:
     skip: frozenset = frozenset()  # frames a resumed render has already (runtime/resume.py)
     limits: str = "error"  # what the VM does at an axis's range (runtime/limits.py), as in mopc
     queue: int = RUN  # frames a worker may have drawn that the parent has not taken (`queued`)
+    # A PNG folder's frames, written by the workers themselves into its
+    # staging folder (folder, prefix, suffix): mopc then neither takes their
+    # bytes through a pipe nor writes them, 0.4 of its 1.05 CPU seconds
+    # while the minute film was drawn. None: the frames are sent to mopc.
+    written: tuple[str, str, str] | None = None
     program: Iterable[Instruction] | None = field(default=None, compare=False, repr=False)  # inherited instructions
 
     def instructions(self):
@@ -213,7 +220,17 @@ class _Share:
 
     def frame(self, frame) -> None:
         if self.job.wanted(frame.number) and self.job.owner(frame.number) == self.index:
-            self.put(("frame", draw(frame, self.renderer, self.job, self.slot)))
+            drawn = draw(frame, self.renderer, self.job, self.slot)
+            if self.job.written is not None and isinstance(drawn.picture, bytes):
+                from time import perf_counter
+
+                t0 = perf_counter()
+                folder, prefix, suffix = self.job.written
+                # Not atomic: a run that fails or is stopped drops the whole staging folder.
+                (Path(folder) / f"{prefix}{drawn.number:04d}{suffix}").write_bytes(drawn.picture)
+                drawn.picture = None
+                drawn.seconds["encoding"] += perf_counter() - t0
+            self.put(("frame", drawn))
 
 
 def run_share(job: Job, index: int, put, slot=None) -> None:

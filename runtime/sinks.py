@@ -103,6 +103,12 @@ class PngFrames:
 
         Image.fromarray(rgb).save(self.staging / f"{self.prefix}{number:04d}{self.suffix}", compress_level=3)
 
+    def written_by_workers(self) -> tuple[str, str, str]:
+        """Where the render workers of this machine write their frames
+        themselves (runtime/parallel.py): the staging folder, and the names'
+        prefix and suffix. What the folder holds at the end is the same."""
+        return str(self.staging), self.prefix, self.suffix
+
     @property
     def staging(self) -> Path:
         """The folder being filled, which takes the place of `folder` at the end."""

@@ -36,6 +36,20 @@ def test_png_ids_and_dump_are_the_same_bytes(film: Path):
     assert (film / "two.jsonl").read_bytes() == (film / "one.jsonl").read_bytes()
 
 
+def test_workers_write_a_png_folder_s_frames_themselves_the_bytes_one_process_writes(film: Path):
+    """With workers a plain PNG folder's frames are written by them, into
+    the folder being filled, and replace the last render's whole. (A run
+    stopped while they write leaves nothing: the signal tests below.)"""
+    one = run_mopc("run", "film.mop", "-o", "one/", "--jobs", "1", cwd=film)
+    assert one.returncode == 0, one.stderr
+    for _ in range(2):  # the second replaces the first
+        two = run_mopc("run", "film.mop", "-o", "two/", "--jobs", "2", "--frames", "3:", cwd=film)
+        assert two.returncode == 0 and two.stderr == "wrote two/ (38 frames)\n", two.stderr
+    assert files(film / "two", "frame_*") == {name: data for name, data in files(film / "one", "frame_*").items()
+                                               if name not in ("frame_0001.png", "frame_0002.png")}
+    assert sorted(p.name for p in (film / "two").iterdir() if not p.name.startswith("frame_")) == [".mopc-frames"]
+
+
 def test_a_range_of_frames_on_three_workers(film: Path):
     one = run_mopc("run", "film.mop", "-o", "one/", "--frames", "5:31", "--jobs", "1", cwd=film)
     three = run_mopc("run", "film.mop", "-o", "three/", "--frames", "5:31", "--jobs", "3", cwd=film)
@@ -238,6 +252,9 @@ def test_a_png_folder_s_worker_may_queue_more_frames_up_to_a_bound(film: Path):
     assert queued("png", 640 * 480, ids=True) == 15  # the id buffers, 4 bytes a pixel, too
     assert queued("png", 1920 * 1080) == queued("png", 8000 * 8000) == RUN
     assert queued("yuv", 32 * 24) == queued("rgb", 32 * 24) == queued(None, 32 * 24) == RUN
+    # Frames the workers write themselves take no memory in the queue; id buffers still do.
+    assert queued("png", 1920 * 1080, written=True) == PNG_AHEAD
+    assert queued("png", 640 * 480, ids=True, written=True) == 27  # 32 MB / 1,228,800 bytes of ids
 
     (film / "long.mop").write_text(FILM.replace("RESOLUTION 160, 120", "RESOLUTION 32, 24\nFRAMES 400"))
     instructions = compile_file(film / "long.mop").film()

@@ -37,14 +37,21 @@ def _check(compiled: Compiled) -> list[MopError]:
     return ([check.skipped] if check.skipped is not None else []) + found
 
 
-def _look(compiled, answer) -> None:
+# How far below the workers and the encoder the check runs: it has until the
+# film ends. Behind a movie's encoder, which the film waits for, it takes what
+# they leave of the cores (nice 10). A folder's workers leave nothing: there,
+# at 10, the minute film waited 0.19–0.38 s for the check after its last
+# frame (load 3), at 4 not at all (it takes its 0.8 CPU seconds out of the
+# workers' early on instead, the same CPU as at the end, but not alone).
+BEHIND_ENCODER, BESIDE_WORKERS = 10, 4
+
+
+def _look(compiled, answer, nice: int) -> None:
     """The process aside: the check, its findings sent back."""
     from .runtime.parallel import helper_signals
 
     helper_signals()
-    # Below the workers and the encoder: it has until the film ends, and
-    # takes what they leave of the cores, not what they need.
-    os.nice(10)
+    os.nice(nice)
     try:
         result: object = _check(compiled)
     except BaseException as err:  # said by the parent, as an error of the run
@@ -60,8 +67,8 @@ class ContactsAside:
     """The contact check of a compiled film, running aside as a context
     manager: `found()` waits for its diagnostics; leaving stops it, done or not."""
 
-    def __init__(self, compiled: Compiled) -> None:
-        self.compiled = compiled
+    def __init__(self, compiled: Compiled, nice: int = BEHIND_ENCODER) -> None:
+        self.compiled, self.nice = compiled, nice
         self._proc: Any = None
         self._answer: Any = None
         self._found: list[MopError] | None = None
@@ -85,7 +92,7 @@ class ContactsAside:
             # the parent alone, which stops the check on its way out.
             before = signal.pthread_sigmask(signal.SIG_BLOCK, HELD) if HELD else None
             try:
-                self._proc = ctx.Process(target=_look, args=(self.compiled, theirs), daemon=True,
+                self._proc = ctx.Process(target=_look, args=(self.compiled, theirs, self.nice), daemon=True,
                                          name="mopc-contacts")
                 self._proc.start()
             finally:

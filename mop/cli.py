@@ -347,7 +347,7 @@ def cmd_run(args) -> int:
     from dataclasses import replace
     from time import perf_counter
 
-    from .aside import ContactsAside, goes_aside
+    from .aside import BEHIND_ENCODER, BESIDE_WORKERS, ContactsAside, goes_aside
 
     from .runtime.atomic import refuse_overwrites
     from .runtime.sinks import (Fanout, FrameRange, IdFrames, PngFrames, Pictures, SinglePng, StateDump,
@@ -376,7 +376,9 @@ def cmd_run(args) -> int:
     compiled = perf_counter()
     said = not aside  # whether the compile's warnings have been said
     # Forked first, as the workers are, before any thread of mopc's own.
-    with ContactsAside(program) if aside else nullcontext() as contacts:
+    # A movie's film waits for its encoder, a folder's for its workers (mop/aside.py).
+    nice = BEHIND_ENCODER if args.output is not None and not names_a_folder(args.output) else BESIDE_WORKERS
+    with ContactsAside(program, nice) if aside else nullcontext() as contacts:
         try:
             to_folder = args.output is not None and names_a_folder(args.output)
             if args.resume and not to_folder:

@@ -7,8 +7,8 @@ Chromium driven by Playwright against the real `mopc studio`:
   the edit before as the studio's is) as the baseline;
 * scrubbing: each frame the page asks for while scrubbing at 640×480, from
   the request to the picture in the page, beside drawing the frame
-  in this process; and, as a hand scrubs, from moving the scrubber to the
-  frame painted;
+  in this process and fetching it over HTTP from the same page; and, as a
+  hand scrubs, from moving the scrubber to the frame painted;
 * playback: frames skipped in ten seconds of play at 24 frames a second.
 
 The page is driven through benchmarks/cdp_page.py, which asks Chromium for
@@ -189,6 +189,18 @@ def scrubbing(browser, folder: Path) -> None:
             }
             return out;
         }""", frames)
+        # The same frames over HTTP, in the same page, just after: the route
+        # that other clients use, and the page's way before the socket.
+        over_http = page.evaluate("""async (frames) => {
+            const out = [];
+            for (const n of frames) {
+                const t0 = performance.now();
+                const r = await fetch(`/api/frame?n=${n}`);
+                await r.arrayBuffer();
+                out.push(performance.now() - t0);
+            }
+            return out;
+        }""", frames)
         # As a hand scrubs: the scrubber moved every 30 ms to a frame far
         # from the last, from the input event to the frame painted on the
         # page, while the page fetches frames ahead of each one it shows.
@@ -220,6 +232,8 @@ def scrubbing(browser, folder: Path) -> None:
         print(f"scrub 640x480     {ms(served)}   (target: every one under 20 ms; "
               f"{sum(1 for s in served if s >= 20)} of {len(served)} were not)")
         print(f"  drawing alone   {ms(drawn)}   ratio {statistics.median(served) / statistics.median(drawn):.2f}")
+        print(f"  over HTTP       {ms(over_http)}   (the same frames fetched, to their bytes; "
+              f"{sum(1 for s in over_http if s >= 20)} of {len(over_http)} at 20 ms or more)")
         print(f"  in the page     {ms(felt)}   (the scrubber moved, to the frame painted; "
               f"{sum(1 for s in felt if s >= 20)} of {len(felt)} took 20 ms or more)")
     finally:

@@ -102,7 +102,10 @@ async def serve(websocket: WebSocket, draw: Callable[[int, str | None], tuple[di
 
     async def receive() -> None:
         while True:
-            got = parsed(await websocket.receive_text())
+            message = await websocket.receive()
+            if message["type"] == "websocket.disconnect":
+                return
+            got = parsed(message.get("text") or "")  # bytes from the page mean nothing
             if isinstance(got, Asked):
                 requests.add(got)
             elif got is not None:

@@ -108,15 +108,16 @@ def test_frames_over_the_socket_are_the_frames_of_the_http_route(studio):
         assert (answer["id"], answer["status"]) == (11, 400) and answer["error"].startswith("shading is one of ")
         # A request cancelled before it is drawn is never answered.
         ws.send(json.dumps({"id": 12, "n": 1, "urgent": False}) + "x")  # not a message: ignored
-        for i in range(20, 40):
-            ws.send(json.dumps({"id": i, "n": i, "urgent": False}))
-        ws.send(json.dumps({"cancel": list(range(25, 40))}))
+        ws.send(b"\x00\x01")  # nor are bytes
+        for i in range(100, 340):
+            ws.send(json.dumps({"id": i, "n": i - 99, "urgent": False}))
+        ws.send(json.dumps({"cancel": list(range(110, 340))}))
         ws.send(json.dumps({"id": 50, "n": 50, "urgent": False}))
         answered = []
         while 50 not in answered:
             answered.append(from_socket(ws.recv(timeout=30))[0]["id"])
-        assert set(answered) <= {*range(20, 40), 50} and answered[-1] == 50
-        assert len(answered) < 21  # some of the cancelled were not drawn
+        assert answered[-1] == 50 and answered[:-1] == sorted(answered[:-1])  # the frames ahead in order
+        assert set(range(100, 110)) <= set(answered) and len(answered) < 241  # the cancelled not all drawn
 
 
 def test_the_frames_socket_refuses_other_origins_and_hosts(studio):

@@ -6,7 +6,8 @@ Chromium driven by Playwright against the real `mopc studio`:
   alone (the film made in memory, in this process, its parse cached from
   the edit before as the studio's is) as the baseline;
 * scrubbing: each frame the page asks for while scrubbing at 640×480, from
-  the request to the picture in the page, beside drawing the frame
+  the request to the picture in the page (once the studio has settled, and
+  apart from that the first 50 as the page opens), beside drawing the frame
   in this process and fetching it over HTTP from the same page; and, as a
   hand scrubs, from moving the scrubber to the frame painted;
 * playback: frames skipped in ten seconds of play at 24 frames a second.
@@ -172,9 +173,10 @@ def scrubbing(browser, folder: Path) -> None:
     try:
         page = opened(browser, url)
         # Frames the page has not fetched ahead of frame 1, each asked for as
-        # the page asks for a frame to show, from the request to its picture.
-        frames = random.Random(1972).sample(range(60, 1441), 200)
-        served = page.evaluate("""async (frames) => {
+        # the page asks for a frame to show, from the request to its picture:
+        # first as the page opens (the server still makes the map and tests
+        # the film's contacts, the page draws the map), then once it is settled.
+        ask = """async (frames) => {
             // A studio of before the frames' socket (--baseline) fetched each frame.
             const ask = window.studio.ask || (async (n) => {
                 const r = await fetch(`/api/frame?n=${n}`);
@@ -188,7 +190,12 @@ def scrubbing(browser, folder: Path) -> None:
                 out.push(performance.now() - t0);
             }
             return out;
-        }""", frames)
+        }"""
+        at_open = page.evaluate(ask, random.Random(1973).sample(range(60, 1441), 50))
+        page.wait_for_function("() => !window.studio.film.checking && window.studio.film.rows.length > 0",
+                               timeout=60_000)
+        frames = random.Random(1972).sample(range(60, 1441), 200)
+        served = page.evaluate(ask, frames)
         # The same frames over HTTP, in the same page, just after: the route
         # that other clients use, and the page's way before the socket.
         over_http = page.evaluate("""async (frames) => {
@@ -231,6 +238,8 @@ def scrubbing(browser, folder: Path) -> None:
             drawn.append((time.perf_counter() - t0) * 1000)
         print(f"scrub 640x480     {ms(served)}   (target: every one under 20 ms; "
               f"{sum(1 for s in served if s >= 20)} of {len(served)} were not)")
+        print(f"  as it opens     {ms(at_open)}   (the first 50 asked for; "
+              f"{sum(1 for s in at_open if s >= 20)} of {len(at_open)} at 20 ms or more)")
         print(f"  drawing alone   {ms(drawn)}   ratio {statistics.median(served) / statistics.median(drawn):.2f}")
         print(f"  over HTTP       {ms(over_http)}   (the same frames fetched, to their bytes; "
               f"{sum(1 for s in over_http if s >= 20)} of {len(over_http)} at 20 ms or more)")

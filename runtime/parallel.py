@@ -224,10 +224,12 @@ class _Share:
             if self.job.written is not None and isinstance(drawn.picture, bytes):
                 from time import perf_counter
 
+                from .sinks import frame_path
+
                 t0 = perf_counter()
                 folder, prefix, suffix = self.job.written
                 # Not atomic: a run that fails or is stopped drops the whole staging folder.
-                (Path(folder) / f"{prefix}{drawn.number:04d}{suffix}").write_bytes(drawn.picture)
+                frame_path(Path(folder), prefix, drawn.number, suffix).write_bytes(drawn.picture)
                 drawn.picture = None
                 drawn.seconds["encoding"] += perf_counter() - t0
             self.put(("frame", drawn))

@@ -81,6 +81,12 @@ class StateDump:
         self.count += 1
 
 
+def frame_path(folder: Path, prefix: str, number: int, suffix: str) -> Path:
+    """Frame `number`'s file in a folder of frames (`frame_0001.png`…), as
+    mopc and its render workers name it."""
+    return folder / f"{prefix}{number:04d}{suffix}"
+
+
 class PngFrames:
     """`-o DIR/`: one PNG a frame, `frame_0001.png`…, named by frame number.
     The folder is replaced whole at the end; one that mopc did not make, and
@@ -101,13 +107,16 @@ class PngFrames:
     def add(self, number: int, rgb: np.ndarray) -> None:
         from PIL import Image
 
-        Image.fromarray(rgb).save(self.staging / f"{self.prefix}{number:04d}{self.suffix}", compress_level=3)
+        Image.fromarray(rgb).save(self.path_of(number), compress_level=3)
 
     def written_by_workers(self) -> tuple[str, str, str]:
         """Where the render workers of this machine write their frames
         themselves (runtime/parallel.py): the staging folder, and the names'
         prefix and suffix. What the folder holds at the end is the same."""
         return str(self.staging), self.prefix, self.suffix
+
+    def path_of(self, number: int) -> Path:
+        return frame_path(self.staging, self.prefix, number, self.suffix)
 
     @property
     def staging(self) -> Path:
@@ -117,7 +126,7 @@ class PngFrames:
 
     def add_encoded(self, number: int, data: bytes) -> None:
         """A frame already encoded, by a render worker (runtime/parallel.py)."""
-        (self.staging / f"{self.prefix}{number:04d}{self.suffix}").write_bytes(data)
+        self.path_of(number).write_bytes(data)
 
 
 class IdFrames(PngFrames):
@@ -127,7 +136,7 @@ class IdFrames(PngFrames):
         super().__init__(folder, suffix=".npy")
 
     def add(self, number: int, ids: np.ndarray) -> None:
-        np.save(self.staging / f"{self.prefix}{number:04d}{self.suffix}", ids.astype(np.int32, copy=False))
+        np.save(self.path_of(number), ids.astype(np.int32, copy=False))
 
 
 class SinglePng:

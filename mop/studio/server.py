@@ -52,9 +52,8 @@ from ..runtime.errors import MopError, MopErrors, tally
 from .actionmap import Placed, placed
 from .contacts import ContactWorker
 from .crop import cropped
-from . import framesocket
 from .film import SHADINGS, Film, compile_film
-from .framesocket import Refused
+from .framesocket import Refused, serve as serve_frames
 from .retime import Changed, Retimer, digest
 from .watch import watch
 
@@ -438,7 +437,7 @@ def make_app(studio: Studio, port: int) -> Starlette:
         return Response(rgb, media_type="application/octet-stream", headers=headers)
 
     async def frames(websocket: WebSocket):
-        await framesocket.serve(websocket, drawn)
+        await serve_frames(websocket, drawn)
 
     async def events(request: Request):
         send, receive = anyio.create_memory_object_stream[str](16)
